@@ -1,0 +1,333 @@
+//! The imported model as plain data: what every later stage (FK, IK, skinning, rendering,
+//! baking) reads. Nothing here refers back to the glTF JSON.
+
+use glam::{Mat4, Vec2, Vec3, Vec4};
+use puppetry_anim::Clip;
+use puppetry_rig::{JointIndex, Skeleton, skinning::Influences};
+use std::path::PathBuf;
+
+/// A whole imported file, for one scene.
+///
+/// The [`Skeleton`] holds **every node of the scene** (joints of skins and plain nodes
+/// alike), depth-first, so FK over it gives every node's world matrix. Skins pick their
+/// joints out of it.
+#[derive(Clone, Debug, Default)]
+pub struct Asset {
+    /// The file it came from.
+    pub source: PathBuf,
+    /// Index of the scene that was imported.
+    pub scene: usize,
+    /// All scenes in the file (name and root node count), for `info`.
+    pub scenes: Vec<SceneInfo>,
+    /// All nodes of the scene, parents first; rest pose = the nodes' TRS.
+    pub skeleton: Skeleton,
+    /// glTF node index of each skeleton joint.
+    pub node_of_joint: Vec<usize>,
+    /// Skeleton joint of each glTF node (`None` for nodes outside the scene).
+    pub joint_of_node: Vec<Option<JointIndex>>,
+    /// glTF node names for all nodes (also those outside the scene).
+    pub node_names: Vec<String>,
+    /// Skins.
+    pub skins: Vec<Skin>,
+    /// Meshes.
+    pub meshes: Vec<Mesh>,
+    /// Nodes of the scene that draw a mesh, in skeleton order.
+    pub instances: Vec<MeshInstance>,
+    /// Materials.
+    pub materials: Vec<Material>,
+    /// Textures (image + sampler).
+    pub textures: Vec<Texture>,
+    /// Decoded images, RGBA8.
+    pub images: Vec<Image>,
+    /// Animation clips.
+    pub clips: Vec<Clip>,
+    /// `extensionsUsed` of the file.
+    pub extensions_used: Vec<String>,
+    /// `extensionsRequired` of the file (all supported, or import fails).
+    pub extensions_required: Vec<String>,
+}
+
+/// A scene of the file.
+#[derive(Clone, Debug, Default)]
+pub struct SceneInfo {
+    /// Name (may be empty).
+    pub name: String,
+    /// glTF node indices of the scene's roots.
+    pub roots: Vec<usize>,
+}
+
+/// A skin: the joints and their inverse bind matrices.
+#[derive(Clone, Debug, Default)]
+pub struct Skin {
+    /// Name (may be empty).
+    pub name: String,
+    /// Skeleton joint of each skin joint (the order `JOINTS_n` indexes).
+    pub joints: Vec<JointIndex>,
+    /// Inverse bind matrix per skin joint (model space → joint space at bind time);
+    /// identity when the file gives none.
+    pub inverse_bind: Vec<Mat4>,
+    /// The `skeleton` property (a common root), if given.
+    pub skeleton_root: Option<JointIndex>,
+}
+
+/// A node that draws a mesh.
+#[derive(Clone, Copy, Debug)]
+pub struct MeshInstance {
+    /// The node, as a skeleton joint.
+    pub joint: JointIndex,
+    /// Index into [`Asset::meshes`].
+    pub mesh: usize,
+    /// Index into [`Asset::skins`] for a skinned node. Then the node's own transform is
+    /// ignored (glTF spec): vertices go through the joint matrices only.
+    pub skin: Option<usize>,
+    /// The node's own morph weights, overriding the mesh's defaults, if given.
+    pub has_node_weights: bool,
+}
+
+/// A mesh: primitives and default morph weights.
+#[derive(Clone, Debug, Default)]
+pub struct Mesh {
+    /// Name (may be empty).
+    pub name: String,
+    /// Primitives.
+    pub primitives: Vec<Primitive>,
+    /// Default morph target weights (`mesh.weights`, zeros when absent).
+    pub weights: Vec<f32>,
+    /// Morph target names (`extras.targetNames`), when given.
+    pub target_names: Vec<String>,
+}
+
+/// Topology of a primitive.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Topology {
+    /// Points.
+    Points,
+    /// Line list.
+    Lines,
+    /// Line loop.
+    LineLoop,
+    /// Line strip.
+    LineStrip,
+    /// Triangle list.
+    Triangles,
+    /// Triangle strip.
+    TriangleStrip,
+    /// Triangle fan.
+    TriangleFan,
+}
+
+/// One draw of a mesh: vertex attributes decoded to `f32` (normalized and quantized
+/// integers already converted), mesh-local space.
+#[derive(Clone, Debug)]
+pub struct Primitive {
+    /// Topology.
+    pub topology: Topology,
+    /// POSITION, mesh-local, metres.
+    pub positions: Vec<Vec3>,
+    /// NORMAL, mesh-local, unit.
+    pub normals: Option<Vec<Vec3>>,
+    /// TANGENT (xyz unit, w = ±1 handedness).
+    pub tangents: Option<Vec<Vec4>>,
+    /// TEXCOORD_0 and TEXCOORD_1.
+    pub uvs: [Option<Vec<Vec2>>; 2],
+    /// COLOR_0 as linear RGBA.
+    pub colors: Option<Vec<Vec4>>,
+    /// JOINTS_n / WEIGHTS_n, all sets merged (4 slots per set).
+    pub influences: Option<Influences>,
+    /// Indices, or `None` for non-indexed drawing.
+    pub indices: Option<Vec<u32>>,
+    /// Index into [`Asset::materials`].
+    pub material: Option<usize>,
+    /// Morph targets (deltas).
+    pub targets: Vec<MorphTarget>,
+}
+
+/// Morph target deltas of a primitive (each as long as the positions, when present).
+#[derive(Clone, Debug, Default)]
+pub struct MorphTarget {
+    /// POSITION deltas.
+    pub positions: Option<Vec<Vec3>>,
+    /// NORMAL deltas.
+    pub normals: Option<Vec<Vec3>>,
+    /// TANGENT deltas (xyz).
+    pub tangents: Option<Vec<Vec3>>,
+}
+
+/// Alpha mode.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AlphaMode {
+    /// Alpha ignored.
+    Opaque,
+    /// Alpha tested against a cutoff.
+    Mask(f32),
+    /// Alpha blended.
+    Blend,
+}
+
+/// `KHR_texture_transform`: `uv' = T · R · S · uv`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TextureTransform {
+    /// Offset.
+    pub offset: Vec2,
+    /// Rotation, radians (counter-clockwise in UV space).
+    pub rotation: f32,
+    /// Scale.
+    pub scale: Vec2,
+    /// Overriding texture coordinate set, if given.
+    pub tex_coord: Option<u32>,
+}
+
+impl Default for TextureTransform {
+    fn default() -> Self {
+        Self {
+            offset: Vec2::ZERO,
+            rotation: 0.0,
+            scale: Vec2::ONE,
+            tex_coord: None,
+        }
+    }
+}
+
+impl TextureTransform {
+    /// The 3×3 UV matrix (column-major), translation × rotation × scale, as in the
+    /// extension's spec.
+    #[must_use]
+    pub fn matrix(&self) -> glam::Mat3 {
+        let (s, c) = self.rotation.sin_cos();
+        let t = glam::Mat3::from_cols(Vec3::X, Vec3::Y, self.offset.extend(1.0));
+        let r = glam::Mat3::from_cols(Vec3::new(c, -s, 0.0), Vec3::new(s, c, 0.0), Vec3::Z);
+        let sc = glam::Mat3::from_diagonal(self.scale.extend(1.0));
+        t * r * sc
+    }
+}
+
+/// A material's reference to a texture.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TextureRef {
+    /// Index into [`Asset::textures`].
+    pub texture: usize,
+    /// Texture coordinate set (0 or 1), after any transform override.
+    pub tex_coord: u32,
+    /// The texture transform (identity when the extension is absent).
+    pub transform: TextureTransform,
+    /// `scale` (normal textures) or `strength` (occlusion); 1 otherwise.
+    pub scale: f32,
+}
+
+/// glTF metallic-roughness material.
+#[derive(Clone, Debug)]
+pub struct Material {
+    /// Name (may be empty).
+    pub name: String,
+    /// Linear RGBA factor.
+    pub base_color: Vec4,
+    /// Base colour texture (sRGB).
+    pub base_color_texture: Option<TextureRef>,
+    /// Metallic factor.
+    pub metallic: f32,
+    /// Roughness factor.
+    pub roughness: f32,
+    /// Metallic (B) / roughness (G) texture (linear).
+    pub metallic_roughness_texture: Option<TextureRef>,
+    /// Tangent-space normal map (linear).
+    pub normal_texture: Option<TextureRef>,
+    /// Occlusion (R, linear).
+    pub occlusion_texture: Option<TextureRef>,
+    /// Emissive factor (linear RGB), already multiplied by
+    /// `KHR_materials_emissive_strength`.
+    pub emissive: Vec3,
+    /// Emissive texture (sRGB).
+    pub emissive_texture: Option<TextureRef>,
+    /// Alpha mode.
+    pub alpha_mode: AlphaMode,
+    /// Double-sided.
+    pub double_sided: bool,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Self {
+            name: String::new(),
+            base_color: Vec4::ONE,
+            base_color_texture: None,
+            metallic: 1.0,
+            roughness: 1.0,
+            metallic_roughness_texture: None,
+            normal_texture: None,
+            occlusion_texture: None,
+            emissive: Vec3::ZERO,
+            emissive_texture: None,
+            alpha_mode: AlphaMode::Opaque,
+            double_sided: false,
+        }
+    }
+}
+
+/// Texture wrap mode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Wrap {
+    /// REPEAT (10497).
+    Repeat,
+    /// CLAMP_TO_EDGE (33071).
+    ClampToEdge,
+    /// MIRRORED_REPEAT (33648).
+    MirroredRepeat,
+}
+
+/// Texture filter.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Filter {
+    /// Nearest.
+    Nearest,
+    /// Linear.
+    Linear,
+}
+
+/// Sampler state.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Sampler {
+    /// Magnification filter.
+    pub mag: Filter,
+    /// Minification filter.
+    pub min: Filter,
+    /// Mipmap filter, `None` for no mipmapping.
+    pub mipmap: Option<Filter>,
+    /// Wrap in S (u).
+    pub wrap_s: Wrap,
+    /// Wrap in T (v).
+    pub wrap_t: Wrap,
+}
+
+impl Default for Sampler {
+    fn default() -> Self {
+        Self {
+            mag: Filter::Linear,
+            min: Filter::Linear,
+            mipmap: Some(Filter::Linear),
+            wrap_s: Wrap::Repeat,
+            wrap_t: Wrap::Repeat,
+        }
+    }
+}
+
+/// A texture: an image and how to sample it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Texture {
+    /// Index into [`Asset::images`].
+    pub image: usize,
+    /// Sampler state.
+    pub sampler: Sampler,
+}
+
+/// A decoded image, RGBA8, rows top to bottom.
+#[derive(Clone, Debug, Default)]
+pub struct Image {
+    /// Name or URI, for messages.
+    pub name: String,
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// `width * height * 4` bytes.
+    pub rgba8: Vec<u8>,
+}

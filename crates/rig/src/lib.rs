@@ -1,0 +1,21 @@
+//! The joint hierarchy of puppetry: transforms, skeletons, local→model, joint kinds and
+//! limits, Denavit–Hartenberg chains, and CPU reference skinning.
+//!
+//! Data flows one way: a [`RawSkeleton`] (any order) is built once into an immutable
+//! [`Skeleton`] (parents before children); a pose is a slice of joint-local
+//! [`Transform`]s; [`local_to_model`] turns it into model-space matrices; [`skinning`]
+//! deforms vertices with them.
+#![warn(missing_docs)]
+
+mod joint;
+mod skeleton;
+pub mod skinning;
+mod transform;
+
+pub use glam;
+pub use joint::JointKind;
+pub use skeleton::{
+    JointIndex, RawJoint, RawSkeleton, Skeleton, SkeletonError, local_to_model,
+    local_to_model_subtree,
+};
+pub use transform::Transform;

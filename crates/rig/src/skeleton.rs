@@ -1,0 +1,304 @@
+//! The joint hierarchy: raw, editable joints built once into an immutable [`Skeleton`]
+//! stored as arrays, parents before children, in depth-first order.
+//!
+//! ```text
+//!  raw joints (any order) ──Skeleton::build──▶ names[], parents[], rest[], subtree_end[]
+//!                                              (depth-first: a sub-tree is a contiguous range)
+//! ```
+
+use crate::Transform;
+use glam::Mat4;
+use thiserror::Error;
+
+/// Index of a joint in a [`Skeleton`] (its depth-first position). Not a glTF node index.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
+pub struct JointIndex(pub u32);
+
+impl JointIndex {
+    /// The index as a `usize`, for slicing.
+    #[inline]
+    #[must_use]
+    pub const fn get(self) -> usize {
+        self.0 as usize
+    }
+}
+
+impl std::fmt::Display for JointIndex {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "joint {}", self.0)
+    }
+}
+
+/// One joint of a [`RawSkeleton`], before ordering.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RawJoint {
+    /// Display name (may be empty; names need not be unique).
+    pub name: String,
+    /// Index of the parent in the raw list, `None` for a root.
+    pub parent: Option<usize>,
+    /// Rest (bind-time) local transform, parent space.
+    pub rest: Transform,
+}
+
+/// Editable joint list in any order, as an importer produces it.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RawSkeleton {
+    /// The joints; parents may come after their children.
+    pub joints: Vec<RawJoint>,
+}
+
+/// Why a [`RawSkeleton`] cannot become a [`Skeleton`].
+#[derive(Debug, Error, PartialEq, Eq)]
+pub enum SkeletonError {
+    /// A parent index points outside the joint list.
+    #[error("joint {joint} has parent {parent}, but there are only {count} joints")]
+    ParentOutOfRange {
+        /// Raw index of the joint.
+        joint: usize,
+        /// The bad parent index.
+        parent: usize,
+        /// Number of raw joints.
+        count: usize,
+    },
+    /// The parent links contain a cycle.
+    #[error("the hierarchy has a cycle through joint {joint}")]
+    Cycle {
+        /// Raw index of a joint on the cycle.
+        joint: usize,
+    },
+    /// Too many joints for a 32-bit index.
+    #[error("{count} joints is more than a skeleton can hold")]
+    TooManyJoints {
+        /// Number of raw joints.
+        count: usize,
+    },
+}
+
+/// Immutable runtime skeleton: parents before children, depth-first, so each joint's
+/// sub-tree is the contiguous range `j .. subtree_end[j]`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Skeleton {
+    names: Vec<String>,
+    parents: Vec<Option<JointIndex>>,
+    rest: Vec<Transform>,
+    subtree_end: Vec<u32>,
+}
+
+impl Skeleton {
+    /// Orders the raw joints depth-first (roots in raw order, children in raw order) and
+    /// returns the skeleton with `raw_to_joint[i]`, the joint index of raw joint `i`.
+    ///
+    /// # Errors
+    /// A parent out of range or a cycle.
+    pub fn build(raw: &RawSkeleton) -> Result<(Self, Vec<JointIndex>), SkeletonError> {
+        let count = raw.joints.len();
+        if count >= u32::MAX as usize {
+            return Err(SkeletonError::TooManyJoints { count });
+        }
+        let mut children: Vec<Vec<usize>> = vec![Vec::new(); count];
+        let mut roots = Vec::new();
+        for (i, joint) in raw.joints.iter().enumerate() {
+            match joint.parent {
+                Some(p) if p >= count => {
+                    return Err(SkeletonError::ParentOutOfRange {
+                        joint: i,
+                        parent: p,
+                        count,
+                    });
+                }
+                Some(p) => children[p].push(i),
+                None => roots.push(i),
+            }
+        }
+        let mut order = Vec::with_capacity(count);
+        let mut stack: Vec<usize> = roots.iter().rev().copied().collect();
+        while let Some(i) = stack.pop() {
+            order.push(i);
+            stack.extend(children[i].iter().rev());
+        }
+        if order.len() != count {
+            // Joints never reached from a root sit on a cycle (or hang below one).
+            let mut seen = vec![false; count];
+            for &i in &order {
+                seen[i] = true;
+            }
+            let joint = (0..count).find(|&i| !seen[i]).unwrap_or(0);
+            return Err(SkeletonError::Cycle { joint });
+        }
+        let mut raw_to_joint = vec![JointIndex(0); count];
+        for (j, &i) in order.iter().enumerate() {
+            raw_to_joint[i] = JointIndex(j as u32);
+        }
+        let names = order.iter().map(|&i| raw.joints[i].name.clone()).collect();
+        let rest = order.iter().map(|&i| raw.joints[i].rest).collect();
+        let parents: Vec<Option<JointIndex>> = order
+            .iter()
+            .map(|&i| raw.joints[i].parent.map(|p| raw_to_joint[p]))
+            .collect();
+        let mut subtree_end: Vec<u32> = (1..=count as u32).collect();
+        for j in (0..count).rev() {
+            if let Some(p) = parents[j] {
+                let end = subtree_end[j];
+                if end > subtree_end[p.get()] {
+                    subtree_end[p.get()] = end;
+                }
+            }
+        }
+        Ok((
+            Self {
+                names,
+                parents,
+                rest,
+                subtree_end,
+            },
+            raw_to_joint,
+        ))
+    }
+
+    /// Number of joints.
+    #[inline]
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.parents.len()
+    }
+
+    /// True for a skeleton with no joints.
+    #[inline]
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.parents.is_empty()
+    }
+
+    /// Joint names, by joint index.
+    #[must_use]
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// Name of one joint.
+    #[must_use]
+    pub fn name(&self, joint: JointIndex) -> &str {
+        &self.names[joint.get()]
+    }
+
+    /// Parent of every joint (`None` for roots); always a smaller index.
+    #[must_use]
+    pub fn parents(&self) -> &[Option<JointIndex>] {
+        &self.parents
+    }
+
+    /// Parent of one joint.
+    #[must_use]
+    pub fn parent(&self, joint: JointIndex) -> Option<JointIndex> {
+        self.parents[joint.get()]
+    }
+
+    /// Rest pose, joint-local transforms by joint index.
+    #[must_use]
+    pub fn rest_pose(&self) -> &[Transform] {
+        &self.rest
+    }
+
+    /// The joints of `joint`'s sub-tree (itself included), a contiguous range.
+    #[must_use]
+    pub fn subtree(&self, joint: JointIndex) -> std::ops::Range<usize> {
+        joint.get()..self.subtree_end[joint.get()] as usize
+    }
+
+    /// Children of a joint, in order.
+    pub fn children(&self, joint: JointIndex) -> impl Iterator<Item = JointIndex> + '_ {
+        self.subtree(joint)
+            .skip(1)
+            .filter(move |&c| self.parents[c] == Some(joint))
+            .map(|c| JointIndex(c as u32))
+    }
+
+    /// First joint with this exact name.
+    #[must_use]
+    pub fn find(&self, name: &str) -> Option<JointIndex> {
+        self.names
+            .iter()
+            .position(|n| n == name)
+            .map(|i| JointIndex(i as u32))
+    }
+
+    /// True when `ancestor` is `joint` or one of its ancestors.
+    #[must_use]
+    pub fn is_ancestor_or_self(&self, ancestor: JointIndex, joint: JointIndex) -> bool {
+        self.subtree(ancestor).contains(&joint.get())
+    }
+
+    /// The path from `root` down to `tip`, both included, or `None` when `root` is not an
+    /// ancestor of `tip`.
+    #[must_use]
+    pub fn path(&self, root: JointIndex, tip: JointIndex) -> Option<Vec<JointIndex>> {
+        if !self.is_ancestor_or_self(root, tip) {
+            return None;
+        }
+        let mut path = vec![tip];
+        let mut j = tip;
+        while j != root {
+            j = self.parents[j.get()]?;
+            path.push(j);
+        }
+        path.reverse();
+        Some(path)
+    }
+
+    /// Depth of a joint (roots have depth 0).
+    #[must_use]
+    pub fn depth(&self, joint: JointIndex) -> usize {
+        let mut d = 0;
+        let mut j = joint;
+        while let Some(p) = self.parents[j.get()] {
+            d += 1;
+            j = p;
+        }
+        d
+    }
+}
+
+/// Local→model for every joint: `model[j] = model[parent(j)] · local[j]`, roots relative
+/// to model space. One forward pass, no allocation.
+///
+/// # Panics
+/// When `local` or `model` is shorter than the skeleton.
+pub fn local_to_model(skeleton: &Skeleton, local: &[Transform], model: &mut [Mat4]) {
+    let n = skeleton.len();
+    assert!(
+        local.len() >= n && model.len() >= n,
+        "pose buffers too short"
+    );
+    for j in 0..n {
+        let m = local[j].to_mat4();
+        model[j] = match skeleton.parents[j] {
+            Some(p) => model[p.get()] * m,
+            None => m,
+        };
+    }
+}
+
+/// Local→model for `root`'s sub-tree only; the rest of `model` is left as it was (and
+/// `root`'s parent must already be up to date).
+///
+/// # Panics
+/// When `local` or `model` is shorter than the skeleton.
+pub fn local_to_model_subtree(
+    skeleton: &Skeleton,
+    root: JointIndex,
+    local: &[Transform],
+    model: &mut [Mat4],
+) {
+    let n = skeleton.len();
+    assert!(
+        local.len() >= n && model.len() >= n,
+        "pose buffers too short"
+    );
+    for j in skeleton.subtree(root) {
+        let m = local[j].to_mat4();
+        model[j] = match skeleton.parents[j] {
+            Some(p) => model[p.get()] * m,
+            None => m,
+        };
+    }
+}
