@@ -71,7 +71,7 @@ pub struct Skin {
 }
 
 /// A node that draws a mesh.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct MeshInstance {
     /// The node, as a skeleton joint.
     pub joint: JointIndex,
@@ -80,8 +80,8 @@ pub struct MeshInstance {
     /// Index into [`Asset::skins`] for a skinned node. Then the node's own transform is
     /// ignored (glTF spec): vertices go through the joint matrices only.
     pub skin: Option<usize>,
-    /// The node's own morph weights, overriding the mesh's defaults, if given.
-    pub has_node_weights: bool,
+    /// The node's own morph weights (`node.weights`), overriding the mesh's defaults.
+    pub weights: Option<Vec<f32>>,
 }
 
 /// A mesh: primitives and default morph weights.
