@@ -1,0 +1,242 @@
+//! `puppetry info`: what is in a model.
+
+use anyhow::Result;
+use clap::Args;
+use puppetry::{Model, rig::JointKind};
+use serde_json::{Value, json};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Args, Debug)]
+pub struct InfoArgs {
+    /// The model (.glb or .gltf).
+    pub model: PathBuf,
+    /// Scene to describe (default: the file's default scene).
+    #[arg(long)]
+    pub scene: Option<usize>,
+    /// Rig file giving joint kinds and limits (TOML).
+    #[arg(long)]
+    pub rig: Option<PathBuf>,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(args: InfoArgs) -> Result<ExitCode> {
+    let model = Model::load(&args.model, args.scene, args.rig.as_deref()).map_err(super::bad_input)?;
+    let report = describe(&model);
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print_text(&model);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn kind_json(kind: &JointKind) -> Value {
+    let deg = |r: f32| (r.to_degrees() * 1e4).round() / 1e4;
+    match *kind {
+        JointKind::Hinge { axis, min, max } => {
+            json!({"kind": "hinge", "dof": 1, "axis": axis.to_array(), "limits_deg": [deg(min), deg(max)]})
+        }
+        JointKind::Universal { axes, limits } => json!({"kind": "universal", "dof": 2,
+            "axes": [axes[0].to_array(), axes[1].to_array()],
+            "limits_deg": [[deg(limits[0][0]), deg(limits[0][1])], [deg(limits[1][0]), deg(limits[1][1])]]}),
+        JointKind::Ball { swing, twist_min, twist_max } => json!({"kind": "ball", "dof": 3,
+            "swing_deg": deg(swing), "twist_deg": [deg(twist_min), deg(twist_max)]}),
+        JointKind::Prismatic { axis, min, max } => {
+            json!({"kind": "prismatic", "dof": 1, "axis": axis.to_array(), "range": [min, max]})
+        }
+        JointKind::Fixed => json!({"kind": "fixed", "dof": 0}),
+        JointKind::Free => json!({"kind": "free", "dof": 3}),
+    }
+}
+
+fn describe(model: &Model) -> Value {
+    let a = &model.asset;
+    let skel = &a.skeleton;
+    let nodes: Vec<Value> = (0..skel.len())
+        .map(|j| {
+            let joint = puppetry::rig::JointIndex(j as u32);
+            let skins: Vec<usize> = model.skins_of_joint(joint);
+            let mut v = json!({
+                "node": a.node_of_joint[j],
+                "name": skel.name(joint),
+                "parent": skel.parent(joint).map(|p| a.node_of_joint[p.get()]),
+                "depth": skel.depth(joint),
+                "skins": skins,
+            });
+            if !skins.is_empty() || model.rig.is_some() {
+                v["joint"] = kind_json(&model.constraints[j]);
+            }
+            if let Some(inst) = a.instances.iter().find(|i| i.joint == joint) {
+                v["mesh"] = json!(inst.mesh);
+                v["skin"] = json!(inst.skin);
+            }
+            v
+        })
+        .collect();
+    let skins: Vec<Value> = a
+        .skins
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            json!({"index": i, "name": s.name, "joints": s.joints.len(),
+            "skeleton": s.skeleton_root.map(|r| a.node_of_joint[r.get()])})
+        })
+        .collect();
+    let meshes: Vec<Value> = a
+        .meshes
+        .iter()
+        .enumerate()
+        .map(|(i, m)| {
+            let prims: Vec<Value> = m
+                .primitives
+                .iter()
+                .map(|p| {
+                    json!({"vertices": p.positions.len(),
+                    "indices": p.indices.as_ref().map(Vec::len),
+                    "influences_per_vertex": p.influences.as_ref().map(|inf| inf.max_used()),
+                    "influence_slots": p.influences.as_ref().map(|inf| inf.per_vertex),
+                    "morph_targets": p.targets.len(),
+                    "material": p.material})
+                })
+                .collect();
+            json!({"index": i, "name": m.name, "primitives": prims, "target_names": m.target_names})
+        })
+        .collect();
+    let clips: Vec<Value> = a
+        .clips
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            json!({"index": i, "name": c.name, "duration": c.duration,
+            "channels": c.channel_count(),
+            "interpolations": c.interpolations().iter().map(|m| m.as_str()).collect::<Vec<_>>()})
+        })
+        .collect();
+    let materials: Vec<Value> = a
+        .materials
+        .iter()
+        .enumerate()
+        .map(|(i, m)| {
+            let alpha = match m.alpha_mode {
+                puppetry::gltf::AlphaMode::Opaque => json!("OPAQUE"),
+                puppetry::gltf::AlphaMode::Mask(c) => json!({"MASK": c}),
+                puppetry::gltf::AlphaMode::Blend => json!("BLEND"),
+            };
+            let textures: Vec<&str> = [
+                ("baseColor", m.base_color_texture.is_some()),
+                ("metallicRoughness", m.metallic_roughness_texture.is_some()),
+                ("normal", m.normal_texture.is_some()),
+                ("occlusion", m.occlusion_texture.is_some()),
+                ("emissive", m.emissive_texture.is_some()),
+            ]
+            .into_iter()
+            .filter(|t| t.1)
+            .map(|t| t.0)
+            .collect();
+            json!({"index": i, "name": m.name, "base_color": m.base_color.to_array(),
+            "metallic": m.metallic, "roughness": m.roughness, "alpha_mode": alpha,
+            "double_sided": m.double_sided, "textures": textures})
+        })
+        .collect();
+    let scenes: Vec<Value> = a
+        .scenes
+        .iter()
+        .enumerate()
+        .map(|(i, s)| json!({"index": i, "name": s.name, "roots": s.roots}))
+        .collect();
+    json!({
+        "file": a.source.display().to_string(),
+        "scene": a.scene,
+        "scenes": scenes,
+        "nodes": nodes,
+        "skins": skins,
+        "meshes": meshes,
+        "clips": clips,
+        "materials": materials,
+        "extensions_used": a.extensions_used,
+        "extensions_required": a.extensions_required,
+    })
+}
+
+fn print_text(model: &Model) {
+    let a = &model.asset;
+    let skel = &a.skeleton;
+    println!("{}", a.source.display());
+    for (i, s) in a.scenes.iter().enumerate() {
+        let mark = if i == a.scene { " (shown)" } else { "" };
+        println!("scene {i} {:?}: {} root node(s){mark}", s.name, s.roots.len());
+    }
+    println!("\nnodes ({}):", skel.len());
+    for j in 0..skel.len() {
+        let joint = puppetry::rig::JointIndex(j as u32);
+        let depth = skel.depth(joint);
+        let mut line = format!(
+            "{}{} [node {}]",
+            "  ".repeat(depth + 1),
+            display_name(skel.name(joint)),
+            a.node_of_joint[j]
+        );
+        let skins = model.skins_of_joint(joint);
+        if !skins.is_empty() {
+            let list: Vec<String> = skins.iter().map(usize::to_string).collect();
+            line += &format!(" joint of skin {}", list.join(","));
+        }
+        if !skins.is_empty() || model.rig.is_some() {
+            let kind = &model.constraints[j];
+            line += &format!(" {} ({} DOF)", kind.name(), kind.dof());
+        }
+        for inst in a.instances.iter().filter(|i| i.joint == joint) {
+            line += &format!(" mesh {}", inst.mesh);
+            if let Some(s) = inst.skin {
+                line += &format!(" skinned by skin {s}");
+            }
+        }
+        println!("{line}");
+    }
+    println!("\nskins ({}):", a.skins.len());
+    for (i, s) in a.skins.iter().enumerate() {
+        println!("  {i} {:?}: {} joints", s.name, s.joints.len());
+    }
+    println!("\nmeshes ({}):", a.meshes.len());
+    for (i, m) in a.meshes.iter().enumerate() {
+        println!("  {i} {:?}: {} primitive(s)", m.name, m.primitives.len());
+        for (k, p) in m.primitives.iter().enumerate() {
+            let infl = p
+                .influences
+                .as_ref()
+                .map(|inf| format!(", up to {} influences/vertex", inf.max_used()))
+                .unwrap_or_default();
+            let morph = if p.targets.is_empty() {
+                String::new()
+            } else {
+                format!(", {} morph targets", p.targets.len())
+            };
+            println!("    {k}: {} vertices{infl}{morph}", p.positions.len());
+        }
+    }
+    println!("\nclips ({}):", a.clips.len());
+    for (i, c) in a.clips.iter().enumerate() {
+        let modes: Vec<&str> = c.interpolations().iter().map(|m| m.as_str()).collect();
+        println!(
+            "  {i} {:?}: {:.3} s, {} channels, {}",
+            c.name,
+            c.duration,
+            c.channel_count(),
+            modes.join("/")
+        );
+    }
+    println!("\nmaterials ({}):", a.materials.len());
+    for (i, m) in a.materials.iter().enumerate() {
+        println!("  {i} {:?}", m.name);
+    }
+    if !a.extensions_used.is_empty() {
+        println!("\nextensions used: {}", a.extensions_used.join(", "));
+    }
+}
+
+fn display_name(name: &str) -> &str {
+    if name.is_empty() { "(unnamed)" } else { name }
+}

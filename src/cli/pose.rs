@@ -1,0 +1,71 @@
+//! `puppetry pose`: the posed model as data.
+
+use anyhow::Result;
+use clap::Args;
+use puppetry::{ClipRef, Model};
+use serde_json::{Value, json};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Args, Debug)]
+pub struct PoseArgs {
+    /// The model (.glb or .gltf).
+    pub model: PathBuf,
+    /// Clip to sample, by name or index (default: none, the rest pose).
+    #[arg(long)]
+    pub clip: Option<ClipRef>,
+    /// Clip time in seconds.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub time: f32,
+    /// Scene to pose (default: the file's default scene).
+    #[arg(long)]
+    pub scene: Option<usize>,
+    /// Rig file giving joint kinds and limits (TOML).
+    #[arg(long)]
+    pub rig: Option<PathBuf>,
+    /// Print JSON (the stable format documented in the README).
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(args: PoseArgs) -> Result<ExitCode> {
+    let model = Model::load(&args.model, args.scene, args.rig.as_deref()).map_err(super::bad_input)?;
+    let clip = match &args.clip {
+        Some(c) => Some(model.clip_index(c).map_err(|e| super::bad_input(e.into()))?),
+        None => None,
+    };
+    let frame = model
+        .evaluate(clip, args.time)
+        .map_err(|e| super::bad_input(e.into()))?;
+    let a = &model.asset;
+    let clip_json = clip.map(|c| json!({"index": c, "name": a.clips[c].name}));
+    let nodes: Vec<Value> = (0..a.skeleton.len())
+        .map(|j| {
+            json!({"node": a.node_of_joint[j], "name": a.skeleton.names()[j],
+            "world": frame.world[j].to_cols_array()})
+        })
+        .collect();
+    let mut primitives = Vec::new();
+    for (i, inst) in a.instances.iter().enumerate() {
+        for p in 0..a.meshes[inst.mesh].primitives.len() {
+            let positions: Vec<[f32; 3]> = model
+                .posed_positions(&frame, i, p)
+                .iter()
+                .map(|v| v.to_array())
+                .collect();
+            primitives.push(json!({"node": a.node_of_joint[inst.joint.get()], "mesh": inst.mesh,
+                "primitive": p, "positions": positions}));
+        }
+    }
+    let out = json!({"clip": clip_json, "time": args.time, "nodes": nodes, "primitives": primitives});
+    if args.json {
+        println!("{}", serde_json::to_string(&out)?);
+    } else {
+        println!("{} at t = {} s", a.source.display(), args.time);
+        for (j, name) in a.skeleton.names().iter().enumerate() {
+            let t = frame.world[j].w_axis.truncate();
+            println!("  [node {}] {name}: world position ({:.4}, {:.4}, {:.4})", a.node_of_joint[j], t.x, t.y, t.z);
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,253 @@
+//! A loaded model with its joint kinds, and the evaluation of one frame on the CPU.
+
+use crate::{anim, gltf, rig};
+use glam::{Mat4, Vec3};
+use rig::{JointIndex, JointKind, Transform};
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// Why a model or its rig could not be loaded, or a frame not evaluated.
+#[derive(Debug, Error)]
+pub enum ModelError {
+    /// The glTF file is bad.
+    #[error(transparent)]
+    Import(#[from] gltf::ImportError),
+    /// The rig file could not be read.
+    #[error("{path}: cannot read rig file: {source}")]
+    ReadRig {
+        /// The rig file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The rig file is bad or does not fit the model.
+    #[error(transparent)]
+    Rig(#[from] rig::RigFileError),
+    /// A clip name or index that the model does not have.
+    #[error("{file}: no clip {wanted}; the model has {available}")]
+    NoSuchClip {
+        /// The model file.
+        file: PathBuf,
+        /// What was asked for.
+        wanted: String,
+        /// The clips there are.
+        available: String,
+    },
+    /// A non-finite time.
+    #[error("time {0} is not a finite number of seconds")]
+    BadTime(f32),
+}
+
+/// A clip chosen by name or index, as on the command line.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum ClipRef {
+    /// By index into the file's animations.
+    Index(usize),
+    /// By exact name.
+    Name(String),
+}
+
+impl std::str::FromStr for ClipRef {
+    type Err = std::convert::Infallible;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Ok(match s.parse::<usize>() {
+            Ok(i) => Self::Index(i),
+            Err(_) => Self::Name(s.to_owned()),
+        })
+    }
+}
+
+impl std::fmt::Display for ClipRef {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Index(i) => write!(f, "{i}"),
+            Self::Name(n) => write!(f, "{n:?}"),
+        }
+    }
+}
+
+/// An imported model, its joint kinds (from a rig file, `Free` elsewhere) and its clips
+/// prepared for sampling.
+pub struct Model {
+    /// The imported data.
+    pub asset: gltf::Asset,
+    /// The rig file, when one was given.
+    pub rig: Option<rig::RigFile>,
+    /// Joint kind per skeleton joint.
+    pub constraints: Vec<JointKind>,
+    /// Runtime form of each clip.
+    pub animations: Vec<anim::Animation>,
+}
+
+/// One evaluated frame: joint-local pose, world matrices of every node, morph weights of
+/// every node that animates them.
+#[derive(Clone, Debug, Default)]
+pub struct Frame {
+    /// Joint-local transforms (parent space), by skeleton joint.
+    pub local: Vec<Transform>,
+    /// World (model) matrices, by skeleton joint.
+    pub world: Vec<Mat4>,
+    /// Morph weights per skeleton joint, when a clip animates them (else empty).
+    pub weights: Vec<Vec<f32>>,
+}
+
+impl Model {
+    /// Loads a model and, optionally, a rig file for it.
+    ///
+    /// # Errors
+    /// A bad model, a bad rig file, or a rig file naming joints the model lacks.
+    pub fn load(path: &Path, scene: Option<usize>, rig_path: Option<&Path>) -> Result<Self, ModelError> {
+        let options = gltf::ImportOptions { scene };
+        let asset = gltf::import(path, &options)?;
+        let rig = match rig_path {
+            Some(p) => {
+                let text = std::fs::read_to_string(p).map_err(|source| ModelError::ReadRig {
+                    path: p.to_owned(),
+                    source,
+                })?;
+                Some(rig::RigFile::parse(&text, p)?)
+            }
+            None => None,
+        };
+        Self::from_asset(asset, rig)
+    }
+
+    /// Builds a model from imported data and an optional parsed rig file.
+    ///
+    /// # Errors
+    /// The rig file names joints the model lacks.
+    pub fn from_asset(asset: gltf::Asset, rig: Option<rig::RigFile>) -> Result<Self, ModelError> {
+        let constraints = match &rig {
+            Some(r) => r.resolve(&asset.skeleton)?,
+            None => vec![JointKind::Free; asset.skeleton.len()],
+        };
+        let animations = asset
+            .clips
+            .iter()
+            .map(|c| anim::Animation::new(c, asset.skeleton.len()))
+            .collect();
+        Ok(Self {
+            asset,
+            rig,
+            constraints,
+            animations,
+        })
+    }
+
+    /// Finds a clip.
+    ///
+    /// # Errors
+    /// No such clip.
+    pub fn clip_index(&self, clip: &ClipRef) -> Result<usize, ModelError> {
+        let clips = &self.asset.clips;
+        let found = match clip {
+            ClipRef::Index(i) if *i < clips.len() => Some(*i),
+            ClipRef::Index(_) => None,
+            ClipRef::Name(n) => clips.iter().position(|c| &c.name == n),
+        };
+        found.ok_or_else(|| ModelError::NoSuchClip {
+            file: self.asset.source.clone(),
+            wanted: clip.to_string(),
+            available: if clips.is_empty() {
+                "no clips".into()
+            } else {
+                clips
+                    .iter()
+                    .enumerate()
+                    .map(|(i, c)| format!("{i} {:?}", c.name))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            },
+        })
+    }
+
+    /// Skins that use a joint.
+    #[must_use]
+    pub fn skins_of_joint(&self, joint: JointIndex) -> Vec<usize> {
+        self.asset
+            .skins
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| s.joints.contains(&joint))
+            .map(|(i, _)| i)
+            .collect()
+    }
+
+    /// The rest pose as a frame.
+    #[must_use]
+    pub fn rest_frame(&self) -> Frame {
+        let skel = &self.asset.skeleton;
+        let local = skel.rest_pose().to_vec();
+        let mut world = vec![Mat4::IDENTITY; skel.len()];
+        rig::local_to_model(skel, &local, &mut world);
+        Frame {
+            local,
+            world,
+            weights: vec![Vec::new(); skel.len()],
+        }
+    }
+
+    /// Samples `clip` at `time` seconds (no looping: before the first key the first value
+    /// holds, after the last the last) into a frame, with world matrices.
+    ///
+    /// # Errors
+    /// A non-finite time.
+    pub fn evaluate(&self, clip: Option<usize>, time: f32) -> Result<Frame, ModelError> {
+        if !time.is_finite() {
+            return Err(ModelError::BadTime(time));
+        }
+        let mut frame = self.rest_frame();
+        if let Some(c) = clip {
+            let animation = &self.animations[c];
+            let mut ctx = anim::SamplingContext::new(animation);
+            anim::sample(animation, &mut ctx, time, false, &mut frame.local, &mut frame.weights);
+            rig::local_to_model(&self.asset.skeleton, &frame.local, &mut frame.world);
+        }
+        Ok(frame)
+    }
+
+    /// Morph weights that apply to a mesh instance in a frame.
+    #[must_use]
+    pub fn instance_weights<'a>(&'a self, frame: &'a Frame, instance: usize) -> &'a [f32] {
+        let inst = &self.asset.instances[instance];
+        let animated = &frame.weights[inst.joint.get()];
+        if !animated.is_empty() {
+            animated
+        } else if let Some(w) = &inst.weights {
+            w
+        } else {
+            &self.asset.meshes[inst.mesh].weights
+        }
+    }
+
+    /// World-space positions of one primitive of one mesh instance after morphing and
+    /// skinning (skinned nodes ignore their own transform, as glTF says), in the order of
+    /// the primitive's POSITION accessor.
+    #[must_use]
+    pub fn posed_positions(&self, frame: &Frame, instance: usize, primitive: usize) -> Vec<Vec3> {
+        let inst = &self.asset.instances[instance];
+        let prim = &self.asset.meshes[inst.mesh].primitives[primitive];
+        let weights = self.instance_weights(frame, instance);
+        let deltas: Vec<&[Vec3]> = prim
+            .targets
+            .iter()
+            .map(|t| t.positions.as_deref().unwrap_or(&[]))
+            .collect();
+        let mut morphed = vec![Vec3::ZERO; prim.positions.len()];
+        rig::skinning::apply_morph(&prim.positions, &deltas, weights, &mut morphed);
+        match (inst.skin, &prim.influences) {
+            (Some(s), Some(influences)) => {
+                let skin = &self.asset.skins[s];
+                let mut matrices = vec![Mat4::IDENTITY; skin.joints.len()];
+                rig::skinning::joint_matrices(&frame.world, &skin.joints, &skin.inverse_bind, &mut matrices);
+                let mut out = vec![Vec3::ZERO; morphed.len()];
+                rig::skinning::skin(&matrices, influences, &morphed, None, None, &mut out, None, None);
+                out
+            }
+            _ => {
+                let m = frame.world[inst.joint.get()];
+                morphed.iter().map(|&p| m.transform_point3(p)).collect()
+            }
+        }
+    }
+}
