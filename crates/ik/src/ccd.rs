@@ -1,0 +1,170 @@
+//! Cyclic coordinate descent: one joint at a time, from the effector up to the chain's root,
+//! each joint turned by the rotation its degrees of freedom allow that best brings the
+//! effector to the target; the joint is clamped into its limits before the next one moves.
+//!
+//! Per kind: a free or ball joint takes the shortest arc from `E − p` to `T − p` (with an
+//! orientation target, the best rotation for the position and the effector's axes
+//! together, by Horn's quaternion method); a hinge the best angle about its axis (closed
+//! form, `atan2` of the summed cross and dot products of the projected vectors); a universal
+//! joint two such hinge steps; a prismatic joint the slide that projects `T − E` onto its
+//! axis.
+
+use crate::group::{Group, NONE, arc};
+use glam::{Quat, Vec3};
+use puppetry_rig::JointKind;
+
+/// Runs CCD on a group; returns the iterations used.
+pub(crate) fn solve(g: &mut Group, max_iterations: u32) -> u32 {
+    if g.all_reached() {
+        return 0;
+    }
+    let mut prev = g.cost();
+    let mut stalled = 0;
+    let mut iterations = 0;
+    for it in 0..max_iterations {
+        iterations = it + 1;
+        for c in 0..g.effs.len() {
+            let mut k = g.effs[c].joint;
+            while k != NONE {
+                step_joint(g, k as usize, c);
+                g.fk_from(k as usize);
+                k = g.parent[k as usize];
+            }
+        }
+        if g.all_reached() {
+            break;
+        }
+        let cost = g.cost();
+        if prev - cost <= 1e-9 * prev.max(1e-12) + 1e-14 * g.length * g.length {
+            stalled += 1;
+            if stalled >= 3 {
+                break;
+            }
+        } else {
+            stalled = 0;
+        }
+        prev = cost;
+    }
+    iterations
+}
+
+/// The vector pairs a joint at `p` tries to align for effector `c`: `(from, to, weight)`.
+pub(crate) fn pairs(g: &Group, p: Vec3, c: usize, out: &mut [(Vec3, Vec3, f32); 4]) -> usize {
+    let e = &g.effs[c];
+    let mut n = 0;
+    if let Some(t) = g.aim_point(c) {
+        out[n] = (g.effector_point(c) - p, t - p, e.weight);
+        n += 1;
+    }
+    if let Some(q) = e.orientation
+        && e.orientation_weight > 0.0
+    {
+        let r = g.rot[e.joint as usize];
+        let w = e.weight * e.orientation_weight * g.length * g.length;
+        for axis in [Vec3::X, Vec3::Y, Vec3::Z] {
+            out[n] = (r * axis, q * axis, w / 3.0);
+            n += 1;
+            if n == 4 {
+                break;
+            }
+        }
+    }
+    n
+}
+
+/// Horn's closed form: the rotation `R` maximising `Σ w · (R u) · v`.
+pub(crate) fn best_rotation(pairs: &[(Vec3, Vec3, f32)]) -> Quat {
+    if pairs.len() == 1 {
+        return arc(pairs[0].0, pairs[0].1);
+    }
+    let mut s = [[0.0f64; 3]; 3];
+    for &(u, v, w) in pairs {
+        let (u, v, w) = (u.to_array(), v.to_array(), f64::from(w));
+        for i in 0..3 {
+            for j in 0..3 {
+                s[i][j] += w * f64::from(u[i]) * f64::from(v[j]);
+            }
+        }
+    }
+    let [[sxx, sxy, sxz], [syx, syy, syz], [szx, szy, szz]] = s;
+    let n = nalgebra::Matrix4::new(
+        sxx + syy + szz,
+        syz - szy,
+        szx - sxz,
+        sxy - syx,
+        syz - szy,
+        sxx - syy - szz,
+        sxy + syx,
+        szx + sxz,
+        szx - sxz,
+        sxy + syx,
+        -sxx + syy - szz,
+        syz + szy,
+        sxy - syx,
+        szx + sxz,
+        syz + szy,
+        -sxx - syy + szz,
+    );
+    let eig = nalgebra::SymmetricEigen::new(n);
+    let mut best = 0;
+    for i in 1..4 {
+        if eig.eigenvalues[i] > eig.eigenvalues[best] {
+            best = i;
+        }
+    }
+    let q = eig.eigenvectors.column(best);
+    let q = Quat::from_xyzw(q[1] as f32, q[2] as f32, q[3] as f32, q[0] as f32);
+    if q.is_finite() && q.length_squared() > 1e-12 {
+        q.normalize()
+    } else {
+        Quat::IDENTITY
+    }
+}
+
+/// One CCD step of joint `k` for effector `c` (clamped; FK not redone).
+pub(crate) fn step_joint(g: &mut Group, k: usize, c: usize) {
+    let p = g.pos[k];
+    let mut buf = [(Vec3::ZERO, Vec3::ZERO, 0.0f32); 4];
+    let n = pairs(g, p, c, &mut buf);
+    if n == 0 {
+        return;
+    }
+    let pairs = &mut buf[..n];
+    match g.kinds[k] {
+        JointKind::Fixed => {}
+        JointKind::Prismatic { axis, .. } => {
+            let Some(t) = g.aim_point(c) else { return };
+            let dir = g.prismatic_dir_world(k, axis);
+            let len2 = dir.length_squared();
+            if len2 > 1e-12 {
+                let slide = (t - g.effector_point(c)).dot(dir) / len2;
+                let local_dir = g.rest[k].rotation * axis.normalize_or(Vec3::X);
+                g.local[k].translation += local_dir * slide;
+                g.clamp(k);
+            }
+        }
+        JointKind::Hinge { axis, .. } => {
+            let n = g.hinge_axis_world(k, axis);
+            let angle = Group::best_angle(n, pairs);
+            let axis = axis.normalize_or(Vec3::X);
+            g.local[k].rotation = (g.local[k].rotation * Quat::from_axis_angle(axis, angle)).normalize();
+            g.clamp(k);
+        }
+        JointKind::Universal { axes, .. } => {
+            let [n0, n1] = g.universal_axes_world(k, axes);
+            let t0 = Group::best_angle(n0, pairs);
+            let r0 = Quat::from_axis_angle(n0, t0);
+            for pair in pairs.iter_mut() {
+                pair.0 = r0 * pair.0;
+            }
+            let t1 = Group::best_angle(r0 * n1, pairs);
+            g.add_universal(k, axes, t0, t1);
+            g.clamp(k);
+        }
+        JointKind::Free | JointKind::Ball { .. } => {
+            let delta = best_rotation(pairs);
+            g.rotate_world(k, delta);
+            g.clamp(k);
+        }
+    }
+}

@@ -1,0 +1,545 @@
+//! The Jacobian family: transpose, pseudo-inverse, damped least squares and selectively
+//! damped least squares, on a stacked Jacobian of every effector solved together.
+//!
+//! # The Jacobian
+//! Columns, one per degree of freedom, as the lecture derives them: a revolute degree of
+//! freedom about the unit model-space axis `n` through the joint's position `p` moves effector
+//! point `E` by `n × (E − p)` and turns the effector by `n` per radian; a prismatic one with
+//! model-space direction `n` moves it by `n` and does not turn it. A free or ball joint has
+//! three revolute columns about the model axes X, Y, Z (its step is applied as one
+//! model-space rotation vector); a hinge one about its axis; a universal joint two. A column
+//! is zero in an effector's rows when the joint is not above that effector.
+//!
+//! Rows come in blocks of three: for each effector with a position target its (per-axis
+//! weighted) position, for each with an orientation target its orientation, scaled by the
+//! chain length `L` so metres and radians weigh alike; each block is multiplied by the
+//! target's weight. The error vector `e` stacks the same blocks, each clamped to
+//! `max_error_step · L` (Buss's D_max) so one linearised step never aims too far.
+//!
+//! # Steps
+//! - `jt`: `Δθ = α Jᵀe` with Buss's optimal `α = ⟨e, JJᵀe⟩ / ⟨JJᵀe, JJᵀe⟩`; backtracking.
+//! - `pinv`: `Δθ = Σ_{σᵢ > c·σ_max} vᵢ (uᵢ·e) / σᵢ` from the SVD; backtracking.
+//! - `dls`: `Δθ = Jᵀ (JJᵀ + λ²I)⁻¹ e` (or `(JᵀJ + λ²I)⁻¹ Jᵀe` when there are fewer
+//!   columns than rows), by Cholesky; the damping adapts Levenberg–Marquardt style: a step
+//!   that lowers the error is kept and λ halves; one that does not is undone and λ grows
+//!   fourfold. Near a singularity or out of reach the undamped step fails, so λ grows exactly
+//!   there; far from one it shrinks towards plain Gauss–Newton.
+//! - `sdls`: Buss & Kim 2005: each singular direction `i` gets its own clamp
+//!   `γᵢ = γ_max · min(1, Nᵢ / Mᵢ)`, `Nᵢ = Σ_l ‖uᵢ,l‖`, `Mᵢ = σᵢ⁻¹ Σⱼ |vⱼᵢ| Σ_l ‖J_lj‖`
+//!   (`l` over the 3-row blocks), and the sum is clamped to `γ_max` again.
+//!
+//! Every step is clamped into the joint limits before the next Jacobian; the best pose seen
+//! is the one kept, so an unreachable target never ends on an oscillation.
+
+use crate::group::{Group, from_rotation_vector};
+use crate::problem::{SolveSettings, Solver};
+use glam::{Quat, Vec3};
+use nalgebra::{DMatrix, DVector};
+use puppetry_rig::{JointKind, Transform};
+
+/// Scratch buffers, kept in the context between solves.
+#[derive(Default)]
+pub(crate) struct Scratch {
+    jac: DMatrix<f64>,
+    err: DVector<f64>,
+    step: DVector<f64>,
+    tmp: DVector<f64>,
+    normal: DMatrix<f64>,
+    saved: Vec<Transform>,
+    best: Vec<Transform>,
+    run_best: Vec<Transform>,
+    start: Vec<Transform>,
+    rows: usize,
+    cols: usize,
+}
+
+fn clamp_mag(v: Vec3, max: f32) -> Vec3 {
+    let l = v.length();
+    if l > max && l > 0.0 { v * (max / l) } else { v }
+}
+
+/// Fills `s.jac` and `s.err` for the group's current pose.
+fn build(g: &Group, s: &mut Scratch, dmax: f32) {
+    let l = g.length;
+    let mut rows = 0;
+    for e in &g.effs {
+        if e.position.is_some() {
+            rows += 3;
+        }
+        if e.orientation.is_some() && e.orientation_weight > 0.0 {
+            rows += 3;
+        }
+    }
+    let cols: usize = (0..g.len()).map(|k| g.dof(k)).sum();
+    if s.jac.nrows() != rows || s.jac.ncols() != cols {
+        s.jac.resize_mut(rows, cols, 0.0);
+        s.err.resize_vertically_mut(rows, 0.0);
+        s.step.resize_vertically_mut(cols, 0.0);
+    }
+    s.rows = rows;
+    s.cols = cols;
+    s.jac.fill(0.0);
+    // Error vector.
+    let mut r = 0;
+    for c in 0..g.effs.len() {
+        let e = &g.effs[c];
+        if e.position.is_some() {
+            let v = clamp_mag(g.position_error(c), dmax) * e.weight;
+            s.err[r] = f64::from(v.x);
+            s.err[r + 1] = f64::from(v.y);
+            s.err[r + 2] = f64::from(v.z);
+            r += 3;
+        }
+        if e.orientation.is_some() && e.orientation_weight > 0.0 {
+            let v = clamp_mag(g.orientation_error(c) * (l * e.orientation_weight), dmax) * e.weight;
+            s.err[r] = f64::from(v.x);
+            s.err[r + 1] = f64::from(v.y);
+            s.err[r + 2] = f64::from(v.z);
+            r += 3;
+        }
+    }
+    // Columns.
+    let mut col = 0;
+    for k in 0..g.len() {
+        let mut axes = [Vec3::ZERO; 3];
+        let (count, slide) = match g.kinds[k] {
+            JointKind::Fixed => (0, false),
+            JointKind::Free | JointKind::Ball { .. } => {
+                axes = [Vec3::X, Vec3::Y, Vec3::Z];
+                (3, false)
+            }
+            JointKind::Hinge { axis, .. } => {
+                axes[0] = g.hinge_axis_world(k, axis);
+                (1, false)
+            }
+            JointKind::Universal { axes: a, .. } => {
+                let [n0, n1] = g.universal_axes_world(k, a);
+                axes[0] = n0;
+                axes[1] = n1;
+                (2, false)
+            }
+            JointKind::Prismatic { axis, .. } => {
+                axes[0] = g.prismatic_dir_world(k, axis);
+                (1, true)
+            }
+        };
+        let p = g.pos[k];
+        for &n in &axes[..count] {
+            let mut r = 0;
+            for c in 0..g.effs.len() {
+                let e = &g.effs[c];
+                let moves = g.affects[k] & (1u64 << c) != 0;
+                if e.position.is_some() {
+                    if moves {
+                        let v = if slide {
+                            n
+                        } else {
+                            n.cross(g.effector_point(c) - p)
+                        } * e.position_weight
+                            * e.weight;
+                        s.jac[(r, col)] = f64::from(v.x);
+                        s.jac[(r + 1, col)] = f64::from(v.y);
+                        s.jac[(r + 2, col)] = f64::from(v.z);
+                    }
+                    r += 3;
+                }
+                if e.orientation.is_some() && e.orientation_weight > 0.0 {
+                    if moves && !slide {
+                        let v = n * (l * e.orientation_weight * e.weight);
+                        s.jac[(r, col)] = f64::from(v.x);
+                        s.jac[(r + 1, col)] = f64::from(v.y);
+                        s.jac[(r + 2, col)] = f64::from(v.z);
+                    }
+                    r += 3;
+                }
+            }
+            col += 1;
+        }
+    }
+}
+
+/// Applies `scale · s.step` to the group's joints, clamps them and redoes FK.
+fn apply(g: &mut Group, s: &Scratch, scale: f64) {
+    let mut i = 0;
+    let d = |i: usize| (s.step[i] * scale) as f32;
+    for k in 0..g.len() {
+        match g.kinds[k] {
+            JointKind::Fixed => continue,
+            JointKind::Free | JointKind::Ball { .. } => {
+                let v = Vec3::new(d(i), d(i + 1), d(i + 2));
+                i += 3;
+                g.rotate_world(k, from_rotation_vector(v));
+            }
+            JointKind::Hinge { axis, .. } => {
+                let a = axis.normalize_or(Vec3::X);
+                g.local[k].rotation = (g.local[k].rotation * Quat::from_axis_angle(a, d(i))).normalize();
+                i += 1;
+            }
+            JointKind::Universal { axes, .. } => {
+                g.add_universal(k, axes, d(i), d(i + 1));
+                i += 2;
+            }
+            JointKind::Prismatic { axis, .. } => {
+                let dir = g.rest[k].rotation * axis.normalize_or(Vec3::X);
+                g.local[k].translation += dir * d(i);
+                i += 1;
+            }
+        }
+        g.clamp(k);
+    }
+    g.fk();
+}
+
+fn clamp_max_abs(v: &mut DVector<f64>, max: f64) {
+    let m = v.amax();
+    if m > max && m > 0.0 {
+        *v *= max / m;
+    }
+}
+
+/// Damped least squares step with damping `lambda` into `s.step`.
+fn dls_step(s: &mut Scratch, lambda: f64) {
+    let (m, n) = (s.rows, s.cols);
+    let l2 = lambda * lambda;
+    let small = m.min(n);
+    if s.normal.nrows() != small {
+        s.normal = DMatrix::zeros(small, small);
+    }
+    if s.tmp.len() != small {
+        s.tmp = DVector::zeros(small);
+    }
+    let j = &s.jac;
+    if m <= n {
+        // (J Jᵀ + λ²I) y = e, Δθ = Jᵀ y.
+        for a in 0..m {
+            for b in a..m {
+                let mut sum = 0.0;
+                for c in 0..n {
+                    sum += j[(a, c)] * j[(b, c)];
+                }
+                s.normal[(a, b)] = sum;
+                s.normal[(b, a)] = sum;
+            }
+            s.normal[(a, a)] += l2;
+            s.tmp[a] = s.err[a];
+        }
+    } else {
+        // (JᵀJ + λ²I) Δθ = Jᵀe.
+        for a in 0..n {
+            for b in a..n {
+                let mut sum = 0.0;
+                for r in 0..m {
+                    sum += j[(r, a)] * j[(r, b)];
+                }
+                s.normal[(a, b)] = sum;
+                s.normal[(b, a)] = sum;
+            }
+            s.normal[(a, a)] += l2;
+            let mut sum = 0.0;
+            for r in 0..m {
+                sum += j[(r, a)] * s.err[r];
+            }
+            s.tmp[a] = sum;
+        }
+    }
+    let a = std::mem::replace(&mut s.normal, DMatrix::zeros(0, 0));
+    match nalgebra::Cholesky::new(a) {
+        Some(ch) => {
+            ch.solve_mut(&mut s.tmp);
+            s.normal = ch.unpack_dirty();
+        }
+        None => {
+            s.step.fill(0.0);
+            return;
+        }
+    }
+    if m <= n {
+        for c in 0..n {
+            let mut sum = 0.0;
+            for r in 0..m {
+                sum += s.jac[(r, c)] * s.tmp[r];
+            }
+            s.step[c] = sum;
+        }
+    } else {
+        s.step.copy_from(&s.tmp);
+    }
+}
+
+/// Jacobian transpose step with Buss's optimal length.
+fn jt_step(s: &mut Scratch) {
+    let (m, n) = (s.rows, s.cols);
+    for c in 0..n {
+        let mut sum = 0.0;
+        for r in 0..m {
+            sum += s.jac[(r, c)] * s.err[r];
+        }
+        s.step[c] = sum;
+    }
+    // JJᵀe = J · (Jᵀe).
+    let mut num = 0.0;
+    let mut den = 0.0;
+    for r in 0..m {
+        let mut jjte = 0.0;
+        for c in 0..n {
+            jjte += s.jac[(r, c)] * s.step[c];
+        }
+        num += s.err[r] * jjte;
+        den += jjte * jjte;
+    }
+    let alpha = if den > 1e-300 { num / den } else { 0.0 };
+    s.step *= alpha;
+}
+
+/// Pseudo-inverse or SDLS step from the SVD.
+fn svd_step(s: &mut Scratch, selective: bool, cutoff: f64, gamma_max: f64) {
+    let (m, n) = (s.rows, s.cols);
+    s.step.fill(0.0);
+    if m == 0 || n == 0 {
+        return;
+    }
+    let Some(svd) = nalgebra::SVD::try_new(s.jac.clone(), true, true, 1e-12, 200) else {
+        return;
+    };
+    let (Some(u), Some(vt)) = (svd.u.as_ref(), svd.v_t.as_ref()) else {
+        return;
+    };
+    let sv = &svd.singular_values;
+    let smax = sv.iter().copied().fold(0.0f64, f64::max);
+    if smax <= 0.0 {
+        return;
+    }
+    if !selective {
+        for i in 0..sv.len() {
+            let sigma = sv[i];
+            if sigma <= cutoff * smax {
+                continue;
+            }
+            let alpha = u.column(i).dot(&s.err) / sigma;
+            for c in 0..n {
+                s.step[c] += alpha * vt[(i, c)];
+            }
+        }
+        return;
+    }
+    // Buss & Kim: ρ_lj = ‖J_lj‖ over 3-row blocks.
+    let blocks = m / 3;
+    if s.tmp.len() < n {
+        s.tmp = DVector::zeros(n);
+    }
+    for c in 0..n {
+        let mut sum = 0.0;
+        for l in 0..blocks {
+            let (a, b, d) = (s.jac[(3 * l, c)], s.jac[(3 * l + 1, c)], s.jac[(3 * l + 2, c)]);
+            sum += (a * a + b * b + d * d).sqrt();
+        }
+        s.tmp[c] = sum;
+    }
+    let mut phi_i = DVector::<f64>::zeros(n);
+    for i in 0..sv.len() {
+        let sigma = sv[i];
+        if sigma <= 1e-9 * smax {
+            continue;
+        }
+        let ui = u.column(i);
+        let alpha = ui.dot(&s.err);
+        let mut big_n = 0.0;
+        for l in 0..blocks {
+            let (a, b, d) = (ui[3 * l], ui[3 * l + 1], ui[3 * l + 2]);
+            big_n += (a * a + b * b + d * d).sqrt();
+        }
+        let mut big_m = 0.0;
+        for c in 0..n {
+            big_m += vt[(i, c)].abs() * s.tmp[c];
+        }
+        big_m /= sigma;
+        let gamma = if big_m > 0.0 {
+            gamma_max * (big_n / big_m).min(1.0)
+        } else {
+            gamma_max
+        };
+        for c in 0..n {
+            phi_i[c] = alpha / sigma * vt[(i, c)];
+        }
+        clamp_max_abs(&mut phi_i, gamma);
+        s.step += &phi_i;
+    }
+    clamp_max_abs(&mut s.step, gamma_max);
+}
+
+/// splitmix64, for deterministic restarts.
+fn mix(mut x: u64) -> u64 {
+    x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    x ^ (x >> 31)
+}
+
+fn unit_random(seed: u64) -> f32 {
+    (mix(seed) >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
+}
+
+/// Moves every joint of the group by a deterministic pseudo-random rotation of up to
+/// `spread` radians from `start` (clamped).
+fn perturb(g: &mut Group, start: &[Transform], attempt: u64, spread: f32) {
+    g.local.copy_from_slice(start);
+    for k in 0..g.len() {
+        let seed = attempt.wrapping_mul(0x1000_0000_01B3) ^ (k as u64).wrapping_mul(0x9E37);
+        let r = |i: u64| unit_random(seed.wrapping_add(i)) * spread;
+        match g.kinds[k] {
+            JointKind::Fixed | JointKind::Prismatic { .. } => {}
+            JointKind::Hinge { axis, .. } => {
+                let a = axis.normalize_or(Vec3::X);
+                g.local[k].rotation *= Quat::from_axis_angle(a, r(0));
+            }
+            JointKind::Universal { axes, .. } => {
+                g.add_universal(k, axes, r(0), r(1));
+            }
+            JointKind::Free | JointKind::Ball { .. } => {
+                g.local[k].rotation *= from_rotation_vector(Vec3::new(r(0), r(1), r(2)));
+            }
+        }
+        g.clamp(k);
+    }
+    g.fk();
+}
+
+/// Runs one of the Jacobian solvers on a group; returns the iterations used.
+pub(crate) fn solve(
+    g: &mut Group,
+    s: &mut Scratch,
+    solver: Solver,
+    settings: &SolveSettings,
+    max_iterations: u32,
+) -> u32 {
+    if g.all_reached() {
+        return 0;
+    }
+    s.start.clear();
+    s.start.extend_from_slice(&g.local);
+    s.best.clear();
+    s.best.extend_from_slice(&g.local);
+    let mut best_cost = g.cost();
+    let mut used = 0;
+    let mut attempt = 0u64;
+    loop {
+        let (iters, cost) = run(g, s, solver, settings, max_iterations - used);
+        used += iters;
+        if cost < best_cost {
+            best_cost = cost;
+            s.best.copy_from_slice(&g.local);
+        }
+        if g.all_reached() || attempt >= u64::from(settings.restarts) || used >= max_iterations {
+            break;
+        }
+        attempt += 1;
+        let start = std::mem::take(&mut s.start);
+        perturb(g, &start, attempt, 1.0);
+        s.start = start;
+    }
+    if g.cost() > best_cost {
+        g.local.copy_from_slice(&s.best);
+        g.fk();
+    }
+    used
+}
+
+/// One attempt; returns (iterations, final cost). Leaves the best pose of the attempt in
+/// the group.
+fn run(
+    g: &mut Group,
+    s: &mut Scratch,
+    solver: Solver,
+    settings: &SolveSettings,
+    budget: u32,
+) -> (u32, f32) {
+    let dmax = settings.max_error_step.max(1e-3) * g.length;
+    let mut cost = g.cost();
+    let mut lambda = f64::from(settings.dls_damping.max(1e-6) * g.length);
+    let lambda_min = 1e-7 * f64::from(g.length);
+    let lambda_max = 1e4 * f64::from(g.length);
+    let mut stalled = 0;
+    let mut iterations = 0;
+    s.saved.clear();
+    s.saved.extend_from_slice(&g.local);
+    let mut run_best = cost;
+    s.run_best.clear();
+    s.run_best.extend_from_slice(&g.local);
+    while iterations < budget {
+        if g.all_reached() {
+            break;
+        }
+        iterations += 1;
+        build(g, s, dmax);
+        s.saved.copy_from_slice(&g.local);
+        let before = cost;
+        match solver {
+            Solver::TwoBone | Solver::Ccd | Solver::Fabrik | Solver::DampedLeastSquares => {
+                dls_step(s, lambda);
+                apply(g, s, 1.0);
+                let new = g.cost();
+                if new < cost {
+                    cost = new;
+                    lambda = (lambda * 0.5).max(lambda_min);
+                } else {
+                    g.local.copy_from_slice(&s.saved);
+                    g.fk();
+                    lambda *= 4.0;
+                    if lambda > lambda_max {
+                        break;
+                    }
+                    continue;
+                }
+            }
+            Solver::SelectivelyDamped => {
+                svd_step(s, true, 0.0, f64::from(settings.sdls_gamma_max));
+                apply(g, s, 1.0);
+                // SDLS is not a descent method: every step is taken, the best pose kept.
+                cost = g.cost();
+                if cost < run_best {
+                    run_best = cost;
+                    s.run_best.copy_from_slice(&g.local);
+                }
+            }
+            Solver::PseudoInverse | Solver::JacobianTranspose => {
+                if solver == Solver::PseudoInverse {
+                    svd_step(s, false, f64::from(settings.pinv_cutoff), 0.0);
+                } else {
+                    jt_step(s);
+                }
+                clamp_max_abs(&mut s.step, f64::from(settings.sdls_gamma_max));
+                let mut scale = 1.0;
+                let mut accepted = false;
+                for _ in 0..6 {
+                    apply(g, s, scale);
+                    let new = g.cost();
+                    if new < cost {
+                        cost = new;
+                        accepted = true;
+                        break;
+                    }
+                    g.local.copy_from_slice(&s.saved);
+                    scale *= 0.5;
+                }
+                if !accepted {
+                    g.fk();
+                    break;
+                }
+            }
+        }
+        if before - cost <= 1e-7 * before {
+            stalled += 1;
+            if stalled >= 4 {
+                break;
+            }
+        } else {
+            stalled = 0;
+        }
+    }
+    if solver == Solver::SelectivelyDamped && cost > run_best {
+        g.local.copy_from_slice(&s.run_best);
+        g.fk();
+        cost = run_best;
+    }
+    (iterations, cost)
+}

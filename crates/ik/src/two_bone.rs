@@ -1,0 +1,271 @@
+//! Closed-form two-bone IK: the lecture's planar two-link solution by the law of cosines,
+//! lifted to 3-D.
+//!
+//! ```text
+//!            mid (b)                  l1 = |b − a|, l2 = |c − b|, d = |t − a|
+//!           /      \                  cos θ2 = (d² − l1² − l2²) / (2 l1 l2)
+//!       l1 /        \ l2              (θ2: the relative elbow angle, 0 = straight;
+//!         /          \                 the interior angle at b is π − θ2)
+//!   start (a) ------- end (c) → target (t)
+//! ```
+//!
+//! Steps: (1) clamp `d` into `[|l1 − l2|, l1 + l2]` (optionally easing it near full reach);
+//! (2) rotate the middle joint about the bend axis so that the interior angle is `π − θ2`;
+//! (3) rotate the start joint so that the end points at the target (a shortest arc, or the
+//! best angle about its hinge axis for a hinge start); (4) with a pole point and a 3-DOF start,
+//! twist the whole arm about the start→target line so that the middle joint lies on the
+//! pole's side.
+//!
+//! The bend axis is the middle joint's hinge axis when it has one, else the normal of the
+//! current bend plane, else (a straight arm) the plane through start, target and pole.
+//! Of the two elbow solutions (`±θ2`), a pole picks the one whose middle joint ends nearer
+//! the pole when the start joint cannot twist (a hinge); otherwise the one that keeps the
+//! current bend direction, which [`TwoBoneJob::flip`] reverses.
+
+use crate::group::{arc, Group};
+use glam::{Quat, Vec3};
+use puppetry_rig::JointKind;
+
+/// Inputs of one closed-form two-bone solve, all in model space unless said otherwise.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TwoBoneJob {
+    /// Start joint (shoulder, hip) position, model space.
+    pub start_position: Vec3,
+    /// Start joint rotation, model space (unit).
+    pub start_rotation: Quat,
+    /// Middle joint (elbow, knee) position, model space.
+    pub mid_position: Vec3,
+    /// Middle joint rotation, model space (unit).
+    pub mid_rotation: Quat,
+    /// Effector point (the end joint's origin, or a point fixed to it), model space.
+    pub end_position: Vec3,
+    /// Where the effector point should go, model space.
+    pub target: Vec3,
+    /// Model-space point the middle joint should bend towards, if any.
+    pub pole: Option<Vec3>,
+    /// The middle joint's hinge axis, **middle-joint-local**, if it is a hinge.
+    pub mid_axis: Option<Vec3>,
+    /// The start joint's hinge axis, **start-joint-local**, if it is a hinge (then the arm
+    /// cannot twist about the start→target line).
+    pub start_axis: Option<Vec3>,
+    /// Soft reach: `Some(s)`, `s` in `(0, 1)`, eases the reach from `s · (l1 + l2)` on.
+    pub soft: Option<f32>,
+    /// Weight of the correction in `[0, 1]` (slerp from identity).
+    pub weight: f32,
+    /// Take the other elbow solution than the one the rules above choose.
+    pub flip: bool,
+}
+
+/// Output of [`TwoBoneJob::run`]: local corrections to post-multiply into the joints' local
+/// rotations (`local.rotation = local.rotation * correction`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TwoBoneSolution {
+    /// Correction of the start joint's local rotation.
+    pub start_correction: Quat,
+    /// Correction of the middle joint's local rotation.
+    pub mid_correction: Quat,
+    /// Where the effector point ends up, model space.
+    pub end_position: Vec3,
+    /// True when the target distance was within reach (and not softened), so the effector
+    /// lands on the target up to rounding.
+    pub reached: bool,
+}
+
+#[inline]
+fn signed_angle(axis: Vec3, u: Vec3, v: Vec3) -> f32 {
+    let uu = u - axis * u.dot(axis);
+    let vv = v - axis * v.dot(axis);
+    let s = axis.dot(uu.cross(vv));
+    let c = uu.dot(vv);
+    if s == 0.0 && c == 0.0 { 0.0 } else { s.atan2(c) }
+}
+
+impl TwoBoneJob {
+    /// Runs the solve. Never returns NaN: zero-length bones, a target at the start joint and
+    /// a straight arm all have defined results (a zero-length bone leaves the elbow as it is).
+    #[must_use]
+    pub fn run(&self) -> TwoBoneSolution {
+        let a = self.start_position;
+        let b = self.mid_position;
+        let c = self.end_position;
+        let t = self.target;
+        let ab = b - a;
+        let bc = c - b;
+        let l1 = ab.length();
+        let l2 = bc.length();
+        let at = t - a;
+        let dist = at.length();
+        let dmax = l1 + l2;
+        let dmin = (l1 - l2).abs();
+        let mut d = dist;
+        let mut reached = true;
+        if let Some(s) = self.soft {
+            let s = s.clamp(0.0, 1.0);
+            let da = s * dmax;
+            let span = dmax - da;
+            if s < 1.0 && d > da && span > 0.0 {
+                d = da + span * (1.0 - (-(d - da) / span).exp());
+                reached = false;
+            }
+        }
+        if d > dmax {
+            d = dmax;
+            reached = false;
+        }
+        if d < dmin {
+            d = dmin;
+            reached = false;
+        }
+
+        let u = a - b;
+        let v = c - b;
+        // Bend axis.
+        let n = match self.mid_axis {
+            Some(axis) => (self.mid_rotation * axis).normalize_or(Vec3::Z),
+            None => match u.cross(v).try_normalize() {
+                Some(n) => n,
+                None => {
+                    let pole_dir = self.pole.map_or(Vec3::ZERO, |p| p - a);
+                    let lever = if ab.length_squared() > 0.0 { ab } else { at };
+                    match pole_dir.cross(lever).try_normalize() {
+                        Some(n) => n,
+                        None => lever.any_orthonormal_vector().normalize_or(Vec3::Z),
+                    }
+                }
+            },
+        };
+        let sigma = signed_angle(n, u, v);
+        let elbow_ok = l1 > 1e-9 && l2 > 1e-9;
+        let interior = if elbow_ok {
+            ((l1 * l1 + l2 * l2 - d * d) / (2.0 * l1 * l2))
+                .clamp(-1.0, 1.0)
+                .acos()
+        } else {
+            sigma.abs()
+        };
+        let start_hinge = self.start_axis.map(|ax| (self.start_rotation * ax).normalize_or(Vec3::Z));
+
+        let candidate = |sign: f32| -> (Quat, Quat, Vec3, Vec3) {
+            let delta = if elbow_ok { sign * interior - sigma } else { 0.0 };
+            let dm = Quat::from_axis_angle(n, delta);
+            let c1 = b + dm * v;
+            let ds = match start_hinge {
+                Some(ns) => Quat::from_axis_angle(ns, signed_angle(ns, c1 - a, at)),
+                None => {
+                    let ds1 = arc(c1 - a, at);
+                    match (self.pole, at.try_normalize()) {
+                        (Some(pole), Some(axis)) => {
+                            let b1 = ds1 * ab;
+                            let twist = signed_angle(axis, b1, pole - a);
+                            Quat::from_axis_angle(axis, twist) * ds1
+                        }
+                        _ => ds1,
+                    }
+                }
+            };
+            (ds, dm, a + ds * ab, a + ds * (c1 - a))
+        };
+        let keep = if sigma < 0.0 { -1.0 } else { 1.0 };
+        let keep = if self.flip { -keep } else { keep };
+        let (ds, dm, _, end) = match (self.pole, start_hinge) {
+            (Some(pole), Some(_)) => {
+                let first = candidate(1.0);
+                let second = candidate(-1.0);
+                let pick_first =
+                    (first.2 - pole).length_squared() <= (second.2 - pole).length_squared();
+                if pick_first != self.flip { first } else { second }
+            }
+            _ => candidate(keep),
+        };
+        let w = self.weight.clamp(0.0, 1.0);
+        let (ds, dm, end) = if w >= 1.0 {
+            (ds, dm, end)
+        } else {
+            let ds = Quat::IDENTITY.slerp(ds, w);
+            let dm = Quat::IDENTITY.slerp(dm, w);
+            (ds, dm, a + ds * (b + dm * v - a))
+        };
+        TwoBoneSolution {
+            start_correction: (self.start_rotation.inverse() * ds * self.start_rotation).normalize(),
+            mid_correction: (self.mid_rotation.inverse() * dm * self.mid_rotation).normalize(),
+            end_position: end,
+            reached: reached && w >= 1.0,
+        }
+    }
+}
+
+/// Solves a three-joint group (start, middle, end) in place. Returns the iteration count (1).
+pub(crate) fn solve(g: &mut Group, soft: Option<f32>) -> u32 {
+    debug_assert_eq!(g.len(), 3);
+    let mut best: Option<(f32, [puppetry_rig::Transform; 3])> = None;
+    let original = [g.local[0], g.local[1], g.local[2]];
+    for flip in [false, true] {
+        g.local[..3].copy_from_slice(&original);
+        g.fk();
+        solve_once(g, soft, flip);
+        let err = g.cost();
+        let better = best.as_ref().is_none_or(|(e, _)| err < *e - 1e-12);
+        if better {
+            best = Some((err, [g.local[0], g.local[1], g.local[2]]));
+        }
+        // The second elbow solution is only worth trying when limits may have cut the first.
+        let limited = matches!(g.kinds[1], JointKind::Hinge { .. } | JointKind::Universal { .. } | JointKind::Ball { .. })
+            || matches!(g.kinds[0], JointKind::Hinge { .. } | JointKind::Universal { .. } | JointKind::Ball { .. });
+        if g.all_reached() || !limited {
+            break;
+        }
+    }
+    if let Some((_, locals)) = best {
+        g.local[..3].copy_from_slice(&locals);
+        g.fk();
+    }
+    1
+}
+
+fn solve_once(g: &mut Group, soft: Option<f32>, flip: bool) {
+    let e = g.effs[0];
+    let offset_world = match e.orientation {
+        // With an orientation target the end joint will be turned to it: aim its effector
+        // point as it will sit then.
+        Some(q) => q * (e.offset * g.scl[2]),
+        None => g.rot[2] * (e.offset * g.scl[2]),
+    };
+    let end_position = g.pos[2] + offset_world;
+    if let Some(target) = e.position {
+        let target = end_position + e.position_weight * (target - end_position);
+        let axis_of = |kind: &JointKind| match *kind {
+            JointKind::Hinge { axis, .. } => Some(axis),
+            _ => None,
+        };
+        let job = TwoBoneJob {
+            start_position: g.pos[0],
+            start_rotation: g.rot[0],
+            mid_position: g.pos[1],
+            mid_rotation: g.rot[1],
+            end_position,
+            target,
+            pole: e.pole,
+            mid_axis: axis_of(&g.kinds[1]),
+            start_axis: axis_of(&g.kinds[0]),
+            soft,
+            weight: 1.0,
+            flip,
+        };
+        let s = job.run();
+        for (k, corr) in [(0, s.start_correction), (1, s.mid_correction)] {
+            if !matches!(g.kinds[k], JointKind::Fixed | JointKind::Prismatic { .. }) {
+                g.local[k].rotation = (g.local[k].rotation * corr).normalize();
+                g.clamp(k);
+            }
+        }
+        g.fk();
+    }
+    if let Some(q) = e.orientation
+        && !matches!(g.kinds[2], JointKind::Fixed | JointKind::Prismatic { .. })
+    {
+        let want = g.rot[2].slerp(q, e.orientation_weight.clamp(0.0, 1.0));
+        g.rotate_world(2, want * g.rot[2].inverse());
+        g.clamp(2);
+        g.fk();
+    }
+}
