@@ -1,6 +1,26 @@
 //! glTF 2.0 import (and export) between files and puppetry's plain data.
+//!
+//! ```text
+//!  .gltf / .glb ──import──▶ Asset { Skeleton (every node of the scene), skins, meshes,
+//!                                   materials, textures, images, clips }
+//!  Asset + clips ──export_glb──▶ .glb bytes
+//! ```
+//!
+//! Import treats every file as hostile: URIs resolve only inside the model's folder, every
+//! count and offset is checked against the bytes really present before allocating, and
+//! every failure is an [`ImportError`] naming the file, the JSON pointer and the problem.
 #![warn(missing_docs)]
 
+mod accessor;
 mod asset;
+mod error;
+mod export;
+mod glb;
+mod import;
+mod json;
+mod uri;
 
 pub use asset::*;
+pub use error::{ExportError, ImportError, ImportErrorKind};
+pub use export::export_glb;
+pub use import::{ImportOptions, SUPPORTED_EXTENSIONS, import, import_slice};

@@ -1,0 +1,82 @@
+//! The GLB container: a 12-byte header, a JSON chunk and an optional BIN chunk.
+
+const MAGIC: &[u8; 4] = b"glTF";
+const CHUNK_JSON: u32 = 0x4E4F_534A;
+const CHUNK_BIN: u32 = 0x004E_4942;
+
+/// True when the bytes start with the GLB magic.
+pub fn is_glb(bytes: &[u8]) -> bool {
+    bytes.starts_with(MAGIC)
+}
+
+fn u32_at(bytes: &[u8], at: usize) -> Option<u32> {
+    let b = bytes.get(at..at.checked_add(4)?)?;
+    Some(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+}
+
+/// Splits a GLB into its JSON and BIN chunks. Errors are `(where, what)`.
+pub fn split(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), (String, String)> {
+    let header = || "GLB header".to_owned();
+    if bytes.len() < 12 {
+        return Err((
+            header(),
+            format!("file is {} bytes, shorter than the 12-byte GLB header", bytes.len()),
+        ));
+    }
+    let version = u32_at(bytes, 4).unwrap_or(0);
+    if version != 2 {
+        return Err((header(), format!("GLB version {version} is not supported (only 2)")));
+    }
+    let length = u64::from(u32_at(bytes, 8).unwrap_or(0));
+    if length != bytes.len() as u64 {
+        return Err((
+            header(),
+            format!(
+                "header declares length {length} but the file has {} bytes",
+                bytes.len()
+            ),
+        ));
+    }
+    let mut at = 12usize;
+    let mut json = None;
+    let mut bin = None;
+    let mut index = 0usize;
+    while at < bytes.len() {
+        let place = format!("GLB chunk {index} at byte {at}");
+        let (Some(len), Some(kind)) = (u32_at(bytes, at), u32_at(bytes, at + 4)) else {
+            return Err((
+                place,
+                format!(
+                    "chunk header needs 8 bytes but only {} remain",
+                    bytes.len() - at
+                ),
+            ));
+        };
+        let start = at + 8;
+        let remaining = bytes.len() - start;
+        if len as usize > remaining {
+            return Err((
+                place,
+                format!("chunk declares {len} bytes but only {remaining} remain in the file"),
+            ));
+        }
+        let data = &bytes[start..start + len as usize];
+        match (index, kind) {
+            (0, CHUNK_JSON) => json = Some(data),
+            (0, _) => {
+                return Err((
+                    place,
+                    format!("first chunk has type 0x{kind:08x}, expected JSON (0x{CHUNK_JSON:08x})"),
+                ));
+            }
+            (1, CHUNK_BIN) => bin = Some(data),
+            (_, CHUNK_JSON) => return Err((place, "a second JSON chunk".to_owned())),
+            (_, CHUNK_BIN) => return Err((place, "BIN chunk must be the second chunk".to_owned())),
+            _ => {} // unknown chunk types are skipped, as the spec says
+        }
+        at = start + len as usize;
+        index += 1;
+    }
+    let json = json.ok_or_else(|| (header(), "the file has no JSON chunk".to_owned()))?;
+    Ok((json, bin))
+}
