@@ -448,3 +448,59 @@ fn pose_agrees_with_threejs() {
         results.len()
     );
 }
+
+/// The comparison itself: a fixture matches itself, and a vertex or matrix element moved by
+/// twice the tolerance is reported, with its node.
+#[test]
+fn comparison_catches_differences_over_the_tolerance() {
+    let path = fixtures_dir().join("SimpleSkin__0_clip0__t1.json");
+    let text = std::fs::read_to_string(&path).expect("SimpleSkin fixture");
+    let fixture: Value = serde_json::from_str(&text).expect("fixture is JSON");
+    // The fixture is not subsampled, so it is a valid `pose --json` output as it stands.
+    let same = compare("self", &fixture, &fixture).expect("well-formed");
+    assert!(same.failures.is_empty(), "{:?}", same.failures);
+
+    let size = fixture["bbox_diagonal"]
+        .as_f64()
+        .expect("diagonal")
+        .max(1.0);
+    let nudge = |v: &mut Value, by: f64| {
+        let x = v.as_f64().expect("number");
+        *v = serde_json::json!(x + by);
+    };
+
+    let mut moved = fixture.clone();
+    nudge(
+        &mut moved["primitives"][0]["positions"][5][1],
+        0.5 * TOLERANCE * size,
+    );
+    let small = compare("small", &fixture, &moved).expect("well-formed");
+    assert!(small.failures.is_empty(), "{:?}", small.failures);
+    nudge(
+        &mut moved["primitives"][0]["positions"][5][1],
+        1.5 * TOLERANCE * size,
+    );
+    let big = compare("big", &fixture, &moved).expect("well-formed");
+    assert_eq!(big.failures.len(), 1, "{:?}", big.failures);
+    assert!(
+        big.failures[0].contains("1 of 10 checked vertices")
+            && big.failures[0].contains("vertex 5")
+    );
+
+    let mut turned = fixture.clone();
+    nudge(&mut turned["nodes"][2]["world"][1], 2.0 * TOLERANCE);
+    let bad = compare("turned", &fixture, &turned).expect("well-formed");
+    assert_eq!(bad.failures.len(), 1, "{:?}", bad.failures);
+    assert!(
+        bad.failures[0].contains("1 of 3 world matrices") && bad.failures[0].contains("world[1]")
+    );
+
+    let mut missing = fixture.clone();
+    missing["nodes"].as_array_mut().expect("nodes").pop();
+    let gone = compare("missing", &fixture, &missing).expect("well-formed");
+    assert!(
+        gone.failures
+            .iter()
+            .any(|f| f.contains("node 2") && f.contains("missing"))
+    );
+}
