@@ -1,0 +1,116 @@
+//! Rust twins of the structs in `shaders/common.wgsl`, laid out byte for byte as WGSL
+//! lays them out (vec4-aligned; `Pod` so they upload with `bytemuck`).
+
+use bytemuck::{Pod, Zeroable};
+
+/// `Vertex`: one skinned vertex, world space. 48 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct GpuVertex {
+    /// xyz position (metres), w = 1.
+    pub position: [f32; 4],
+    /// xyz unit normal, w unused.
+    pub normal: [f32; 4],
+    /// xyz unit tangent, w = bitangent sign.
+    pub tangent: [f32; 4],
+}
+
+/// `Influence`: skin-joint index and weight.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuInfluence {
+    /// Skin-joint index.
+    pub joint: u32,
+    /// Weight.
+    pub weight: f32,
+}
+
+/// `SkinParams`. 80 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuSkinParams {
+    /// World matrix of a rigid instance, column-major.
+    pub model: [[f32; 4]; 4],
+    /// Vertex count.
+    pub vertex_count: u32,
+    /// Influence slots per vertex (0 = rigid).
+    pub influences_per_vertex: u32,
+    /// Morph target count.
+    pub target_count: u32,
+    /// Skin joint count.
+    pub joint_count: u32,
+}
+
+/// `Frame`: per-frame constants of the draw passes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuFrame {
+    /// Clip from world.
+    pub view_proj: [[f32; 4]; 4],
+    /// Light clip from world.
+    pub light_view_proj: [[f32; 4]; 4],
+    /// Eye (world), w = 1 perspective / 0 orthographic.
+    pub eye: [f32; 4],
+    /// View direction (world).
+    pub view_dir: [f32; 4],
+    /// Towards the key light; w intensity.
+    pub key_dir: [f32; 4],
+    /// Key light colour.
+    pub key_color: [f32; 4],
+    /// Towards the fill light; w intensity.
+    pub fill_dir: [f32; 4],
+    /// Fill light colour.
+    pub fill_color: [f32; 4],
+    /// Sky ambient colour.
+    pub sky_color: [f32; 4],
+    /// Ground ambient colour.
+    pub ground_color: [f32; 4],
+    /// Floor height, grid cell, floor radius, exposure.
+    pub floor: [f32; 4],
+    /// Footprint centre XZ and half-extents XZ.
+    pub footprint: [f32; 4],
+    /// Size and 1/size in pixels.
+    pub viewport: [f32; 4],
+    /// Flags (see common.wgsl).
+    pub flags: [u32; 4],
+}
+
+/// `TextureSlot`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuTextureSlot {
+    /// UV matrix row 0, w = texcoord set.
+    pub row0: [f32; 4],
+    /// UV matrix row 1, w = 1 when bound.
+    pub row1: [f32; 4],
+}
+
+/// `Material`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuMaterial {
+    /// Base colour factor (linear).
+    pub base_color: [f32; 4],
+    /// Emissive (linear).
+    pub emissive: [f32; 4],
+    /// Metallic, roughness, normal scale, occlusion strength.
+    pub params: [f32; 4],
+    /// Alpha mode, cutoff, double-sided.
+    pub alpha: [f32; 4],
+    /// Texture slots: base colour, metallic-roughness, normal, occlusion, emissive.
+    pub slots: [GpuTextureSlot; 5],
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_match_wgsl_layout() {
+        assert_eq!(size_of::<GpuVertex>(), 48);
+        assert_eq!(size_of::<GpuInfluence>(), 8);
+        assert_eq!(size_of::<GpuSkinParams>(), 80);
+        assert_eq!(size_of::<GpuFrame>(), 2 * 64 + 12 * 16);
+        assert_eq!(size_of::<GpuMaterial>(), 4 * 16 + 5 * 32);
+    }
+}

@@ -1,0 +1,186 @@
+// PBR pass: glTF metallic-roughness shading (GGX distribution, height-correlated Smith
+// visibility, Schlick Fresnel) of skinned world-space vertices, lit by a shadowed key
+// light, a fill light and a hemisphere ambient, tone mapped with ACES.
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var shadow_map: texture_depth_2d;
+@group(0) @binding(2) var shadow_sampler: sampler_comparison;
+
+@group(1) @binding(0) var<uniform> material: Material;
+@group(1) @binding(1) var base_color_texture: texture_2d<f32>;
+@group(1) @binding(2) var metallic_roughness_texture: texture_2d<f32>;
+@group(1) @binding(3) var normal_texture: texture_2d<f32>;
+@group(1) @binding(4) var occlusion_texture: texture_2d<f32>;
+@group(1) @binding(5) var emissive_texture: texture_2d<f32>;
+@group(1) @binding(6) var base_color_sampler: sampler;
+@group(1) @binding(7) var metallic_roughness_sampler: sampler;
+@group(1) @binding(8) var normal_sampler: sampler;
+@group(1) @binding(9) var occlusion_sampler: sampler;
+@group(1) @binding(10) var emissive_sampler: sampler;
+
+struct VertexIn {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) tangent: vec4<f32>,
+    @location(3) uv0: vec2<f32>,
+    @location(4) uv1: vec2<f32>,
+    @location(5) color: vec4<f32>,
+}
+
+struct VertexOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) tangent: vec4<f32>,
+    @location(3) uv0: vec2<f32>,
+    @location(4) uv1: vec2<f32>,
+    @location(5) color: vec4<f32>,
+}
+
+@vertex
+fn vs_main(v: VertexIn) -> VertexOut {
+    var out: VertexOut;
+    out.clip = frame.view_proj * vec4<f32>(v.position, 1.0);
+    out.world = v.position;
+    out.normal = v.normal;
+    out.tangent = v.tangent;
+    out.uv0 = v.uv0;
+    out.uv1 = v.uv1;
+    out.color = v.color;
+    return out;
+}
+
+fn slot_uv(s: TextureSlot, uv0: vec2<f32>, uv1: vec2<f32>) -> vec2<f32> {
+    let uv = vec3<f32>(select(uv0, uv1, s.row0.w > 0.5), 1.0);
+    return vec2<f32>(dot(s.row0.xyz, uv), dot(s.row1.xyz, uv));
+}
+
+fn has(s: TextureSlot) -> bool {
+    return s.row1.w > 0.5;
+}
+
+fn brdf(n: vec3<f32>, v: vec3<f32>, l: vec3<f32>, diffuse: vec3<f32>, f0: vec3<f32>, alpha: f32) -> vec3<f32> {
+    let h = normalize(l + v);
+    let n_l = max(dot(n, l), 0.0);
+    let n_v = max(dot(n, v), 1e-4);
+    let n_h = max(dot(n, h), 0.0);
+    let v_h = max(dot(v, h), 0.0);
+    let a2 = alpha * alpha;
+    let dd = n_h * n_h * (a2 - 1.0) + 1.0;
+    let d = a2 / (PI * dd * dd);
+    let vis = 0.5 / max(n_l * sqrt(n_v * n_v * (1.0 - a2) + a2) + n_v * sqrt(n_l * n_l * (1.0 - a2) + a2), 1e-6);
+    let f = f0 + (vec3<f32>(1.0) - f0) * pow(1.0 - v_h, 5.0);
+    let kd = (vec3<f32>(1.0) - f) * diffuse / PI;
+    return (kd + f * d * vis) * n_l;
+}
+
+@fragment
+fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    // Everything that needs derivatives or implicit-LOD sampling runs first, in uniform
+    // control flow.
+    let dp_dx = dpdx(in.world);
+    let dp_dy = dpdy(in.world);
+    let n_uv = slot_uv(material.normal_tex, in.uv0, in.uv1);
+    let duv_dx = dpdx(n_uv);
+    let duv_dy = dpdy(n_uv);
+    let base_tex = textureSample(base_color_texture, base_color_sampler,
+                                 slot_uv(material.base_color_tex, in.uv0, in.uv1));
+    let mr_tex = textureSample(metallic_roughness_texture, metallic_roughness_sampler,
+                               slot_uv(material.metallic_roughness_tex, in.uv0, in.uv1));
+    let normal_tex = textureSample(normal_texture, normal_sampler, n_uv);
+    let occlusion_tex = textureSample(occlusion_texture, occlusion_sampler,
+                                      slot_uv(material.occlusion_tex, in.uv0, in.uv1));
+    let emissive_tex = textureSample(emissive_texture, emissive_sampler,
+                                     slot_uv(material.emissive_tex, in.uv0, in.uv1));
+
+    var base = material.base_color * in.color;
+    if (has(material.base_color_tex)) {
+        base *= base_tex;
+    }
+    var alpha = base.a;
+    let mode = u32(material.alpha.x);
+    if (mode == 1u) {
+        if (alpha < material.alpha.y) {
+            discard;
+        }
+        alpha = 1.0;
+    } else if (mode == 0u) {
+        alpha = 1.0;
+    }
+
+    var metallic = material.params.x;
+    var roughness = material.params.y;
+    if (has(material.metallic_roughness_tex)) {
+        metallic *= mr_tex.b;
+        roughness *= mr_tex.g;
+    }
+    roughness = clamp(roughness, 0.03, 1.0);
+
+    // Geometric normal: the interpolated one, or flat from derivatives when the mesh has
+    // none; facing the viewer on back faces of double-sided materials.
+    let flat_n = normalize(cross(dp_dx, dp_dy));
+    var n = normalize_or_zero(in.normal);
+    if (dot(n, n) == 0.0) {
+        n = flat_n;
+    }
+    var t = in.tangent.xyz;
+    var handed = select(1.0, -1.0, in.tangent.w < 0.0);
+    if (!front) {
+        n = -n;
+        t = -t;
+        handed = -handed;
+    }
+    if (has(material.normal_tex)) {
+        var tt = normalize_or_zero(t - n * dot(n, t));
+        var b = cross(n, tt) * handed;
+        if (dot(tt, tt) == 0.0) {
+            // No usable tangent: build the frame from screen-space derivatives.
+            let det = duv_dx.x * duv_dy.y - duv_dy.x * duv_dx.y;
+            let tg = (dp_dx * duv_dy.y - dp_dy * duv_dx.y) * select(1.0, 1.0 / det, abs(det) > 1e-20);
+            tt = normalize_or_zero(tg - n * dot(n, tg));
+            b = cross(n, tt);
+        }
+        var tn = normal_tex.xyz * 2.0 - vec3<f32>(1.0);
+        tn = vec3<f32>(tn.xy * material.params.z, tn.z);
+        let mapped = normalize_or_zero(tt * tn.x + b * tn.y + n * tn.z);
+        if (dot(mapped, mapped) > 0.0) {
+            n = mapped;
+        }
+    }
+
+    var v: vec3<f32>;
+    if (frame.eye.w > 0.5) {
+        v = normalize(frame.eye.xyz - in.world);
+    } else {
+        v = -frame.view_dir.xyz;
+    }
+
+    let diffuse = base.rgb * (1.0 - metallic);
+    let f0 = mix(vec3<f32>(0.04), base.rgb, metallic);
+    let a = roughness * roughness;
+
+    var shadow = 1.0;
+    if (frame.flags.y == 1u) {
+        let bias = 0.0015 * (1.0 + 2.0 * (1.0 - max(dot(n, frame.key_dir.xyz), 0.0)));
+        shadow = shadow_factor(shadow_map, shadow_sampler, frame.light_view_proj, in.world, bias);
+    }
+    var color = brdf(n, v, frame.key_dir.xyz, diffuse, f0, a) * frame.key_color.rgb * frame.key_dir.w * shadow;
+    color += brdf(n, v, frame.fill_dir.xyz, diffuse, f0, a) * frame.fill_color.rgb * frame.fill_dir.w;
+
+    var occlusion = 1.0;
+    if (has(material.occlusion_tex)) {
+        occlusion = 1.0 + material.params.w * (occlusion_tex.r - 1.0);
+    }
+    let hemi = mix(frame.ground_color.rgb, frame.sky_color.rgb, n.y * 0.5 + 0.5);
+    let n_v = max(dot(n, v), 0.0);
+    let spec_ambient = f0 + (max(vec3<f32>(1.0 - roughness), f0) - f0) * pow(1.0 - n_v, 5.0);
+    color += hemi * (diffuse + spec_ambient * (1.0 - 0.7 * roughness)) * occlusion;
+
+    var emissive = material.emissive.rgb;
+    if (has(material.emissive_tex)) {
+        emissive *= emissive_tex.rgb;
+    }
+    color += emissive;
+
+    return vec4<f32>(output_color(color, frame), alpha);
+}
