@@ -85,6 +85,7 @@ fn blended(matrices: &[Mat4], joints: &[u16], weights: &[f32]) -> Option<Mat4> {
 ///
 /// # Panics
 /// When output slices are shorter than the inputs or `influences` covers fewer vertices.
+#[allow(clippy::too_many_arguments)] // the signature is shared with callers
 pub fn skin(
     matrices: &[Mat4],
     influences: &Influences,

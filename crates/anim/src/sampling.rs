@@ -1,0 +1,590 @@
+//! Sampling: an [`Animation`] at a time into a joint-local pose and morph weights.
+//!
+//! ```text
+//!  time ──wrap (Clamp | Loop)──▶ clip time t
+//!    for each key group:  cursor (SamplingContext) ──▶ keys k, k+1 and alpha
+//!                         STEP: key k · LINEAR: lerp / slerp · CUBICSPLINE: Hermite
+//!                         ──▶ local[joint].translation | rotation | scale
+//!    for each weights track: the same, ──▶ weights[joint][0..width]
+//! ```
+//!
+//! Before the first key the first value holds, after the last key the last value holds.
+//! Joints (and properties) the animation does not touch keep what the output held, so
+//! callers fill it with the rest pose first. The cursor makes forward playback O(1) per
+//! group; any other time falls back to a binary search, so seeks are always correct.
+
+use crate::animation::{Animation, KeyGroup, LANES, WeightsChannel};
+use crate::clip::Interpolation;
+use crate::quat::{COS_FRAC_PI_4, TERMS, normalize_or, series_b, slerp};
+use glam::{Quat, Vec3};
+use puppetry_rig::Transform;
+use thiserror::Error;
+
+/// What happens to times outside the clip.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Wrap {
+    /// Use the time as given: before the first key the first value holds, after the
+    /// last key the last value holds.
+    #[default]
+    Clamp,
+    /// Wrap the time into `[0, duration)` first (`t mod duration`, always ≥ 0), so
+    /// playback repeats. A clip of zero duration samples at 0.
+    Loop,
+}
+
+impl Wrap {
+    /// The clip time sampled for `time` seconds of playback in a clip of `duration`.
+    #[must_use]
+    pub fn apply(self, time: f32, duration: f32) -> f32 {
+        match self {
+            Self::Clamp => time,
+            Self::Loop => {
+                if duration > 0.0 {
+                    let r = time.rem_euclid(duration);
+                    // rem_euclid rounds up to `duration` for tiny negative inputs.
+                    if r >= duration { 0.0 } else { r }
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+}
+
+/// Per-character sampling cache: one key cursor per key group / weights track of the
+/// animation being played. Allocate it once (outside the frame loop); it is rebound
+/// automatically (cursors reset) when used with a different [`Animation`].
+#[derive(Clone, Debug, Default)]
+pub struct SamplingContext {
+    cursors: Vec<u32>,
+    bound: u64,
+}
+
+impl SamplingContext {
+    /// A context with room for `capacity` cursors (see [`Animation::cursor_count`]).
+    #[must_use]
+    pub fn new(capacity: usize) -> Self {
+        Self {
+            cursors: vec![0; capacity],
+            bound: 0,
+        }
+    }
+
+    /// A context sized for `animation`.
+    #[must_use]
+    pub fn for_animation(animation: &Animation) -> Self {
+        Self::new(animation.cursor_count())
+    }
+
+    /// Number of cursors it holds.
+    #[must_use]
+    pub fn capacity(&self) -> usize {
+        self.cursors.len()
+    }
+
+    /// Forgets the cursors; the next sample searches from the start.
+    pub fn invalidate(&mut self) {
+        self.bound = 0;
+    }
+}
+
+/// Why a [`SamplingJob`] cannot run.
+#[derive(Debug, Error, PartialEq)]
+pub enum SamplingError {
+    /// The context has fewer cursors than the animation needs. Build it with
+    /// [`SamplingContext::for_animation`] or a capacity of at least `needed`.
+    #[error("sampling context holds {capacity} cursors, the animation needs {needed}")]
+    ContextTooSmall {
+        /// Cursors needed ([`Animation::cursor_count`]).
+        needed: usize,
+        /// Cursors in the context.
+        capacity: usize,
+    },
+    /// The local pose output is shorter than the animation's skeleton.
+    #[error("local pose output holds {len} transforms, the animation needs {needed}")]
+    OutputTooShort {
+        /// Transforms needed ([`Animation::joint_count`]).
+        needed: usize,
+        /// Transforms given.
+        len: usize,
+    },
+    /// The weights output has no entry for a joint that has a weights track.
+    #[error("weights output holds {len} joints, but joint {joint} has a weights track")]
+    WeightsOutputTooShort {
+        /// The morphed joint.
+        joint: u32,
+        /// Entries given.
+        len: usize,
+    },
+    /// A joint's weights buffer is shorter than its track's width. Fill it with the
+    /// mesh's default weights (one per morph target) before sampling.
+    #[error(
+        "joint {joint} has a weights track of width {width}, but its weights buffer holds {len}"
+    )]
+    WeightsTooShort {
+        /// The morphed joint.
+        joint: u32,
+        /// Weights per key in the track.
+        width: usize,
+        /// Weights in the buffer.
+        len: usize,
+    },
+    /// The time is NaN or infinite.
+    #[error("sampling time {time} is not finite")]
+    NonFiniteTime {
+        /// The time given, seconds.
+        time: f32,
+    },
+}
+
+/// Samples one animation at one time, ozz-style: fill the fields, then
+/// [`run`](Self::run) (which validates first and never allocates).
+#[derive(Debug)]
+pub struct SamplingJob<'a> {
+    /// The animation to sample.
+    pub animation: &'a Animation,
+    /// This character's cursors for `animation`.
+    pub context: &'a mut SamplingContext,
+    /// Playback time, seconds (clip time after `wrap`).
+    pub time: f32,
+    /// Clamp (hold the end values) or loop.
+    pub wrap: Wrap,
+    /// Joint-local output pose, at least [`Animation::joint_count`] long. Joints and
+    /// properties not animated keep their values (fill it with the rest pose first).
+    pub local: &'a mut [Transform],
+    /// Morph weights output indexed by joint (each joint's current weights, e.g. the
+    /// mesh defaults; empty for joints without morph targets), or `None` to skip
+    /// weights tracks.
+    pub weights: Option<&'a mut [Vec<f32>]>,
+}
+
+impl SamplingJob<'_> {
+    /// Checks every input.
+    ///
+    /// # Errors
+    /// A context too small for the animation, an output too short, weights buffers
+    /// missing or too short for a weights track, or a non-finite time.
+    pub fn validate(&self) -> Result<(), SamplingError> {
+        let needed = self.animation.cursor_count();
+        if self.context.capacity() < needed {
+            return Err(SamplingError::ContextTooSmall {
+                needed,
+                capacity: self.context.capacity(),
+            });
+        }
+        if self.local.len() < self.animation.joint_count() {
+            return Err(SamplingError::OutputTooShort {
+                needed: self.animation.joint_count(),
+                len: self.local.len(),
+            });
+        }
+        if !self.time.is_finite() {
+            return Err(SamplingError::NonFiniteTime { time: self.time });
+        }
+        if let Some(weights) = self.weights.as_deref() {
+            for channel in &self.animation.weights {
+                let Some(buffer) = weights.get(channel.joint as usize) else {
+                    return Err(SamplingError::WeightsOutputTooShort {
+                        joint: channel.joint,
+                        len: weights.len(),
+                    });
+                };
+                if buffer.len() < channel.width {
+                    return Err(SamplingError::WeightsTooShort {
+                        joint: channel.joint,
+                        width: channel.width,
+                        len: buffer.len(),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Validates, then samples.
+    ///
+    /// # Errors
+    /// See [`validate`](Self::validate).
+    pub fn run(self) -> Result<(), SamplingError> {
+        self.validate()?;
+        let animation = self.animation;
+        let context = self.context;
+        if context.bound != animation.id {
+            context.cursors.fill(0);
+            context.bound = animation.id;
+        }
+        let t = self.wrap.apply(self.time, animation.duration());
+        let (group_cursors, weight_cursors) = context.cursors.split_at_mut(animation.groups.len());
+        sample_groups(&animation.groups, group_cursors, t, self.local);
+        if let Some(weights) = self.weights {
+            for (channel, cursor) in animation.weights.iter().zip(weight_cursors.iter_mut()) {
+                sample_weights(channel, cursor, t, weights);
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Animation {
+    /// Samples the translations, rotations and scales at `time` into `local` (see
+    /// [`SamplingJob`]; weights tracks are skipped).
+    ///
+    /// # Errors
+    /// See [`SamplingJob::validate`].
+    pub fn sample(
+        &self,
+        context: &mut SamplingContext,
+        time: f32,
+        wrap: Wrap,
+        local: &mut [Transform],
+    ) -> Result<(), SamplingError> {
+        SamplingJob {
+            animation: self,
+            context,
+            time,
+            wrap,
+            local,
+            weights: None,
+        }
+        .run()
+    }
+
+    /// Samples everything at `time`: the pose into `local`, morph weights into
+    /// `weights` (indexed by joint).
+    ///
+    /// # Errors
+    /// See [`SamplingJob::validate`].
+    pub fn sample_with_weights(
+        &self,
+        context: &mut SamplingContext,
+        time: f32,
+        wrap: Wrap,
+        local: &mut [Transform],
+        weights: &mut [Vec<f32>],
+    ) -> Result<(), SamplingError> {
+        SamplingJob {
+            animation: self,
+            context,
+            time,
+            wrap,
+            local,
+            weights: Some(weights),
+        }
+        .run()
+    }
+}
+
+/// The keys around `t` and the blend factor between them: `(k0, k1, alpha)` with
+/// `times[k0] ≤ t < times[k1]`, `k1 = k0 + 1`, or `k0 = k1` (alpha 0) before the first
+/// and from the last key on. `cursor` holds the last `k0` and is updated.
+#[inline]
+pub(crate) fn locate(times: &[f32], cursor: &mut u32, t: f32) -> (usize, usize, f32) {
+    let n = times.len();
+    if n < 2 || t <= times[0] {
+        *cursor = 0;
+        return (0, 0, 0.0);
+    }
+    if t >= times[n - 1] {
+        *cursor = (n - 1) as u32;
+        return (n - 1, n - 1, 0.0);
+    }
+    // Now times[0] < t < times[n-1], so 0 ≤ k ≤ n-2.
+    let c = (*cursor as usize).min(n - 2);
+    let k = if times[c] <= t {
+        if t < times[c + 1] {
+            c
+        } else if t < times[c + 2] {
+            // c + 2 ≤ n - 1 holds here: t < times[n-1] and t ≥ times[c+1].
+            c + 1
+        } else {
+            c + 1 + times[c + 1..].partition_point(|&x| x <= t) - 1
+        }
+    } else if c > 0 && times[c - 1] <= t {
+        c - 1
+    } else {
+        times[..c].partition_point(|&x| x <= t) - 1
+    };
+    *cursor = k as u32;
+    let (t0, t1) = (times[k], times[k + 1]);
+    let alpha = ((t - t0) / (t1 - t0)).clamp(0.0, 1.0);
+    (k, k + 1, alpha)
+}
+
+/// Samples every key group; picks the AVX2 + FMA build when the CPU has it.
+fn sample_groups(groups: &[KeyGroup], cursors: &mut [u32], t: f32, out: &mut [Transform]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU supports the features the function is compiled for.
+            unsafe { sample_groups_avx2(groups, cursors, t, out) };
+            return;
+        }
+    }
+    sample_groups_with::<false>(groups, cursors, t, out);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn sample_groups_avx2(groups: &[KeyGroup], cursors: &mut [u32], t: f32, out: &mut [Transform]) {
+    sample_groups_with::<true>(groups, cursors, t, out);
+}
+
+#[inline(always)]
+fn sample_groups_with<const FMA: bool>(
+    groups: &[KeyGroup],
+    cursors: &mut [u32],
+    t: f32,
+    out: &mut [Transform],
+) {
+    use crate::animation::Property;
+    for (group, cursor) in groups.iter().zip(cursors.iter_mut()) {
+        let (k0, k1, alpha) = locate(&group.times, cursor, t);
+        let rotation = group.property == Property::Rotation;
+        let write: fn(&mut Transform, [f32; 4]) = match group.property {
+            Property::Translation => |o, v| o.translation = Vec3::new(v[0], v[1], v[2]),
+            Property::Scale => |o, v| o.scale = Vec3::new(v[0], v[1], v[2]),
+            _ => |o, v| o.rotation = Quat::from_xyzw(v[0], v[1], v[2], v[3]),
+        };
+        let hold = k0 == k1 || group.interpolation == Interpolation::Step;
+        match group.interpolation {
+            _ if hold || alpha == 0.0 => {
+                let entry = usize::from(group.interpolation == Interpolation::CubicSpline);
+                copy_block(group, group.block(k0, entry), out, write);
+            }
+            Interpolation::Linear if rotation => slerp_group::<FMA>(group, k0, k1, alpha, out),
+            Interpolation::Linear => lerp_group::<FMA>(group, k0, k1, alpha, out, write),
+            _ => hermite_group::<FMA>(group, k0, k1, alpha, out, write),
+        }
+    }
+}
+
+#[inline(always)]
+fn fmadd<const FMA: bool>(a: f32, b: f32, c: f32) -> f32 {
+    if FMA { a.mul_add(b, c) } else { a * b + c }
+}
+
+#[inline(always)]
+fn load(s: &[f32], o: usize) -> [f32; LANES] {
+    let mut r = [0.0; LANES];
+    r.copy_from_slice(&s[o..o + LANES]);
+    r
+}
+
+/// Writes `LANES` results of components `v[c][lane]` to their joints.
+#[inline(always)]
+fn scatter<const C: usize>(
+    joints: &[u32],
+    first: usize,
+    v: &[[f32; LANES]; C],
+    out: &mut [Transform],
+    write: fn(&mut Transform, [f32; 4]),
+) {
+    let count = LANES.min(joints.len() - first);
+    for (l, &joint) in joints[first..first + count].iter().enumerate() {
+        let mut x = [0.0; 4];
+        for c in 0..C {
+            x[c] = v[c][l];
+        }
+        write(&mut out[joint as usize], x);
+    }
+}
+
+fn copy_block(
+    group: &KeyGroup,
+    block: &[f32],
+    out: &mut [Transform],
+    write: fn(&mut Transform, [f32; 4]),
+) {
+    let lanes = group.lanes;
+    let comps = group.components();
+    for (s, &joint) in group.joints.iter().enumerate() {
+        let mut x = [0.0; 4];
+        for (c, v) in x.iter_mut().enumerate().take(comps) {
+            *v = block[c * lanes + s];
+        }
+        write(&mut out[joint as usize], x);
+    }
+}
+
+#[inline(always)]
+fn lerp_group<const FMA: bool>(
+    group: &KeyGroup,
+    k0: usize,
+    k1: usize,
+    alpha: f32,
+    out: &mut [Transform],
+    write: fn(&mut Transform, [f32; 4]),
+) {
+    let (a, b, lanes) = (group.block(k0, 0), group.block(k1, 0), group.lanes);
+    let w0 = 1.0 - alpha;
+    for first in (0..lanes).step_by(LANES) {
+        let mut r = [[0.0; LANES]; 3];
+        for (c, rc) in r.iter_mut().enumerate() {
+            let (va, vb) = (load(a, c * lanes + first), load(b, c * lanes + first));
+            for l in 0..LANES {
+                rc[l] = fmadd::<FMA>(vb[l], alpha, va[l] * w0);
+            }
+        }
+        scatter(&group.joints, first, &r, out, write);
+    }
+}
+
+#[inline(always)]
+fn slerp_group<const FMA: bool>(
+    group: &KeyGroup,
+    k0: usize,
+    k1: usize,
+    alpha: f32,
+    out: &mut [Transform],
+) {
+    let (a, b, lanes) = (group.block(k0, 0), group.block(k1, 0), group.lanes);
+    let bt = series_b(alpha);
+    let bd = series_b(1.0 - alpha);
+    let write: fn(&mut Transform, [f32; 4]) =
+        |o, v| o.rotation = Quat::from_xyzw(v[0], v[1], v[2], v[3]);
+    for first in (0..lanes).step_by(LANES) {
+        let qa: [[f32; LANES]; 4] = std::array::from_fn(|c| load(a, c * lanes + first));
+        let qb: [[f32; LANES]; 4] = std::array::from_fn(|c| load(b, c * lanes + first));
+        let mut x = [0.0f32; LANES];
+        for l in 0..LANES {
+            let d = fmadd::<FMA>(
+                qa[3][l],
+                qb[3][l],
+                fmadd::<FMA>(
+                    qa[2][l],
+                    qb[2][l],
+                    fmadd::<FMA>(qa[1][l], qb[1][l], qa[0][l] * qb[0][l]),
+                ),
+            );
+            x[l] = d;
+        }
+        let wide = x
+            .iter()
+            .fold(false, |acc, &d| acc | (d.abs() < COS_FRAC_PI_4));
+        let mut r = [[0.0f32; LANES]; 4];
+        if wide {
+            // Rare: keys more than 90° apart; halve the arc lane by lane.
+            for l in 0..LANES {
+                let q0 = Quat::from_xyzw(qa[0][l], qa[1][l], qa[2][l], qa[3][l]);
+                let q1 = Quat::from_xyzw(qb[0][l], qb[1][l], qb[2][l], qb[3][l]);
+                let q = slerp(q0, q1, alpha);
+                r[0][l] = q.x;
+                r[1][l] = q.y;
+                r[2][l] = q.z;
+                r[3][l] = q.w;
+            }
+        } else {
+            let mut c0 = [0.0f32; LANES];
+            let mut c1 = [0.0f32; LANES];
+            for l in 0..LANES {
+                let sign = if x[l] < 0.0 { -alpha } else { alpha };
+                let xm1 = x[l].abs().min(1.0) - 1.0;
+                let mut st = 1.0f32;
+                let mut sd = 1.0f32;
+                for i in (0..TERMS).rev() {
+                    st = fmadd::<FMA>(bt[i] * xm1, st, 1.0);
+                    sd = fmadd::<FMA>(bd[i] * xm1, sd, 1.0);
+                }
+                c1[l] = sign * st;
+                c0[l] = (1.0 - alpha) * sd;
+            }
+            for c in 0..4 {
+                for l in 0..LANES {
+                    r[c][l] = fmadd::<FMA>(qb[c][l], c1[l], qa[c][l] * c0[l]);
+                }
+            }
+        }
+        scatter(&group.joints, first, &r, out, write);
+    }
+}
+
+/// glTF cubic Hermite weights for the value/tangent terms at `p` in a key interval of
+/// `dt` seconds: `(s0, s1·dt, s2, s3·dt)` applied to `(v_k, out_k, v_k+1, in_k+1)`.
+#[inline]
+pub(crate) fn hermite_weights(p: f32, dt: f32) -> [f32; 4] {
+    let p2 = p * p;
+    let p3 = p2 * p;
+    let s2 = -2.0 * p3 + 3.0 * p2;
+    let s3 = p3 - p2;
+    let s0 = 1.0 - s2;
+    let s1 = s3 - p2 + p;
+    [s0, s1 * dt, s2, s3 * dt]
+}
+
+#[inline(always)]
+fn hermite_group<const FMA: bool>(
+    group: &KeyGroup,
+    k0: usize,
+    k1: usize,
+    alpha: f32,
+    out: &mut [Transform],
+    write: fn(&mut Transform, [f32; 4]),
+) {
+    let lanes = group.lanes;
+    let dt = group.times[k1] - group.times[k0];
+    let [s0, s1, s2, s3] = hermite_weights(alpha, dt);
+    let (v0, m0) = (group.block(k0, 1), group.block(k0, 2));
+    let (v1, m1) = (group.block(k1, 1), group.block(k1, 0));
+    let comps = group.components();
+    for first in (0..lanes).step_by(LANES) {
+        let mut r = [[0.0f32; LANES]; 4];
+        for (c, rc) in r.iter_mut().enumerate().take(comps) {
+            let o = c * lanes + first;
+            let (a, ta, b, tb) = (load(v0, o), load(m0, o), load(v1, o), load(m1, o));
+            for l in 0..LANES {
+                rc[l] = fmadd::<FMA>(
+                    tb[l],
+                    s3,
+                    fmadd::<FMA>(b[l], s2, fmadd::<FMA>(ta[l], s1, a[l] * s0)),
+                );
+            }
+        }
+        if comps == 4 {
+            for l in 0..LANES {
+                let q = Quat::from_xyzw(r[0][l], r[1][l], r[2][l], r[3][l]);
+                let hold = Quat::from_xyzw(
+                    v0[first + l],
+                    v0[lanes + first + l],
+                    v0[2 * lanes + first + l],
+                    v0[3 * lanes + first + l],
+                );
+                let q = normalize_or(q, normalize_or(hold, Quat::IDENTITY));
+                r[0][l] = q.x;
+                r[1][l] = q.y;
+                r[2][l] = q.z;
+                r[3][l] = q.w;
+            }
+        }
+        scatter(&group.joints, first, &r, out, write);
+    }
+}
+
+fn sample_weights(channel: &WeightsChannel, cursor: &mut u32, t: f32, out: &mut [Vec<f32>]) {
+    let (k0, k1, alpha) = locate(&channel.times, cursor, t);
+    let w = channel.width;
+    let Some(target) = out.get_mut(channel.joint as usize) else {
+        return;
+    };
+    let target = &mut target[..w];
+    let cubic = channel.interpolation == Interpolation::CubicSpline;
+    let entries = if cubic { 3 } else { 1 };
+    let entry = |key: usize, e: usize| {
+        let start = (key * entries + e) * w;
+        &channel.values[start..start + w]
+    };
+    if k0 == k1 || channel.interpolation == Interpolation::Step || alpha == 0.0 {
+        target.copy_from_slice(entry(k0, usize::from(cubic)));
+    } else if cubic {
+        let dt = channel.times[k1] - channel.times[k0];
+        let [s0, s1, s2, s3] = hermite_weights(alpha, dt);
+        let (v0, m0, v1, m1) = (entry(k0, 1), entry(k0, 2), entry(k1, 1), entry(k1, 0));
+        for i in 0..w {
+            target[i] = s0 * v0[i] + s1 * m0[i] + s2 * v1[i] + s3 * m1[i];
+        }
+    } else {
+        let (a, b) = (entry(k0, 0), entry(k1, 0));
+        for i in 0..w {
+            target[i] = a[i] * (1.0 - alpha) + b[i] * alpha;
+        }
+    }
+}
