@@ -50,11 +50,13 @@ pub struct Thresholds {
 }
 
 impl Default for Thresholds {
-    /// `mean = 0.005`, `p99 = 0.05` at the 0.99 percentile (see docs/regression-testing.md for
-    /// the calibration).
+    /// `mean = 0.02`, `p99 = 0.05` at the 0.99 percentile. On the synthetic figures of the
+    /// tests, dense ±1/255 noise measures at most mean 0.018 / p99 0.037, while a 2° limb
+    /// rotation, a 5/255 colour shift or a quarter-pixel move measure at least foreground mean
+    /// 0.024 / p99 0.10 (docs/regression-testing.md has the table and the lavapipe calibration).
     fn default() -> Self {
         Self {
-            mean: 0.005,
+            mean: 0.02,
             p99: 0.05,
             percentile: 0.99,
         }
