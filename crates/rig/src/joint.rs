@@ -4,7 +4,8 @@
 //! Axes are unit vectors in **joint-local space** (the space the joint's local rotation
 //! rotates from, i.e. the joint's rest frame); angles are radians; ranges are metres.
 
-use glam::Vec3;
+use crate::Transform;
+use glam::{Quat, Vec3};
 
 /// What a joint may do, with its limits.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -39,7 +40,8 @@ pub enum JointKind {
         twist_max: f32,
     },
     /// Prismatic: translation along `axis` (joint-local) by `[min, max]` metres from the
-    /// rest translation; no rotation.
+    /// rest translation; no rotation. In the parent's space the offset is
+    /// `rest.rotation · axis · q` (the axis turns with the joint's rest rotation).
     Prismatic {
         /// Unit axis, joint-local.
         axis: Vec3,
@@ -81,5 +83,42 @@ impl JointKind {
             Self::Fixed => "fixed",
             Self::Free => "free",
         }
+    }
+
+    /// The joint-local transform with the joint's degrees of freedom set to `q` on top of
+    /// its rest transform `rest` (parent space, metres). Missing values count as 0, extra
+    /// values are ignored; limits are **not** applied.
+    ///
+    /// - hinge: `rotation = rest.rotation · R(axis, q[0])` (radians);
+    /// - universal: `rest.rotation · R(axes[0], q[0]) · R(axes[1], q[1])`;
+    /// - ball and free: `rest.rotation · R(v)` with `v = (q[0], q[1], q[2])` a rotation
+    ///   vector (axis × angle, radians) in joint-local space;
+    /// - prismatic: `translation = rest.translation + rest.rotation · axis · q[0]`
+    ///   (metres);
+    /// - fixed: `rest`.
+    #[must_use]
+    pub fn local_at(&self, rest: &Transform, q: &[f32]) -> Transform {
+        let at = |i: usize| q.get(i).copied().unwrap_or(0.0);
+        let mut out = *rest;
+        match *self {
+            Self::Hinge { axis, .. } => {
+                out.rotation = rest.rotation * Quat::from_axis_angle(axis, at(0));
+            }
+            Self::Universal { axes, .. } => {
+                out.rotation = rest.rotation
+                    * Quat::from_axis_angle(axes[0], at(0))
+                    * Quat::from_axis_angle(axes[1], at(1));
+            }
+            Self::Ball { .. } | Self::Free => {
+                let v = Vec3::new(at(0), at(1), at(2));
+                out.rotation = rest.rotation * Quat::from_scaled_axis(v);
+            }
+            Self::Prismatic { axis, .. } => {
+                out.translation = rest.translation + rest.rotation * (axis * at(0));
+            }
+            Self::Fixed => {}
+        }
+        out.rotation = out.rotation.normalize();
+        out
     }
 }

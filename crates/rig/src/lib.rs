@@ -7,13 +7,17 @@
 //! deforms vertices with them.
 #![warn(missing_docs)]
 
+pub mod dh;
 mod joint;
+pub mod rigfile;
 mod skeleton;
 pub mod skinning;
 mod transform;
 
+pub use dh::{DhChain, DhJoint, DhRow};
 pub use glam;
 pub use joint::JointKind;
+pub use rigfile::{RigFile, RigFileError, RigFileProblem};
 pub use skeleton::{
     JointIndex, RawJoint, RawSkeleton, Skeleton, SkeletonError, local_to_model,
     local_to_model_subtree,
