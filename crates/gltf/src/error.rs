@@ -192,6 +192,9 @@ pub enum ExportError {
         /// What is wrong.
         problem: String,
     },
+    /// A NaN or infinite value (named) where glTF needs a finite one.
+    #[error("{0} is not finite")]
+    NotFinite(String),
     /// The binary data would exceed the 4 GiB GLB limit.
     #[error("the GLB would be {bytes} bytes, more than the format's 4 GiB")]
     TooLarge {
