@@ -17,6 +17,8 @@ pub use puppetry_gltf as gltf;
 pub use puppetry_ik as ik;
 pub use puppetry_rig as rig;
 
+mod ikspec;
 mod model;
 
+pub use ikspec::{IkSpec, IkSpecError};
 pub use model::{ClipRef, Frame, Model, ModelError};

@@ -36,6 +36,26 @@ pub enum ModelError {
     /// A non-finite time.
     #[error("time {0} is not a finite number of seconds")]
     BadTime(f32),
+    /// A clip that cannot be prepared for sampling.
+    #[error("{file}: clip {clip}: {source}")]
+    Animation {
+        /// The model file.
+        file: PathBuf,
+        /// Clip index.
+        clip: usize,
+        /// What is wrong.
+        source: anim::AnimationError,
+    },
+    /// Sampling failed (a clip that does not fit the model's buffers).
+    #[error("{file}: sampling clip {clip}: {source}")]
+    Sampling {
+        /// The model file.
+        file: PathBuf,
+        /// Clip index.
+        clip: usize,
+        /// What is wrong.
+        source: anim::SamplingError,
+    },
 }
 
 /// A clip chosen by name or index, as on the command line.
@@ -96,8 +116,15 @@ impl Model {
     ///
     /// # Errors
     /// A bad model, a bad rig file, or a rig file naming joints the model lacks.
-    pub fn load(path: &Path, scene: Option<usize>, rig_path: Option<&Path>) -> Result<Self, ModelError> {
-        let options = gltf::ImportOptions { scene };
+    pub fn load(
+        path: &Path,
+        scene: Option<usize>,
+        rig_path: Option<&Path>,
+    ) -> Result<Self, ModelError> {
+        let options = gltf::ImportOptions {
+            scene,
+            ..gltf::ImportOptions::default()
+        };
         let asset = gltf::import(path, &options)?;
         let rig = match rig_path {
             Some(p) => {
@@ -124,8 +151,17 @@ impl Model {
         let animations = asset
             .clips
             .iter()
-            .map(|c| anim::Animation::new(c, asset.skeleton.len()))
-            .collect();
+            .enumerate()
+            .map(|(i, c)| {
+                anim::Animation::new(c, asset.skeleton.len()).map_err(|source| {
+                    ModelError::Animation {
+                        file: asset.source.clone(),
+                        clip: i,
+                        source,
+                    }
+                })
+            })
+            .collect::<Result<_, _>>()?;
         Ok(Self {
             asset,
             rig,
@@ -180,10 +216,17 @@ impl Model {
         let local = skel.rest_pose().to_vec();
         let mut world = vec![Mat4::IDENTITY; skel.len()];
         rig::local_to_model(skel, &local, &mut world);
+        let mut weights = vec![Vec::new(); skel.len()];
+        for inst in &self.asset.instances {
+            weights[inst.joint.get()] = inst
+                .weights
+                .clone()
+                .unwrap_or_else(|| self.asset.meshes[inst.mesh].weights.clone());
+        }
         Frame {
             local,
             world,
-            weights: vec![Vec::new(); skel.len()],
+            weights,
         }
     }
 
@@ -199,8 +242,20 @@ impl Model {
         let mut frame = self.rest_frame();
         if let Some(c) = clip {
             let animation = &self.animations[c];
-            let mut ctx = anim::SamplingContext::new(animation);
-            anim::sample(animation, &mut ctx, time, false, &mut frame.local, &mut frame.weights);
+            let mut ctx = anim::SamplingContext::for_animation(animation);
+            animation
+                .sample_with_weights(
+                    &mut ctx,
+                    time,
+                    anim::Wrap::Clamp,
+                    &mut frame.local,
+                    &mut frame.weights,
+                )
+                .map_err(|source| ModelError::Sampling {
+                    file: self.asset.source.clone(),
+                    clip: c,
+                    source,
+                })?;
             rig::local_to_model(&self.asset.skeleton, &frame.local, &mut frame.world);
         }
         Ok(frame)
@@ -208,16 +263,8 @@ impl Model {
 
     /// Morph weights that apply to a mesh instance in a frame.
     #[must_use]
-    pub fn instance_weights<'a>(&'a self, frame: &'a Frame, instance: usize) -> &'a [f32] {
-        let inst = &self.asset.instances[instance];
-        let animated = &frame.weights[inst.joint.get()];
-        if !animated.is_empty() {
-            animated
-        } else if let Some(w) = &inst.weights {
-            w
-        } else {
-            &self.asset.meshes[inst.mesh].weights
-        }
+    pub fn instance_weights<'a>(&self, frame: &'a Frame, instance: usize) -> &'a [f32] {
+        &frame.weights[self.asset.instances[instance].joint.get()]
     }
 
     /// World-space positions of one primitive of one mesh instance after morphing and
@@ -236,12 +283,19 @@ impl Model {
         let mut morphed = vec![Vec3::ZERO; prim.positions.len()];
         rig::skinning::apply_morph(&prim.positions, &deltas, weights, &mut morphed);
         match (inst.skin, &prim.influences) {
-            (Some(s), Some(influences)) => {
+            (Some(s), Some(influences)) if influences.vertex_count() >= morphed.len() => {
                 let skin = &self.asset.skins[s];
                 let mut matrices = vec![Mat4::IDENTITY; skin.joints.len()];
-                rig::skinning::joint_matrices(&frame.world, &skin.joints, &skin.inverse_bind, &mut matrices);
+                rig::skinning::joint_matrices(
+                    &frame.world,
+                    &skin.joints,
+                    &skin.inverse_bind,
+                    &mut matrices,
+                );
                 let mut out = vec![Vec3::ZERO; morphed.len()];
-                rig::skinning::skin(&matrices, influences, &morphed, None, None, &mut out, None, None);
+                rig::skinning::skin(
+                    &matrices, influences, &morphed, None, None, &mut out, None, None,
+                );
                 out
             }
             _ => {

@@ -23,7 +23,8 @@ pub struct InfoArgs {
 }
 
 pub fn run(args: InfoArgs) -> Result<ExitCode> {
-    let model = Model::load(&args.model, args.scene, args.rig.as_deref()).map_err(super::bad_input)?;
+    let model =
+        Model::load(&args.model, args.scene, args.rig.as_deref()).map_err(super::bad_input)?;
     let report = describe(&model);
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
@@ -42,7 +43,11 @@ fn kind_json(kind: &JointKind) -> Value {
         JointKind::Universal { axes, limits } => json!({"kind": "universal", "dof": 2,
             "axes": [axes[0].to_array(), axes[1].to_array()],
             "limits_deg": [[deg(limits[0][0]), deg(limits[0][1])], [deg(limits[1][0]), deg(limits[1][1])]]}),
-        JointKind::Ball { swing, twist_min, twist_max } => json!({"kind": "ball", "dof": 3,
+        JointKind::Ball {
+            swing,
+            twist_min,
+            twist_max,
+        } => json!({"kind": "ball", "dof": 3,
             "swing_deg": deg(swing), "twist_deg": [deg(twist_min), deg(twist_max)]}),
         JointKind::Prismatic { axis, min, max } => {
             json!({"kind": "prismatic", "dof": 1, "axis": axis.to_array(), "range": [min, max]})
@@ -167,7 +172,11 @@ fn print_text(model: &Model) {
     println!("{}", a.source.display());
     for (i, s) in a.scenes.iter().enumerate() {
         let mark = if i == a.scene { " (shown)" } else { "" };
-        println!("scene {i} {:?}: {} root node(s){mark}", s.name, s.roots.len());
+        println!(
+            "scene {i} {:?}: {} root node(s){mark}",
+            s.name,
+            s.roots.len()
+        );
     }
     println!("\nnodes ({}):", skel.len());
     for j in 0..skel.len() {

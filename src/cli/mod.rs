@@ -10,29 +10,35 @@ mod pose;
 /// Exit code for input that could not be read or understood (bad file, bad arguments).
 pub const EXIT_BAD_INPUT: u8 = 2;
 
-/// An error that maps to a specific exit code.
+/// Input that could not be used (a bad model, rig, script or argument): exit code 2.
+/// Displays as the error it wraps, so the chain of causes reads the same.
 #[derive(Debug)]
-pub struct ExitWith(pub u8);
+pub struct BadInput(pub anyhow::Error);
 
-impl std::fmt::Display for ExitWith {
+impl std::fmt::Display for BadInput {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "exit code {}", self.0)
+        write!(f, "{}", self.0)
     }
 }
 
-impl std::error::Error for ExitWith {}
+impl std::error::Error for BadInput {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        self.0.source()
+    }
+}
 
-/// Bad input: tags an error so the process exits with code 2.
-pub fn bad_input(err: anyhow::Error) -> anyhow::Error {
-    err.context(ExitWith(EXIT_BAD_INPUT))
+/// Tags an error as bad input, so the process exits with code 2.
+pub fn bad_input<E: Into<anyhow::Error>>(err: E) -> anyhow::Error {
+    anyhow::Error::new(BadInput(err.into()))
 }
 
 /// Exit code for an error: 2 for bad input, 1 otherwise.
 pub fn exit_code_of(err: &anyhow::Error) -> u8 {
-    err.chain()
-        .find_map(|e| e.downcast_ref::<ExitWith>())
-        .map(|e| e.0)
-        .unwrap_or(1)
+    if err.downcast_ref::<BadInput>().is_some() {
+        EXIT_BAD_INPUT
+    } else {
+        1
+    }
 }
 
 /// Animate, solve and render rigged glTF characters.
@@ -49,10 +55,14 @@ pub struct Cli {
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Print a model's scenes, node hierarchy, skins, meshes, clips and materials.
-    #[command(after_help = "Example:\n  puppetry info ../shared/models/Fox/Fox.glb\n  puppetry info model.glb --rig model.rig.toml --json")]
+    #[command(
+        after_help = "Example:\n  puppetry info ../shared/models/Fox/Fox.glb\n  puppetry info model.glb --rig model.rig.toml --json"
+    )]
     Info(info::InfoArgs),
     /// Print the posed model (world matrices of every node, skinned positions) as JSON.
-    #[command(after_help = "Example:\n  puppetry pose ../shared/models/Fox/Fox.glb --clip Walk --time 0.3 --json")]
+    #[command(
+        after_help = "Example:\n  puppetry pose ../shared/models/Fox/Fox.glb --clip Walk --time 0.3 --json"
+    )]
     Pose(pose::PoseArgs),
 }
 

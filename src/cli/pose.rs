@@ -29,14 +29,13 @@ pub struct PoseArgs {
 }
 
 pub fn run(args: PoseArgs) -> Result<ExitCode> {
-    let model = Model::load(&args.model, args.scene, args.rig.as_deref()).map_err(super::bad_input)?;
+    let model =
+        Model::load(&args.model, args.scene, args.rig.as_deref()).map_err(super::bad_input)?;
     let clip = match &args.clip {
-        Some(c) => Some(model.clip_index(c).map_err(|e| super::bad_input(e.into()))?),
+        Some(c) => Some(model.clip_index(c).map_err(super::bad_input)?),
         None => None,
     };
-    let frame = model
-        .evaluate(clip, args.time)
-        .map_err(|e| super::bad_input(e.into()))?;
+    let frame = model.evaluate(clip, args.time).map_err(super::bad_input)?;
     let a = &model.asset;
     let clip_json = clip.map(|c| json!({"index": c, "name": a.clips[c].name}));
     let nodes: Vec<Value> = (0..a.skeleton.len())
@@ -53,18 +52,24 @@ pub fn run(args: PoseArgs) -> Result<ExitCode> {
                 .iter()
                 .map(|v| v.to_array())
                 .collect();
-            primitives.push(json!({"node": a.node_of_joint[inst.joint.get()], "mesh": inst.mesh,
-                "primitive": p, "positions": positions}));
+            primitives.push(
+                json!({"node": a.node_of_joint[inst.joint.get()], "mesh": inst.mesh,
+                "primitive": p, "positions": positions}),
+            );
         }
     }
-    let out = json!({"clip": clip_json, "time": args.time, "nodes": nodes, "primitives": primitives});
+    let out =
+        json!({"clip": clip_json, "time": args.time, "nodes": nodes, "primitives": primitives});
     if args.json {
         println!("{}", serde_json::to_string(&out)?);
     } else {
         println!("{} at t = {} s", a.source.display(), args.time);
         for (j, name) in a.skeleton.names().iter().enumerate() {
             let t = frame.world[j].w_axis.truncate();
-            println!("  [node {}] {name}: world position ({:.4}, {:.4}, {:.4})", a.node_of_joint[j], t.x, t.y, t.z);
+            println!(
+                "  [node {}] {name}: world position ({:.4}, {:.4}, {:.4})",
+                a.node_of_joint[j], t.x, t.y, t.z
+            );
         }
     }
     Ok(ExitCode::SUCCESS)
