@@ -114,13 +114,13 @@ fn compare(name: &str, fixture: &Value, got: &Value) -> Result<Outcome, String> 
             Some(i) if i == want => {}
             _ => failures.push(format!("clip: want index {want}, got {}", got["clip"])),
         }
-        if let Some(want_name) = fixture["clip"]["name"].as_str() {
-            if got["clip"]["name"].as_str() != Some(want_name) {
-                failures.push(format!(
-                    "clip: want name {want_name:?}, got {}",
-                    got["clip"]["name"]
-                ));
-            }
+        if let Some(want_name) = fixture["clip"]["name"].as_str()
+            && got["clip"]["name"].as_str() != Some(want_name)
+        {
+            failures.push(format!(
+                "clip: want name {want_name:?}, got {}",
+                got["clip"]["name"]
+            ));
         }
     } else if !got["clip"].is_null() {
         failures.push(format!("clip: want null (rest pose), got {}", got["clip"]));
