@@ -2,16 +2,22 @@
 //! offscreen and surface targets.
 #![warn(missing_docs)]
 
+pub mod camera;
 pub mod device;
 pub mod gpu_types;
 mod model;
+pub mod overlay;
+mod renderer;
 pub mod shaders;
 mod skinning;
 pub mod target;
 mod texture;
 
+pub use camera::{Aabb, Camera, CameraPreset, Projection};
 pub use device::{AdapterChoice, AdapterInfo, DeviceError, Gpu};
 pub use model::{GpuModel, Pose, PoseError, UploadError, generate_tangents};
+pub use overlay::{IkChainOverlay, Overlay, OverlayLayers};
+pub use renderer::{Background, FrameSettings, RenderError, Renderer, RendererOptions};
 pub use target::{Attachments, OffscreenTarget, RgbaImage, TargetError};
 pub use texture::mip_level_count;
 pub use wgpu;

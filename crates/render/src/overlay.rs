@@ -1,0 +1,275 @@
+//! The rig overlay as data: which layers to draw, the IK chains and targets the caller
+//! wants shown, and the CPU step that turns a pose into screen-space segments and dots for
+//! `shaders/overlay.wgsl`.
+
+use crate::camera::Aabb;
+use glam::{Mat4, Vec3};
+use puppetry_rig::{JointIndex, Skeleton};
+use std::str::FromStr;
+use thiserror::Error;
+
+/// Which overlay layers are drawn.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct OverlayLayers {
+    /// Bones: a line from each joint to each of its children.
+    pub skeleton: bool,
+    /// A dot at each joint.
+    pub joints: bool,
+    /// Each joint's local X/Y/Z axes (red/green/blue) and the DOF axes the caller passes.
+    pub axes: bool,
+    /// Joint names (not drawn yet: reserved so the command line can accept it).
+    pub names: bool,
+    /// IK chains and their targets.
+    pub targets: bool,
+    /// The bounds box.
+    pub bounds: bool,
+}
+
+impl OverlayLayers {
+    /// Nothing drawn.
+    pub const NONE: Self = Self {
+        skeleton: false,
+        joints: false,
+        axes: false,
+        names: false,
+        targets: false,
+        bounds: false,
+    };
+
+    /// True when no layer is on.
+    #[must_use]
+    pub fn is_none(&self) -> bool {
+        *self == Self::NONE
+    }
+}
+
+/// An unknown overlay layer name.
+#[derive(Debug, Error, PartialEq, Eq)]
+#[error("unknown overlay layer {0:?} (use skeleton, joints, axes, names, targets, bounds, all or none)")]
+pub struct OverlayParseError(pub String);
+
+impl FromStr for OverlayLayers {
+    type Err = OverlayParseError;
+
+    /// A comma-separated list: `skeleton,joints,axes,names,targets,bounds`, or `all`, or `none`.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let mut l = Self::NONE;
+        for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+            match part.to_ascii_lowercase().as_str() {
+                "none" => {}
+                "all" => {
+                    l = Self {
+                        skeleton: true,
+                        joints: true,
+                        axes: true,
+                        names: true,
+                        targets: true,
+                        bounds: true,
+                    }
+                }
+                "skeleton" | "bones" => l.skeleton = true,
+                "joints" => l.joints = true,
+                "axes" => l.axes = true,
+                "names" => l.names = true,
+                "targets" | "ik" => l.targets = true,
+                "bounds" => l.bounds = true,
+                _ => return Err(OverlayParseError(part.to_string())),
+            }
+        }
+        Ok(l)
+    }
+}
+
+/// An IK chain to show: its joints root to tip, and the world-space target it reaches for.
+#[derive(Clone, Debug, PartialEq)]
+pub struct IkChainOverlay {
+    /// Joints from the chain's root to its tip.
+    pub joints: Vec<JointIndex>,
+    /// Target position, world space (metres).
+    pub target: Vec3,
+}
+
+/// What the overlay shows this frame.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Overlay<'a> {
+    /// Layers to draw.
+    pub layers: OverlayLayers,
+    /// IK chains and targets (drawn with [`OverlayLayers::targets`]).
+    pub chains: &'a [IkChainOverlay],
+    /// Extra targets without a chain, world space (drawn with [`OverlayLayers::targets`]).
+    pub targets: &'a [Vec3],
+    /// Degree-of-freedom axes from the rig file: a joint and a unit axis in that joint's
+    /// local space (drawn yellow with [`OverlayLayers::axes`]).
+    pub dof_axes: &'a [(JointIndex, Vec3)],
+    /// Joints to draw; empty means the joints of every skin (or every node when the model
+    /// has no skin).
+    pub joints: &'a [JointIndex],
+}
+
+/// One overlay primitive: a line from `a` to `b` (world space) of `style[0]` pixels, or a
+/// dot at `a` of that diameter when `style[1]` is 1. Matches `SegmentIn` in overlay.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct OverlaySegment {
+    /// Start, world space.
+    pub a: [f32; 3],
+    /// End, world space.
+    pub b: [f32; 3],
+    /// Linear RGBA.
+    pub color: [f32; 4],
+    /// Width in pixels; 1 for a dot.
+    pub style: [f32; 2],
+}
+
+const BONE: [f32; 4] = [1.0, 0.72, 0.1, 1.0];
+const JOINT: [f32; 4] = [0.1, 0.6, 1.0, 1.0];
+const CHAIN: [f32; 4] = [1.0, 0.25, 0.05, 1.0];
+const TARGET: [f32; 4] = [1.0, 0.05, 0.6, 1.0];
+const BOUNDS: [f32; 4] = [0.5, 0.5, 0.5, 1.0];
+const DOF: [f32; 4] = [1.0, 1.0, 0.0, 1.0];
+
+fn line(a: Vec3, b: Vec3, color: [f32; 4], width: f32) -> OverlaySegment {
+    OverlaySegment {
+        a: a.to_array(),
+        b: b.to_array(),
+        color,
+        style: [width, 0.0],
+    }
+}
+
+fn dot(p: Vec3, color: [f32; 4], size: f32) -> OverlaySegment {
+    OverlaySegment {
+        a: p.to_array(),
+        b: p.to_array(),
+        color,
+        style: [size, 1.0],
+    }
+}
+
+/// Builds the overlay primitives into `out` (cleared first). `skin_joints[j]` says whether
+/// joint `j` belongs to a skin; `scale` is the model's size in metres (axis length is
+/// 6 % of it); `pixels` the target height, for line widths.
+#[allow(clippy::too_many_arguments)]
+pub fn build_segments(
+    overlay: &Overlay<'_>,
+    skeleton: &Skeleton,
+    joint_world: &[Mat4],
+    skin_joints: &[bool],
+    bounds: Aabb,
+    scale: f32,
+    pixels: u32,
+    out: &mut Vec<OverlaySegment>,
+) {
+    out.clear();
+    let l = overlay.layers;
+    let n = skeleton.len().min(joint_world.len());
+    let width = (pixels as f32 / 256.0).max(1.0) * 1.5;
+    let dot_size = width * 3.5;
+    let any_skin = skin_joints.iter().any(|&b| b);
+    let shown = |j: usize| -> bool {
+        if overlay.joints.is_empty() {
+            !any_skin || skin_joints.get(j).copied().unwrap_or(false)
+        } else {
+            overlay.joints.iter().any(|k| k.get() == j)
+        }
+    };
+    let pos = |j: usize| joint_world[j].w_axis.truncate();
+    if l.skeleton {
+        for j in 0..n {
+            if let Some(p) = skeleton.parents()[j]
+                && shown(j)
+                && shown(p.get())
+            {
+                out.push(line(pos(p.get()), pos(j), BONE, width));
+            }
+        }
+    }
+    if l.axes {
+        let len = scale * 0.06;
+        for j in (0..n).filter(|&j| shown(j)) {
+            let m = joint_world[j];
+            for (axis, color) in [
+                (m.x_axis, [1.0, 0.1, 0.1, 1.0]),
+                (m.y_axis, [0.1, 1.0, 0.1, 1.0]),
+                (m.z_axis, [0.15, 0.3, 1.0, 1.0]),
+            ] {
+                let d = axis.truncate().normalize_or_zero();
+                out.push(line(pos(j), pos(j) + d * len, color, width));
+            }
+        }
+        for &(j, axis) in overlay.dof_axes {
+            if j.get() < n {
+                let d = joint_world[j.get()].transform_vector3(axis).normalize_or_zero();
+                out.push(line(pos(j.get()), pos(j.get()) + d * len * 1.6, DOF, width * 1.5));
+            }
+        }
+    }
+    if l.bounds && !bounds.is_empty() {
+        let c = bounds.corners();
+        for (a, b) in [
+            (0, 1), (2, 3), (4, 5), (6, 7), (0, 2), (1, 3), (4, 6), (5, 7), (0, 4), (1, 5), (2, 6), (3, 7),
+        ] {
+            out.push(line(c[a], c[b], BOUNDS, width));
+        }
+    }
+    if l.targets {
+        for chain in overlay.chains {
+            let joints: Vec<usize> = chain.joints.iter().map(|j| j.get()).filter(|&j| j < n).collect();
+            for w in joints.windows(2) {
+                out.push(line(pos(w[0]), pos(w[1]), CHAIN, width * 2.0));
+            }
+            if let Some(&tip) = joints.last() {
+                out.push(line(pos(tip), chain.target, [TARGET[0], TARGET[1], TARGET[2], 0.6], width));
+            }
+            out.push(dot(chain.target, TARGET, dot_size * 1.6));
+        }
+        for &t in overlay.targets {
+            out.push(dot(t, TARGET, dot_size * 1.6));
+        }
+    }
+    if l.joints {
+        for j in (0..n).filter(|&j| shown(j)) {
+            out.push(dot(pos(j), JOINT, dot_size));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use puppetry_rig::{RawJoint, RawSkeleton, Transform};
+
+    #[test]
+    fn layers_parse() {
+        let l: OverlayLayers = "skeleton, joints".parse().unwrap();
+        assert!(l.skeleton && l.joints && !l.axes && !l.bounds);
+        assert!("none".parse::<OverlayLayers>().unwrap().is_none());
+        assert_eq!("bogus".parse::<OverlayLayers>(), Err(OverlayParseError("bogus".into())));
+    }
+
+    #[test]
+    fn bones_join_parents_to_children() {
+        let raw = RawSkeleton {
+            joints: vec![
+                RawJoint { name: "a".into(), parent: None, rest: Transform::IDENTITY },
+                RawJoint { name: "b".into(), parent: Some(0), rest: Transform::from_translation(Vec3::Y) },
+                RawJoint { name: "c".into(), parent: Some(0), rest: Transform::from_translation(Vec3::X) },
+            ],
+        };
+        let (sk, _) = Skeleton::build(&raw).unwrap();
+        let world: Vec<Mat4> = sk.rest_pose().iter().map(|t| t.to_mat4()).collect();
+        let mut out = Vec::new();
+        let overlay = Overlay {
+            layers: "skeleton,joints".parse().unwrap(),
+            ..Default::default()
+        };
+        build_segments(&overlay, &sk, &world, &[], Aabb::EMPTY, 1.0, 256, &mut out);
+        let lines: Vec<_> = out.iter().filter(|s| s.style[1] == 0.0).collect();
+        let dots = out.iter().filter(|s| s.style[1] == 1.0).count();
+        assert_eq!(lines.len(), 2);
+        assert_eq!(dots, 3);
+        assert_eq!(lines[0].a, [0.0; 3]);
+        assert!(lines.iter().any(|s| s.b == [0.0, 1.0, 0.0]));
+        assert!(lines.iter().any(|s| s.b == [1.0, 0.0, 0.0]));
+    }
+}
