@@ -1,6 +1,6 @@
 //! A loaded model with its joint kinds, and the evaluation of one frame on the CPU.
 
-use crate::{anim, gltf, rig};
+use crate::{IkSpec, anim, gltf, ik, rig};
 use glam::{Mat4, Vec3};
 use rig::{JointIndex, JointKind, Transform};
 use std::path::{Path, PathBuf};
@@ -45,6 +45,24 @@ pub enum ModelError {
         clip: usize,
         /// What is wrong.
         source: anim::AnimationError,
+    },
+    /// An IK chain that does not fit the skeleton.
+    #[error("{file}: IK chain {spec}: {source}")]
+    Chain {
+        /// The model file.
+        file: PathBuf,
+        /// The chain as written.
+        spec: String,
+        /// What is wrong.
+        source: ik::ChainError,
+    },
+    /// The IK solve refused its input (e.g. a NaN target).
+    #[error("{file}: {source}")]
+    Ik {
+        /// The model file.
+        file: PathBuf,
+        /// What is wrong.
+        source: ik::IkError,
     },
     /// Sampling failed (a clip that does not fit the model's buffers).
     #[error("{file}: sampling clip {clip}: {source}")]
@@ -303,5 +321,60 @@ impl Model {
                 morphed.iter().map(|&p| m.transform_point3(p)).collect()
             }
         }
+    }
+
+    /// Turns command-line IK requests into solver problems on this model's skeleton.
+    ///
+    /// # Errors
+    /// Unknown joints, or a root that is not an ancestor of the effector.
+    pub fn ik_problems(
+        &self,
+        specs: &[IkSpec],
+        solver: ik::Solver,
+        weight: f32,
+    ) -> Result<Vec<ik::IkProblem>, ModelError> {
+        specs
+            .iter()
+            .map(|spec| {
+                let mut chain =
+                    ik::Chain::from_names(&self.asset.skeleton, &spec.root, &spec.effector)
+                        .map_err(|source| ModelError::Chain {
+                            file: self.asset.source.clone(),
+                            spec: format!("{}..{}", spec.root, spec.effector),
+                            source,
+                        })?;
+                chain.name = format!("{}..{}", spec.root, spec.effector);
+                let target = match spec.orientation {
+                    Some(q) => ik::Target::pose(spec.position, q),
+                    None => ik::Target::position(spec.position),
+                };
+                Ok(ik::IkProblem::new(chain, target, solver).with_weight(weight))
+            })
+            .collect()
+    }
+
+    /// Solves IK problems on a frame (world = model space here), blending each chain by
+    /// its weight and redoing local→model from each chain's root.
+    ///
+    /// # Errors
+    /// The solver refused its input (non-finite target, bad weight); the frame is then
+    /// unchanged.
+    pub fn solve_ik(
+        &self,
+        frame: &mut Frame,
+        problems: &[ik::IkProblem],
+    ) -> Result<Vec<ik::SolveReport>, ModelError> {
+        ik::solve(
+            &self.asset.skeleton,
+            &self.constraints,
+            &mut frame.local,
+            &mut frame.world,
+            problems,
+            &ik::SolveSettings::default(),
+        )
+        .map_err(|source| ModelError::Ik {
+            file: self.asset.source.clone(),
+            source,
+        })
     }
 }

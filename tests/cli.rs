@@ -362,3 +362,151 @@ fn interpolation_test_step_linear_cubic() {
         "after last key",
     );
 }
+
+fn node_translation(pose: &Value, name: &str) -> [f64; 3] {
+    let n = pose["nodes"]
+        .as_array()
+        .expect("nodes")
+        .iter()
+        .find(|n| n["name"] == name)
+        .unwrap_or_else(|| panic!("no node {name}"));
+    [12, 13, 14].map(|i| n["world"][i].as_f64().expect("number"))
+}
+
+#[test]
+fn pose_ik_reaches_with_every_solver_and_reports() {
+    let model = models().join("CesiumMan/CesiumMan.glb");
+    let m = model.to_str().expect("utf-8");
+    let chain = "Skeleton_arm_joint_L__4_..Skeleton_arm_joint_L__2_";
+    let target = [0.3, 0.8, 0.2];
+    let ik = format!("{chain}=0.3,0.8,0.2");
+    for solver in ["two-bone", "ccd", "fabrik", "jt", "pinv", "dls", "sdls"] {
+        let pose = json_of(&puppetry(&[
+            "pose", m, "--clip", "0", "--time", "1.0", "--ik", &ik, "--solver", solver, "--json",
+        ]));
+        let report = &pose["ik"][0];
+        assert_eq!(report["chain"], chain);
+        assert_eq!(report["solver"], solver);
+        assert_eq!(report["reached"], true, "{solver}: {report}");
+        let err = report["position_error"].as_f64().expect("error");
+        let hand = node_translation(&pose, "Skeleton_arm_joint_L__2_");
+        let d = (0..3)
+            .map(|i| (hand[i] - target[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        assert!(
+            d <= 1e-4,
+            "{solver}: hand at {hand:?}, {d:e} from the target"
+        );
+        assert!(
+            (d - err).abs() < 1e-5,
+            "{solver}: reported error {err} but measured {d}"
+        );
+    }
+    // Unreachable: not reached, chain stretched toward the target, no NaN.
+    let far = json_of(&puppetry(&[
+        "pose",
+        m,
+        "--ik",
+        &format!("{chain}=0.3,0.1,3.0"),
+        "--json",
+    ]));
+    assert_eq!(far["ik"][0]["reached"], false);
+    let root = node_translation(&far, "Skeleton_arm_joint_L__4_");
+    let hand = node_translation(&far, "Skeleton_arm_joint_L__2_");
+    let dir = |a: [f64; 3], b: [f64; 3]| {
+        let v = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+        let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        v.map(|x| x / l)
+    };
+    let (to_hand, to_target) = (dir(root, hand), dir(root, [0.3, 0.1, 3.0]));
+    let cos = (0..3).map(|i| to_hand[i] * to_target[i]).sum::<f64>();
+    assert!(
+        cos > 0.99,
+        "the arm does not point at the unreachable target (cos {cos})"
+    );
+}
+
+#[test]
+fn pose_ik_weight_blends_against_the_clip() {
+    let model = models().join("CesiumMan/CesiumMan.glb");
+    let m = model.to_str().expect("utf-8");
+    let ik = "Skeleton_arm_joint_L__4_..Skeleton_arm_joint_L__2_=0.3,0.8,0.2";
+    let clip = json_of(&puppetry(&[
+        "pose", m, "--clip", "0", "--time", "1.0", "--json",
+    ]));
+    let zero = json_of(&puppetry(&[
+        "pose",
+        m,
+        "--clip",
+        "0",
+        "--time",
+        "1.0",
+        "--ik",
+        ik,
+        "--ik-weight",
+        "0",
+        "--json",
+    ]));
+    assert_eq!(
+        clip["nodes"], zero["nodes"],
+        "weight 0 must give the clip pose exactly"
+    );
+    let half = json_of(&puppetry(&[
+        "pose",
+        m,
+        "--clip",
+        "0",
+        "--time",
+        "1.0",
+        "--ik",
+        ik,
+        "--ik-weight",
+        "0.5",
+        "--json",
+    ]));
+    let (a, b) = (
+        node_translation(&clip, "Skeleton_arm_joint_L__2_"),
+        node_translation(&half, "Skeleton_arm_joint_L__2_"),
+    );
+    assert!(
+        (0..3).any(|i| (a[i] - b[i]).abs() > 1e-3),
+        "weight 0.5 moved nothing"
+    );
+}
+
+#[test]
+fn pose_ik_bad_requests_exit_2() {
+    let model = models().join("CesiumMan/CesiumMan.glb");
+    let m = model.to_str().expect("utf-8");
+    for (ik, needle) in [
+        ("Nope..Skeleton_arm_joint_L__2_=0,1,0", "Nope"),
+        ("leg_joint_L_1..Skeleton_arm_joint_L__2_=0,1,0", "ancestor"),
+        (
+            "Skeleton_arm_joint_L__4_..Skeleton_arm_joint_L__2_=0,x,0",
+            "x",
+        ),
+        (
+            "Skeleton_arm_joint_L__4_..Skeleton_arm_joint_L__2_=0,1",
+            "3 numbers",
+        ),
+        (
+            "Skeleton_arm_joint_L__4_..Skeleton_arm_joint_L__2_=0,nan,0",
+            "finite",
+        ),
+    ] {
+        let out = puppetry(&["pose", m, "--ik", ik, "--json"]);
+        assert_eq!(out.status.code(), Some(2), "{ik}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle), "{ik}: {err}");
+    }
+    let out = puppetry(&[
+        "pose",
+        m,
+        "--ik",
+        "Skeleton_arm_joint_L__4_..Skeleton_arm_joint_L__2_=0,1,0",
+        "--solver",
+        "magic",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+}

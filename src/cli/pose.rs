@@ -2,7 +2,8 @@
 
 use anyhow::Result;
 use clap::Args;
-use puppetry::{ClipRef, Model};
+use puppetry::ik::Solver;
+use puppetry::{ClipRef, IkSpec, Model};
 use serde_json::{Value, json};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -23,6 +24,19 @@ pub struct PoseArgs {
     /// Rig file giving joint kinds and limits (TOML).
     #[arg(long)]
     pub rig: Option<PathBuf>,
+    /// IK chain and world-space target: ROOT..EFFECTOR=X,Y,Z[@QX,QY,QZ,QW] (repeatable).
+    #[arg(
+        long,
+        value_name = "ROOT..EFFECTOR=X,Y,Z[@Q]",
+        allow_hyphen_values = true
+    )]
+    pub ik: Vec<IkSpec>,
+    /// IK solver: two-bone, ccd, fabrik, jt, pinv, dls, sdls.
+    #[arg(long, default_value = "dls")]
+    pub solver: Solver,
+    /// Blend weight of the IK result against the keyframe pose, 0..1.
+    #[arg(long, default_value_t = 1.0)]
+    pub ik_weight: f32,
     /// Print JSON (the stable format documented in the README).
     #[arg(long)]
     pub json: bool,
@@ -35,7 +49,17 @@ pub fn run(args: PoseArgs) -> Result<ExitCode> {
         Some(c) => Some(model.clip_index(c).map_err(super::bad_input)?),
         None => None,
     };
-    let frame = model.evaluate(clip, args.time).map_err(super::bad_input)?;
+    let mut frame = model.evaluate(clip, args.time).map_err(super::bad_input)?;
+    let problems = model
+        .ik_problems(&args.ik, args.solver, args.ik_weight)
+        .map_err(super::bad_input)?;
+    let reports = if problems.is_empty() {
+        Vec::new()
+    } else {
+        model
+            .solve_ik(&mut frame, &problems)
+            .map_err(super::bad_input)?
+    };
     let a = &model.asset;
     let clip_json = clip.map(|c| json!({"index": c, "name": a.clips[c].name}));
     let nodes: Vec<Value> = (0..a.skeleton.len())
@@ -58,12 +82,25 @@ pub fn run(args: PoseArgs) -> Result<ExitCode> {
             );
         }
     }
-    let out =
+    let mut out =
         json!({"clip": clip_json, "time": args.time, "nodes": nodes, "primitives": primitives});
+    if !reports.is_empty() {
+        out["ik"] = serde_json::to_value(&reports)?;
+    }
     if args.json {
         println!("{}", serde_json::to_string(&out)?);
     } else {
         println!("{} at t = {} s", a.source.display(), args.time);
+        for r in &reports {
+            println!(
+                "  IK {} ({}): {} after {} iterations, position error {:.3e} m",
+                r.chain,
+                r.solver,
+                if r.reached { "reached" } else { "NOT reached" },
+                r.iterations,
+                r.position_error
+            );
+        }
         for (j, name) in a.skeleton.names().iter().enumerate() {
             let t = frame.world[j].w_axis.truncate();
             println!(
