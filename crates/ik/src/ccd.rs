@@ -60,7 +60,9 @@ pub(crate) fn pairs(g: &Group, p: Vec3, c: usize, out: &mut [(Vec3, Vec3, f32); 
         && e.orientation_weight > 0.0
     {
         let r = g.rot[e.joint as usize];
-        let w = e.weight * e.orientation_weight * g.length * g.length;
+        // Orientation pairs weigh like a lever of 0.3 L (measured best on 6-joint arms:
+        // heavier orientation terms slow the position down, lighter ones the orientation).
+        let w = e.weight * e.orientation_weight * 0.1 * g.length * g.length;
         for axis in [Vec3::X, Vec3::Y, Vec3::Z] {
             out[n] = (r * axis, q * axis, w / 3.0);
             n += 1;

@@ -278,14 +278,16 @@ impl Group {
         }
     }
 
-    /// True when every effector is within its tolerances.
+    /// True when every effector is within its tolerances. Checks against 0.9 of each
+    /// tolerance, so the errors measured afterwards on the real model matrices (rounded
+    /// differently) are within the full tolerance.
     pub fn all_reached(&self) -> bool {
         (0..self.effs.len()).all(|c| {
             let e = &self.effs[c];
-            self.position_error(c).length() <= e.tolerance
+            self.position_error(c).length() <= 0.9 * e.tolerance
                 && (e.orientation.is_none()
-                    || self.orientation_error(c).length() * e.orientation_weight
-                        <= e.orientation_tolerance)
+                    || e.orientation_weight <= 0.0
+                    || self.orientation_error(c).length() <= 0.9 * e.orientation_tolerance)
         })
     }
 

@@ -367,6 +367,23 @@ fn svd_step(s: &mut Scratch, selective: bool, cutoff: f64, gamma_max: f64) {
     clamp_max_abs(&mut s.step, gamma_max);
 }
 
+/// Tries `s.step`, halving it until the cost drops (at most 10 times); restores the pose
+/// from `s.saved` when nothing helps.
+fn line_search(g: &mut Group, s: &Scratch, cost: &mut f32) -> bool {
+    let mut scale = 1.0;
+    for _ in 0..10 {
+        apply(g, s, scale);
+        let new = g.cost();
+        if new < *cost {
+            *cost = new;
+            return true;
+        }
+        g.local.copy_from_slice(&s.saved);
+        scale *= 0.5;
+    }
+    false
+}
+
 /// splitmix64, for deterministic restarts.
 fn mix(mut x: u64) -> u64 {
     x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
@@ -508,18 +525,13 @@ fn run(
                     jt_step(s);
                 }
                 clamp_max_abs(&mut s.step, f64::from(settings.sdls_gamma_max));
-                let mut scale = 1.0;
-                let mut accepted = false;
-                for _ in 0..6 {
-                    apply(g, s, scale);
-                    let new = g.cost();
-                    if new < cost {
-                        cost = new;
-                        accepted = true;
-                        break;
-                    }
-                    g.local.copy_from_slice(&s.saved);
-                    scale *= 0.5;
+                let mut accepted = line_search(g, s, &mut cost);
+                if !accepted && solver == Solver::PseudoInverse {
+                    // Near a singularity the pseudo-inverse step can point nowhere useful:
+                    // fall back to the transpose direction for this iteration.
+                    jt_step(s);
+                    clamp_max_abs(&mut s.step, f64::from(settings.sdls_gamma_max));
+                    accepted = line_search(g, s, &mut cost);
                 }
                 if !accepted {
                     g.fk();
