@@ -2,20 +2,24 @@
 //! offscreen and surface targets.
 #![warn(missing_docs)]
 
+mod bounds;
 pub mod camera;
 pub mod device;
 pub mod gpu_types;
 mod model;
 pub mod overlay;
+pub mod png_io;
 mod renderer;
 pub mod shaders;
 mod skinning;
 pub mod target;
 mod texture;
 
+pub use bounds::pose_bounds;
 pub use camera::{Aabb, Camera, CameraPreset, Projection};
 pub use device::{AdapterChoice, AdapterInfo, DeviceError, Gpu};
 pub use model::{GpuModel, Pose, PoseError, UploadError, generate_tangents};
+pub use png_io::{PngError, PngImage, decode_png, encode_png, read_png, write_png};
 pub use overlay::{IkChainOverlay, Overlay, OverlayLayers};
 pub use renderer::{Background, FrameSettings, RenderError, Renderer, RendererOptions};
 pub use target::{Attachments, OffscreenTarget, RgbaImage, TargetError};
