@@ -13,7 +13,11 @@ fn main() -> ExitCode {
         Ok(suite) => {
             for case in &suite.cases {
                 for &t in &case.times {
-                    println!("{} -> {}", case.shot_id(t), suite.golden_path(case, t).display());
+                    println!(
+                        "{} -> {}",
+                        case.shot_id(t),
+                        suite.golden_path(case, t).display()
+                    );
                 }
             }
             ExitCode::SUCCESS

@@ -178,7 +178,10 @@ impl Comparison {
         let t = &self.thresholds;
         let pct = percent_label(t.percentile);
         let mut out = Vec::new();
-        for (what, s) in [("whole-image", &self.whole), ("foreground", &self.foreground)] {
+        for (what, s) in [
+            ("whole-image", &self.whole),
+            ("foreground", &self.foreground),
+        ] {
             if s.mean > t.mean {
                 out.push(format!("{what} mean {:.5} > {:.5}", s.mean, t.mean));
             }
@@ -283,7 +286,10 @@ pub fn compare(
     let (width, height) = actual.dimensions();
     if actual.as_raw() == expected.as_raw() {
         let n = u64::from(width) * u64::from(height);
-        let fg = foreground_mask(actual, expected).iter().filter(|&&f| f).count() as u64;
+        let fg = foreground_mask(actual, expected)
+            .iter()
+            .filter(|&&f| f)
+            .count() as u64;
         return Ok(Comparison {
             width,
             height,
@@ -318,7 +324,12 @@ pub fn compare(
     let mut pixels_off = 0;
     let mut max_channel_diff = 0;
     for (a, e) in actual.pixels().zip(expected.pixels()) {
-        let d = a.0.iter().zip(e.0).map(|(&x, y)| x.abs_diff(y)).max().unwrap_or(0);
+        let d =
+            a.0.iter()
+                .zip(e.0)
+                .map(|(&x, y)| x.abs_diff(y))
+                .max()
+                .unwrap_or(0);
         max_channel_diff = max_channel_diff.max(d);
         if d > OFF_TOLERANCE {
             pixels_off += 1;
@@ -413,7 +424,9 @@ pub fn foreground_mask(actual: &RgbaImage, expected: &RgbaImage) -> Vec<bool> {
     let bg_e = background_colour(expected);
     let transparent = bg_a[3] == 0 && bg_e[3] == 0;
     let differs = |p: &Rgba<u8>, bg: &Rgba<u8>| {
-        p.0.iter().zip(bg.0).any(|(&x, y)| x.abs_diff(y) > OFF_TOLERANCE)
+        p.0.iter()
+            .zip(bg.0)
+            .any(|(&x, y)| x.abs_diff(y) > OFF_TOLERANCE)
     };
     actual
         .pixels()
@@ -434,7 +447,10 @@ pub fn foreground_mask(actual: &RgbaImage, expected: &RgbaImage) -> Vec<bool> {
 pub fn side_by_side(expected: &RgbaImage, actual: &RgbaImage, heat_map: &RgbaImage) -> RgbaImage {
     const GAP: u32 = 4;
     let w = expected.width().max(actual.width()).max(heat_map.width());
-    let h = expected.height().max(actual.height()).max(heat_map.height());
+    let h = expected
+        .height()
+        .max(actual.height())
+        .max(heat_map.height());
     let mut out = RgbaImage::new(3 * w + 2 * GAP, h);
     for (i, img) in [expected, actual, heat_map].into_iter().enumerate() {
         let x0 = i as u32 * (w + GAP);

@@ -27,7 +27,9 @@ pub use compare::{
     side_by_side,
 };
 pub use diff::{DiffError, DiffOutcome, diff};
-pub use pngio::{ADAPTER_KEY, DRIVER_KEY, PngMetadata, ReadPngError, WritePngError, read_png, write_png};
+pub use pngio::{
+    ADAPTER_KEY, DRIVER_KEY, PngMetadata, ReadPngError, WritePngError, read_png, write_png,
+};
 pub use runner::{
     Artefacts, CaseRenderer, ProgressMode, RenderError, Rendered, RunError, RunOptions, Shard,
     ShotResult, Status, SuiteResult, Update, run_suite, select_shots,

@@ -82,7 +82,11 @@ fn stats_text(s: &ShotResult) -> String {
         "golden adapter: {} / driver: {}{}",
         s.golden_meta.adapter.as_deref().unwrap_or("-"),
         s.golden_meta.driver.as_deref().unwrap_or("-"),
-        if s.adapter_mismatch { " (DIFFERENT from this run)" } else { "" }
+        if s.adapter_mismatch {
+            " (DIFFERENT from this run)"
+        } else {
+            ""
+        }
     );
     t
 }
@@ -194,7 +198,9 @@ pub fn html_report(result: &SuiteResult) -> String {
     h.push_str("<table><tr><th>shot</th><th>status</th><th>fg mean</th><th>fg pct</th><th>whole mean</th><th>whole pct</th></tr>\n");
     for s in &result.shots {
         let stat = |f: &dyn Fn(&crate::Comparison) -> f32| {
-            s.comparison.as_ref().map_or_else(|| "-".to_owned(), |c| format!("{:.5}", f(c)))
+            s.comparison
+                .as_ref()
+                .map_or_else(|| "-".to_owned(), |c| format!("{:.5}", f(c)))
         };
         let _ = writeln!(
             h,

@@ -418,9 +418,9 @@ impl Progress {
     fn new(mode: ProgressMode, total: usize) -> Self {
         let bar = (mode == ProgressMode::Auto && std::io::stderr().is_terminal()).then(|| {
             let bar = indicatif::ProgressBar::new(total as u64);
-            if let Ok(style) = indicatif::ProgressStyle::with_template(
-                "{bar:40} {pos}/{len} {elapsed} {msg}",
-            ) {
+            if let Ok(style) =
+                indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed} {msg}")
+            {
                 bar.set_style(style);
             }
             bar
@@ -451,7 +451,12 @@ impl Progress {
         } else {
             r.message.clone()
         };
-        let line = format!("[{n}/{}] {} {} {detail}", self.total, r.status.label(), r.id);
+        let line = format!(
+            "[{n}/{}] {} {} {detail}",
+            self.total,
+            r.status.label(),
+            r.id
+        );
         match &self.bar {
             Some(bar) => {
                 if r.status != Status::Passed {
@@ -659,7 +664,10 @@ impl ShotContext<'_> {
             write_png(
                 &golden,
                 &rendered.image,
-                &[(ADAPTER_KEY, &rendered.adapter), (DRIVER_KEY, &rendered.driver)],
+                &[
+                    (ADAPTER_KEY, &rendered.adapter),
+                    (DRIVER_KEY, &rendered.driver),
+                ],
             )
             .map_err(|e| RunError::Write {
                 path: golden.clone(),
@@ -713,7 +721,10 @@ impl ShotContext<'_> {
         write_png(
             &full,
             actual,
-            &[(ADAPTER_KEY, &meta(&r.adapter)), (DRIVER_KEY, &meta(&r.driver))],
+            &[
+                (ADAPTER_KEY, &meta(&r.adapter)),
+                (DRIVER_KEY, &meta(&r.driver)),
+            ],
         )
         .map_err(|e| RunError::Write {
             path: full.clone(),
@@ -734,7 +745,10 @@ impl ShotContext<'_> {
         if let (Some(expected), Some(c)) = (expected, &r.comparison) {
             let heat = c.heat_map();
             r.artefacts.flip = Some(write("flip.png", &heat)?);
-            r.artefacts.side_by_side = Some(write("side_by_side.png", &side_by_side(expected, actual, &heat))?);
+            r.artefacts.side_by_side = Some(write(
+                "side_by_side.png",
+                &side_by_side(expected, actual, &heat),
+            )?);
             r.images.push(ReportImage {
                 label: "flip",
                 png: encode_png(&heat),

@@ -102,7 +102,9 @@ pub struct Size {
 impl std::str::FromStr for Size {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        let bad = || format!("bad size {s:?}: expected \"WxH\" with W and H in 1..=16384, e.g. \"256x256\"");
+        let bad = || {
+            format!("bad size {s:?}: expected \"WxH\" with W and H in 1..=16384, e.g. \"256x256\"")
+        };
         let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
         let w: u32 = w.trim().parse().map_err(|_| bad())?;
         let h: u32 = h.trim().parse().map_err(|_| bad())?;
@@ -237,7 +239,10 @@ impl<'de> Deserialize<'de> for StringOrList {
             fn visit_str<E: de::Error>(self, v: &str) -> Result<StringOrList, E> {
                 Ok(StringOrList(v.split(',').map(str::to_owned).collect()))
             }
-            fn visit_seq<A: de::SeqAccess<'de>>(self, mut seq: A) -> Result<StringOrList, A::Error> {
+            fn visit_seq<A: de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<StringOrList, A::Error> {
                 let mut out = Vec::new();
                 while let Some(s) = seq.next_element::<String>()? {
                     out.push(s);
@@ -250,7 +255,10 @@ impl<'de> Deserialize<'de> for StringOrList {
 }
 
 /// `N` finite floats from a list (`[0, 1.5, 3]`) or a comma-separated string (`"0,1.5,3"`).
-fn floats<'de, D: Deserializer<'de>, const N: usize>(d: D, what: &str) -> Result<[f32; N], D::Error> {
+fn floats<'de, D: Deserializer<'de>, const N: usize>(
+    d: D,
+    what: &str,
+) -> Result<[f32; N], D::Error> {
     struct V<const N: usize>;
     impl<'de, const N: usize> Visitor<'de> for V<N> {
         type Value = Vec<f32>;
@@ -331,7 +339,9 @@ fn de_floor<'de, D: Deserializer<'de>>(d: D) -> Result<Option<bool>, D::Error> {
             match v {
                 "on" => Ok(true),
                 "off" => Ok(false),
-                _ => Err(E::custom(format!("bad floor {v:?}: expected true, false, \"on\" or \"off\""))),
+                _ => Err(E::custom(format!(
+                    "bad floor {v:?}: expected true, false, \"on\" or \"off\""
+                ))),
             }
         }
     }
@@ -353,12 +363,16 @@ impl<'de> Deserialize<'de> for Background {
         impl<'de> Visitor<'de> for V {
             type Value = Background;
             fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-                f.write_str("\"transparent\", \"R,G,B,A\" (0-1), \"#rrggbb[aa]\" or a list of 3-4 numbers")
+                f.write_str(
+                    "\"transparent\", \"R,G,B,A\" (0-1), \"#rrggbb[aa]\" or a list of 3-4 numbers",
+                )
             }
             fn visit_str<E: de::Error>(self, v: &str) -> Result<Background, E> {
-                let bad = || E::custom(format!(
-                    "bad background {v:?}: expected \"transparent\", \"R,G,B,A\" with 0-1 values, or \"#rrggbb[aa]\""
-                ));
+                let bad = || {
+                    E::custom(format!(
+                        "bad background {v:?}: expected \"transparent\", \"R,G,B,A\" with 0-1 values, or \"#rrggbb[aa]\""
+                    ))
+                };
                 if v == "transparent" {
                     return Ok(Background::Transparent);
                 }
@@ -367,11 +381,17 @@ impl<'de> Deserialize<'de> for Background {
                         return Err(bad());
                     }
                     (0..hex.len() / 2)
-                        .map(|i| u8::from_str_radix(&hex[2 * i..2 * i + 2], 16).map(|b| f32::from(b) / 255.0))
+                        .map(|i| {
+                            u8::from_str_radix(&hex[2 * i..2 * i + 2], 16)
+                                .map(|b| f32::from(b) / 255.0)
+                        })
                         .collect::<Result<_, _>>()
                         .map_err(|_| bad())?
                 } else {
-                    v.split(',').map(|p| p.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|_| bad())?
+                    v.split(',')
+                        .map(|p| p.trim().parse::<f32>())
+                        .collect::<Result<_, _>>()
+                        .map_err(|_| bad())?
                 };
                 rgba(c).ok_or_else(bad)
             }
@@ -381,7 +401,9 @@ impl<'de> Deserialize<'de> for Background {
                     c.push(x);
                 }
                 rgba(c.clone()).ok_or_else(|| {
-                    de::Error::custom(format!("bad background {c:?}: expected 3 or 4 numbers in 0..1"))
+                    de::Error::custom(format!(
+                        "bad background {c:?}: expected 3 or 4 numbers in 0..1"
+                    ))
                 })
             }
         }
@@ -414,7 +436,11 @@ pub struct IkTarget {
 impl std::str::FromStr for IkTarget {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        let bad = || format!("bad ik target {s:?}: expected \"ROOT..TIP=X,Y,Z\", e.g. \"LeftArm..LeftHand=0.3,1.2,0.4\"");
+        let bad = || {
+            format!(
+                "bad ik target {s:?}: expected \"ROOT..TIP=X,Y,Z\", e.g. \"LeftArm..LeftHand=0.3,1.2,0.4\""
+            )
+        };
         let (chain, pos) = s.split_once('=').ok_or_else(bad)?;
         let (root, tip) = chain.split_once("..").ok_or_else(bad)?;
         let (root, tip) = (root.trim(), tip.trim());
@@ -455,11 +481,15 @@ impl<'de> Deserialize<'de> for IkTarget {
 fn de_times<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<f32>>, D::Error> {
     let v = Vec::<f32>::deserialize(d)?;
     if v.is_empty() {
-        return Err(de::Error::custom("bad times []: list at least one clip time in seconds"));
+        return Err(de::Error::custom(
+            "bad times []: list at least one clip time in seconds",
+        ));
     }
     for (i, t) in v.iter().enumerate() {
         if !(t.is_finite() && *t >= 0.0) {
-            return Err(de::Error::custom(format!("bad time {t}: clip times are seconds >= 0")));
+            return Err(de::Error::custom(format!(
+                "bad time {t}: clip times are seconds >= 0"
+            )));
         }
         if v[..i].contains(t) {
             return Err(de::Error::custom(format!("time {t} is listed twice")));
@@ -471,7 +501,9 @@ fn de_times<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<f32>>, D::Erro
 fn de_limit<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f32>, D::Error> {
     let v = f32::deserialize(d)?;
     if !(v.is_finite() && v >= 0.0) {
-        return Err(de::Error::custom(format!("bad threshold {v}: must be a finite number >= 0")));
+        return Err(de::Error::custom(format!(
+            "bad threshold {v}: must be a finite number >= 0"
+        )));
     }
     Ok(Some(v))
 }
@@ -699,9 +731,7 @@ impl Suite {
     /// `path`'s folder); model, rig and script files must exist.
     pub fn parse(text: &str, path: &Path) -> Result<Suite, SuiteError> {
         let raw: RawSuite = toml::from_str(text).map_err(|e| {
-            let (line, column) = e
-                .span()
-                .map_or((1, 1), |s| line_column(text, s.start));
+            let (line, column) = e.span().map_or((1, 1), |s| line_column(text, s.start));
             SuiteError::Parse {
                 path: path.to_owned(),
                 line,
@@ -710,7 +740,13 @@ impl Suite {
             }
         })?;
         let dir = path.parent().unwrap_or(Path::new("")).to_owned();
-        let resolve = |p: &Path| if p.is_absolute() { p.to_owned() } else { dir.join(p) };
+        let resolve = |p: &Path| {
+            if p.is_absolute() {
+                p.to_owned()
+            } else {
+                dir.join(p)
+            }
+        };
         let name = raw.name.clone().unwrap_or_else(|| {
             path.file_stem()
                 .map_or_else(|| "suite".to_owned(), |s| s.to_string_lossy().into_owned())
@@ -735,17 +771,25 @@ impl Suite {
                     .all(|c| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-'));
             if !valid_name {
                 return Err(invalid(
-                    "names use only letters, digits, '.', '_' and '-' (they become file names)".to_owned(),
+                    "names use only letters, digits, '.', '_' and '-' (they become file names)"
+                        .to_owned(),
                 ));
             }
             if let Some(prev) = cases.iter().find(|c| c.name == case_name) {
-                return Err(invalid(format!("duplicate name (first used at line {})", prev.line)));
+                return Err(invalid(format!(
+                    "duplicate name (first used at line {})",
+                    prev.line
+                )));
             }
             let Some(model) = &rc.model else {
-                return Err(invalid("no model: add model = \"path/to/model.glb\"".to_owned()));
+                return Err(invalid(
+                    "no model: add model = \"path/to/model.glb\"".to_owned(),
+                ));
             };
             let Some(times) = rc.times.clone().or_else(|| raw.defaults.times.clone()) else {
-                return Err(invalid("no times: add times = [0.0] (seconds) here or in [defaults]".to_owned()));
+                return Err(invalid(
+                    "no times: add times = [0.0] (seconds) here or in [defaults]".to_owned(),
+                ));
             };
             let mut options = rc.options().merged_over(&defaults);
             let missing = |what: &'static str, file: PathBuf, at: usize| SuiteError::MissingFile {
@@ -773,7 +817,11 @@ impl Suite {
                 model: model_path,
                 times,
                 options,
-                thresholds: rc.threshold.unwrap_or_default().over(default_threshold).resolve(),
+                thresholds: rc
+                    .threshold
+                    .unwrap_or_default()
+                    .over(default_threshold)
+                    .resolve(),
                 line,
             });
         }

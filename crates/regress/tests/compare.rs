@@ -7,17 +7,6 @@ use common::{Figure, add_noise, draw};
 use image::{Rgba, RgbaImage};
 use puppetry_regress::{CompareError, Thresholds, compare, foreground_mask, side_by_side};
 
-fn opaque() -> Figure {
-    Figure::default()
-}
-
-fn transparent() -> Figure {
-    Figure {
-        background: [0, 0, 0, 0],
-        ..Figure::default()
-    }
-}
-
 const BACKGROUNDS: [(&str, [u8; 4]); 3] = [
     ("dark", [40, 44, 52, 255]),
     ("light", [230, 230, 230, 255]),
@@ -37,10 +26,18 @@ fn image_against_itself_is_identical_and_passes() {
         let img = draw(&on(bg));
         let c = compare(&img, &img.clone(), Thresholds::default()).unwrap();
         assert!(c.identical && c.passed, "{name}");
-        assert_eq!((c.whole.mean, c.whole.percentile, c.whole.max), (0.0, 0.0, 0.0), "{name}");
+        assert_eq!(
+            (c.whole.mean, c.whole.percentile, c.whole.max),
+            (0.0, 0.0, 0.0),
+            "{name}"
+        );
         assert_eq!(c.whole.pixels, 128 * 128, "{name}");
         // Disc of radius 25.6 px (area 2059) plus a 3 px x 45 px limb, partly inside the disc.
-        assert!((2100..2600).contains(&c.foreground.pixels), "{name}: {}", c.foreground.pixels);
+        assert!(
+            (2100..2600).contains(&c.foreground.pixels),
+            "{name}: {}",
+            c.foreground.pixels
+        );
         assert_eq!((c.pixels_off, c.max_channel_diff), (0, 0));
         assert!(c.failure_reasons().is_empty());
     }
@@ -52,7 +49,11 @@ fn assert_fails(what: &str, changed: &Figure, base: &Figure) {
     let t = Thresholds::default();
     let c = compare(&draw(changed), &draw(base), t).unwrap();
     assert!(!c.identical && !c.passed, "{what}: {}", c.summary());
-    assert!(c.foreground.percentile > 2.0 * t.p99, "{what}: {}", c.summary());
+    assert!(
+        c.foreground.percentile > 2.0 * t.p99,
+        "{what}: {}",
+        c.summary()
+    );
     assert!(c.foreground.mean > t.mean, "{what}: {}", c.summary());
     let reasons = c.failure_reasons().join("; ");
     assert!(reasons.contains("foreground p99"), "{what}: {reasons}");
@@ -118,7 +119,11 @@ fn one_level_noise_passes() {
             assert_eq!(c.pixels_off, 0, "{name} seed {seed}");
             assert_eq!(c.max_channel_diff, 1, "{name} seed {seed}");
             // Margins measured when the defaults were chosen: mean <= 0.018, p99 <= 0.037.
-            assert!(c.whole.mean < 0.9 * t.mean && c.foreground.mean < 0.9 * t.mean, "{}", c.summary());
+            assert!(
+                c.whole.mean < 0.9 * t.mean && c.foreground.mean < 0.9 * t.mean,
+                "{}",
+                c.summary()
+            );
             assert!(c.whole.percentile < 0.8 * t.p99, "{}", c.summary());
             assert!(c.foreground.percentile < 0.8 * t.p99, "{}", c.summary());
         }
@@ -162,12 +167,30 @@ fn different_sizes_are_a_typed_error() {
 fn bad_thresholds_are_rejected() {
     let img = RgbaImage::new(4, 4);
     for t in [
-        Thresholds { mean: -0.1, ..Thresholds::default() },
-        Thresholds { p99: f32::NAN, ..Thresholds::default() },
-        Thresholds { percentile: 0.0, ..Thresholds::default() },
-        Thresholds { percentile: 1.5, ..Thresholds::default() },
+        Thresholds {
+            mean: -0.1,
+            ..Thresholds::default()
+        },
+        Thresholds {
+            p99: f32::NAN,
+            ..Thresholds::default()
+        },
+        Thresholds {
+            percentile: 0.0,
+            ..Thresholds::default()
+        },
+        Thresholds {
+            percentile: 1.5,
+            ..Thresholds::default()
+        },
     ] {
-        assert!(matches!(compare(&img, &img, t), Err(CompareError::BadThresholds { .. })), "{t:?}");
+        assert!(
+            matches!(
+                compare(&img, &img, t),
+                Err(CompareError::BadThresholds { .. })
+            ),
+            "{t:?}"
+        );
     }
 }
 
@@ -230,10 +253,29 @@ fn empty_foreground_has_zero_foreground_statistics() {
 #[test]
 fn percentile_is_configurable() {
     let base = draw(&Figure::default());
-    let moved = draw(&Figure { offset: (0.5, 0.0), ..Figure::default() });
+    let moved = draw(&Figure {
+        offset: (0.5, 0.0),
+        ..Figure::default()
+    });
     let p99 = compare(&moved, &base, Thresholds::default()).unwrap();
-    let p50 = compare(&moved, &base, Thresholds { percentile: 0.5, ..Thresholds::default() }).unwrap();
-    let p100 = compare(&moved, &base, Thresholds { percentile: 1.0, ..Thresholds::default() }).unwrap();
+    let p50 = compare(
+        &moved,
+        &base,
+        Thresholds {
+            percentile: 0.5,
+            ..Thresholds::default()
+        },
+    )
+    .unwrap();
+    let p100 = compare(
+        &moved,
+        &base,
+        Thresholds {
+            percentile: 1.0,
+            ..Thresholds::default()
+        },
+    )
+    .unwrap();
     assert!(p50.foreground.percentile < p99.foreground.percentile);
     assert_eq!(p100.foreground.percentile, p100.foreground.max);
     assert_eq!(p100.whole.percentile, p100.whole.max);
@@ -245,7 +287,10 @@ fn percentile_is_configurable() {
 #[test]
 fn heat_map_is_magma_black_where_equal_and_bright_where_changed() {
     let base = draw(&Figure::default());
-    let moved = draw(&Figure { limb_degrees: 70.0, ..Figure::default() });
+    let moved = draw(&Figure {
+        limb_degrees: 70.0,
+        ..Figure::default()
+    });
     let c = compare(&moved, &base, Thresholds::default()).unwrap();
     let heat = c.heat_map();
     assert_eq!(heat.dimensions(), (128, 128));
@@ -265,7 +310,9 @@ fn heat_map_is_magma_black_where_equal_and_bright_where_changed() {
     assert_eq!(p.0, [lut[k], lut[k + 1], lut[k + 2], 255]);
     assert!(u32::from(p[0]) + u32::from(p[1]) + u32::from(p[2]) > 200);
     // An identical comparison maps to the first entry everywhere.
-    let same = compare(&base, &base, Thresholds::default()).unwrap().heat_map();
+    let same = compare(&base, &base, Thresholds::default())
+        .unwrap()
+        .heat_map();
     assert!(same.pixels().all(|p| p.0 == [lut[0], lut[1], lut[2], 255]));
 }
 

@@ -80,20 +80,52 @@ fn good_suite_loads_with_defaults_merged() {
     assert_eq!(walk.model, dir.join("models/Fox.glb"));
     assert_eq!(walk.times, vec![0.0, 0.3, 1.0]);
     assert_eq!(walk.options.clip, Some(ClipRef::Name("Walk".into())));
-    assert_eq!(walk.options.size, Some(Size { width: 256, height: 256 }));
+    assert_eq!(
+        walk.options.size,
+        Some(Size {
+            width: 256,
+            height: 256
+        })
+    );
     assert_eq!(walk.options.camera, Some(CameraPreset::ThreeQuarter));
     assert_eq!(walk.options.overlay.as_ref().map(|o| o.0.len()), Some(0));
     assert_eq!(walk.options.msaa, Some(4));
     assert_eq!(walk.options.ik, None);
-    assert_eq!(walk.thresholds, Thresholds { mean: 0.005, p99: 0.05, percentile: 0.99 });
-    assert_eq!(suite.golden_path(walk, 0.3), dir.join("golden/fox-walk@0.3.png"));
-    assert_eq!(suite.golden_path(walk, 1.0), dir.join("golden/fox-walk@1.png"));
-    assert_eq!(suite.golden_path(walk, 0.0), dir.join("golden/fox-walk@0.png"));
+    assert_eq!(
+        walk.thresholds,
+        Thresholds {
+            mean: 0.005,
+            p99: 0.05,
+            percentile: 0.99
+        }
+    );
+    assert_eq!(
+        suite.golden_path(walk, 0.3),
+        dir.join("golden/fox-walk@0.3.png")
+    );
+    assert_eq!(
+        suite.golden_path(walk, 1.0),
+        dir.join("golden/fox-walk@1.png")
+    );
+    assert_eq!(
+        suite.golden_path(walk, 0.0),
+        dir.join("golden/fox-walk@0.png")
+    );
 
     let reach = &suite.cases[1];
     assert_eq!(reach.options.clip, Some(ClipRef::Index(2)));
-    assert_eq!(reach.options.size, Some(Size { width: 64, height: 32 }));
-    assert_eq!(reach.options.camera, Some(CameraPreset::ThreeQuarter), "from defaults");
+    assert_eq!(
+        reach.options.size,
+        Some(Size {
+            width: 64,
+            height: 32
+        })
+    );
+    assert_eq!(
+        reach.options.camera,
+        Some(CameraPreset::ThreeQuarter),
+        "from defaults"
+    );
     assert_eq!(
         reach.options.overlay.as_ref().unwrap().0,
         vec![OverlayItem::Skeleton, OverlayItem::Joints]
@@ -101,24 +133,48 @@ fn good_suite_loads_with_defaults_merged() {
     assert_eq!(
         reach.options.ik.as_ref().unwrap(),
         &vec![
-            IkTarget { root: "LeftArm".into(), tip: "LeftHand".into(), target: [0.3, 1.2, 0.4] },
-            IkTarget { root: "Hips".into(), tip: "RightFoot".into(), target: [0.0, 0.0, -0.5] },
+            IkTarget {
+                root: "LeftArm".into(),
+                tip: "LeftHand".into(),
+                target: [0.3, 1.2, 0.4]
+            },
+            IkTarget {
+                root: "Hips".into(),
+                tip: "RightFoot".into(),
+                target: [0.0, 0.0, -0.5]
+            },
         ]
     );
-    assert_eq!(reach.options.ik.as_ref().unwrap()[0].to_string(), "LeftArm..LeftHand=0.3,1.2,0.4");
+    assert_eq!(
+        reach.options.ik.as_ref().unwrap()[0].to_string(),
+        "LeftArm..LeftHand=0.3,1.2,0.4"
+    );
     assert_eq!(reach.options.eye, Some([0.0, 1.5, 3.0]));
     assert_eq!(reach.options.look_at, Some([0.0, 1.0, 0.0]));
     assert_eq!(reach.options.fov, Some(30.0));
-    assert_eq!(reach.options.background, Some(Background::Colour([0.1, 0.2, 0.3, 1.0])));
+    assert_eq!(
+        reach.options.background,
+        Some(Background::Colour([0.1, 0.2, 0.3, 1.0]))
+    );
     assert_eq!(reach.options.floor, Some(false));
     assert_eq!(reach.options.rig, Some(dir.join("rigs/fox.rig.toml")));
-    assert_eq!(reach.thresholds, Thresholds { mean: 0.005, p99: 0.1, percentile: 0.95 });
+    assert_eq!(
+        reach.thresholds,
+        Thresholds {
+            mean: 0.005,
+            p99: 0.1,
+            percentile: 0.95
+        }
+    );
 
     let ortho = &suite.cases[2];
     assert_eq!(ortho.options.clip, None);
     assert_eq!(ortho.options.ortho, Some(2.5));
     assert_eq!(ortho.options.background, Some(Background::Transparent));
-    assert_eq!(ortho.options.overlay.as_ref().unwrap().0, vec![OverlayItem::Axes, OverlayItem::Targets]);
+    assert_eq!(
+        ortho.options.overlay.as_ref().unwrap().0,
+        vec![OverlayItem::Axes, OverlayItem::Targets]
+    );
     assert_eq!(ortho.options.adapter.as_deref(), Some("llvmpipe"));
 }
 
@@ -128,7 +184,10 @@ fn golden_dir_and_name_are_configurable() {
     let suite = load("golden-dir", text).unwrap();
     assert_eq!(suite.name, "smoke");
     let dir = suite.path.parent().unwrap();
-    assert_eq!(suite.golden_path(&suite.cases[0], 2.0), dir.join("img/goldens/a@2.png"));
+    assert_eq!(
+        suite.golden_path(&suite.cases[0], 2.0),
+        dir.join("img/goldens/a@2.png")
+    );
     assert_eq!(suite.cases[0].thresholds, Thresholds::default());
 }
 
@@ -136,7 +195,15 @@ fn parse_error(name: &str, text: &str) -> (usize, usize, String) {
     match load(name, text) {
         Err(e @ SuiteError::Parse { .. }) => {
             assert_eq!(e.exit_code(), 2);
-            let SuiteError::Parse { line, column, message, .. } = e else { unreachable!() };
+            let SuiteError::Parse {
+                line,
+                column,
+                message,
+                ..
+            } = e
+            else {
+                unreachable!()
+            };
             (line, column, message)
         }
         other => panic!("{name}: expected a parse error, got {other:?}"),
@@ -187,23 +254,48 @@ fn bad_values_are_errors_with_their_line() {
         assert_eq!(line, 7, "{key_value}: {message}");
         assert!(message.contains(needle), "{key_value}: {message}");
     }
-    let (line, _, message) = parse_error("bad-time", "[[case]]\nname = \"a\"\nmodel = \"models/Fox.glb\"\ntimes = [0, -1]\n");
+    let (line, _, message) = parse_error(
+        "bad-time",
+        "[[case]]\nname = \"a\"\nmodel = \"models/Fox.glb\"\ntimes = [0, -1]\n",
+    );
     assert_eq!(line, 4);
     assert!(message.contains("-1"), "{message}");
-    let (line, _, message) = parse_error("dup-time", "[[case]]\nname = \"a\"\nmodel = \"models/Fox.glb\"\ntimes = [0.5, 0.5]\n");
+    let (line, _, message) = parse_error(
+        "dup-time",
+        "[[case]]\nname = \"a\"\nmodel = \"models/Fox.glb\"\ntimes = [0.5, 0.5]\n",
+    );
     assert_eq!(line, 4);
     assert!(message.contains("twice"), "{message}");
 }
 
 #[test]
 fn bad_size_strings_are_errors_with_their_line() {
-    for bad in ["256", "256x", "x256", "0x10", "10x0", "wide", "256x256x3", "99999x10", "-5x5"] {
+    for bad in [
+        "256",
+        "256x",
+        "x256",
+        "0x10",
+        "10x0",
+        "wide",
+        "256x256x3",
+        "99999x10",
+        "-5x5",
+    ] {
         let text = format!("[defaults]\n# size below\nsize = \"{bad}\"\n");
         let (line, column, message) = parse_error("bad-size", &text);
         assert_eq!((line, column), (3, 8), "{bad}: {message}");
-        assert!(message.contains("bad size") && message.contains(bad), "{bad}: {message}");
+        assert!(
+            message.contains("bad size") && message.contains(bad),
+            "{bad}: {message}"
+        );
     }
-    assert_eq!("17X9".parse::<Size>().unwrap(), Size { width: 17, height: 9 });
+    assert_eq!(
+        "17X9".parse::<Size>().unwrap(),
+        Size {
+            width: 17,
+            height: 9
+        }
+    );
 }
 
 #[test]
@@ -224,7 +316,10 @@ fn missing_model_rig_and_script_are_reported() {
         other => panic!("{other:?}"),
     }
     let text = "[defaults]\nscript = \"nope.rhai\"\n[[case]]\nname = \"a\"\nmodel = \"models/Fox.glb\"\ntimes = [0]\n";
-    assert!(matches!(load("missing-script", text), Err(SuiteError::MissingFile { what: "script", .. })));
+    assert!(matches!(
+        load("missing-script", text),
+        Err(SuiteError::MissingFile { what: "script", .. })
+    ));
     let missing = Path::new(env!("CARGO_TARGET_TMPDIR")).join("no-such-suite.toml");
     let err = Suite::load(&missing).unwrap_err();
     assert!(matches!(err, SuiteError::Read { .. }));
@@ -242,17 +337,30 @@ fn case_rules_are_checked() {
         other => panic!("{other:?}"),
     }
     let no_times = "[[case]]\nname = \"a\"\nmodel = \"models/Fox.glb\"\n";
-    assert!(matches!(load("no-times", no_times), Err(SuiteError::Invalid { line: 2, .. })));
+    assert!(matches!(
+        load("no-times", no_times),
+        Err(SuiteError::Invalid { line: 2, .. })
+    ));
     let slash = "[[case]]\nname = \"a/b\"\nmodel = \"models/Fox.glb\"\ntimes = [0]\n";
-    assert!(matches!(load("slash", slash), Err(SuiteError::Invalid { .. })));
+    assert!(matches!(
+        load("slash", slash),
+        Err(SuiteError::Invalid { .. })
+    ));
     // Times may come from [defaults].
-    let from_defaults = "[defaults]\ntimes = [0.5, 2]\n[[case]]\nname = \"a\"\nmodel = \"models/Fox.glb\"\n";
-    assert_eq!(load("times-defaults", from_defaults).unwrap().cases[0].times, vec![0.5, 2.0]);
+    let from_defaults =
+        "[defaults]\ntimes = [0.5, 2]\n[[case]]\nname = \"a\"\nmodel = \"models/Fox.glb\"\n";
+    assert_eq!(
+        load("times-defaults", from_defaults).unwrap().cases[0].times,
+        vec![0.5, 2.0]
+    );
 }
 
 #[test]
 fn real_shared_model_paths_resolve() {
-    let models = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/models"));
+    let models = Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/models"
+    ));
     // A suite that would live in ../shared/models, naming models in their folders.
     let suite_path = models.join("virtual-suite.toml");
     let text = "[[case]]\nname = \"fox\"\nmodel = \"Fox/Fox.glb\"\nclip = \"Walk\"\ntimes = [0.3]\n\n\
@@ -260,7 +368,10 @@ fn real_shared_model_paths_resolve() {
     let suite = Suite::parse(text, &suite_path).unwrap();
     assert_eq!(suite.cases[0].model, models.join("Fox/Fox.glb"));
     assert!(suite.cases[1].model.is_file());
-    assert_eq!(suite.golden_path(&suite.cases[0], 0.3), models.join("golden/fox@0.3.png"));
+    assert_eq!(
+        suite.golden_path(&suite.cases[0], 0.3),
+        models.join("golden/fox@0.3.png")
+    );
 }
 
 #[test]
