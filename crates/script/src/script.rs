@@ -1,0 +1,171 @@
+//! A compiled script: the sandboxed engine with the character API, the AST, and the calls
+//! of `setup()` and `frame(t)`.
+
+use crate::engine::{LastPosition, Limits, sandboxed_engine_tracking};
+use crate::error::ScriptError;
+use crate::host::{self, Host, SharedHost};
+use rhai::{AST, CallFnOptions, Dynamic, Engine, FLOAT, Scope};
+use std::path::Path;
+use std::sync::{Arc, Mutex};
+
+/// A script compiled in its sandbox, not yet bound to a character (see
+/// [`crate::ScriptedCharacter::new`]).
+///
+/// The script may define `fn setup()` (called once, before the first frame) and
+/// `fn frame(t)` (called every frame with the time in seconds); both are optional.
+/// Top-level statements run once, before `setup`.
+pub struct Script {
+    file: String,
+    engine: Engine,
+    ast: AST,
+    scope: Scope<'static>,
+    pub(crate) host: SharedHost,
+    last_position: LastPosition,
+    has_setup: bool,
+    has_frame: bool,
+}
+
+impl std::fmt::Debug for Script {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Script")
+            .field("file", &self.file)
+            .field("has_setup", &self.has_setup)
+            .field("has_frame", &self.has_frame)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Script {
+    /// Reads and compiles a script file with the default [`Limits`].
+    ///
+    /// # Errors
+    /// The file cannot be read, does not parse, or defines `setup` / `frame` with the
+    /// wrong number of parameters.
+    pub fn from_file(path: &Path) -> Result<Self, ScriptError> {
+        Self::from_file_with_limits(path, &Limits::default())
+    }
+
+    /// Reads and compiles a script file with the given limits.
+    ///
+    /// # Errors
+    /// As [`Script::from_file`].
+    pub fn from_file_with_limits(path: &Path, limits: &Limits) -> Result<Self, ScriptError> {
+        let source = std::fs::read_to_string(path).map_err(|source| ScriptError::Read {
+            path: path.to_owned(),
+            source,
+        })?;
+        Self::from_source(&path.display().to_string(), &source, limits)
+    }
+
+    /// Compiles script text; `file` names it in messages.
+    ///
+    /// # Errors
+    /// The text does not parse, or defines `setup` / `frame` with the wrong number of
+    /// parameters.
+    pub fn from_source(file: &str, source: &str, limits: &Limits) -> Result<Self, ScriptError> {
+        let host: SharedHost = Arc::new(Mutex::new(Host::default()));
+        let last_position = LastPosition::default();
+        let mut engine = sandboxed_engine_tracking(limits, &last_position);
+        host::register(&mut engine, &host);
+        let mut ast = engine
+            .compile(source)
+            .map_err(|e| ScriptError::from_parse(file, &e))?;
+        ast.set_source(file);
+        let mut has_setup = false;
+        let mut has_frame = false;
+        for f in ast.iter_functions() {
+            let (wanted, flag) = match f.name {
+                "setup" => (0, &mut has_setup),
+                "frame" => (1, &mut has_frame),
+                _ => continue,
+            };
+            if f.params.len() != wanted {
+                return Err(ScriptError::Invalid {
+                    file: file.to_owned(),
+                    message: format!(
+                        "fn {}({}) must take {}",
+                        f.name,
+                        f.params.join(", "),
+                        if wanted == 0 {
+                            "no parameters"
+                        } else {
+                            "one parameter, the time in seconds"
+                        }
+                    ),
+                });
+            }
+            *flag = true;
+        }
+        Ok(Self {
+            file: file.to_owned(),
+            engine,
+            ast,
+            scope: Scope::new(),
+            host,
+            last_position,
+            has_setup,
+            has_frame,
+        })
+    }
+
+    /// The script file as given (for messages).
+    #[must_use]
+    pub fn file(&self) -> &str {
+        &self.file
+    }
+
+    /// True when the script defines `fn frame(t)`.
+    #[must_use]
+    pub fn has_frame(&self) -> bool {
+        self.has_frame
+    }
+
+    fn eval_error(&self, err: &rhai::EvalAltResult, entry: Option<&str>) -> ScriptError {
+        ScriptError::from_eval(&self.file, err, entry, self.last_position.get())
+    }
+
+    /// Runs the top-level statements, then `setup()` if defined.
+    pub(crate) fn run_setup(&mut self) -> Result<(), ScriptError> {
+        self.scope.clear();
+        self.last_position.reset();
+        self.engine
+            .run_ast_with_scope(&mut self.scope, &self.ast)
+            .map_err(|e| self.eval_error(&e, None))?;
+        if self.has_setup {
+            self.call("setup", None)?;
+        }
+        Ok(())
+    }
+
+    /// Calls `frame(t)` if defined.
+    pub(crate) fn run_frame(&mut self, t: f32) -> Result<(), ScriptError> {
+        if self.has_frame {
+            self.call("frame", Some(FLOAT::from(t)))?;
+        }
+        Ok(())
+    }
+
+    fn call(&mut self, name: &str, arg: Option<FLOAT>) -> Result<(), ScriptError> {
+        let options = CallFnOptions::new().eval_ast(false).rewind_scope(true);
+        self.last_position.reset();
+        let result = match arg {
+            Some(t) => self.engine.call_fn_with_options::<Dynamic>(
+                options,
+                &mut self.scope,
+                &self.ast,
+                name,
+                (t,),
+            ),
+            None => self.engine.call_fn_with_options::<Dynamic>(
+                options,
+                &mut self.scope,
+                &self.ast,
+                name,
+                (),
+            ),
+        };
+        result
+            .map(|_| ())
+            .map_err(|e| self.eval_error(&e, Some(name)))
+    }
+}
