@@ -177,6 +177,8 @@ pub(crate) struct KeyGroup {
     pub interpolation: Interpolation,
     pub times: Vec<f32>,
     pub joints: Vec<u32>,
+    /// `joints[s] == joints[0] + s` for every slot.
+    pub dense: bool,
     pub lanes: usize,
     pub values: Vec<f32>,
 }
@@ -382,6 +384,7 @@ impl Planner {
                     interpolation: track.interpolation,
                     times: track.times.clone(),
                     joints: Vec::new(),
+                    dense: false,
                     lanes: 0,
                     values: Vec::new(),
                 });
@@ -437,6 +440,11 @@ impl Animation {
                 }
             }
             group.joints = order.iter().map(|&i| tracks[i].joint.0).collect();
+            group.dense = group
+                .joints
+                .iter()
+                .enumerate()
+                .all(|(s, &j)| j as usize == group.joints[0] as usize + s);
             group.lanes = lanes;
             group.values = values;
         }

@@ -236,39 +236,59 @@ impl BlendingJob<'_> {
     pub fn run(self) -> Result<(), BlendError> {
         self.validate()?;
         let n = self.rest.len();
-        let threshold = self.threshold;
         let output = &mut self.output[..n];
-        for (j, (out, rest)) in output.iter_mut().zip(self.rest).enumerate() {
-            let mut sum_t = Vec3::ZERO;
-            let mut sum_s = Vec3::ZERO;
-            let mut sum_q = Quat::from_xyzw(0.0, 0.0, 0.0, 0.0);
-            let mut total = 0.0f32;
-            for layer in self.layers {
-                let w = layer.weight * layer.joint_weights.map_or(1.0, |m| m[j]);
-                if w > 0.0 {
-                    accumulate(&layer.pose[j], w, &mut sum_t, &mut sum_q, &mut sum_s);
-                    total += w;
+        blend_layers(self.rest, self.layers, self.threshold, output);
+        if !self.additive.is_empty() {
+            for (j, out) in output.iter_mut().enumerate() {
+                for layer in self.additive {
+                    let w = layer.weight * layer.joint_weights.map_or(1.0, |m| m[j]);
+                    if w != 0.0 {
+                        add_delta(out, &layer.delta[j], w);
+                    }
                 }
             }
-            if total < threshold {
-                accumulate(rest, threshold - total, &mut sum_t, &mut sum_q, &mut sum_s);
-                total = threshold;
-            }
-            let inv = 1.0 / total;
-            let mut blended = Transform {
-                translation: sum_t * inv,
-                rotation: normalize_or(sum_q, rest.rotation),
-                scale: sum_s * inv,
-            };
-            for layer in self.additive {
-                let w = layer.weight * layer.joint_weights.map_or(1.0, |m| m[j]);
-                if w != 0.0 {
-                    add_delta(&mut blended, &layer.delta[j], w);
-                }
-            }
-            *out = blended;
         }
         Ok(())
+    }
+}
+
+/// Steps 1–4 for every joint; the AVX2 + FMA build when the CPU has it.
+fn blend_layers(
+    rest: &[Transform],
+    layers: &[BlendLayer<'_>],
+    threshold: f32,
+    output: &mut [Transform],
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU supports the features the function is compiled for.
+            unsafe { crate::simd::blend_layers(rest, layers, threshold, output) };
+            return;
+        }
+    }
+    for (j, (out, rest)) in output.iter_mut().zip(rest).enumerate() {
+        let mut sum_t = Vec3::ZERO;
+        let mut sum_s = Vec3::ZERO;
+        let mut sum_q = Quat::from_xyzw(0.0, 0.0, 0.0, 0.0);
+        let mut total = 0.0f32;
+        for layer in layers {
+            let w = layer.weight * layer.joint_weights.map_or(1.0, |m| m[j]);
+            if w > 0.0 {
+                accumulate(&layer.pose[j], w, &mut sum_t, &mut sum_q, &mut sum_s);
+                total += w;
+            }
+        }
+        if total < threshold {
+            accumulate(rest, threshold - total, &mut sum_t, &mut sum_q, &mut sum_s);
+            total = threshold;
+        }
+        let inv = 1.0 / total;
+        *out = Transform {
+            translation: sum_t * inv,
+            rotation: normalize_or(sum_q, rest.rotation),
+            scale: sum_s * inv,
+        };
     }
 }
 

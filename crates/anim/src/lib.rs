@@ -17,6 +17,8 @@ mod blend;
 mod clip;
 mod quat;
 mod sampling;
+#[cfg(target_arch = "x86_64")]
+mod simd;
 
 pub use animation::{Animation, AnimationError, Property};
 pub use blend::{

@@ -60,6 +60,21 @@ pub(crate) fn series_b(t: f32) -> [f32; TERMS] {
     b
 }
 
+/// The series expanded into a polynomial in `x − 1` for one `t`: `f(t, x) / t =
+/// Σ_k a_k (x − 1)^k` with `a_0 = 1`, `a_k = a_{k−1} · b_k`, so each term costs one FMA
+/// (Horner) when many quaternion pairs share `t`.
+#[inline]
+pub(crate) fn series_poly(t: f32) -> [f32; TERMS + 1] {
+    let b = series_b(t);
+    let mut a = [1.0f32; TERMS + 1];
+    let mut acc = 1.0f64;
+    for k in 1..=TERMS {
+        acc *= f64::from(b[k - 1]);
+        a[k] = acc as f32;
+    }
+    a
+}
+
 /// `f(t, x) / t`, from the precomputed `b_i(t)` and `xm1 = x − 1`.
 #[inline(always)]
 pub(crate) fn series(b: &[f32; TERMS], xm1: f32) -> f32 {

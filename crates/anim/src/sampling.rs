@@ -326,7 +326,54 @@ fn sample_groups(groups: &[KeyGroup], cursors: &mut [u32], t: f32, out: &mut [Tr
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn sample_groups_avx2(groups: &[KeyGroup], cursors: &mut [u32], t: f32, out: &mut [Transform]) {
-    sample_groups_with::<true>(groups, cursors, t, out);
+    use crate::animation::Property;
+    use crate::simd;
+    for (group, cursor) in groups.iter().zip(cursors.iter_mut()) {
+        let (k0, k1, alpha) = locate(&group.times, cursor, t);
+        let lanes = group.lanes;
+        let targets = simd::Targets {
+            joints: &group.joints,
+            dense: group.dense,
+        };
+        let hold = k0 == k1 || group.interpolation == Interpolation::Step || alpha == 0.0;
+        let cubic = group.interpolation == Interpolation::CubicSpline;
+        match (group.property, hold, cubic) {
+            (Property::Translation, true, _) => {
+                simd::copy::<TRANSLATION>(group.block(k0, usize::from(cubic)), lanes, targets, out);
+            }
+            (Property::Rotation, true, _) => {
+                simd::copy::<ROTATION>(group.block(k0, usize::from(cubic)), lanes, targets, out);
+            }
+            (Property::Scale, true, _) => {
+                simd::copy::<SCALE>(group.block(k0, usize::from(cubic)), lanes, targets, out);
+            }
+            (Property::Translation, false, false) => {
+                let (a, b) = (group.block(k0, 0), group.block(k1, 0));
+                simd::lerp3::<TRANSLATION>(a, b, lanes, alpha, targets, out);
+            }
+            (Property::Scale, false, false) => {
+                let (a, b) = (group.block(k0, 0), group.block(k1, 0));
+                simd::lerp3::<SCALE>(a, b, lanes, alpha, targets, out);
+            }
+            (Property::Rotation, false, false) => {
+                simd::slerp4(
+                    group.block(k0, 0),
+                    group.block(k1, 0),
+                    lanes,
+                    alpha,
+                    targets,
+                    out,
+                );
+            }
+            (Property::Translation, false, true) => {
+                hermite_group::<true, TRANSLATION>(group, k0, k1, alpha, out);
+            }
+            (Property::Rotation, false, true) => {
+                hermite_group::<true, ROTATION>(group, k0, k1, alpha, out);
+            }
+            _ => hermite_group::<true, SCALE>(group, k0, k1, alpha, out),
+        }
+    }
 }
 
 #[inline(always)]
@@ -338,23 +385,51 @@ fn sample_groups_with<const FMA: bool>(
 ) {
     use crate::animation::Property;
     for (group, cursor) in groups.iter().zip(cursors.iter_mut()) {
-        let (k0, k1, alpha) = locate(&group.times, cursor, t);
-        let rotation = group.property == Property::Rotation;
-        let write: fn(&mut Transform, [f32; 4]) = match group.property {
-            Property::Translation => |o, v| o.translation = Vec3::new(v[0], v[1], v[2]),
-            Property::Scale => |o, v| o.scale = Vec3::new(v[0], v[1], v[2]),
-            _ => |o, v| o.rotation = Quat::from_xyzw(v[0], v[1], v[2], v[3]),
-        };
-        let hold = k0 == k1 || group.interpolation == Interpolation::Step;
-        match group.interpolation {
-            _ if hold || alpha == 0.0 => {
-                let entry = usize::from(group.interpolation == Interpolation::CubicSpline);
-                copy_block(group, group.block(k0, entry), out, write);
-            }
-            Interpolation::Linear if rotation => slerp_group::<FMA>(group, k0, k1, alpha, out),
-            Interpolation::Linear => lerp_group::<FMA>(group, k0, k1, alpha, out, write),
-            _ => hermite_group::<FMA>(group, k0, k1, alpha, out, write),
+        match group.property {
+            Property::Translation => sample_group::<FMA, TRANSLATION>(group, cursor, t, out),
+            Property::Rotation => sample_group::<FMA, ROTATION>(group, cursor, t, out),
+            _ => sample_group::<FMA, SCALE>(group, cursor, t, out),
         }
+    }
+}
+
+const TRANSLATION: u8 = 0;
+const ROTATION: u8 = 1;
+const SCALE: u8 = 2;
+#[cfg(target_arch = "x86_64")]
+const _: () = assert!(
+    TRANSLATION == crate::simd::TRANSLATION
+        && ROTATION == crate::simd::ROTATION
+        && SCALE == crate::simd::SCALE
+);
+
+/// Stores one sampled value (`C` components) into its property of `o`.
+#[inline(always)]
+fn write<const P: u8>(o: &mut Transform, v: [f32; 4]) {
+    match P {
+        TRANSLATION => o.translation = Vec3::new(v[0], v[1], v[2]),
+        SCALE => o.scale = Vec3::new(v[0], v[1], v[2]),
+        _ => o.rotation = Quat::from_xyzw(v[0], v[1], v[2], v[3]),
+    }
+}
+
+#[inline(always)]
+fn sample_group<const FMA: bool, const P: u8>(
+    group: &KeyGroup,
+    cursor: &mut u32,
+    t: f32,
+    out: &mut [Transform],
+) {
+    let (k0, k1, alpha) = locate(&group.times, cursor, t);
+    let cubic = group.interpolation == Interpolation::CubicSpline;
+    if k0 == k1 || group.interpolation == Interpolation::Step || alpha == 0.0 {
+        copy_block::<P>(group, group.block(k0, usize::from(cubic)), out);
+    } else if cubic {
+        hermite_group::<FMA, P>(group, k0, k1, alpha, out);
+    } else if P == ROTATION {
+        slerp_group::<FMA>(group, k0, k1, alpha, out);
+    } else {
+        lerp_group::<FMA, P>(group, k0, k1, alpha, out);
     }
 }
 
@@ -372,60 +447,52 @@ fn load(s: &[f32], o: usize) -> [f32; LANES] {
 
 /// Writes `LANES` results of components `v[c][lane]` to their joints.
 #[inline(always)]
-fn scatter<const C: usize>(
+fn scatter<const P: u8>(
     joints: &[u32],
     first: usize,
-    v: &[[f32; LANES]; C],
+    v: &[[f32; LANES]; 4],
     out: &mut [Transform],
-    write: fn(&mut Transform, [f32; 4]),
 ) {
     let count = LANES.min(joints.len() - first);
     for (l, &joint) in joints[first..first + count].iter().enumerate() {
-        let mut x = [0.0; 4];
-        for c in 0..C {
-            x[c] = v[c][l];
-        }
-        write(&mut out[joint as usize], x);
-    }
-}
-
-fn copy_block(
-    group: &KeyGroup,
-    block: &[f32],
-    out: &mut [Transform],
-    write: fn(&mut Transform, [f32; 4]),
-) {
-    let lanes = group.lanes;
-    let comps = group.components();
-    for (s, &joint) in group.joints.iter().enumerate() {
-        let mut x = [0.0; 4];
-        for (c, v) in x.iter_mut().enumerate().take(comps) {
-            *v = block[c * lanes + s];
-        }
-        write(&mut out[joint as usize], x);
+        write::<P>(
+            &mut out[joint as usize],
+            [v[0][l], v[1][l], v[2][l], v[3][l]],
+        );
     }
 }
 
 #[inline(always)]
-fn lerp_group<const FMA: bool>(
+fn copy_block<const P: u8>(group: &KeyGroup, block: &[f32], out: &mut [Transform]) {
+    let lanes = group.lanes;
+    for first in (0..lanes).step_by(LANES) {
+        let mut r = [[0.0; LANES]; 4];
+        for (c, rc) in r.iter_mut().enumerate().take(group.components()) {
+            *rc = load(block, c * lanes + first);
+        }
+        scatter::<P>(&group.joints, first, &r, out);
+    }
+}
+
+#[inline(always)]
+fn lerp_group<const FMA: bool, const P: u8>(
     group: &KeyGroup,
     k0: usize,
     k1: usize,
     alpha: f32,
     out: &mut [Transform],
-    write: fn(&mut Transform, [f32; 4]),
 ) {
     let (a, b, lanes) = (group.block(k0, 0), group.block(k1, 0), group.lanes);
     let w0 = 1.0 - alpha;
     for first in (0..lanes).step_by(LANES) {
-        let mut r = [[0.0; LANES]; 3];
-        for (c, rc) in r.iter_mut().enumerate() {
+        let mut r = [[0.0; LANES]; 4];
+        for (c, rc) in r.iter_mut().enumerate().take(3) {
             let (va, vb) = (load(a, c * lanes + first), load(b, c * lanes + first));
             for l in 0..LANES {
                 rc[l] = fmadd::<FMA>(vb[l], alpha, va[l] * w0);
             }
         }
-        scatter(&group.joints, first, &r, out, write);
+        scatter::<P>(&group.joints, first, &r, out);
     }
 }
 
@@ -440,27 +507,23 @@ fn slerp_group<const FMA: bool>(
     let (a, b, lanes) = (group.block(k0, 0), group.block(k1, 0), group.lanes);
     let bt = series_b(alpha);
     let bd = series_b(1.0 - alpha);
-    let write: fn(&mut Transform, [f32; 4]) =
-        |o, v| o.rotation = Quat::from_xyzw(v[0], v[1], v[2], v[3]);
+    let d = 1.0 - alpha;
     for first in (0..lanes).step_by(LANES) {
         let qa: [[f32; LANES]; 4] = std::array::from_fn(|c| load(a, c * lanes + first));
         let qb: [[f32; LANES]; 4] = std::array::from_fn(|c| load(b, c * lanes + first));
         let mut x = [0.0f32; LANES];
         for l in 0..LANES {
-            let d = fmadd::<FMA>(
-                qa[3][l],
-                qb[3][l],
-                fmadd::<FMA>(
-                    qa[2][l],
-                    qb[2][l],
-                    fmadd::<FMA>(qa[1][l], qb[1][l], qa[0][l] * qb[0][l]),
-                ),
-            );
-            x[l] = d;
+            x[l] = qa[0][l] * qb[0][l];
         }
-        let wide = x
-            .iter()
-            .fold(false, |acc, &d| acc | (d.abs() < COS_FRAC_PI_4));
+        for c in 1..4 {
+            for l in 0..LANES {
+                x[l] = fmadd::<FMA>(qa[c][l], qb[c][l], x[l]);
+            }
+        }
+        let mut wide = false;
+        for &xl in &x {
+            wide |= xl.abs() < COS_FRAC_PI_4;
+        }
         let mut r = [[0.0f32; LANES]; 4];
         if wide {
             // Rare: keys more than 90° apart; halve the arc lane by lane.
@@ -474,19 +537,22 @@ fn slerp_group<const FMA: bool>(
                 r[3][l] = q.w;
             }
         } else {
-            let mut c0 = [0.0f32; LANES];
-            let mut c1 = [0.0f32; LANES];
+            let mut xm1 = [0.0f32; LANES];
+            let mut c1 = [1.0f32; LANES];
+            let mut c0 = [1.0f32; LANES];
+            for l in 0..LANES {
+                xm1[l] = x[l].abs().min(1.0) - 1.0;
+            }
+            for i in (0..TERMS).rev() {
+                for l in 0..LANES {
+                    c1[l] = fmadd::<FMA>(bt[i] * xm1[l], c1[l], 1.0);
+                    c0[l] = fmadd::<FMA>(bd[i] * xm1[l], c0[l], 1.0);
+                }
+            }
             for l in 0..LANES {
                 let sign = if x[l] < 0.0 { -alpha } else { alpha };
-                let xm1 = x[l].abs().min(1.0) - 1.0;
-                let mut st = 1.0f32;
-                let mut sd = 1.0f32;
-                for i in (0..TERMS).rev() {
-                    st = fmadd::<FMA>(bt[i] * xm1, st, 1.0);
-                    sd = fmadd::<FMA>(bd[i] * xm1, sd, 1.0);
-                }
-                c1[l] = sign * st;
-                c0[l] = (1.0 - alpha) * sd;
+                c1[l] *= sign;
+                c0[l] *= d;
             }
             for c in 0..4 {
                 for l in 0..LANES {
@@ -494,7 +560,7 @@ fn slerp_group<const FMA: bool>(
                 }
             }
         }
-        scatter(&group.joints, first, &r, out, write);
+        scatter::<ROTATION>(&group.joints, first, &r, out);
     }
 }
 
@@ -512,13 +578,12 @@ pub(crate) fn hermite_weights(p: f32, dt: f32) -> [f32; 4] {
 }
 
 #[inline(always)]
-fn hermite_group<const FMA: bool>(
+fn hermite_group<const FMA: bool, const P: u8>(
     group: &KeyGroup,
     k0: usize,
     k1: usize,
     alpha: f32,
     out: &mut [Transform],
-    write: fn(&mut Transform, [f32; 4]),
 ) {
     let lanes = group.lanes;
     let dt = group.times[k1] - group.times[k0];
@@ -539,7 +604,7 @@ fn hermite_group<const FMA: bool>(
                 );
             }
         }
-        if comps == 4 {
+        if P == ROTATION {
             for l in 0..LANES {
                 let q = Quat::from_xyzw(r[0][l], r[1][l], r[2][l], r[3][l]);
                 let hold = Quat::from_xyzw(
@@ -555,7 +620,7 @@ fn hermite_group<const FMA: bool>(
                 r[3][l] = q.w;
             }
         }
-        scatter(&group.joints, first, &r, out, write);
+        scatter::<P>(&group.joints, first, &r, out);
     }
 }
 

@@ -259,7 +259,8 @@ impl Skeleton {
 }
 
 /// Local→model for every joint: `model[j] = model[parent(j)] · local[j]`, roots relative
-/// to model space. One forward pass, no allocation.
+/// to model space. One forward pass, no allocation. Uses an AVX2 + FMA kernel when the
+/// CPU has one (same products, fused: results agree to f32 rounding).
 ///
 /// # Panics
 /// When `local` or `model` is shorter than the skeleton.
@@ -269,13 +270,7 @@ pub fn local_to_model(skeleton: &Skeleton, local: &[Transform], model: &mut [Mat
         local.len() >= n && model.len() >= n,
         "pose buffers too short"
     );
-    for j in 0..n {
-        let m = local[j].to_mat4();
-        model[j] = match skeleton.parents[j] {
-            Some(p) => model[p.get()] * m,
-            None => m,
-        };
-    }
+    forward_pass(&skeleton.parents, 0..n, local, model);
 }
 
 /// Local→model for `root`'s sub-tree only; the rest of `model` is left as it was (and
@@ -294,11 +289,126 @@ pub fn local_to_model_subtree(
         local.len() >= n && model.len() >= n,
         "pose buffers too short"
     );
-    for j in skeleton.subtree(root) {
+    forward_pass(&skeleton.parents, skeleton.subtree(root), local, model);
+}
+
+/// `model[j] = model[parent(j)] · local[j]` for `j` in `range`, in order.
+fn forward_pass(
+    parents: &[Option<JointIndex>],
+    range: std::ops::Range<usize>,
+    local: &[Transform],
+    model: &mut [Mat4],
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU supports the features the function is compiled for.
+            unsafe { fast::forward_pass_avx2(parents, range, local, model) };
+            return;
+        }
+    }
+    for j in range {
         let m = local[j].to_mat4();
-        model[j] = match skeleton.parents[j] {
+        model[j] = match parents[j] {
             Some(p) => model[p.get()] * m,
             None => m,
         };
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod fast {
+    //! `parent · T · R · S` with 128-bit FMA. The rotation matrix comes from the
+    //! quaternion in three vectors (DirectXMath's `XMMatrixRotationQuaternion` layout):
+    //!
+    //! ```text
+    //! r0 = (1 − 2yy − 2zz, 1 − 2xx − 2zz, 1 − 2xx − 2yy)   diagonal
+    //! r1 = (2xz + 2wy, 2xy + 2wz, 2yz + 2wx)
+    //! r2 = (2xz − 2wy, 2xy − 2wz, 2yz − 2wx)
+    //! R = | r0.x r2.y r1.x |
+    //!     | r1.y r0.y r2.z |
+    //!     | r2.x r1.z r0.z |
+    //! ```
+    //!
+    //! They are spilled to the stack and read back as broadcasts (load ports, not
+    //! shuffles); each model column is then three FMAs on the parent's columns.
+    use super::JointIndex;
+    use crate::Transform;
+    use glam::Mat4;
+    use std::arch::x86_64::*;
+
+    const IDENTITY: [f32; 16] = [
+        1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+    ];
+
+    /// `parent · local` into `out`, all column-major.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn compose(parent: &[f32; 16], local: &Transform, out: &mut [f32; 16]) {
+        let q: &[f32; 4] = local.rotation.as_ref();
+        let t: &[f32; 3] = local.translation.as_ref();
+        let s: &[f32; 3] = local.scale.as_ref();
+        // SAFETY: every pointer comes from a reference to an array long enough for the
+        // access (4 floats for each 128-bit load/store, 1 for each broadcast).
+        unsafe {
+            let q = _mm_loadu_ps(q.as_ptr());
+            let q2 = _mm_add_ps(q, q);
+            let sq = _mm_mul_ps(q, q2); // (2xx, 2yy, 2zz, 2ww)
+            let a = _mm_permute_ps::<0b11_00_00_01>(sq); // (2yy, 2xx, 2xx, ·)
+            let b = _mm_permute_ps::<0b11_01_10_10>(sq); // (2zz, 2zz, 2yy, ·)
+            let r0 = _mm_sub_ps(_mm_sub_ps(_mm_set1_ps(1.0), a), b);
+            let xxy = _mm_permute_ps::<0b11_01_00_00>(q); // (x, x, y, ·)
+            let zyz = _mm_permute_ps::<0b11_10_01_10>(q2); // (2z, 2y, 2z, ·)
+            let w2 = _mm_permute_ps::<0b11_11_11_11>(q2); // 2w
+            let yzx = _mm_permute_ps::<0b11_00_10_01>(q); // (y, z, x, ·)
+            let prod = _mm_mul_ps(xxy, zyz); // (2xz, 2xy, 2yz, ·)
+            let r1 = _mm_fmadd_ps(w2, yzx, prod);
+            let r2 = _mm_fnmadd_ps(w2, yzx, prod);
+            let mut r = [0.0f32; 12];
+            _mm_storeu_ps(r.as_mut_ptr(), r0);
+            _mm_storeu_ps(r.as_mut_ptr().add(4), r1);
+            _mm_storeu_ps(r.as_mut_ptr().add(8), r2);
+            let p = parent.as_ptr();
+            let p0 = _mm_loadu_ps(p);
+            let p1 = _mm_loadu_ps(p.add(4));
+            let p2 = _mm_loadu_ps(p.add(8));
+            let p3 = _mm_loadu_ps(p.add(12));
+            let rp = r.as_ptr();
+            let column = |i0: usize, i1: usize, i2: usize, scale: f32| {
+                let c = _mm_mul_ps(p0, _mm_broadcast_ss(&*rp.add(i0)));
+                let c = _mm_fmadd_ps(p1, _mm_broadcast_ss(&*rp.add(i1)), c);
+                let c = _mm_fmadd_ps(p2, _mm_broadcast_ss(&*rp.add(i2)), c);
+                _mm_mul_ps(c, _mm_set1_ps(scale))
+            };
+            // Column k of R is (r0/r1/r2 entries) as in the module doc.
+            let c0 = column(0, 5, 8, s[0]);
+            let c1 = column(9, 1, 6, s[1]);
+            let c2 = column(4, 10, 2, s[2]);
+            let c3 = _mm_fmadd_ps(p0, _mm_set1_ps(t[0]), p3);
+            let c3 = _mm_fmadd_ps(p1, _mm_set1_ps(t[1]), c3);
+            let c3 = _mm_fmadd_ps(p2, _mm_set1_ps(t[2]), c3);
+            let o = out.as_mut_ptr();
+            _mm_storeu_ps(o, c0);
+            _mm_storeu_ps(o.add(4), c1);
+            _mm_storeu_ps(o.add(8), c2);
+            _mm_storeu_ps(o.add(12), c3);
+        }
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn forward_pass_avx2(
+        parents: &[Option<JointIndex>],
+        range: std::ops::Range<usize>,
+        local: &[Transform],
+        model: &mut [Mat4],
+    ) {
+        for j in range {
+            let mut out = [0.0f32; 16];
+            match parents[j] {
+                Some(p) => compose(model[p.get()].as_ref(), &local[j], &mut out),
+                None => compose(&IDENTITY, &local[j], &mut out),
+            }
+            model[j] = Mat4::from_cols_array(&out);
+        }
     }
 }

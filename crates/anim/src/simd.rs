@@ -1,0 +1,359 @@
+//! AVX2 + FMA kernels for the hot sampling cases (LINEAR and held keys), eight joints
+//! per step. Key blocks are structure-of-arrays (`component × lanes`, see
+//! [`crate::animation::KeyGroup`]); results are transposed back to one value per joint
+//! and stored into the joint-local pose. Only called after runtime feature detection.
+
+use crate::animation::LANES;
+use crate::quat::{COS_FRAC_PI_4, TERMS, series_poly, slerp};
+use glam::{Quat, Vec3, Vec3A, Vec4};
+use puppetry_rig::Transform;
+use std::arch::x86_64::*;
+
+/// Loads one 8-float chunk.
+///
+/// # Safety
+/// The CPU must support AVX (callers are AVX2 + FMA functions).
+#[inline(always)]
+unsafe fn load8(chunk: &[f32]) -> __m256 {
+    assert!(chunk.len() >= LANES);
+    // SAFETY: the chunk holds at least 8 floats; AVX is available per the contract.
+    unsafe { _mm256_loadu_ps(chunk.as_ptr()) }
+}
+
+/// Row `c` of a structure-of-arrays block, split into 8-lane chunks.
+#[inline(always)]
+fn rows(block: &[f32], lanes: usize, c: usize) -> std::slice::ChunksExact<'_, f32> {
+    block[c * lanes..(c + 1) * lanes].chunks_exact(LANES)
+}
+
+/// Transposes four 8-lane component vectors into eight 4-component vectors, lane order.
+///
+/// # Safety
+/// The CPU must support AVX.
+#[inline(always)]
+unsafe fn transpose(x: __m256, y: __m256, z: __m256, w: __m256) -> [__m128; 8] {
+    // SAFETY: AVX is available per the contract.
+    unsafe {
+        let t0 = _mm256_unpacklo_ps(x, y); // x0 y0 x1 y1 | x4 y4 x5 y5
+        let t1 = _mm256_unpackhi_ps(x, y); // x2 y2 x3 y3 | x6 y6 x7 y7
+        let t2 = _mm256_unpacklo_ps(z, w);
+        let t3 = _mm256_unpackhi_ps(z, w);
+        let v04 = _mm256_shuffle_ps::<0b01_00_01_00>(t0, t2);
+        let v15 = _mm256_shuffle_ps::<0b11_10_11_10>(t0, t2);
+        let v26 = _mm256_shuffle_ps::<0b01_00_01_00>(t1, t3);
+        let v37 = _mm256_shuffle_ps::<0b11_10_11_10>(t1, t3);
+        [
+            _mm256_castps256_ps128(v04),
+            _mm256_castps256_ps128(v15),
+            _mm256_castps256_ps128(v26),
+            _mm256_castps256_ps128(v37),
+            _mm256_extractf128_ps::<1>(v04),
+            _mm256_extractf128_ps::<1>(v15),
+            _mm256_extractf128_ps::<1>(v26),
+            _mm256_extractf128_ps::<1>(v37),
+        ]
+    }
+}
+
+/// Which part of the transform a kernel writes.
+pub(crate) const TRANSLATION: u8 = 0;
+/// Rotation.
+pub(crate) const ROTATION: u8 = 1;
+/// Scale.
+pub(crate) const SCALE: u8 = 2;
+
+#[inline(always)]
+fn put<const P: u8>(o: &mut Transform, v: __m128) {
+    match P {
+        TRANSLATION => o.translation = Vec3::from(Vec3A::from(v)),
+        SCALE => o.scale = Vec3::from(Vec3A::from(v)),
+        _ => o.rotation = Quat::from_vec4(Vec4::from(v)),
+    }
+}
+
+/// Where a group's results go: slot `s` to joint `joints[s]`, or (dense groups, joints
+/// consecutive) to `first_joint + s` without the per-slot index.
+#[derive(Clone, Copy)]
+pub(crate) struct Targets<'a> {
+    /// Joint of each slot.
+    pub joints: &'a [u32],
+    /// `joints[s] == joints[0] + s` for all slots.
+    pub dense: bool,
+}
+
+#[inline(always)]
+fn store<const P: u8>(targets: Targets<'_>, first: usize, v: &[__m128; 8], out: &mut [Transform]) {
+    let joints = targets.joints;
+    let count = LANES.min(joints.len() - first);
+    if targets.dense && count == LANES {
+        let base = joints[0] as usize + first;
+        for (o, &v) in out[base..base + LANES].iter_mut().zip(v) {
+            put::<P>(o, v);
+        }
+    } else {
+        for (&joint, &v) in joints[first..first + count].iter().zip(v) {
+            put::<P>(&mut out[joint as usize], v);
+        }
+    }
+}
+
+/// Copies one key's values (3 or 4 components) to the joints of the group.
+#[target_feature(enable = "avx2,fma")]
+pub(crate) fn copy<const P: u8>(
+    block: &[f32],
+    lanes: usize,
+    targets: Targets<'_>,
+    out: &mut [Transform],
+) {
+    let (xs, ys, zs) = (
+        rows(block, lanes, 0),
+        rows(block, lanes, 1),
+        rows(block, lanes, 2),
+    );
+    let zero = [0.0f32; LANES];
+    let ws = if P == ROTATION {
+        rows(block, lanes, 3)
+    } else {
+        zero.chunks_exact(LANES)
+    };
+    let ws = ws.chain(std::iter::repeat(&zero[..]));
+    for (first, (((x, y), z), w)) in (0..lanes).step_by(LANES).zip(xs.zip(ys).zip(zs).zip(ws)) {
+        // SAFETY: this function runs only where AVX2 + FMA are available.
+        let v = unsafe { transpose(load8(x), load8(y), load8(z), load8(w)) };
+        store::<P>(targets, first, &v, out);
+    }
+}
+
+/// `a · (1 − alpha) + b · alpha` for 3-component keys.
+#[target_feature(enable = "avx2,fma")]
+pub(crate) fn lerp3<const P: u8>(
+    a: &[f32],
+    b: &[f32],
+    lanes: usize,
+    alpha: f32,
+    targets: Targets<'_>,
+    out: &mut [Transform],
+) {
+    let wa = _mm256_set1_ps(1.0 - alpha);
+    let wb = _mm256_set1_ps(alpha);
+    let ra = rows(a, lanes, 0)
+        .zip(rows(a, lanes, 1))
+        .zip(rows(a, lanes, 2));
+    let rb = rows(b, lanes, 0)
+        .zip(rows(b, lanes, 1))
+        .zip(rows(b, lanes, 2));
+    for (first, (((ax, ay), az), ((bx, by), bz))) in (0..lanes).step_by(LANES).zip(ra.zip(rb)) {
+        // SAFETY: this function runs only where AVX2 + FMA are available.
+        let v = unsafe {
+            let c =
+                |a: &[f32], b: &[f32]| _mm256_fmadd_ps(load8(b), wb, _mm256_mul_ps(load8(a), wa));
+            transpose(c(ax, bx), c(ay, by), c(az, bz), _mm256_setzero_ps())
+        };
+        store::<P>(targets, first, &v, out);
+    }
+}
+
+/// Shortest-path slerp of unit quaternions (see [`crate::quat`]), 8 joints at a time;
+/// chunks with a pair more than 90° apart take the scalar path with arc halving.
+#[target_feature(enable = "avx2,fma")]
+pub(crate) fn slerp4(
+    a: &[f32],
+    b: &[f32],
+    lanes: usize,
+    alpha: f32,
+    targets: Targets<'_>,
+    out: &mut [Transform],
+) {
+    let pt = series_poly(alpha);
+    let pd = series_poly(1.0 - alpha);
+    let one = _mm256_set1_ps(1.0);
+    let sign_mask = _mm256_set1_ps(-0.0);
+    let cos_limit = _mm256_set1_ps(COS_FRAC_PI_4);
+    let va = _mm256_set1_ps(alpha);
+    let vd = _mm256_set1_ps(1.0 - alpha);
+    let ra = rows(a, lanes, 0)
+        .zip(rows(a, lanes, 1))
+        .zip(rows(a, lanes, 2))
+        .zip(rows(a, lanes, 3));
+    let rb = rows(b, lanes, 0)
+        .zip(rows(b, lanes, 1))
+        .zip(rows(b, lanes, 2))
+        .zip(rows(b, lanes, 3));
+    for (first, ((((ax, ay), az), aw), (((bx, by), bz), bw))) in
+        (0..lanes).step_by(LANES).zip(ra.zip(rb))
+    {
+        // SAFETY: this function runs only where AVX2 + FMA are available.
+        let qa = unsafe { [load8(ax), load8(ay), load8(az), load8(aw)] };
+        // SAFETY: as above.
+        let qb = unsafe { [load8(bx), load8(by), load8(bz), load8(bw)] };
+        let mut x = _mm256_mul_ps(qa[0], qb[0]);
+        x = _mm256_fmadd_ps(qa[1], qb[1], x);
+        x = _mm256_fmadd_ps(qa[2], qb[2], x);
+        x = _mm256_fmadd_ps(qa[3], qb[3], x);
+        let sign = _mm256_and_ps(x, sign_mask);
+        let ax = _mm256_andnot_ps(sign_mask, x);
+        if _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(ax, cos_limit)) != 0 {
+            wide_chunk(a, b, lanes, first, alpha, targets.joints, out);
+            continue;
+        }
+        let xm1 = _mm256_sub_ps(_mm256_min_ps(ax, one), one);
+        let mut c1 = _mm256_set1_ps(pt[TERMS]);
+        let mut c0 = _mm256_set1_ps(pd[TERMS]);
+        for k in (0..TERMS).rev() {
+            c1 = _mm256_fmadd_ps(c1, xm1, _mm256_set1_ps(pt[k]));
+            c0 = _mm256_fmadd_ps(c0, xm1, _mm256_set1_ps(pd[k]));
+        }
+        let c1 = _mm256_xor_ps(_mm256_mul_ps(c1, va), sign);
+        let c0 = _mm256_mul_ps(c0, vd);
+        let r: [__m256; 4] =
+            std::array::from_fn(|c| _mm256_fmadd_ps(qb[c], c1, _mm256_mul_ps(qa[c], c0)));
+        // SAFETY: as above.
+        let v = unsafe { transpose(r[0], r[1], r[2], r[3]) };
+        store::<ROTATION>(targets, first, &v, out);
+    }
+}
+
+/// The scalar slerp for one chunk of lanes.
+fn wide_chunk(
+    a: &[f32],
+    b: &[f32],
+    lanes: usize,
+    first: usize,
+    alpha: f32,
+    joints: &[u32],
+    out: &mut [Transform],
+) {
+    let count = LANES.min(joints.len() - first);
+    for (l, &joint) in joints[first..first + count].iter().enumerate() {
+        let s = first + l;
+        let q0 = Quat::from_xyzw(a[s], a[lanes + s], a[2 * lanes + s], a[3 * lanes + s]);
+        let q1 = Quat::from_xyzw(b[s], b[lanes + s], b[2 * lanes + s], b[3 * lanes + s]);
+        out[joint as usize].rotation = slerp(q0, q1, alpha);
+    }
+}
+
+/// Sum of the four lanes of `a · b`, in every lane.
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+fn dot4(a: __m128, b: __m128) -> __m128 {
+    let m = _mm_mul_ps(a, b);
+    let s = _mm_add_ps(m, _mm_permute_ps::<0b10_11_00_01>(m));
+    _mm_add_ps(s, _mm_permute_ps::<0b01_00_11_10>(s))
+}
+
+/// A joint-local transform as three 128-bit vectors (translation, rotation, scale).
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+fn load_transform(t: &Transform) -> (__m128, __m128, __m128) {
+    (
+        Vec3A::from(t.translation).into(),
+        Vec4::from(t.rotation).into(),
+        Vec3A::from(t.scale).into(),
+    )
+}
+
+/// Running weighted sums of one joint.
+struct Sums {
+    t: __m128,
+    q: __m128,
+    s: __m128,
+}
+
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+fn accumulate(sums: &mut Sums, pose: &Transform, w: f32) {
+    let (t, q, s) = load_transform(pose);
+    let vw = _mm_set1_ps(w);
+    sums.t = _mm_fmadd_ps(t, vw, sums.t);
+    sums.s = _mm_fmadd_ps(s, vw, sums.s);
+    // Hemisphere alignment: flip the weight's sign when q points away from the sum.
+    let sign = _mm_and_ps(dot4(sums.q, q), _mm_set1_ps(-0.0));
+    sums.q = _mm_fmadd_ps(q, _mm_xor_ps(vw, sign), sums.q);
+}
+
+/// Steps 1–4 of the blend (see [`crate::blend`]) for every joint of `rest`.
+#[target_feature(enable = "avx2,fma")]
+pub(crate) fn blend_layers(
+    rest: &[Transform],
+    layers: &[crate::BlendLayer<'_>],
+    threshold: f32,
+    output: &mut [Transform],
+) {
+    let uniform = layers.iter().all(|l| l.joint_weights.is_none());
+    let total: f32 = layers.iter().map(|l| l.weight).filter(|&w| w > 0.0).sum();
+    if uniform && layers.len() == 2 && total >= threshold && layers.iter().all(|l| l.weight > 0.0) {
+        blend_two(rest, &layers[0], &layers[1], total, output);
+        return;
+    }
+    let zero = _mm_setzero_ps();
+    for (j, (out, rest)) in output.iter_mut().zip(rest).enumerate() {
+        let mut sums = Sums {
+            t: zero,
+            q: zero,
+            s: zero,
+        };
+        let mut total = 0.0f32;
+        for layer in layers {
+            let w = layer.weight * layer.joint_weights.map_or(1.0, |m| m[j]);
+            if w > 0.0 {
+                accumulate(&mut sums, &layer.pose[j], w);
+                total += w;
+            }
+        }
+        if total < threshold {
+            accumulate(&mut sums, rest, threshold - total);
+            total = threshold;
+        }
+        finish(&sums, total, rest, out);
+    }
+}
+
+/// Step 4 for one joint.
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+fn finish(sums: &Sums, total: f32, rest: &Transform, out: &mut Transform) {
+    let inv = _mm_set1_ps(1.0 / total);
+    out.translation = Vec3::from(Vec3A::from(_mm_mul_ps(sums.t, inv)));
+    out.scale = Vec3::from(Vec3A::from(_mm_mul_ps(sums.s, inv)));
+    let len2 = dot4(sums.q, sums.q);
+    let q = _mm_div_ps(sums.q, _mm_sqrt_ps(len2));
+    // A vanishing (or non-finite) sum falls back to the rest rotation.
+    let ok = _mm_and_ps(
+        _mm_cmp_ps::<_CMP_GT_OQ>(len2, _mm_set1_ps(1e-30)),
+        _mm_cmp_ps::<_CMP_LT_OQ>(len2, _mm_set1_ps(f32::INFINITY)),
+    );
+    let q = _mm_blendv_ps(Vec4::from(rest.rotation).into(), q, ok);
+    out.rotation = Quat::from_vec4(Vec4::from(q));
+}
+
+/// Two full-weight layers without masks (a cross-fade): every joint has the same
+/// total, the rest pose never fills in.
+#[target_feature(enable = "avx2,fma")]
+fn blend_two(
+    rest: &[Transform],
+    a: &crate::BlendLayer<'_>,
+    b: &crate::BlendLayer<'_>,
+    total: f32,
+    output: &mut [Transform],
+) {
+    let n = rest.len();
+    let wa = _mm_set1_ps(a.weight);
+    let wb = _mm_set1_ps(b.weight);
+    let sign_mask = _mm_set1_ps(-0.0);
+    for (((out, pa), pb), rest) in output
+        .iter_mut()
+        .zip(&a.pose[..n])
+        .zip(&b.pose[..n])
+        .zip(rest)
+    {
+        let (ta, qa, sa) = load_transform(pa);
+        let (tb, qb, sb) = load_transform(pb);
+        let sign = _mm_and_ps(dot4(qa, qb), sign_mask);
+        let sums = Sums {
+            t: _mm_fmadd_ps(tb, wb, _mm_mul_ps(ta, wa)),
+            q: _mm_fmadd_ps(qb, _mm_xor_ps(wb, sign), _mm_mul_ps(qa, wa)),
+            s: _mm_fmadd_ps(sb, wb, _mm_mul_ps(sa, wa)),
+        };
+        finish(&sums, total, rest, out);
+    }
+}
