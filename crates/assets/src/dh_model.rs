@@ -1,0 +1,245 @@
+//! A robot arm from a Denavit–Hartenberg chain: the chain's skeleton (`base`, one joint per
+//! row, `effector`; see [`puppetry_rig::dh`]) with a box per link, rigidly skinned.
+//!
+//! ```text
+//!  row i (joint i, at frame i-1, axis = local z)
+//!     ├─ a box along local z from the joint to d_i   (revolute rows)
+//!     ├─ a box along local x from there to a_i        (the link length)
+//!     └─ a joint block around the axis: a short box along z
+//!  base: a pedestal below frame 0; effector: a small cube at frame n
+//! ```
+//!
+//! Box thickness is 4 % of the chain's reach (`Σ |a_i| + |d_i|`), at least 5 mm.
+
+use crate::mesh::{MeshBuilder, Segment};
+use crate::skinned_asset;
+use glam::{Mat4, Vec2, Vec3};
+use puppetry_anim::{Clip, Interpolation, Track};
+use puppetry_gltf::{Asset, Material};
+use puppetry_rig::{DhChain, DhJoint, JointIndex, Skeleton, local_to_model};
+use std::f32::consts::FRAC_PI_4;
+
+/// Why a DH chain cannot become a model.
+#[derive(Clone, Debug, PartialEq)]
+pub enum DhModelError {
+    /// The chain has no rows.
+    Empty,
+    /// A row holds NaN or an infinity.
+    NotFinite {
+        /// Row index, from 0.
+        row: usize,
+        /// `theta`, `d`, `a`, `alpha` or `limits`.
+        field: &'static str,
+    },
+    /// More rows than a skeleton can index.
+    TooManyRows {
+        /// Number of rows.
+        rows: usize,
+    },
+}
+
+impl std::fmt::Display for DhModelError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Empty => write!(
+                f,
+                "the DH chain has no rows; add [[dh]] tables to the rig file"
+            ),
+            Self::NotFinite { row, field } => {
+                write!(f, "DH row {} has a non-finite `{field}`", row + 1)
+            }
+            Self::TooManyRows { rows } => {
+                write!(f, "{rows} DH rows are more than a skeleton holds")
+            }
+        }
+    }
+}
+
+impl std::error::Error for DhModelError {}
+
+fn check(chain: &DhChain) -> Result<(), DhModelError> {
+    if chain.is_empty() {
+        return Err(DhModelError::Empty);
+    }
+    for (row, r) in chain.rows.iter().enumerate() {
+        let fields = [
+            ("theta", r.theta),
+            ("d", r.d),
+            ("a", r.a),
+            ("alpha", r.alpha),
+        ];
+        if let Some((field, _)) = fields.iter().find(|(_, v)| !v.is_finite()) {
+            return Err(DhModelError::NotFinite { row, field });
+        }
+        if r.limits
+            .is_some_and(|l| !l[0].is_finite() || !l[1].is_finite())
+        {
+            return Err(DhModelError::NotFinite {
+                row,
+                field: "limits",
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The chain as a glTF-ready model: skeleton `base`, the rows' joints, `effector` (rest
+/// pose at `q = 0`), a mesh node `links` drawing one grey box per link (POSITION,
+/// NORMAL, JOINTS_0/WEIGHTS_0 rigidly on the link's joint, indices, one material), a skin
+/// over the armature with inverse bind matrices, and the clip [`dh_sweep_clip`] in
+/// `clips`. Write it with `export_glb(&asset, &asset.clips)`.
+///
+/// # Errors
+/// An empty chain, a non-finite number, or too many rows.
+pub fn dh_model(chain: &DhChain) -> Result<Asset, DhModelError> {
+    check(chain)?;
+    let (raw, _) = chain.to_raw_skeleton();
+    let rows = chain.rows.len();
+    let (skeleton, _) = Skeleton::build(&raw).map_err(|_| DhModelError::TooManyRows { rows })?;
+    let mut model = vec![Mat4::IDENTITY; skeleton.len()];
+    local_to_model(&skeleton, skeleton.rest_pose(), &mut model);
+
+    let reach: f32 = chain.rows.iter().map(|r| r.a.abs() + r.d.abs()).sum();
+    let w = (0.04 * reach).max(0.005);
+    let half = Vec2::splat(w);
+    let mut mesh = MeshBuilder::new();
+
+    // Pedestal under the base frame.
+    mesh.add(
+        &Segment::rigid(
+            0,
+            Vec3::new(0.0, 0.0, -3.0 * w),
+            Vec3::ZERO,
+            half * 2.5,
+            Vec3::X,
+        ),
+        model[0],
+    );
+    for (i, row) in chain.rows.iter().enumerate() {
+        let joint = i + 1;
+        let bone = joint as u16;
+        let to_model = model[joint];
+        // Joint block around the motion axis.
+        mesh.add(
+            &Segment::rigid(
+                bone,
+                Vec3::new(0.0, 0.0, -1.5 * w),
+                Vec3::new(0.0, 0.0, 1.5 * w),
+                half * 1.6,
+                Vec3::X,
+            ),
+            to_model,
+        );
+        let (z_from, z_to) = match row.joint {
+            DhJoint::Revolute => (0.0, row.d),
+            // A piston rod reaching back into the parent, as long as the rest offset.
+            DhJoint::Prismatic => (-row.d.abs().max(3.0 * w), 0.0),
+        };
+        mesh.add(
+            &Segment::rigid(
+                bone,
+                Vec3::new(0.0, 0.0, z_from),
+                Vec3::new(0.0, 0.0, z_to),
+                half,
+                Vec3::X,
+            ),
+            to_model,
+        );
+        let elbow = Vec3::new(0.0, 0.0, z_to);
+        mesh.add(
+            &Segment::rigid(
+                bone,
+                elbow,
+                elbow + Vec3::new(row.a, 0.0, 0.0),
+                half,
+                Vec3::Z,
+            ),
+            to_model,
+        );
+    }
+    let effector = rows + 1;
+    mesh.add(
+        &Segment::rigid(
+            effector as u16,
+            Vec3::new(0.0, 0.0, -w),
+            Vec3::new(0.0, 0.0, w),
+            half * 1.2,
+            Vec3::X,
+        ),
+        model[effector],
+    );
+
+    let material = Material {
+        name: "Link".to_owned(),
+        base_color: glam::Vec4::new(0.55, 0.58, 0.62, 1.0),
+        metallic: 0.3,
+        roughness: 0.5,
+        ..Material::default()
+    };
+    let clip = dh_sweep_clip(chain);
+    skinned_asset(
+        "dh-chain",
+        &raw,
+        "links",
+        vec![mesh.build(0)],
+        vec![material],
+        vec![clip],
+    )
+    .map_err(|_| DhModelError::TooManyRows { rows })
+}
+
+/// A 4-second looping clip "Sweep" that moves every joint of the chain's skeleton
+/// through its range: `q(t) = mid + half · sin(2π t / 4 + phase_i)` over the row's limits
+/// (±45° for unlimited revolute rows, ±10 % of the reach for unlimited prismatic ones),
+/// sampled every 0.1 s with LINEAR keys. Revolute rows animate rotation, prismatic rows
+/// translation, as joint-local values of the skeleton from
+/// [`DhChain::to_raw_skeleton`].
+#[must_use]
+pub fn dh_sweep_clip(chain: &DhChain) -> Clip {
+    const KEYS: usize = 41;
+    const DURATION: f32 = 4.0;
+    let reach: f32 = chain.rows.iter().map(|r| r.a.abs() + r.d.abs()).sum();
+    let times: Vec<f32> = (0..KEYS)
+        .map(|k| DURATION * k as f32 / (KEYS - 1) as f32)
+        .collect();
+    let q_at = |i: usize, t: f32| -> f32 {
+        let row = &chain.rows[i];
+        let [lo, hi] = row.limits.unwrap_or(match row.joint {
+            DhJoint::Revolute => [-FRAC_PI_4, FRAC_PI_4],
+            DhJoint::Prismatic => [0.0, 0.1 * reach],
+        });
+        let phase = i as f32 * 0.9;
+        let s = (std::f32::consts::TAU * t / DURATION + phase).sin();
+        0.5 * (lo + hi) + 0.5 * (hi - lo) * s
+    };
+    let mut clip = Clip {
+        name: "Sweep".to_owned(),
+        duration: DURATION,
+        ..Clip::default()
+    };
+    let poses: Vec<Vec<puppetry_rig::Transform>> = times
+        .iter()
+        .map(|&t| {
+            let q: Vec<f32> = (0..chain.rows.len()).map(|i| q_at(i, t)).collect();
+            chain.pose(&q)
+        })
+        .collect();
+    for (i, row) in chain.rows.iter().enumerate() {
+        let joint = JointIndex((i + 1) as u32);
+        match row.joint {
+            DhJoint::Revolute => clip.rotations.push(Track {
+                joint,
+                interpolation: Interpolation::Linear,
+                times: times.clone(),
+                values: poses.iter().map(|p| p[i + 1].rotation).collect(),
+            }),
+            DhJoint::Prismatic => clip.translations.push(Track {
+                joint,
+                interpolation: Interpolation::Linear,
+                times: times.clone(),
+                values: poses.iter().map(|p| p[i + 1].translation).collect(),
+            }),
+        }
+    }
+    clip
+}
