@@ -16,6 +16,7 @@
 //! [`character`].
 #![warn(missing_docs)]
 
+pub mod bake;
 pub mod character;
 mod controls;
 mod engine;
@@ -26,6 +27,7 @@ mod script;
 mod solve;
 mod types;
 
+pub use bake::{BakeError, BakeOptions, BakeStats, bake};
 pub use character::{ChainFrame, EvaluatedFrame, LookAtFrame, ScriptedCharacter};
 pub use engine::{Limits, sandboxed_engine};
 pub use error::{Limit, Location, ScriptError};
