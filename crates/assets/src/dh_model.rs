@@ -18,13 +18,16 @@ use puppetry_anim::{Clip, Interpolation, Track};
 use puppetry_gltf::{Asset, Material};
 use puppetry_rig::{DhChain, DhJoint, JointIndex, Skeleton, local_to_model};
 use std::f32::consts::FRAC_PI_4;
+use thiserror::Error;
 
 /// Why a DH chain cannot become a model.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Error)]
 pub enum DhModelError {
-    /// The chain has no rows.
+    /// The chain has no rows: give the rig file `[[dh]]` tables.
+    #[error("the DH chain has no rows; add [[dh]] tables to the rig file")]
     Empty,
     /// A row holds NaN or an infinity.
+    #[error("DH row {} has a non-finite `{field}`", row + 1)]
     NotFinite {
         /// Row index, from 0.
         row: usize,
@@ -32,30 +35,12 @@ pub enum DhModelError {
         field: &'static str,
     },
     /// More rows than a skeleton can index.
+    #[error("{rows} DH rows are more than a skeleton holds")]
     TooManyRows {
         /// Number of rows.
         rows: usize,
     },
 }
-
-impl std::fmt::Display for DhModelError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Self::Empty => write!(
-                f,
-                "the DH chain has no rows; add [[dh]] tables to the rig file"
-            ),
-            Self::NotFinite { row, field } => {
-                write!(f, "DH row {} has a non-finite `{field}`", row + 1)
-            }
-            Self::TooManyRows { rows } => {
-                write!(f, "{rows} DH rows are more than a skeleton holds")
-            }
-        }
-    }
-}
-
-impl std::error::Error for DhModelError {}
 
 fn check(chain: &DhChain) -> Result<(), DhModelError> {
     if chain.is_empty() {
