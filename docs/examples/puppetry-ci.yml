@@ -90,10 +90,13 @@ jobs:
       - name: Build puppetry
         run: cargo build --release --locked --bin puppetry
       - name: Re-render failing and missing goldens
+        # The input goes through the environment, never into the script text.
+        env:
+          UPDATE_GLOB: ${{ github.event.inputs.update }}
         # Exit 1 here only means a shot outside the glob still fails; the goldens are written.
         run: >
           target/release/puppetry test "$SUITE"
-          --update='${{ github.event.inputs.update }}'
+          --update="$UPDATE_GLOB"
           --out target/puppetry-test || test $? -eq 1
       - name: Upload goldens
         uses: actions/upload-artifact@v4

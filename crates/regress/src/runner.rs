@@ -33,6 +33,31 @@ pub struct Rendered {
     pub driver: String,
 }
 
+impl Rendered {
+    /// Wraps tightly packed RGBA8 rows (top to bottom) of `width` × `height` pixels.
+    ///
+    /// Fails with [`RenderError::Failed`] when `rgba8.len() != width * height * 4`.
+    pub fn from_raw(
+        width: u32,
+        height: u32,
+        rgba8: Vec<u8>,
+        adapter: impl Into<String>,
+        driver: impl Into<String>,
+    ) -> Result<Self, RenderError> {
+        let len = rgba8.len();
+        let image = RgbaImage::from_raw(width, height, rgba8).ok_or_else(|| {
+            RenderError::Failed(format!(
+                "renderer returned {len} bytes for a {width}x{height} RGBA8 image"
+            ))
+        })?;
+        Ok(Self {
+            image,
+            adapter: adapter.into(),
+            driver: driver.into(),
+        })
+    }
+}
+
 /// Why a case could not be rendered.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum RenderError {

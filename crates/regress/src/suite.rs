@@ -201,7 +201,7 @@ pub enum OverlayItem {
     Bounds,
 }
 
-/// Overlay layers: `"none"`, `"skeleton,joints"` or `["skeleton", "joints"]`.
+/// Overlay layers: `"none"`, `"all"`, `"skeleton,joints"` or `["skeleton", "joints"]`.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize)]
 pub struct Overlays(pub Vec<OverlayItem>);
 
@@ -213,10 +213,21 @@ impl<'de> Deserialize<'de> for Overlays {
             if n == "none" {
                 continue;
             }
+            if n == "all" {
+                items.extend([
+                    OverlayItem::Skeleton,
+                    OverlayItem::Joints,
+                    OverlayItem::Axes,
+                    OverlayItem::Names,
+                    OverlayItem::Targets,
+                    OverlayItem::Bounds,
+                ]);
+                continue;
+            }
             let item = OverlayItem::deserialize(de::value::StrDeserializer::<de::value::Error>::new(n))
                 .map_err(|_| {
                     de::Error::custom(format!(
-                        "unknown overlay {n:?}: expected none, skeleton, joints, axes, names, targets or bounds"
+                        "unknown overlay {n:?}: expected none, all, skeleton, joints, axes, names, targets or bounds"
                     ))
                 })?;
             items.push(item);
@@ -557,9 +568,13 @@ macro_rules! render_options {
         /// How to render a case: every key of `[defaults]` / `[[case]]` that is passed to the
         /// renderer. `None` means "the renderer's default". After [`crate::Suite::load`], paths
         /// (`rig`, `script`) are resolved relative to the suite file.
-        #[derive(Clone, Debug, Default, PartialEq, Serialize)]
+        ///
+        /// Deserializes from a table with exactly these keys (unknown keys are errors), with
+        /// the value formats of the suite file.
+        #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+        #[serde(deny_unknown_fields)]
         pub struct RenderOptions {
-            $( $(#[doc = $doc])* pub $field: Option<$ty>, )*
+            $( $(#[doc = $doc])* #[serde($($attr)*)] pub $field: Option<$ty>, )*
         }
 
         impl RenderOptions {

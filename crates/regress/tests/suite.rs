@@ -375,6 +375,34 @@ fn real_shared_model_paths_resolve() {
 }
 
 #[test]
+fn render_options_deserialize_on_their_own() {
+    let o: puppetry_regress::RenderOptions =
+        toml::from_str("size = \"32x16\"\noverlay = \"all\"\nmsaa = 1\nfloor = true\n").unwrap();
+    assert_eq!(
+        o.size,
+        Some(Size {
+            width: 32,
+            height: 16
+        })
+    );
+    assert_eq!(o.overlay.unwrap().0.len(), 6);
+    assert_eq!((o.msaa, o.floor, o.camera), (Some(1), Some(true), None));
+    let err = toml::from_str::<puppetry_regress::RenderOptions>("\nsize = \"1x1\"\nname = \"x\"\n")
+        .unwrap_err();
+    assert!(err.message().contains("name"), "{err}");
+    let merged = puppetry_regress::RenderOptions {
+        msaa: Some(4),
+        ..Default::default()
+    }
+    .merged_over(&puppetry_regress::RenderOptions {
+        msaa: Some(1),
+        fov: Some(40.0),
+        ..Default::default()
+    });
+    assert_eq!((merged.msaa, merged.fov), (Some(4), Some(40.0)));
+}
+
+#[test]
 fn times_format_minimally() {
     assert_eq!(format_time(0.3), "0.3");
     assert_eq!(format_time(1.0), "1");
