@@ -71,18 +71,56 @@ pub struct TwoBoneSolution {
     pub reached: bool,
 }
 
+/// Rotation about the unit `axis` by the angle whose cosine and sine are `c` and `s`
+/// (`c² + s² = 1`), by the half-angle formulas: no trigonometric call.
 #[inline]
-fn signed_angle(axis: Vec3, u: Vec3, v: Vec3) -> f32 {
+fn axis_cos_sin(axis: Vec3, c: f32, s: f32) -> Quat {
+    // sin δ = 2 sin(δ/2) cos(δ/2): take the better-conditioned half from its square root
+    // and the other from the sine, so small angles keep their precision.
+    let (ch, sh) = if c >= 0.0 {
+        let ch = (0.5 * (1.0 + c)).sqrt();
+        (ch, 0.5 * s / ch)
+    } else {
+        let sh = (0.5 * (1.0 - c)).sqrt().copysign(s);
+        (0.5 * s / sh, sh)
+    };
+    Quat::from_xyzw(axis.x * sh, axis.y * sh, axis.z * sh, ch)
+}
+
+/// Cosine and sine of the signed angle from `u` to `v` about the unit `axis`, both
+/// projected onto the plane normal to it; `(1, 0)` when either projection vanishes.
+#[inline]
+fn cos_sin_about(axis: Vec3, u: Vec3, v: Vec3) -> (f32, f32) {
     let uu = u - axis * u.dot(axis);
     let vv = v - axis * v.dot(axis);
-    let s = axis.dot(uu.cross(vv));
-    let c = uu.dot(vv);
-    if s == 0.0 && c == 0.0 { 0.0 } else { s.atan2(c) }
+    let len = (uu.length_squared() * vv.length_squared()).sqrt();
+    if len <= 1e-24 {
+        return (1.0, 0.0);
+    }
+    let inv = 1.0 / len;
+    (uu.dot(vv) * inv, axis.dot(uu.cross(vv)) * inv)
+}
+
+/// Shortest rotation from `u` to `v` (not unit), identity when either is zero.
+#[inline]
+fn arc_fast(u: Vec3, v: Vec3) -> Quat {
+    let lens = (u.length_squared() * v.length_squared()).sqrt();
+    if lens <= 1e-24 {
+        return Quat::IDENTITY;
+    }
+    let d = u.dot(v);
+    if d < -0.999_999 * lens {
+        return arc(u, v);
+    }
+    let c = u.cross(v);
+    let q = Quat::from_xyzw(c.x, c.y, c.z, lens + d);
+    q * (1.0 / q.length())
 }
 
 impl TwoBoneJob {
     /// Runs the solve. Never returns NaN: zero-length bones, a target at the start joint and
     /// a straight arm all have defined results (a zero-length bone leaves the elbow as it is).
+    /// No trigonometric calls: angles are carried as cosine–sine pairs.
     #[must_use]
     pub fn run(&self) -> TwoBoneSolution {
         let a = self.start_position;
@@ -90,10 +128,12 @@ impl TwoBoneJob {
         let c = self.end_position;
         let t = self.target;
         let ab = b - a;
-        let bc = c - b;
-        let l1 = ab.length();
-        let l2 = bc.length();
+        let v = c - b;
         let at = t - a;
+        let l1s = ab.length_squared();
+        let l2s = v.length_squared();
+        let l1 = l1s.sqrt();
+        let l2 = l2s.sqrt();
         let dist = at.length();
         let dmax = l1 + l2;
         let dmin = (l1 - l2).abs();
@@ -117,77 +157,97 @@ impl TwoBoneJob {
             reached = false;
         }
 
-        let u = a - b;
-        let v = c - b;
-        // Bend axis.
-        let n = match self.mid_axis {
-            Some(axis) => (self.mid_rotation * axis).normalize_or(Vec3::Z),
-            None => match u.cross(v).try_normalize() {
-                Some(n) => n,
-                None => {
+        let u = -ab;
+        // Bend axis and the current signed elbow angle σ (cosine, sine) about it.
+        let (n, cos_s, sin_s) = match self.mid_axis {
+            Some(axis) => {
+                let n = (self.mid_rotation * axis).normalize_or(Vec3::Z);
+                let (cs, sn) = cos_sin_about(n, u, v);
+                (n, cs, sn)
+            }
+            None => {
+                let cross = u.cross(v);
+                let len = cross.length();
+                let l12 = l1 * l2;
+                if len > 1e-7 * l12 && l12 > 0.0 {
+                    (cross / len, u.dot(v) / l12, len / l12)
+                } else {
+                    // Straight (or folded) arm: the plane through start, target and pole.
                     let pole_dir = self.pole.map_or(Vec3::ZERO, |p| p - a);
-                    let lever = if ab.length_squared() > 0.0 { ab } else { at };
-                    match pole_dir.cross(lever).try_normalize() {
+                    let lever = if l1s > 0.0 { ab } else { at };
+                    let n = match pole_dir.cross(lever).try_normalize() {
                         Some(n) => n,
                         None => lever.any_orthonormal_vector().normalize_or(Vec3::Z),
-                    }
+                    };
+                    let (cs, sn) = cos_sin_about(n, u, v);
+                    (n, cs, sn)
                 }
-            },
+            }
         };
-        let sigma = signed_angle(n, u, v);
         let elbow_ok = l1 > 1e-9 && l2 > 1e-9;
-        let interior = if elbow_ok {
-            ((l1 * l1 + l2 * l2 - d * d) / (2.0 * l1 * l2))
-                .clamp(-1.0, 1.0)
-                .acos()
+        // Interior angle ψ* from the law of cosines (cos ψ* = (l1² + l2² − d²) / (2 l1 l2)).
+        let cos_i = if elbow_ok {
+            ((l1s + l2s - d * d) / (2.0 * l1 * l2)).clamp(-1.0, 1.0)
         } else {
-            sigma.abs()
+            1.0
         };
-        let start_hinge = self.start_axis.map(|ax| (self.start_rotation * ax).normalize_or(Vec3::Z));
+        let sin_i = (1.0 - cos_i * cos_i).max(0.0).sqrt();
+        let start_hinge = self
+            .start_axis
+            .map(|ax| (self.start_rotation * ax).normalize_or(Vec3::Z));
 
-        let candidate = |sign: f32| -> (Quat, Quat, Vec3, Vec3) {
-            let delta = if elbow_ok { sign * interior - sigma } else { 0.0 };
-            let dm = Quat::from_axis_angle(n, delta);
-            let c1 = b + dm * v;
+        let candidate = |sign: f32| -> (Quat, Quat, Vec3) {
+            // δ = sign·ψ* − σ.
+            let dm = if elbow_ok {
+                let si = sign * sin_i;
+                axis_cos_sin(n, cos_i * cos_s + si * sin_s, si * cos_s - cos_i * sin_s)
+            } else {
+                Quat::IDENTITY
+            };
+            let c1 = dm * v + ab;
             let ds = match start_hinge {
-                Some(ns) => Quat::from_axis_angle(ns, signed_angle(ns, c1 - a, at)),
+                Some(ns) => {
+                    let (cs, sn) = cos_sin_about(ns, c1, at);
+                    axis_cos_sin(ns, cs, sn)
+                }
                 None => {
-                    let ds1 = arc(c1 - a, at);
-                    match (self.pole, at.try_normalize()) {
-                        (Some(pole), Some(axis)) => {
-                            let b1 = ds1 * ab;
-                            let twist = signed_angle(axis, b1, pole - a);
-                            Quat::from_axis_angle(axis, twist) * ds1
+                    let ds1 = arc_fast(c1, at);
+                    match self.pole {
+                        Some(pole) if dist > 0.0 => {
+                            let axis = at / dist;
+                            let (cs, sn) = cos_sin_about(axis, ds1 * ab, pole - a);
+                            axis_cos_sin(axis, cs, sn) * ds1
                         }
                         _ => ds1,
                     }
                 }
             };
-            (ds, dm, a + ds * ab, a + ds * (c1 - a))
+            (ds, dm, c1)
         };
-        let keep = if sigma < 0.0 { -1.0 } else { 1.0 };
+        let keep = if sin_s < 0.0 { -1.0 } else { 1.0 };
         let keep = if self.flip { -keep } else { keep };
-        let (ds, dm, _, end) = match (self.pole, start_hinge) {
+        let (ds, dm, c1) = match (self.pole, start_hinge) {
             (Some(pole), Some(_)) => {
                 let first = candidate(1.0);
                 let second = candidate(-1.0);
-                let pick_first =
-                    (first.2 - pole).length_squared() <= (second.2 - pole).length_squared();
+                let near = |q: Quat| (a + q * ab - pole).length_squared();
+                let pick_first = near(first.0) <= near(second.0);
                 if pick_first != self.flip { first } else { second }
             }
             _ => candidate(keep),
         };
-        let w = self.weight.clamp(0.0, 1.0);
+        let w = self.weight;
         let (ds, dm, end) = if w >= 1.0 {
-            (ds, dm, end)
+            (ds, dm, a + ds * c1)
         } else {
+            let w = w.max(0.0);
             let ds = Quat::IDENTITY.slerp(ds, w);
             let dm = Quat::IDENTITY.slerp(dm, w);
-            (ds, dm, a + ds * (b + dm * v - a))
+            (ds, dm, a + ds * (dm * v + ab))
         };
         TwoBoneSolution {
-            start_correction: (self.start_rotation.inverse() * ds * self.start_rotation).normalize(),
-            mid_correction: (self.mid_rotation.inverse() * dm * self.mid_rotation).normalize(),
+            start_correction: self.start_rotation.inverse() * ds * self.start_rotation,
+            mid_correction: self.mid_rotation.inverse() * dm * self.mid_rotation,
             end_position: end,
             reached: reached && w >= 1.0,
         }

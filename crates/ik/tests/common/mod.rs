@@ -152,3 +152,161 @@ pub fn problem(skeleton: &Skeleton, root: &str, eff: &str, target: Target, solve
         solver,
     )
 }
+
+/// One benchmark workload of `../shared/BENCHMARKS.md`: a skeleton, its limits, the cold
+/// start pose, the chains and the targets (one per chain per case).
+pub struct Workload {
+    pub name: &'static str,
+    pub skeleton: Skeleton,
+    pub kinds: Vec<JointKind>,
+    pub start: Vec<Transform>,
+    pub start_model: Vec<Mat4>,
+    pub chains: Vec<Chain>,
+    pub targets: Vec<Vec<Target>>,
+    pub tolerance: f32,
+}
+
+impl Workload {
+    /// The problems of one case for one solver.
+    pub fn problems(&self, case: usize, solver: Solver, budget: u32) -> Vec<IkProblem> {
+        self.chains
+            .iter()
+            .zip(&self.targets[case])
+            .map(|(c, t)| {
+                let mut p = IkProblem::new(c.clone(), *t, solver).with_budget(budget, self.tolerance);
+                p.orientation_tolerance = 1e-3;
+                p
+            })
+            .collect()
+    }
+}
+
+/// chain7 / chain30: targets are the effector positions of random poses (Euler angles
+/// uniform in ±0.6 rad per joint); cold start from the rest pose; tolerance 1e-3.
+pub fn chain_workload(name: &'static str, n: usize, cases: usize, seed: u64) -> Workload {
+    let skeleton = unit_chain(n);
+    let mut rng = Rng(seed);
+    let targets = (0..cases)
+        .map(|_| {
+            let pose = random_euler_pose(&skeleton, n, 0.6, &mut rng);
+            vec![Target::position(point(&model_of(&skeleton, &pose), n - 1, Vec3::Y))]
+        })
+        .collect();
+    let start = skeleton.rest_pose().to_vec();
+    Workload {
+        name,
+        kinds: vec![JointKind::Free; n],
+        start_model: model_of(&skeleton, &start),
+        start,
+        chains: vec![
+            Chain::new(&skeleton, JointIndex(0), JointIndex(n as u32 - 1))
+                .unwrap()
+                .with_offset(Vec3::Y),
+        ],
+        skeleton,
+        targets,
+        tolerance: 1e-3,
+    }
+}
+
+/// arm7-6d: full 6-D effector poses of random hinge angles in [−1, 1] rad; cold start from
+/// the home pose (every hinge at 0.2 rad); tolerances 1e-3 m and 1e-3 rad.
+pub fn arm7_workload(cases: usize, seed: u64) -> Workload {
+    let (skeleton, kinds) = arm7();
+    let mut rng = Rng(seed);
+    let targets = (0..cases)
+        .map(|_| {
+            let angles: Vec<f32> = (0..7).map(|_| rng.range(-1.0, 1.0)).collect();
+            let m = model_of(&skeleton, &angles_pose(&skeleton, &kinds, &angles));
+            vec![Target::pose(point(&m, 6, Vec3::Y * 0.3), rotation(&m, 6))]
+        })
+        .collect();
+    let start = arm7_home(&skeleton, &kinds);
+    Workload {
+        name: "arm7-6d",
+        start_model: model_of(&skeleton, &start),
+        start,
+        chains: vec![
+            Chain::new(&skeleton, JointIndex(0), JointIndex(6))
+                .unwrap()
+                .with_offset(Vec3::Y * 0.3),
+        ],
+        skeleton,
+        kinds,
+        targets,
+        tolerance: 1e-3,
+    }
+}
+
+/// fullbody4: the humanoid, four chains from the hips to both hands and both feet,
+/// targets from random poses of hips, spine, chest and limbs (±0.4 rad Euler); cold start
+/// from the rest pose; tolerance 1e-3 m. `limbs` uses the three-joint limb chains instead
+/// (shoulder..hand, hip..foot), for two-bone.
+pub fn fullbody_workload(cases: usize, seed: u64, limbs: bool) -> Workload {
+    let skeleton = humanoid();
+    let mut rng = Rng(seed);
+    let moving = [
+        "hips", "spine", "chest", "shoulder_l", "elbow_l", "shoulder_r", "elbow_r", "hip_l",
+        "knee_l", "hip_r", "knee_r",
+    ];
+    let effectors = ["hand_l", "hand_r", "foot_l", "foot_r"];
+    let roots = if limbs {
+        ["shoulder_l", "shoulder_r", "hip_l", "hip_r"]
+    } else {
+        ["hips"; 4]
+    };
+    let targets = (0..cases)
+        .map(|_| {
+            let mut pose = skeleton.rest_pose().to_vec();
+            for name in moving {
+                let j = idx(&skeleton, name).get();
+                let (a, b, c) = (rng.range(-0.4, 0.4), rng.range(-0.4, 0.4), rng.range(-0.4, 0.4));
+                pose[j].rotation = Quat::from_euler(EulerRot::XYZ, a, b, c);
+            }
+            let m = model_of(&skeleton, &pose);
+            effectors
+                .iter()
+                .map(|e| Target::position(point(&m, idx(&skeleton, e).get(), Vec3::ZERO)))
+                .collect()
+        })
+        .collect();
+    let start = skeleton.rest_pose().to_vec();
+    Workload {
+        name: if limbs { "fullbody4 (limbs)" } else { "fullbody4" },
+        kinds: vec![JointKind::Free; skeleton.len()],
+        start_model: model_of(&skeleton, &start),
+        start,
+        chains: roots
+            .iter()
+            .zip(effectors)
+            .map(|(r, e)| Chain::from_names(&skeleton, r, e).unwrap())
+            .collect(),
+        skeleton,
+        targets,
+        tolerance: 1e-3,
+    }
+}
+
+/// Solves every case from the cold start; returns (share of cases with every chain
+/// reached, mean iterations, mean position error).
+pub fn run_workload(w: &Workload, solver: Solver, budget: u32, settings: &puppetry_ik::SolveSettings) -> (f64, f64, f64) {
+    let mut ctx = puppetry_ik::IkContext::new();
+    let mut local = w.start.clone();
+    let mut model = w.start_model.clone();
+    let mut results = vec![puppetry_ik::ChainResult::default(); w.chains.len()];
+    let (mut reached, mut iterations, mut error) = (0usize, 0u64, 0f64);
+    for case in 0..w.targets.len() {
+        let problems = w.problems(case, solver, budget);
+        local.copy_from_slice(&w.start);
+        model.copy_from_slice(&w.start_model);
+        ctx.solve_into(&w.skeleton, &w.kinds, &mut local, &mut model, &problems, settings, &mut results)
+            .expect("workload solves");
+        if results.iter().all(|r| r.reached) {
+            reached += 1;
+        }
+        iterations += u64::from(results.iter().map(|r| r.iterations).max().unwrap_or(0));
+        error += results.iter().map(|r| f64::from(r.position_error)).sum::<f64>() / results.len() as f64;
+    }
+    let n = w.targets.len() as f64;
+    (reached as f64 / n, iterations as f64 / n, error / n)
+}
