@@ -13,12 +13,15 @@
 #![warn(missing_docs)]
 
 pub use puppetry_anim as anim;
+pub use puppetry_assets as assets;
 pub use puppetry_gltf as gltf;
 pub use puppetry_ik as ik;
+pub use puppetry_render as gpu;
 pub use puppetry_rig as rig;
 
 mod ikspec;
 mod model;
+pub mod render;
 
 pub use ikspec::{IkSpec, IkSpecError};
 pub use model::{ClipRef, Frame, Model, ModelError};

@@ -157,6 +157,35 @@ impl Model {
         Self::from_asset(asset, rig)
     }
 
+    /// The built-in demo character (embedded in the binary), with its own rig file unless
+    /// `rig_path` gives another.
+    ///
+    /// # Errors
+    /// A bad rig file.
+    pub fn demo(rig_path: Option<&Path>) -> Result<Self, ModelError> {
+        let source = Path::new("<built-in demo>/demo.glb");
+        let asset = gltf::import_slice(
+            crate::assets::DEMO_GLB,
+            None,
+            source,
+            &gltf::ImportOptions::default(),
+        )?;
+        let rig = match rig_path {
+            Some(p) => {
+                let text = std::fs::read_to_string(p).map_err(|source| ModelError::ReadRig {
+                    path: p.to_owned(),
+                    source,
+                })?;
+                rig::RigFile::parse(&text, p)?
+            }
+            None => rig::RigFile::parse(
+                crate::assets::DEMO_RIG,
+                Path::new("<built-in demo>/demo.rig.toml"),
+            )?,
+        };
+        Self::from_asset(asset, Some(rig))
+    }
+
     /// Builds a model from imported data and an optional parsed rig file.
     ///
     /// # Errors

@@ -510,3 +510,94 @@ fn pose_ik_bad_requests_exit_2() {
     ]);
     assert_eq!(out.status.code(), Some(2));
 }
+
+/// `puppetry rig` on the lecture's planar arm: the exported model's effector sits where the
+/// lecture's forward kinematics puts it, E = (l1 cos θ1 + l2 cos(θ1+θ2), l1 sin θ1 +
+/// l2 sin(θ1+θ2)), with θ1, θ2 read off the joints' frames, at every sampled time; and
+/// two-bone IK on it lands on the closed-form elbow angle.
+#[test]
+fn rig_builds_the_lecture_planar_arm() {
+    let rig = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/rigs/planar-arm.toml");
+    let out = std::env::temp_dir().join(format!("puppetry-arm-{}.glb", std::process::id()));
+    let o = out.to_str().expect("utf-8");
+    let built = puppetry(&["rig", rig.to_str().expect("utf-8"), "-o", o]);
+    assert!(
+        built.status.success(),
+        "{}",
+        String::from_utf8_lossy(&built.stderr)
+    );
+    let (l1, l2) = (0.6, 0.4);
+    let rest = json_of(&puppetry(&["pose", o, "--json"]));
+    assert_close(
+        node_translation(&rest, "effector"),
+        [l1 + l2, 0.0, 0.0],
+        1e-6,
+        "rest effector",
+    );
+    for t in ["0.3", "1.1", "2.6", "3.9"] {
+        let pose = json_of(&puppetry(&[
+            "pose", o, "--clip", "0", "--time", t, "--json",
+        ]));
+        let frame_angle = |name: &str| {
+            let n = pose["nodes"]
+                .as_array()
+                .expect("nodes")
+                .iter()
+                .find(|n| n["name"] == name)
+                .expect("joint");
+            n["world"][1]
+                .as_f64()
+                .expect("m10")
+                .atan2(n["world"][0].as_f64().expect("m00"))
+        };
+        let t1 = frame_angle("shoulder");
+        let t2 = frame_angle("elbow") - t1;
+        let e = [
+            l1 * t1.cos() + l2 * (t1 + t2).cos(),
+            l1 * t1.sin() + l2 * (t1 + t2).sin(),
+            0.0,
+        ];
+        assert_close(
+            node_translation(&pose, "effector"),
+            e,
+            1e-5,
+            &format!("effector at t={t}"),
+        );
+    }
+    // Closed-form IK: for a target (x, y), cos θ2 = (x² + y² − l1² − l2²) / (2 l1 l2).
+    let (x, y) = (0.5, 0.45);
+    let r = rig.to_str().expect("utf-8");
+    let solved = json_of(&puppetry(&[
+        "pose",
+        o,
+        "--rig",
+        r,
+        "--ik",
+        "shoulder..effector=0.5,0.45,0",
+        "--solver",
+        "two-bone",
+        "--json",
+    ]));
+    assert_eq!(solved["ik"][0]["reached"], true, "{}", solved["ik"]);
+    assert_close(
+        node_translation(&solved, "effector"),
+        [x, y, 0.0],
+        1e-5,
+        "IK effector",
+    );
+    let elbow = node_translation(&solved, "elbow");
+    assert!(
+        elbow[2].abs() < 1e-5,
+        "the hinges keep the arm in its plane: elbow at {elbow:?}"
+    );
+    let (ex, ey) = (x - elbow[0], y - elbow[1]);
+    let (sx, sy) = (elbow[0], elbow[1]);
+    let relative = (ey.atan2(ex) - sy.atan2(sx)).abs();
+    let relative = relative.min(2.0 * std::f64::consts::PI - relative);
+    let closed = ((x * x + y * y - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)).acos();
+    assert!(
+        (relative - closed).abs() < 1e-4,
+        "elbow angle {relative} vs closed form {closed}"
+    );
+    std::fs::remove_file(&out).ok();
+}

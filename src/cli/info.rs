@@ -27,7 +27,7 @@ pub fn run(args: InfoArgs) -> Result<ExitCode> {
         Model::load(&args.model, args.scene, args.rig.as_deref()).map_err(super::bad_input)?;
     let report = describe(&model);
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        outln!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         print_text(&model);
     }
@@ -169,16 +169,16 @@ fn describe(model: &Model) -> Value {
 fn print_text(model: &Model) {
     let a = &model.asset;
     let skel = &a.skeleton;
-    println!("{}", a.source.display());
+    outln!("{}", a.source.display());
     for (i, s) in a.scenes.iter().enumerate() {
         let mark = if i == a.scene { " (shown)" } else { "" };
-        println!(
+        outln!(
             "scene {i} {:?}: {} root node(s){mark}",
             s.name,
             s.roots.len()
         );
     }
-    println!("\nnodes ({}):", skel.len());
+    outln!("\nnodes ({}):", skel.len());
     for j in 0..skel.len() {
         let joint = puppetry::rig::JointIndex(j as u32);
         let depth = skel.depth(joint);
@@ -203,15 +203,15 @@ fn print_text(model: &Model) {
                 line += &format!(" skinned by skin {s}");
             }
         }
-        println!("{line}");
+        outln!("{line}");
     }
-    println!("\nskins ({}):", a.skins.len());
+    outln!("\nskins ({}):", a.skins.len());
     for (i, s) in a.skins.iter().enumerate() {
-        println!("  {i} {:?}: {} joints", s.name, s.joints.len());
+        outln!("  {i} {:?}: {} joints", s.name, s.joints.len());
     }
-    println!("\nmeshes ({}):", a.meshes.len());
+    outln!("\nmeshes ({}):", a.meshes.len());
     for (i, m) in a.meshes.iter().enumerate() {
-        println!("  {i} {:?}: {} primitive(s)", m.name, m.primitives.len());
+        outln!("  {i} {:?}: {} primitive(s)", m.name, m.primitives.len());
         for (k, p) in m.primitives.iter().enumerate() {
             let infl = p
                 .influences
@@ -223,13 +223,13 @@ fn print_text(model: &Model) {
             } else {
                 format!(", {} morph targets", p.targets.len())
             };
-            println!("    {k}: {} vertices{infl}{morph}", p.positions.len());
+            outln!("    {k}: {} vertices{infl}{morph}", p.positions.len());
         }
     }
-    println!("\nclips ({}):", a.clips.len());
+    outln!("\nclips ({}):", a.clips.len());
     for (i, c) in a.clips.iter().enumerate() {
         let modes: Vec<&str> = c.interpolations().iter().map(|m| m.as_str()).collect();
-        println!(
+        outln!(
             "  {i} {:?}: {:.3} s, {} channels, {}",
             c.name,
             c.duration,
@@ -237,12 +237,12 @@ fn print_text(model: &Model) {
             modes.join("/")
         );
     }
-    println!("\nmaterials ({}):", a.materials.len());
+    outln!("\nmaterials ({}):", a.materials.len());
     for (i, m) in a.materials.iter().enumerate() {
-        println!("  {i} {:?}", m.name);
+        outln!("  {i} {:?}", m.name);
     }
     if !a.extensions_used.is_empty() {
-        println!("\nextensions used: {}", a.extensions_used.join(", "));
+        outln!("\nextensions used: {}", a.extensions_used.join(", "));
     }
 }
 

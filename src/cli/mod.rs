@@ -4,8 +4,31 @@ use anyhow::Result;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+/// `println!` for command output: a closed pipe (`puppetry info x.glb | head`) ends the
+/// process quietly instead of panicking.
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        $crate::cli::emit_line(&format!($($arg)*))
+    };
+}
+
+/// Writes one line of command output to stdout; see [`outln!`].
+pub fn emit_line(line: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = writeln!(out, "{line}") {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("error: cannot write to stdout: {e}");
+        std::process::exit(1);
+    }
+}
+
 mod info;
 mod pose;
+mod render;
+mod rig;
 
 /// Exit code for input that could not be read or understood (bad file, bad arguments).
 pub const EXIT_BAD_INPUT: u8 = 2;
@@ -64,6 +87,18 @@ pub enum Command {
         after_help = "Example:\n  puppetry pose ../shared/models/Fox/Fox.glb --clip Walk --time 0.3 --json"
     )]
     Pose(pose::PoseArgs),
+    /// Build a glTF robot arm (a box per link, skinned, with a sweep clip) from a
+    /// Denavit–Hartenberg rig file.
+    #[command(
+        after_help = "Example:\n  puppetry rig assets/rigs/planar-arm.toml -o arm.glb\n  puppetry info arm.glb"
+    )]
+    Rig(rig::RigArgs),
+    /// Render a model headless to PNG, a PNG sequence, GIF, APNG or a contact sheet
+    /// (without MODEL: the built-in demo).
+    #[command(
+        after_help = "Examples:\n  puppetry render -o demo.png\n  puppetry render ../shared/models/Fox/Fox.glb --clip Walk --time 0.3 --size 256x256 -o fox.png\n  puppetry render ../shared/models/CesiumMan/CesiumMan.glb --frames 0..48 --fps 24 -o walk.gif\n  puppetry render model.glb --overlay skeleton,joints --camera front --background transparent -o out.png"
+    )]
+    Render(render::RenderArgs),
 }
 
 /// Sets up logging to stderr from `-v` flags (and `RUST_LOG`).
@@ -85,5 +120,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Info(args) => info::run(args),
         Command::Pose(args) => pose::run(args),
+        Command::Rig(args) => rig::run(args),
+        Command::Render(args) => render::run(args),
     }
 }

@@ -88,11 +88,11 @@ pub fn run(args: PoseArgs) -> Result<ExitCode> {
         out["ik"] = serde_json::to_value(&reports)?;
     }
     if args.json {
-        println!("{}", serde_json::to_string(&out)?);
+        outln!("{}", serde_json::to_string(&out)?);
     } else {
-        println!("{} at t = {} s", a.source.display(), args.time);
+        outln!("{} at t = {} s", a.source.display(), args.time);
         for r in &reports {
-            println!(
+            outln!(
                 "  IK {} ({}): {} after {} iterations, position error {:.3e} m",
                 r.chain,
                 r.solver,
@@ -103,9 +103,12 @@ pub fn run(args: PoseArgs) -> Result<ExitCode> {
         }
         for (j, name) in a.skeleton.names().iter().enumerate() {
             let t = frame.world[j].w_axis.truncate();
-            println!(
+            outln!(
                 "  [node {}] {name}: world position ({:.4}, {:.4}, {:.4})",
-                a.node_of_joint[j], t.x, t.y, t.z
+                a.node_of_joint[j],
+                t.x,
+                t.y,
+                t.z
             );
         }
     }
