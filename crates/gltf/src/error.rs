@@ -26,7 +26,13 @@ impl fmt::Display for ImportError {
         if self.pointer.is_empty() {
             write!(f, "{}: {}", self.file.display(), self.kind)
         } else {
-            write!(f, "{}: {}: {}", self.file.display(), self.pointer, self.kind)
+            write!(
+                f,
+                "{}: {}: {}",
+                self.file.display(),
+                self.pointer,
+                self.kind
+            )
         }
     }
 }
@@ -48,7 +54,9 @@ pub enum ImportErrorKind {
         source: std::io::Error,
     },
     /// The bytes are neither GLB (magic `glTF`) nor JSON.
-    #[error("not a glTF file: starts with bytes {start:02x?}, which is neither GLB magic \"glTF\" nor JSON")]
+    #[error(
+        "not a glTF file: starts with bytes {start:02x?}, which is neither GLB magic \"glTF\" nor JSON"
+    )]
     NotGltf {
         /// The first (up to 4) bytes.
         start: Vec<u8>,
@@ -121,7 +129,9 @@ pub enum ImportErrorKind {
 #[non_exhaustive]
 pub enum ExportError {
     /// Two attribute arrays of a primitive disagree in length.
-    #[error("mesh {mesh} primitive {primitive}: {attribute} has {found} entries but POSITION has {expected}")]
+    #[error(
+        "mesh {mesh} primitive {primitive}: {attribute} has {found} entries but POSITION has {expected}"
+    )]
     AttributeLength {
         /// Mesh index.
         mesh: usize,

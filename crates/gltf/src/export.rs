@@ -9,7 +9,10 @@
 //! Node `j` of the written file is skeleton joint `j`, so importing the file again gives the
 //! same skeleton, joint for joint. Everything is validated before a byte is written.
 
-use crate::asset::{AlphaMode, Asset, Filter, Material, Primitive, Sampler, TextureRef, TextureTransform, Topology, Wrap};
+use crate::asset::{
+    AlphaMode, Asset, Filter, Material, Primitive, Sampler, TextureRef, TextureTransform, Topology,
+    Wrap,
+};
 use crate::error::ExportError;
 use glam::Vec3;
 use puppetry_anim::{Clip, Interpolation};
@@ -31,7 +34,7 @@ struct Bin {
 
 impl Bin {
     fn view(&mut self, bytes: &[u8], target: Option<u32>, stride: Option<usize>) -> usize {
-        while self.data.len() % 4 != 0 {
+        while !self.data.len().is_multiple_of(4) {
             self.data.push(0);
         }
         let mut v = Map::new();
@@ -50,7 +53,14 @@ impl Bin {
     }
 
     /// A float accessor of `comps`-wide elements; `with_bounds` writes min/max.
-    fn floats(&mut self, values: &[f32], kind: &str, comps: usize, target: Option<u32>, with_bounds: bool) -> usize {
+    fn floats(
+        &mut self,
+        values: &[f32],
+        kind: &str,
+        comps: usize,
+        target: Option<u32>,
+        with_bounds: bool,
+    ) -> usize {
         let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
         let stride = (target == Some(ARRAY_BUFFER)).then_some(comps * 4);
         let view = self.view(&bytes, target, stride);
@@ -78,7 +88,11 @@ impl Bin {
 
     fn u16s(&mut self, values: &[u16], kind: &str, comps: usize) -> usize {
         let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
-        let view = self.view(&bytes, Some(ARRAY_BUFFER), Some(comps * 2).filter(|s| s % 4 == 0));
+        let view = self.view(
+            &bytes,
+            Some(ARRAY_BUFFER),
+            Some(comps * 2).filter(|s| s.is_multiple_of(4)),
+        );
         self.accessors.push(json!({
             "bufferView": view,
             "componentType": UNSIGNED_SHORT,
@@ -159,7 +173,11 @@ pub fn export_glb(asset: &Asset, clips: &[Clip]) -> Result<Vec<u8>, ExportError>
         for j in &skin.joints {
             index("joint", j.get(), joints)?;
         }
-        let ibm: Vec<f32> = skin.inverse_bind.iter().flat_map(|m| m.to_cols_array()).collect();
+        let ibm: Vec<f32> = skin
+            .inverse_bind
+            .iter()
+            .flat_map(|m| m.to_cols_array())
+            .collect();
         finite_or(|| format!("skin {s} inverse bind matrices"), &ibm)?;
         let acc = bin.floats(&ibm, "MAT4", 16, None, false);
         let mut o = Map::new();
@@ -167,7 +185,10 @@ pub fn export_glb(asset: &Asset, clips: &[Clip]) -> Result<Vec<u8>, ExportError>
             o.insert("name".into(), json!(skin.name));
         }
         o.insert("inverseBindMatrices".into(), json!(acc));
-        o.insert("joints".into(), json!(skin.joints.iter().map(|j| j.get()).collect::<Vec<_>>()));
+        o.insert(
+            "joints".into(),
+            json!(skin.joints.iter().map(|j| j.get()).collect::<Vec<_>>()),
+        );
         if let Some(r) = skin.skeleton_root {
             o.insert("skeleton".into(), json!(index("joint", r.get(), joints)?));
         }
@@ -251,7 +272,9 @@ pub fn export_glb(asset: &Asset, clips: &[Clip]) -> Result<Vec<u8>, ExportError>
             node.insert("weights".into(), json!(w));
         }
     }
-    let roots: Vec<usize> = (0..joints).filter(|&j| skel.parents().get(j).copied().flatten().is_none()).collect();
+    let roots: Vec<usize> = (0..joints)
+        .filter(|&j| skel.parents().get(j).copied().flatten().is_none())
+        .collect();
 
     // Images, textures, materials.
     let mut images_json = Vec::with_capacity(asset.images.len());
@@ -274,10 +297,10 @@ pub fn export_glb(asset: &Asset, clips: &[Clip]) -> Result<Vec<u8>, ExportError>
             im.height,
             image::ExtendedColorType::Rgba8,
         )
-            .map_err(|e| ExportError::Png {
-                image: i,
-                reason: e.to_string(),
-            })?;
+        .map_err(|e| ExportError::Png {
+            image: i,
+            reason: e.to_string(),
+        })?;
         let view = bin.view(&png, None, None);
         let mut o = Map::new();
         if !im.name.is_empty() {
@@ -317,7 +340,10 @@ pub fn export_glb(asset: &Asset, clips: &[Clip]) -> Result<Vec<u8>, ExportError>
     }
     root.insert("scene".into(), json!(0));
     root.insert("scenes".into(), json!([{ "nodes": roots }]));
-    root.insert("nodes".into(), Value::Array(nodes.into_iter().map(Value::Object).collect()));
+    root.insert(
+        "nodes".into(),
+        Value::Array(nodes.into_iter().map(Value::Object).collect()),
+    );
     let mut put = |key: &str, v: Vec<Value>| {
         if !v.is_empty() {
             root.insert(key.into(), Value::Array(v));
@@ -331,19 +357,33 @@ pub fn export_glb(asset: &Asset, clips: &[Clip]) -> Result<Vec<u8>, ExportError>
     put("images", images_json);
     put("animations", animations);
     let has_bin = !bin.data.is_empty();
-    while bin.data.len() % 4 != 0 {
+    while !bin.data.len().is_multiple_of(4) {
         bin.data.push(0);
     }
     if has_bin {
         root.insert("buffers".into(), json!([{ "byteLength": bin.data.len() }]));
-        root.insert("bufferViews".into(), Value::Array(std::mem::take(&mut bin.views)));
-        root.insert("accessors".into(), Value::Array(std::mem::take(&mut bin.accessors)));
+        root.insert(
+            "bufferViews".into(),
+            Value::Array(std::mem::take(&mut bin.views)),
+        );
+        root.insert(
+            "accessors".into(),
+            Value::Array(std::mem::take(&mut bin.accessors)),
+        );
     }
-    let mut json_bytes = serde_json::to_vec(&Value::Object(root)).map_err(|e| ExportError::NotFinite(e.to_string()))?;
-    while json_bytes.len() % 4 != 0 {
+    let mut json_bytes = serde_json::to_vec(&Value::Object(root))
+        .map_err(|e| ExportError::NotFinite(e.to_string()))?;
+    while !json_bytes.len().is_multiple_of(4) {
         json_bytes.push(b' ');
     }
-    let total = 12 + 8 + json_bytes.len() as u64 + if has_bin { 8 + bin.data.len() as u64 } else { 0 };
+    let total = 12
+        + 8
+        + json_bytes.len() as u64
+        + if has_bin {
+            8 + bin.data.len() as u64
+        } else {
+            0
+        };
     if total > u64::from(u32::MAX) {
         return Err(ExportError::TooLarge { bytes: total });
     }
@@ -362,7 +402,13 @@ pub fn export_glb(asset: &Asset, clips: &[Clip]) -> Result<Vec<u8>, ExportError>
     Ok(out)
 }
 
-fn primitive(bin: &mut Bin, asset: &Asset, m: usize, p: usize, prim: &Primitive) -> Result<Value, ExportError> {
+fn primitive(
+    bin: &mut Bin,
+    asset: &Asset,
+    m: usize,
+    p: usize,
+    prim: &Primitive,
+) -> Result<Value, ExportError> {
     let n = prim.positions.len();
     let len_check = |attribute: &'static str, found: usize| {
         if found == n {
@@ -381,32 +427,47 @@ fn primitive(bin: &mut Bin, asset: &Asset, m: usize, p: usize, prim: &Primitive)
     let mut attrs = Map::new();
     let pos = flat3(&prim.positions);
     finite_or(|| what("POSITION"), &pos)?;
-    attrs.insert("POSITION".into(), json!(bin.floats(&pos, "VEC3", 3, Some(ARRAY_BUFFER), true)));
+    attrs.insert(
+        "POSITION".into(),
+        json!(bin.floats(&pos, "VEC3", 3, Some(ARRAY_BUFFER), true)),
+    );
     if let Some(v) = &prim.normals {
         len_check("NORMAL", v.len())?;
         let f = flat3(v);
         finite_or(|| what("NORMAL"), &f)?;
-        attrs.insert("NORMAL".into(), json!(bin.floats(&f, "VEC3", 3, Some(ARRAY_BUFFER), false)));
+        attrs.insert(
+            "NORMAL".into(),
+            json!(bin.floats(&f, "VEC3", 3, Some(ARRAY_BUFFER), false)),
+        );
     }
     if let Some(v) = &prim.tangents {
         len_check("TANGENT", v.len())?;
         let f: Vec<f32> = v.iter().flat_map(|t| t.to_array()).collect();
         finite_or(|| what("TANGENT"), &f)?;
-        attrs.insert("TANGENT".into(), json!(bin.floats(&f, "VEC4", 4, Some(ARRAY_BUFFER), false)));
+        attrs.insert(
+            "TANGENT".into(),
+            json!(bin.floats(&f, "VEC4", 4, Some(ARRAY_BUFFER), false)),
+        );
     }
     for (set, uv) in prim.uvs.iter().enumerate() {
         if let Some(v) = uv {
             len_check("TEXCOORD", v.len())?;
             let f: Vec<f32> = v.iter().flat_map(|t| t.to_array()).collect();
             finite_or(|| what("TEXCOORD"), &f)?;
-            attrs.insert(format!("TEXCOORD_{set}"), json!(bin.floats(&f, "VEC2", 2, Some(ARRAY_BUFFER), false)));
+            attrs.insert(
+                format!("TEXCOORD_{set}"),
+                json!(bin.floats(&f, "VEC2", 2, Some(ARRAY_BUFFER), false)),
+            );
         }
     }
     if let Some(v) = &prim.colors {
         len_check("COLOR_0", v.len())?;
         let f: Vec<f32> = v.iter().flat_map(|t| t.to_array()).collect();
         finite_or(|| what("COLOR_0"), &f)?;
-        attrs.insert("COLOR_0".into(), json!(bin.floats(&f, "VEC4", 4, Some(ARRAY_BUFFER), false)));
+        attrs.insert(
+            "COLOR_0".into(),
+            json!(bin.floats(&f, "VEC4", 4, Some(ARRAY_BUFFER), false)),
+        );
     }
     if let Some(inf) = &prim.influences {
         let per = inf.per_vertex;
@@ -437,7 +498,10 @@ fn primitive(bin: &mut Bin, asset: &Asset, m: usize, p: usize, prim: &Primitive)
                 }
             }
             attrs.insert(format!("JOINTS_{s}"), json!(bin.u16s(&js, "VEC4", 4)));
-            attrs.insert(format!("WEIGHTS_{s}"), json!(bin.floats(&ws, "VEC4", 4, Some(ARRAY_BUFFER), false)));
+            attrs.insert(
+                format!("WEIGHTS_{s}"),
+                json!(bin.floats(&ws, "VEC4", 4, Some(ARRAY_BUFFER), false)),
+            );
         }
     }
     let mut o = Map::new();
@@ -453,7 +517,10 @@ fn primitive(bin: &mut Bin, asset: &Asset, m: usize, p: usize, prim: &Primitive)
         o.insert("indices".into(), json!(bin.indices(ix)));
     }
     if let Some(mat) = prim.material {
-        o.insert("material".into(), json!(index("material", mat, asset.materials.len())?));
+        o.insert(
+            "material".into(),
+            json!(index("material", mat, asset.materials.len())?),
+        );
     }
     let mode = match prim.topology {
         Topology::Points => 0,
@@ -469,12 +536,19 @@ fn primitive(bin: &mut Bin, asset: &Asset, m: usize, p: usize, prim: &Primitive)
         let mut targets = Vec::with_capacity(prim.targets.len());
         for (t, target) in prim.targets.iter().enumerate() {
             let mut a = Map::new();
-            for (name, data) in [("POSITION", &target.positions), ("NORMAL", &target.normals), ("TANGENT", &target.tangents)] {
+            for (name, data) in [
+                ("POSITION", &target.positions),
+                ("NORMAL", &target.normals),
+                ("TANGENT", &target.tangents),
+            ] {
                 if let Some(d) = data {
                     len_check("morph target", d.len())?;
                     let f = flat3(d);
                     finite_or(|| what(&format!("target {t} {name}")), &f)?;
-                    a.insert(name.into(), json!(bin.floats(&f, "VEC3", 3, Some(ARRAY_BUFFER), name == "POSITION")));
+                    a.insert(
+                        name.into(),
+                        json!(bin.floats(&f, "VEC3", 3, Some(ARRAY_BUFFER), name == "POSITION")),
+                    );
                 }
             }
             targets.push(Value::Object(a));
@@ -512,8 +586,15 @@ fn texture_ref(
     exts: &mut Vec<&'static str>,
 ) -> Result<Value, ExportError> {
     let mut o = Map::new();
-    o.insert("index".into(), json!(index("texture", t.texture, textures)?));
-    let base_coord = if t.transform.tex_coord.is_some() { 0 } else { t.tex_coord };
+    o.insert(
+        "index".into(),
+        json!(index("texture", t.texture, textures)?),
+    );
+    let base_coord = if t.transform.tex_coord.is_some() {
+        0
+    } else {
+        t.tex_coord
+    };
     if base_coord != 0 {
         o.insert("texCoord".into(), json!(base_coord));
     }
@@ -522,7 +603,16 @@ fn texture_ref(
     }
     if t.transform != TextureTransform::default() {
         let tt = &t.transform;
-        finite_or(|| "texture transform".to_owned(), &[tt.offset.x, tt.offset.y, tt.rotation, tt.scale.x, tt.scale.y])?;
+        finite_or(
+            || "texture transform".to_owned(),
+            &[
+                tt.offset.x,
+                tt.offset.y,
+                tt.rotation,
+                tt.scale.x,
+                tt.scale.y,
+            ],
+        )?;
         let mut x = Map::new();
         x.insert("offset".into(), json!(tt.offset.to_array()));
         x.insert("rotation".into(), json!(tt.rotation));
@@ -530,28 +620,52 @@ fn texture_ref(
         if let Some(c) = tt.tex_coord {
             x.insert("texCoord".into(), json!(c));
         }
-        o.insert("extensions".into(), json!({ "KHR_texture_transform": Value::Object(x) }));
+        o.insert(
+            "extensions".into(),
+            json!({ "KHR_texture_transform": Value::Object(x) }),
+        );
         exts.push("KHR_texture_transform");
     }
     Ok(Value::Object(o))
 }
 
-fn material(i: usize, m: &Material, textures: usize, exts: &mut Vec<&'static str>) -> Result<Value, ExportError> {
+fn material(
+    i: usize,
+    m: &Material,
+    textures: usize,
+    exts: &mut Vec<&'static str>,
+) -> Result<Value, ExportError> {
     let e = m.emissive.to_array();
     let b = m.base_color.to_array();
     finite_or(
         || format!("material {i} factors"),
-        &[b[0], b[1], b[2], b[3], m.metallic, m.roughness, e[0], e[1], e[2]],
+        &[
+            b[0],
+            b[1],
+            b[2],
+            b[3],
+            m.metallic,
+            m.roughness,
+            e[0],
+            e[1],
+            e[2],
+        ],
     )?;
     let mut pbr = Map::new();
     pbr.insert("baseColorFactor".into(), json!(b));
     pbr.insert("metallicFactor".into(), json!(m.metallic));
     pbr.insert("roughnessFactor".into(), json!(m.roughness));
     if let Some(t) = &m.base_color_texture {
-        pbr.insert("baseColorTexture".into(), texture_ref(t, textures, None, exts)?);
+        pbr.insert(
+            "baseColorTexture".into(),
+            texture_ref(t, textures, None, exts)?,
+        );
     }
     if let Some(t) = &m.metallic_roughness_texture {
-        pbr.insert("metallicRoughnessTexture".into(), texture_ref(t, textures, None, exts)?);
+        pbr.insert(
+            "metallicRoughnessTexture".into(),
+            texture_ref(t, textures, None, exts)?,
+        );
     }
     let mut o = Map::new();
     if !m.name.is_empty() {
@@ -559,18 +673,30 @@ fn material(i: usize, m: &Material, textures: usize, exts: &mut Vec<&'static str
     }
     o.insert("pbrMetallicRoughness".into(), Value::Object(pbr));
     if let Some(t) = &m.normal_texture {
-        o.insert("normalTexture".into(), texture_ref(t, textures, Some(("scale", t.scale)), exts)?);
+        o.insert(
+            "normalTexture".into(),
+            texture_ref(t, textures, Some(("scale", t.scale)), exts)?,
+        );
     }
     if let Some(t) = &m.occlusion_texture {
-        o.insert("occlusionTexture".into(), texture_ref(t, textures, Some(("strength", t.scale)), exts)?);
+        o.insert(
+            "occlusionTexture".into(),
+            texture_ref(t, textures, Some(("strength", t.scale)), exts)?,
+        );
     }
     if let Some(t) = &m.emissive_texture {
-        o.insert("emissiveTexture".into(), texture_ref(t, textures, None, exts)?);
+        o.insert(
+            "emissiveTexture".into(),
+            texture_ref(t, textures, None, exts)?,
+        );
     }
     // glTF caps emissiveFactor at 1: the excess goes into KHR_materials_emissive_strength.
     let strength = e.iter().copied().fold(0.0f32, f32::max);
     if strength > 1.0 {
-        o.insert("emissiveFactor".into(), json!((m.emissive / strength).to_array()));
+        o.insert(
+            "emissiveFactor".into(),
+            json!((m.emissive / strength).to_array()),
+        );
         o.insert(
             "extensions".into(),
             json!({ "KHR_materials_emissive_strength": { "emissiveStrength": strength } }),
@@ -614,9 +740,15 @@ fn animation(bin: &mut Bin, c: usize, clip: &Clip, joints: usize) -> Result<Valu
                    comps: usize,
                    width: usize|
      -> Result<(), ExportError> {
-        let per_key = if interp == Interpolation::CubicSpline { 3 } else { 1 };
+        let per_key = if interp == Interpolation::CubicSpline {
+            3
+        } else {
+            1
+        };
         if joint >= joints {
-            return Err(problem(format!("{path} track targets joint {joint} of {joints}")));
+            return Err(problem(format!(
+                "{path} track targets joint {joint} of {joints}"
+            )));
         }
         if times.is_empty() || values.len() != times.len() * per_key * width * comps {
             return Err(problem(format!(
@@ -626,33 +758,87 @@ fn animation(bin: &mut Bin, c: usize, clip: &Clip, joints: usize) -> Result<Valu
                 values.len()
             )));
         }
-        if times.windows(2).any(|w| !(w[1] > w[0])) || !times.iter().all(|t| t.is_finite()) {
-            return Err(problem(format!("{path} track on joint {joint}: times are not finite and increasing")));
+        if times
+            .windows(2)
+            .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+            || !times.iter().all(|t| t.is_finite())
+        {
+            return Err(problem(format!(
+                "{path} track on joint {joint}: times are not finite and increasing"
+            )));
         }
         if !values.iter().all(|v| v.is_finite()) {
-            return Err(problem(format!("{path} track on joint {joint}: a value is not finite")));
+            return Err(problem(format!(
+                "{path} track on joint {joint}: a value is not finite"
+            )));
         }
         let input = bin.floats(times, "SCALAR", 1, None, true);
         let output = bin.floats(values, kind, comps, None, false);
-        samplers.push(json!({ "input": input, "output": output, "interpolation": interp.as_str() }));
-        channels.push(json!({ "sampler": samplers.len() - 1, "target": { "node": joint, "path": path } }));
+        samplers
+            .push(json!({ "input": input, "output": output, "interpolation": interp.as_str() }));
+        channels.push(
+            json!({ "sampler": samplers.len() - 1, "target": { "node": joint, "path": path } }),
+        );
         Ok(())
     };
     for t in &clip.translations {
-        add(bin, "VEC3", "translation", t.joint.get(), t.interpolation, &t.times, &flat3(&t.values), 3, 1)?;
+        add(
+            bin,
+            "VEC3",
+            "translation",
+            t.joint.get(),
+            t.interpolation,
+            &t.times,
+            &flat3(&t.values),
+            3,
+            1,
+        )?;
     }
     for t in &clip.rotations {
         let v: Vec<f32> = t.values.iter().flat_map(|q| q.to_array()).collect();
-        add(bin, "VEC4", "rotation", t.joint.get(), t.interpolation, &t.times, &v, 4, 1)?;
+        add(
+            bin,
+            "VEC4",
+            "rotation",
+            t.joint.get(),
+            t.interpolation,
+            &t.times,
+            &v,
+            4,
+            1,
+        )?;
     }
     for t in &clip.scales {
-        add(bin, "VEC3", "scale", t.joint.get(), t.interpolation, &t.times, &flat3(&t.values), 3, 1)?;
+        add(
+            bin,
+            "VEC3",
+            "scale",
+            t.joint.get(),
+            t.interpolation,
+            &t.times,
+            &flat3(&t.values),
+            3,
+            1,
+        )?;
     }
     for t in &clip.weights {
         if t.width == 0 {
-            return Err(problem(format!("weights track on joint {} has width 0", t.joint.get())));
+            return Err(problem(format!(
+                "weights track on joint {} has width 0",
+                t.joint.get()
+            )));
         }
-        add(bin, "SCALAR", "weights", t.joint.get(), t.interpolation, &t.times, &t.values, 1, t.width)?;
+        add(
+            bin,
+            "SCALAR",
+            "weights",
+            t.joint.get(),
+            t.interpolation,
+            &t.times,
+            &t.values,
+            1,
+            t.width,
+        )?;
     }
     let mut o = Map::new();
     if !clip.name.is_empty() {

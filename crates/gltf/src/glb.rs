@@ -14,18 +14,27 @@ fn u32_at(bytes: &[u8], at: usize) -> Option<u32> {
     Some(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
 }
 
+/// The JSON chunk and the BIN chunk, if any.
+pub type Chunks<'a> = (&'a [u8], Option<&'a [u8]>);
+
 /// Splits a GLB into its JSON and BIN chunks. Errors are `(where, what)`.
-pub fn split(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), (String, String)> {
+pub fn split(bytes: &[u8]) -> Result<Chunks<'_>, (String, String)> {
     let header = || "GLB header".to_owned();
     if bytes.len() < 12 {
         return Err((
             header(),
-            format!("file is {} bytes, shorter than the 12-byte GLB header", bytes.len()),
+            format!(
+                "file is {} bytes, shorter than the 12-byte GLB header",
+                bytes.len()
+            ),
         ));
     }
     let version = u32_at(bytes, 4).unwrap_or(0);
     if version != 2 {
-        return Err((header(), format!("GLB version {version} is not supported (only 2)")));
+        return Err((
+            header(),
+            format!("GLB version {version} is not supported (only 2)"),
+        ));
     }
     let length = u64::from(u32_at(bytes, 8).unwrap_or(0));
     if length != bytes.len() as u64 {
@@ -66,7 +75,9 @@ pub fn split(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), (String, String)> {
             (0, _) => {
                 return Err((
                     place,
-                    format!("first chunk has type 0x{kind:08x}, expected JSON (0x{CHUNK_JSON:08x})"),
+                    format!(
+                        "first chunk has type 0x{kind:08x}, expected JSON (0x{CHUNK_JSON:08x})"
+                    ),
                 ));
             }
             (1, CHUNK_BIN) => bin = Some(data),

@@ -11,8 +11,8 @@
 
 use crate::accessor::{Comp, dims, to_f32, to_u32};
 use crate::asset::{
-    AlphaMode, Asset, Filter, Image, Material, Mesh, MeshInstance, MorphTarget, Primitive,
-    Sampler, SceneInfo, Skin, Texture, TextureRef, TextureTransform, Topology, Wrap,
+    AlphaMode, Asset, Filter, Image, Material, Mesh, MeshInstance, MorphTarget, Primitive, Sampler,
+    SceneInfo, Skin, Texture, TextureRef, TextureTransform, Topology, Wrap,
 };
 use crate::error::{ImportError, ImportErrorKind as K};
 use crate::{glb, json, uri};
@@ -133,7 +133,12 @@ fn bounds(pointer: impl Into<String>, msg: impl Into<String>) -> Fail {
     fail(pointer, K::Bounds(msg.into()))
 }
 
-fn check_index(pointer: impl Into<String>, what: &'static str, index: usize, count: usize) -> R<usize> {
+fn check_index(
+    pointer: impl Into<String>,
+    what: &'static str,
+    index: usize,
+    count: usize,
+) -> R<usize> {
     if index < count {
         Ok(index)
     } else {
@@ -146,7 +151,10 @@ fn finite(pointer: &str, what: &str, values: &[f32]) -> R<()> {
         None => Ok(()),
         Some(i) => Err(fail(
             pointer,
-            K::NotFinite(format!("{what}: value {i} ({})", values.get(i).copied().unwrap_or(0.0))),
+            K::NotFinite(format!(
+                "{what}: value {i} ({})",
+                values.get(i).copied().unwrap_or(0.0)
+            )),
         )),
     }
 }
@@ -263,10 +271,16 @@ fn run(
     }
     let mut raw = RawSkeleton::default();
     for &n in &order {
-        let Some(node) = doc.nodes.get(n) else { continue };
+        let Some(node) = doc.nodes.get(n) else {
+            continue;
+        };
         raw.joints.push(RawJoint {
             name: node.name.clone(),
-            parent: parents.get(n).copied().flatten().and_then(|p| raw_of_node.get(p).copied().flatten()),
+            parent: parents
+                .get(n)
+                .copied()
+                .flatten()
+                .and_then(|p| raw_of_node.get(p).copied().flatten()),
             rest: node_rest(node, n)?,
         });
     }
@@ -293,7 +307,9 @@ fn run(
     let mut instances = Vec::new();
     let mut skin_used = vec![false; doc.skins.len()];
     for (j, &n) in node_of_joint.iter().enumerate() {
-        let Some(node) = doc.nodes.get(n) else { continue };
+        let Some(node) = doc.nodes.get(n) else {
+            continue;
+        };
         let Some(m) = node.mesh else { continue };
         let m = check_index(format!("/nodes/{n}/mesh"), "mesh", m, meshes.len())?;
         let skin = match node.skin {
@@ -426,9 +442,14 @@ fn parents(doc: &json::Root) -> R<Vec<Option<usize>>> {
             let ptr = format!("/nodes/{i}/children/{k}");
             check_index(&ptr, "node", c, n)?;
             if c == i {
-                return Err(fail(ptr, K::Hierarchy(format!("node {i} is its own child"))));
+                return Err(fail(
+                    ptr,
+                    K::Hierarchy(format!("node {i} is its own child")),
+                ));
             }
-            let slot = parent.get_mut(c).ok_or_else(|| invalid(&ptr, "node vanished"))?;
+            let slot = parent
+                .get_mut(c)
+                .ok_or_else(|| invalid(&ptr, "node vanished"))?;
             if let Some(p) = *slot {
                 return Err(fail(
                     ptr,
@@ -485,7 +506,10 @@ fn choose_scene(
             .collect();
         return Ok((None, roots));
     };
-    let scene = doc.scenes.get(index).ok_or_else(|| invalid("/scenes", "scene vanished"))?;
+    let scene = doc
+        .scenes
+        .get(index)
+        .ok_or_else(|| invalid("/scenes", "scene vanished"))?;
     let mut seen = vec![false; doc.nodes.len()];
     for (k, &r) in scene.nodes.iter().enumerate() {
         let ptr = format!("/scenes/{index}/nodes/{k}");
@@ -511,7 +535,11 @@ fn node_rest(node: &json::Node, n: usize) -> R<Transform> {
         let ptr = format!("/nodes/{n}/matrix");
         finite(&ptr, "matrix", m)?;
         let row3 = [m[3], m[7], m[11], m[15]];
-        if row3[0].abs() > 1e-6 || row3[1].abs() > 1e-6 || row3[2].abs() > 1e-6 || (row3[3] - 1.0).abs() > 1e-6 {
+        if row3[0].abs() > 1e-6
+            || row3[1].abs() > 1e-6
+            || row3[2].abs() > 1e-6
+            || (row3[3] - 1.0).abs() > 1e-6
+        {
             return Err(invalid(
                 ptr,
                 format!("matrix is not affine: last row is {row3:?}, expected [0, 0, 0, 1]"),
@@ -547,15 +575,23 @@ fn node_rest(node: &json::Node, n: usize) -> R<Transform> {
             format!("rotation {r:?} has length {len}, not a unit quaternion"),
         ));
     }
-    Ok(Transform::from_trs(Vec3::from_array(t), q / len, Vec3::from_array(s)))
+    Ok(Transform::from_trs(
+        Vec3::from_array(t),
+        q / len,
+        Vec3::from_array(s),
+    ))
 }
 
 fn vec3s(v: &[f32]) -> Vec<Vec3> {
-    v.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])).collect()
+    v.chunks_exact(3)
+        .map(|c| Vec3::new(c[0], c[1], c[2]))
+        .collect()
 }
 
 fn vec4s(v: &[f32]) -> Vec<Vec4> {
-    v.chunks_exact(4).map(|c| Vec4::new(c[0], c[1], c[2], c[3])).collect()
+    v.chunks_exact(4)
+        .map(|c| Vec4::new(c[0], c[1], c[2], c[3]))
+        .collect()
 }
 
 fn vec2s(v: &[f32]) -> Vec<Vec2> {
@@ -574,9 +610,17 @@ const POSITION_COMPS: Allowed = &[
     (Comp::I16, None),
     (Comp::U16, None),
 ];
-const NORMAL_COMPS: Allowed = &[(Comp::F32, None), (Comp::I8, Some(true)), (Comp::I16, Some(true))];
+const NORMAL_COMPS: Allowed = &[
+    (Comp::F32, None),
+    (Comp::I8, Some(true)),
+    (Comp::I16, Some(true)),
+];
 const DELTA_COMPS: Allowed = &[(Comp::F32, None), (Comp::I8, None), (Comp::I16, None)];
-const UNORM_COMPS: Allowed = &[(Comp::F32, None), (Comp::U8, Some(true)), (Comp::U16, Some(true))];
+const UNORM_COMPS: Allowed = &[
+    (Comp::F32, None),
+    (Comp::U8, Some(true)),
+    (Comp::U16, Some(true)),
+];
 const ANY_NORM_COMPS: Allowed = &[
     (Comp::F32, None),
     (Comp::I8, Some(true)),
@@ -585,7 +629,11 @@ const ANY_NORM_COMPS: Allowed = &[
     (Comp::U16, Some(true)),
 ];
 const JOINT_COMPS: Allowed = &[(Comp::U8, Some(false)), (Comp::U16, Some(false))];
-const INDEX_COMPS: Allowed = &[(Comp::U8, Some(false)), (Comp::U16, Some(false)), (Comp::U32, Some(false))];
+const INDEX_COMPS: Allowed = &[
+    (Comp::U8, Some(false)),
+    (Comp::U16, Some(false)),
+    (Comp::U32, Some(false)),
+];
 
 impl<'a> Ctx<'a> {
     fn load_buffers(&mut self, bin: Option<&'a [u8]>) -> R<()> {
@@ -605,15 +653,22 @@ impl<'a> Ctx<'a> {
                     if len > bin.len() as u64 {
                         return Err(bounds(
                             format!("{ptr}/byteLength"),
-                            format!("byteLength {len} but the GLB BIN chunk has {} bytes", bin.len()),
+                            format!(
+                                "byteLength {len} but the GLB BIN chunk has {} bytes",
+                                bin.len()
+                            ),
                         ));
                     }
                     out.push(Cow::Borrowed(bin.get(..len as usize).unwrap_or(&[])));
                 }
                 Some(u) => {
                     self.budget.take(len, &format!("{ptr}/byteLength"))?;
-                    let resolved = uri::resolve(u, self.base_dir, self.budget.remaining().saturating_add(len))
-                        .map_err(|(uri, reason)| fail(format!("{ptr}/uri"), K::Uri { uri, reason }))?;
+                    let resolved = uri::resolve(
+                        u,
+                        self.base_dir,
+                        self.budget.remaining().saturating_add(len),
+                    )
+                    .map_err(|(uri, reason)| fail(format!("{ptr}/uri"), K::Uri { uri, reason }))?;
                     let data = match resolved {
                         uri::Resolved::Data(d) => d,
                         uri::Resolved::File(path) => read_at_most(&path, len, &ptr)?,
@@ -621,7 +676,10 @@ impl<'a> Ctx<'a> {
                     if (data.len() as u64) < len {
                         return Err(bounds(
                             format!("{ptr}/byteLength"),
-                            format!("byteLength {len} but the data has only {} bytes", data.len()),
+                            format!(
+                                "byteLength {len} but the data has only {} bytes",
+                                data.len()
+                            ),
                         ));
                     }
                     let mut data = data;
@@ -637,7 +695,12 @@ impl<'a> Ctx<'a> {
     fn check_views(&self) -> R<()> {
         for (i, v) in self.doc.buffer_views.iter().enumerate() {
             let ptr = format!("/bufferViews/{i}");
-            check_index(format!("{ptr}/buffer"), "buffer", v.buffer, self.buffers.len())?;
+            check_index(
+                format!("{ptr}/buffer"),
+                "buffer",
+                v.buffer,
+                self.buffers.len(),
+            )?;
             let blen = self.buffers.get(v.buffer).map_or(0, |b| b.len() as u64);
             let end = v.byte_offset.checked_add(v.byte_length);
             if end.is_none_or(|e| e > blen) {
@@ -649,13 +712,13 @@ impl<'a> Ctx<'a> {
                     ),
                 ));
             }
-            if let Some(s) = v.byte_stride {
-                if !(4..=252).contains(&s) || s % 4 != 0 {
-                    return Err(invalid(
-                        format!("{ptr}/byteStride"),
-                        format!("byteStride {s} is not a multiple of 4 in 4..=252"),
-                    ));
-                }
+            if let Some(s) = v.byte_stride
+                && (!(4..=252).contains(&s) || !s.is_multiple_of(4))
+            {
+                return Err(invalid(
+                    format!("{ptr}/byteStride"),
+                    format!("byteStride {s} is not a multiple of 4 in 4..=252"),
+                ));
             }
         }
         Ok(())
@@ -667,7 +730,14 @@ impl<'a> Ctx<'a> {
     }
 
     /// Validates accessor `index` (referenced from `from`) against the allowed types.
-    fn meta(&self, index: usize, from: &str, what: &str, kinds: &[&str], allowed: Allowed) -> R<(Meta, usize, usize)> {
+    fn meta(
+        &self,
+        index: usize,
+        from: &str,
+        what: &str,
+        kinds: &[&str],
+        allowed: Allowed,
+    ) -> R<(Meta, usize, usize)> {
         let acc = self.doc.accessors.get(index).ok_or_else(|| {
             fail(
                 from,
@@ -682,11 +752,17 @@ impl<'a> Ctx<'a> {
         let comp = Comp::from_code(acc.component_type).ok_or_else(|| {
             invalid(
                 format!("{ptr}/componentType"),
-                format!("componentType {} is not one of 5120, 5121, 5122, 5123, 5125, 5126", acc.component_type),
+                format!(
+                    "componentType {} is not one of 5120, 5121, 5122, 5123, 5125, 5126",
+                    acc.component_type
+                ),
             )
         })?;
         let (cols, rows) = dims(&acc.kind).ok_or_else(|| {
-            invalid(format!("{ptr}/type"), format!("type {:?} is not SCALAR, VECn or MATn", acc.kind))
+            invalid(
+                format!("{ptr}/type"),
+                format!("type {:?} is not SCALAR, VECn or MATn", acc.kind),
+            )
         })?;
         if acc.normalized && matches!(comp, Comp::F32 | Comp::U32) {
             return Err(invalid(
@@ -697,7 +773,11 @@ impl<'a> Ctx<'a> {
         if !kinds.contains(&acc.kind.as_str()) {
             return Err(invalid(
                 from,
-                format!("{what} must be {} but accessor {index} is {}", kinds.join(" or "), acc.kind),
+                format!(
+                    "{what} must be {} but accessor {index} is {}",
+                    kinds.join(" or "),
+                    acc.kind
+                ),
             ));
         }
         let ok = allowed
@@ -723,12 +803,20 @@ impl<'a> Ctx<'a> {
             ));
         }
         if acc.count == 0 {
-            return Err(invalid(format!("{ptr}/count"), "count 0 (must be at least 1)"));
+            return Err(invalid(
+                format!("{ptr}/count"),
+                "count 0 (must be at least 1)",
+            ));
         }
         let count = usize::try_from(acc.count)
             .ok()
             .filter(|&c| c <= u32::MAX as usize)
-            .ok_or_else(|| bounds(format!("{ptr}/count"), format!("count {} is too large", acc.count)))?;
+            .ok_or_else(|| {
+                bounds(
+                    format!("{ptr}/count"),
+                    format!("count {} is too large", acc.count),
+                )
+            })?;
         Ok((
             Meta {
                 count,
@@ -760,7 +848,11 @@ impl<'a> Ctx<'a> {
         let ptr = format!("/accessors/{index}");
         let csize = meta.comp.size();
         // Matrix columns are padded to 4 bytes.
-        let col_stride = if cols > 1 { (rows * csize).div_ceil(4) * 4 } else { rows * csize };
+        let col_stride = if cols > 1 {
+            (rows * csize).div_ceil(4) * 4
+        } else {
+            rows * csize
+        };
         let elem = cols * col_stride;
         let total = meta.count * meta.comps;
         let out_bytes = (total as u64).saturating_mul(std::mem::size_of::<T>() as u64);
@@ -773,7 +865,9 @@ impl<'a> Ctx<'a> {
                 if stride < elem {
                     return Err(invalid(
                         format!("/bufferViews/{bv}/byteStride"),
-                        format!("byteStride {stride} is smaller than the {elem}-byte elements of accessor {index}"),
+                        format!(
+                            "byteStride {stride} is smaller than the {elem}-byte elements of accessor {index}"
+                        ),
                     ));
                 }
                 let offset = acc.byte_offset;
@@ -800,9 +894,9 @@ impl<'a> Ctx<'a> {
                     for c in 0..cols {
                         for r in 0..rows {
                             let o = base + c * col_stride + r * csize;
-                            let b = data
-                                .get(o..o + csize)
-                                .ok_or_else(|| bounds(&ptr, format!("element {i} is outside bufferView {bv}")))?;
+                            let b = data.get(o..o + csize).ok_or_else(|| {
+                                bounds(&ptr, format!("element {i} is outside bufferView {bv}"))
+                            })?;
                             out.push(conv(meta.comp, meta.normalized, b));
                         }
                     }
@@ -833,11 +927,24 @@ impl<'a> Ctx<'a> {
                 .ok_or_else(|| {
                     invalid(
                         format!("{sptr}/indices/componentType"),
-                        format!("componentType {} is not 5121, 5123 or 5125", sp.indices.component_type),
+                        format!(
+                            "componentType {} is not 5121, 5123 or 5125",
+                            sp.indices.component_type
+                        ),
                     )
                 })?;
-            let (idata, _) = view_of(doc, &self.buffers, sp.indices.buffer_view, &format!("{sptr}/indices/bufferView"))?;
-            let (vdata, _) = view_of(doc, &self.buffers, sp.values.buffer_view, &format!("{sptr}/values/bufferView"))?;
+            let (idata, _) = view_of(
+                doc,
+                &self.buffers,
+                sp.indices.buffer_view,
+                &format!("{sptr}/indices/bufferView"),
+            )?;
+            let (vdata, _) = view_of(
+                doc,
+                &self.buffers,
+                sp.values.buffer_view,
+                &format!("{sptr}/values/bufferView"),
+            )?;
             let need_i = (n as u64)
                 .checked_mul(icomp.size() as u64)
                 .and_then(|x| x.checked_add(sp.indices.byte_offset));
@@ -885,7 +992,10 @@ impl<'a> Ctx<'a> {
                 if target as usize >= meta.count {
                     return Err(bounds(
                         format!("{sptr}/indices"),
-                        format!("sparse index {k} ({target}) is past the accessor's count {}", meta.count),
+                        format!(
+                            "sparse index {k} ({target}) is past the accessor's count {}",
+                            meta.count
+                        ),
                     ));
                 }
                 previous = Some(target);
@@ -894,9 +1004,9 @@ impl<'a> Ctx<'a> {
                 for c in 0..cols {
                     for r in 0..rows {
                         let o = base + c * col_stride + r * csize;
-                        let b = vdata
-                            .get(o..o + csize)
-                            .ok_or_else(|| bounds(format!("{sptr}/values"), "outside its bufferView"))?;
+                        let b = vdata.get(o..o + csize).ok_or_else(|| {
+                            bounds(format!("{sptr}/values"), "outside its bufferView")
+                        })?;
                         if let Some(dst) = out.get_mut(slot) {
                             *dst = conv(meta.comp, meta.normalized, b);
                         }
@@ -908,21 +1018,41 @@ impl<'a> Ctx<'a> {
         Ok((meta, out))
     }
 
-    fn floats(&mut self, index: usize, from: &str, what: &str, kinds: &[&str], allowed: Allowed) -> R<(Meta, Vec<f32>)> {
+    fn floats(
+        &mut self,
+        index: usize,
+        from: &str,
+        what: &str,
+        kinds: &[&str],
+        allowed: Allowed,
+    ) -> R<(Meta, Vec<f32>)> {
         let (meta, v) = self.decode(index, from, what, kinds, allowed, to_f32)?;
         finite(&format!("/accessors/{index}"), what, &v)?;
         Ok((meta, v))
     }
 
-    fn ints(&mut self, index: usize, from: &str, what: &str, kinds: &[&str], allowed: Allowed) -> R<(Meta, Vec<u32>)> {
+    fn ints(
+        &mut self,
+        index: usize,
+        from: &str,
+        what: &str,
+        kinds: &[&str],
+        allowed: Allowed,
+    ) -> R<(Meta, Vec<u32>)> {
         self.decode(index, from, what, kinds, allowed, to_u32)
     }
 
     fn mesh(&mut self, i: usize) -> R<Mesh> {
         let doc = self.doc;
-        let m = doc.meshes.get(i).ok_or_else(|| invalid("/meshes", "mesh vanished"))?;
+        let m = doc
+            .meshes
+            .get(i)
+            .ok_or_else(|| invalid("/meshes", "mesh vanished"))?;
         if m.primitives.is_empty() {
-            return Err(invalid(format!("/meshes/{i}/primitives"), "mesh has no primitives"));
+            return Err(invalid(
+                format!("/meshes/{i}/primitives"),
+                "mesh has no primitives",
+            ));
         }
         let mut primitives = Vec::with_capacity(m.primitives.len());
         for (k, p) in m.primitives.iter().enumerate() {
@@ -933,7 +1063,10 @@ impl<'a> Ctx<'a> {
             if p.targets.len() != targets {
                 return Err(invalid(
                     format!("/meshes/{i}/primitives/{k}/targets"),
-                    format!("{} morph targets but primitive 0 has {targets}", p.targets.len()),
+                    format!(
+                        "{} morph targets but primitive 0 has {targets}",
+                        p.targets.len()
+                    ),
                 ));
             }
         }
@@ -943,7 +1076,10 @@ impl<'a> Ctx<'a> {
                 if w.len() != targets {
                     return Err(invalid(
                         ptr,
-                        format!("{} weights but the primitives have {targets} morph targets", w.len()),
+                        format!(
+                            "{} weights but the primitives have {targets} morph targets",
+                            w.len()
+                        ),
                     ));
                 }
                 finite(&ptr, "weight", w)?;
@@ -956,7 +1092,11 @@ impl<'a> Ctx<'a> {
             .as_ref()
             .and_then(|e| e.get("targetNames"))
             .and_then(|t| t.as_array())
-            .and_then(|a| a.iter().map(|v| v.as_str().map(str::to_owned)).collect::<Option<Vec<_>>>())
+            .and_then(|a| {
+                a.iter()
+                    .map(|v| v.as_str().map(str::to_owned))
+                    .collect::<Option<Vec<_>>>()
+            })
             .unwrap_or_default();
         Ok(Mesh {
             name: m.name.clone(),
@@ -970,8 +1110,15 @@ impl<'a> Ctx<'a> {
         let ptr = format!("/meshes/{mi}/primitives/{k}");
         let attr = |name: &str| p.attributes.get(name).copied();
         let aptr = |name: &str| format!("{ptr}/attributes/{name}");
-        let pos = attr("POSITION").ok_or_else(|| invalid(format!("{ptr}/attributes"), "primitive has no POSITION"))?;
-        let (pm, pv) = self.floats(pos, &aptr("POSITION"), "POSITION", &["VEC3"], POSITION_COMPS)?;
+        let pos = attr("POSITION")
+            .ok_or_else(|| invalid(format!("{ptr}/attributes"), "primitive has no POSITION"))?;
+        let (pm, pv) = self.floats(
+            pos,
+            &aptr("POSITION"),
+            "POSITION",
+            &["VEC3"],
+            POSITION_COMPS,
+        )?;
         let n = pm.count;
         let check_count = |name: &str, m: &Meta| -> R<()> {
             if m.count == n {
@@ -983,7 +1130,11 @@ impl<'a> Ctx<'a> {
                 ))
             }
         };
-        let get = |ctx: &mut Self, name: &str, kinds: &[&str], allowed: Allowed| -> R<Option<(Meta, Vec<f32>)>> {
+        let get = |ctx: &mut Self,
+                   name: &str,
+                   kinds: &[&str],
+                   allowed: Allowed|
+         -> R<Option<(Meta, Vec<f32>)>> {
             let Some(a) = attr(name) else { return Ok(None) };
             let (m, v) = ctx.floats(a, &aptr(name), name, kinds, allowed)?;
             check_count(name, &m)?;
@@ -1016,7 +1167,9 @@ impl<'a> Ctx<'a> {
         if jsets != wsets || jsets.iter().enumerate().any(|(i, &s)| i != s) {
             return Err(invalid(
                 format!("{ptr}/attributes"),
-                format!("JOINTS sets {jsets:?} and WEIGHTS sets {wsets:?} must both be 0, 1, 2, ..."),
+                format!(
+                    "JOINTS sets {jsets:?} and WEIGHTS sets {wsets:?} must both be 0, 1, 2, ..."
+                ),
             ));
         }
         let influences = if jsets.is_empty() {
@@ -1031,12 +1184,14 @@ impl<'a> Ctx<'a> {
                 let ja = attr(&jn).ok_or_else(|| invalid(aptr(&jn), "missing"))?;
                 let (jm, jv) = self.ints(ja, &aptr(&jn), &jn, &["VEC4"], JOINT_COMPS)?;
                 check_count(&jn, &jm)?;
-                let (_, wv) = get(self, &wn, &["VEC4"], UNORM_COMPS)?.ok_or_else(|| invalid(aptr(&wn), "missing"))?;
+                let (_, wv) = get(self, &wn, &["VEC4"], UNORM_COMPS)?
+                    .ok_or_else(|| invalid(aptr(&wn), "missing"))?;
                 joint_sets.push(jv);
                 weight_sets.push(wv);
             }
             let per_vertex = 4 * sets;
-            self.budget.take((n * per_vertex * 6) as u64, &format!("{ptr}/attributes"))?;
+            self.budget
+                .take((n * per_vertex * 6) as u64, &format!("{ptr}/attributes"))?;
             let mut joints = Vec::with_capacity(n * per_vertex);
             let mut weights = Vec::with_capacity(n * per_vertex);
             for v in 0..n {
@@ -1077,20 +1232,35 @@ impl<'a> Ctx<'a> {
             4 => Topology::Triangles,
             5 => Topology::TriangleStrip,
             6 => Topology::TriangleFan,
-            m => return Err(invalid(format!("{ptr}/mode"), format!("mode {m} is not in 0..=6"))),
+            m => {
+                return Err(invalid(
+                    format!("{ptr}/mode"),
+                    format!("mode {m} is not in 0..=6"),
+                ));
+            }
         };
         let material = match p.material {
-            Some(m) => Some(check_index(format!("{ptr}/material"), "material", m, self.doc.materials.len())?),
+            Some(m) => Some(check_index(
+                format!("{ptr}/material"),
+                "material",
+                m,
+                self.doc.materials.len(),
+            )?),
             None => None,
         };
         let mut targets = Vec::with_capacity(p.targets.len());
         for (t, target) in p.targets.iter().enumerate() {
             let one = |ctx: &mut Self, name: &str| -> R<Option<Vec<Vec3>>> {
-                let Some(&a) = target.get(name) else { return Ok(None) };
+                let Some(&a) = target.get(name) else {
+                    return Ok(None);
+                };
                 let from = format!("{ptr}/targets/{t}/{name}");
                 let (m, v) = ctx.floats(a, &from, name, &["VEC3"], DELTA_COMPS)?;
                 if m.count != n {
-                    return Err(invalid(from, format!("{name} has count {} but POSITION has {n}", m.count)));
+                    return Err(invalid(
+                        from,
+                        format!("{name} has count {} but POSITION has {n}", m.count),
+                    ));
                 }
                 Ok(Some(vec3s(&v)))
             };
@@ -1114,14 +1284,26 @@ impl<'a> Ctx<'a> {
         })
     }
 
-    fn skin(&mut self, s: usize, used: bool, joint_of_node: &[Option<JointIndex>], scene: Option<usize>) -> R<Skin> {
+    fn skin(
+        &mut self,
+        s: usize,
+        used: bool,
+        joint_of_node: &[Option<JointIndex>],
+        scene: Option<usize>,
+    ) -> R<Skin> {
         let doc = self.doc;
-        let skin = doc.skins.get(s).ok_or_else(|| invalid("/skins", "skin vanished"))?;
+        let skin = doc
+            .skins
+            .get(s)
+            .ok_or_else(|| invalid("/skins", "skin vanished"))?;
         let ptr = format!("/skins/{s}");
         if skin.joints.is_empty() {
             return Err(invalid(format!("{ptr}/joints"), "skin has no joints"));
         }
-        let scene_name = scene.map_or_else(|| "the imported root nodes".to_owned(), |s| format!("scene {s}"));
+        let scene_name = scene.map_or_else(
+            || "the imported root nodes".to_owned(),
+            |s| format!("scene {s}"),
+        );
         let mut joints = Vec::with_capacity(skin.joints.len());
         for (k, &n) in skin.joints.iter().enumerate() {
             let jptr = format!("{ptr}/joints/{k}");
@@ -1135,7 +1317,9 @@ impl<'a> Ctx<'a> {
                     ));
                 }
                 None => {
-                    log::warn!("skin {s} has joints outside {scene_name} and no node of it uses it; it is left empty");
+                    log::warn!(
+                        "skin {s} has joints outside {scene_name} and no node of it uses it; it is left empty"
+                    );
                     return Ok(Skin {
                         name: skin.name.clone(),
                         ..Skin::default()
@@ -1150,7 +1334,11 @@ impl<'a> Ctx<'a> {
                 if m.count < joints.len() {
                     return Err(invalid(
                         from,
-                        format!("accessor {a} has {} matrices but the skin has {} joints", m.count, joints.len()),
+                        format!(
+                            "accessor {a} has {} matrices but the skin has {} joints",
+                            m.count,
+                            joints.len()
+                        ),
                     ));
                 }
                 v.chunks_exact(16)
@@ -1173,7 +1361,9 @@ impl<'a> Ctx<'a> {
                     None if used => {
                         return Err(fail(
                             sptr,
-                            K::Hierarchy(format!("skeleton node {n} of skin {s} is not in {scene_name}")),
+                            K::Hierarchy(format!(
+                                "skeleton node {n} of skin {s} is not in {scene_name}"
+                            )),
                         ));
                     }
                     None => None,
@@ -1191,7 +1381,10 @@ impl<'a> Ctx<'a> {
 
     fn image(&mut self, i: usize) -> R<Image> {
         let doc = self.doc;
-        let im = doc.images.get(i).ok_or_else(|| invalid("/images", "image vanished"))?;
+        let im = doc
+            .images
+            .get(i)
+            .ok_or_else(|| invalid("/images", "image vanished"))?;
         let ptr = format!("/images/{i}");
         let (bytes, name): (Cow<'_, [u8]>, String) = match (&im.uri, im.buffer_view) {
             (Some(u), _) => {
@@ -1201,13 +1394,25 @@ impl<'a> Ctx<'a> {
                     uri::Resolved::Data(d) => d,
                     uri::Resolved::File(path) => {
                         let len = std::fs::metadata(&path)
-                            .map_err(|source| fail(format!("{ptr}/uri"), K::Io { path: path.clone(), source }))?
+                            .map_err(|source| {
+                                fail(
+                                    format!("{ptr}/uri"),
+                                    K::Io {
+                                        path: path.clone(),
+                                        source,
+                                    },
+                                )
+                            })?
                             .len();
                         self.budget.take(len, &format!("{ptr}/uri"))?;
                         read_at_most(&path, len, &ptr)?
                     }
                 };
-                let name = if im.name.is_empty() && !u.starts_with("data:") { u.clone() } else { im.name.clone() };
+                let name = if im.name.is_empty() && !u.starts_with("data:") {
+                    u.clone()
+                } else {
+                    im.name.clone()
+                };
                 (Cow::Owned(data), name)
             }
             (None, Some(bv)) => {
@@ -1221,14 +1426,19 @@ impl<'a> Ctx<'a> {
             .with_guessed_format()
             .map_err(|e| fail(&ptr, K::Image(e.to_string())))?;
         let format = reader.format();
-        if !matches!(format, Some(image::ImageFormat::Png | image::ImageFormat::Jpeg)) {
+        if !matches!(
+            format,
+            Some(image::ImageFormat::Png | image::ImageFormat::Jpeg)
+        ) {
             return Err(fail(
                 &ptr,
                 K::Image(format!("format {format:?} is not PNG or JPEG")),
             ));
         }
         reader.limits(limits_for(self.budget.remaining()));
-        let decoded = reader.decode().map_err(|e| fail(&ptr, K::Image(e.to_string())))?;
+        let decoded = reader
+            .decode()
+            .map_err(|e| fail(&ptr, K::Image(e.to_string())))?;
         let (w, h) = (decoded.width(), decoded.height());
         self.budget.take(u64::from(w) * u64::from(h) * 4, &ptr)?;
         let rgba = decoded.to_rgba8();
@@ -1240,9 +1450,17 @@ impl<'a> Ctx<'a> {
         })
     }
 
-    fn animation(&mut self, a: usize, joint_of_node: &[Option<JointIndex>], meshes: &[Mesh]) -> R<Clip> {
+    fn animation(
+        &mut self,
+        a: usize,
+        joint_of_node: &[Option<JointIndex>],
+        meshes: &[Mesh],
+    ) -> R<Clip> {
         let doc = self.doc;
-        let anim = doc.animations.get(a).ok_or_else(|| invalid("/animations", "animation vanished"))?;
+        let anim = doc
+            .animations
+            .get(a)
+            .ok_or_else(|| invalid("/animations", "animation vanished"))?;
         let mut clip = Clip {
             name: anim.name.clone(),
             ..Clip::default()
@@ -1250,11 +1468,18 @@ impl<'a> Ctx<'a> {
         let mut duration = 0.0f32;
         for (c, ch) in anim.channels.iter().enumerate() {
             let cptr = format!("/animations/{a}/channels/{c}");
-            let s = check_index(format!("{cptr}/sampler"), "sampler", ch.sampler, anim.samplers.len())?;
+            let s = check_index(
+                format!("{cptr}/sampler"),
+                "sampler",
+                ch.sampler,
+                anim.samplers.len(),
+            )?;
             let Some(node) = ch.target.node else { continue };
             check_index(format!("{cptr}/target/node"), "node", node, doc.nodes.len())?;
             let Some(joint) = joint_of_node.get(node).copied().flatten() else {
-                log::debug!("animation {a} channel {c} targets node {node}, outside the scene: dropped");
+                log::debug!(
+                    "animation {a} channel {c} targets node {node}, outside the scene: dropped"
+                );
                 continue;
             };
             let path = ch.target.path.as_str();
@@ -1262,7 +1487,10 @@ impl<'a> Ctx<'a> {
                 log::debug!("animation {a} channel {c}: path {path:?} is not supported: dropped");
                 continue;
             }
-            let sampler = anim.samplers.get(s).ok_or_else(|| invalid(&cptr, "sampler vanished"))?;
+            let sampler = anim
+                .samplers
+                .get(s)
+                .ok_or_else(|| invalid(&cptr, "sampler vanished"))?;
             let sptr = format!("/animations/{a}/samplers/{s}");
             let interpolation = match sampler.interpolation.as_deref().unwrap_or("LINEAR") {
                 "LINEAR" => Interpolation::Linear,
@@ -1275,17 +1503,33 @@ impl<'a> Ctx<'a> {
                     ));
                 }
             };
-            let (_, times) = self.floats(sampler.input, &format!("{sptr}/input"), "animation input", &["SCALAR"], FLOAT)?;
+            let (_, times) = self.floats(
+                sampler.input,
+                &format!("{sptr}/input"),
+                "animation input",
+                &["SCALAR"],
+                FLOAT,
+            )?;
             for k in 1..times.len() {
-                let (t0, t1) = (times.get(k - 1).copied().unwrap_or(0.0), times.get(k).copied().unwrap_or(0.0));
+                let (t0, t1) = (
+                    times.get(k - 1).copied().unwrap_or(0.0),
+                    times.get(k).copied().unwrap_or(0.0),
+                );
                 if t1 <= t0 {
                     return Err(invalid(
                         format!("/accessors/{}", sampler.input),
-                        format!("key {k} time {t1} is not after key {} time {t0} (times must increase)", k - 1),
+                        format!(
+                            "key {k} time {t1} is not after key {} time {t0} (times must increase)",
+                            k - 1
+                        ),
                     ));
                 }
             }
-            let per_key = if interpolation == Interpolation::CubicSpline { 3 } else { 1 };
+            let per_key = if interpolation == Interpolation::CubicSpline {
+                3
+            } else {
+                1
+            };
             let width = if path == "weights" {
                 let w = doc
                     .nodes
@@ -1296,7 +1540,9 @@ impl<'a> Ctx<'a> {
                 if w == 0 {
                     return Err(invalid(
                         format!("{cptr}/target"),
-                        format!("weights channel targets node {node}, which has no mesh with morph targets"),
+                        format!(
+                            "weights channel targets node {node}, which has no mesh with morph targets"
+                        ),
                     ));
                 }
                 w
@@ -1377,7 +1623,12 @@ impl<'a> Ctx<'a> {
 }
 
 /// The bytes of a buffer view (checked by `check_views`) and its stride.
-fn view_of<'b>(doc: &json::Root, buffers: &'b [Cow<'_, [u8]>], index: usize, pointer: &str) -> R<(&'b [u8], Option<usize>)> {
+fn view_of<'b>(
+    doc: &json::Root,
+    buffers: &'b [Cow<'_, [u8]>],
+    index: usize,
+    pointer: &str,
+) -> R<(&'b [u8], Option<usize>)> {
     let v = doc.buffer_views.get(index).ok_or_else(|| {
         fail(
             pointer,
@@ -1401,7 +1652,7 @@ fn limits_for(remaining: u64) -> image::Limits {
     let mut limits = image::Limits::default();
     limits.max_image_width = Some(16384);
     limits.max_image_height = Some(16384);
-    limits.max_alloc = Some(remaining.min(1 << 30).max(1 << 20));
+    limits.max_alloc = Some(remaining.clamp(1 << 20, 1 << 30));
     limits
 }
 
@@ -1421,7 +1672,10 @@ fn read_at_most(path: &Path, len: u64, ptr: &str) -> R<Vec<u8>> {
     if have < len {
         return Err(bounds(
             format!("{ptr}/byteLength"),
-            format!("byteLength {len} but {} has only {have} bytes", path.display()),
+            format!(
+                "byteLength {len} but {} has only {have} bytes",
+                path.display()
+            ),
         ));
     }
     let mut out = Vec::with_capacity(len as usize);
@@ -1443,7 +1697,10 @@ fn texture(doc: &json::Root, i: usize, t: &json::Texture, images: usize) -> R<Te
     let sampler = match t.sampler {
         Some(s) => {
             check_index(format!("{ptr}/sampler"), "sampler", s, doc.samplers.len())?;
-            let sm = doc.samplers.get(s).ok_or_else(|| invalid(&ptr, "sampler vanished"))?;
+            let sm = doc
+                .samplers
+                .get(s)
+                .ok_or_else(|| invalid(&ptr, "sampler vanished"))?;
             sampler(s, sm)?
         }
         None => Sampler::default(),
@@ -1456,7 +1713,12 @@ fn sampler(s: usize, sm: &json::Sampler) -> R<Sampler> {
     let mag = match sm.mag_filter {
         None | Some(9729) => Filter::Linear,
         Some(9728) => Filter::Nearest,
-        Some(x) => return Err(invalid(format!("{ptr}/magFilter"), format!("magFilter {x} is not 9728 or 9729"))),
+        Some(x) => {
+            return Err(invalid(
+                format!("{ptr}/magFilter"),
+                format!("magFilter {x} is not 9728 or 9729"),
+            ));
+        }
     };
     let (min, mipmap) = match sm.min_filter {
         None => (Filter::Linear, Some(Filter::Linear)),
@@ -1466,14 +1728,22 @@ fn sampler(s: usize, sm: &json::Sampler) -> R<Sampler> {
         Some(9985) => (Filter::Linear, Some(Filter::Nearest)),
         Some(9986) => (Filter::Nearest, Some(Filter::Linear)),
         Some(9987) => (Filter::Linear, Some(Filter::Linear)),
-        Some(x) => return Err(invalid(format!("{ptr}/minFilter"), format!("minFilter {x} is not one of 9728, 9729, 9984..=9987"))),
+        Some(x) => {
+            return Err(invalid(
+                format!("{ptr}/minFilter"),
+                format!("minFilter {x} is not one of 9728, 9729, 9984..=9987"),
+            ));
+        }
     };
     let wrap = |v: Option<u32>, name: &str| -> R<Wrap> {
         match v {
             None | Some(10497) => Ok(Wrap::Repeat),
             Some(33071) => Ok(Wrap::ClampToEdge),
             Some(33648) => Ok(Wrap::MirroredRepeat),
-            Some(x) => Err(invalid(format!("{ptr}/{name}"), format!("{name} {x} is not 10497, 33071 or 33648"))),
+            Some(x) => Err(invalid(
+                format!("{ptr}/{name}"),
+                format!("{name} {x} is not 10497, 33071 or 33648"),
+            )),
         }
     };
     Ok(Sampler {
@@ -1485,16 +1755,29 @@ fn sampler(s: usize, sm: &json::Sampler) -> R<Sampler> {
     })
 }
 
-fn texture_ref(ptr: String, info: Option<&json::TextureInfo>, textures: usize, kind: u8) -> R<Option<TextureRef>> {
+fn texture_ref(
+    ptr: String,
+    info: Option<&json::TextureInfo>,
+    textures: usize,
+    kind: u8,
+) -> R<Option<TextureRef>> {
     let Some(info) = info else { return Ok(None) };
     let texture = check_index(format!("{ptr}/index"), "texture", info.index, textures)?;
     let mut transform = TextureTransform::default();
-    if let Some(tt) = info.extensions.as_ref().and_then(|e| e.texture_transform.as_ref()) {
+    if let Some(tt) = info
+        .extensions
+        .as_ref()
+        .and_then(|e| e.texture_transform.as_ref())
+    {
         let tptr = format!("{ptr}/extensions/KHR_texture_transform");
         let offset = tt.offset.unwrap_or([0.0, 0.0]);
         let scale = tt.scale.unwrap_or([1.0, 1.0]);
         let rotation = tt.rotation.unwrap_or(0.0);
-        finite(&tptr, "offset, rotation and scale", &[offset[0], offset[1], rotation, scale[0], scale[1]])?;
+        finite(
+            &tptr,
+            "offset, rotation and scale",
+            &[offset[0], offset[1], rotation, scale[0], scale[1]],
+        )?;
         transform = TextureTransform {
             offset: Vec2::from_array(offset),
             rotation,
@@ -1523,7 +1806,18 @@ fn material(i: usize, m: &json::Material, textures: usize) -> R<Material> {
     let base_color = pbr.and_then(|p| p.base_color_factor).unwrap_or([1.0; 4]);
     let metallic = pbr.and_then(|p| p.metallic_factor).unwrap_or(1.0);
     let roughness = pbr.and_then(|p| p.roughness_factor).unwrap_or(1.0);
-    finite(&pptr, "factors", &[base_color[0], base_color[1], base_color[2], base_color[3], metallic, roughness])?;
+    finite(
+        &pptr,
+        "factors",
+        &[
+            base_color[0],
+            base_color[1],
+            base_color[2],
+            base_color[3],
+            metallic,
+            roughness,
+        ],
+    )?;
     let strength = m
         .extensions
         .as_ref()
@@ -1531,7 +1825,11 @@ fn material(i: usize, m: &json::Material, textures: usize) -> R<Material> {
         .and_then(|e| e.emissive_strength)
         .unwrap_or(1.0);
     let emissive = m.emissive_factor.unwrap_or([0.0; 3]);
-    finite(&format!("{ptr}/emissiveFactor"), "emissive", &[emissive[0], emissive[1], emissive[2], strength])?;
+    finite(
+        &format!("{ptr}/emissiveFactor"),
+        "emissive",
+        &[emissive[0], emissive[1], emissive[2], strength],
+    )?;
     if strength < 0.0 {
         return Err(invalid(
             format!("{ptr}/extensions/KHR_materials_emissive_strength/emissiveStrength"),
@@ -1544,7 +1842,10 @@ fn material(i: usize, m: &json::Material, textures: usize) -> R<Material> {
         "MASK" => {
             let c = m.alpha_cutoff.unwrap_or(0.5);
             if !(c.is_finite() && c >= 0.0) {
-                return Err(invalid(format!("{ptr}/alphaCutoff"), format!("alphaCutoff {c} is not a finite value ≥ 0")));
+                return Err(invalid(
+                    format!("{ptr}/alphaCutoff"),
+                    format!("alphaCutoff {c} is not a finite value ≥ 0"),
+                ));
             }
             AlphaMode::Mask(c)
         }
@@ -1558,7 +1859,12 @@ fn material(i: usize, m: &json::Material, textures: usize) -> R<Material> {
     Ok(Material {
         name: m.name.clone(),
         base_color: Vec4::from_array(base_color),
-        base_color_texture: texture_ref(format!("{pptr}/baseColorTexture"), pbr.and_then(|p| p.base_color_texture.as_ref()), textures, 0)?,
+        base_color_texture: texture_ref(
+            format!("{pptr}/baseColorTexture"),
+            pbr.and_then(|p| p.base_color_texture.as_ref()),
+            textures,
+            0,
+        )?,
         metallic,
         roughness,
         metallic_roughness_texture: texture_ref(
@@ -1567,10 +1873,25 @@ fn material(i: usize, m: &json::Material, textures: usize) -> R<Material> {
             textures,
             0,
         )?,
-        normal_texture: texture_ref(format!("{ptr}/normalTexture"), m.normal_texture.as_ref(), textures, 1)?,
-        occlusion_texture: texture_ref(format!("{ptr}/occlusionTexture"), m.occlusion_texture.as_ref(), textures, 2)?,
+        normal_texture: texture_ref(
+            format!("{ptr}/normalTexture"),
+            m.normal_texture.as_ref(),
+            textures,
+            1,
+        )?,
+        occlusion_texture: texture_ref(
+            format!("{ptr}/occlusionTexture"),
+            m.occlusion_texture.as_ref(),
+            textures,
+            2,
+        )?,
         emissive: Vec3::from_array(emissive) * strength,
-        emissive_texture: texture_ref(format!("{ptr}/emissiveTexture"), m.emissive_texture.as_ref(), textures, 0)?,
+        emissive_texture: texture_ref(
+            format!("{ptr}/emissiveTexture"),
+            m.emissive_texture.as_ref(),
+            textures,
+            0,
+        )?,
         alpha_mode,
         double_sided: m.double_sided,
     })

@@ -61,10 +61,17 @@ fn scheme(s: &str) -> Option<&str> {
 /// Resolves a URI of the file. `base_dir` is the model's folder (`None`: external files
 /// are not allowed, as for in-memory imports). `max_len` bounds the decoded data size.
 /// Errors are `(shortened uri, reason)`.
-pub fn resolve(uri: &str, base_dir: Option<&Path>, max_len: u64) -> Result<Resolved, (String, String)> {
+pub fn resolve(
+    uri: &str,
+    base_dir: Option<&Path>,
+    max_len: u64,
+) -> Result<Resolved, (String, String)> {
     let fail = |reason: String| (shorten(uri), reason);
-    if uri.len() >= 5 && uri[..5].eq_ignore_ascii_case("data:") {
-        let rest = &uri[5..];
+    if let Some(rest) = uri
+        .get(..5)
+        .filter(|p| p.eq_ignore_ascii_case("data:"))
+        .and_then(|_| uri.get(5..))
+    {
         let comma = rest
             .find(',')
             .ok_or_else(|| fail("data URI has no ','".to_owned()))?;
@@ -105,11 +112,14 @@ pub fn resolve(uri: &str, base_dir: Option<&Path>, max_len: u64) -> Result<Resol
     }
     if decoded.starts_with('/') || decoded.starts_with('\\') {
         return Err(fail(
-            "absolute paths are not allowed (the path must stay inside the model's folder)".to_owned(),
+            "absolute paths are not allowed (the path must stay inside the model's folder)"
+                .to_owned(),
         ));
     }
     if scheme(&decoded).is_some() {
-        return Err(fail("percent-decoded path has a scheme or drive prefix".to_owned()));
+        return Err(fail(
+            "percent-decoded path has a scheme or drive prefix".to_owned(),
+        ));
     }
     let mut parts: Vec<&str> = Vec::new();
     for part in decoded.split(['/', '\\']) {

@@ -6,7 +6,10 @@ mod common;
 use common::{load, models_dir};
 use glam::{Mat4, Quat, Vec3};
 use puppetry_anim::{Clip, Interpolation, Track, WeightsTrack};
-use puppetry_gltf::{Asset, ExportError, ImportOptions, Mesh, MeshInstance, MorphTarget, Primitive, Skin, Topology, export_glb, import_slice};
+use puppetry_gltf::{
+    Asset, ExportError, ImportOptions, Mesh, MeshInstance, MorphTarget, Primitive, Skin, Topology,
+    export_glb, import_slice,
+};
 use puppetry_rig::skinning::Influences;
 use puppetry_rig::{JointIndex, RawJoint, RawSkeleton, Skeleton, Transform};
 use std::path::Path;
@@ -17,7 +20,10 @@ const TOL: f32 = 1e-6;
 fn same_f32(a: &[f32], b: &[f32], what: &str) {
     assert_eq!(a.len(), b.len(), "{what}: lengths");
     for (i, (x, y)) in a.iter().zip(b).enumerate() {
-        assert!((x - y).abs() <= TOL * x.abs().max(1.0), "{what}[{i}]: {x} vs {y}");
+        assert!(
+            (x - y).abs() <= TOL * x.abs().max(1.0),
+            "{what}[{i}]: {x} vs {y}"
+        );
     }
 }
 
@@ -26,9 +32,15 @@ fn flat3(v: &[Vec3]) -> Vec<f32> {
 }
 
 fn reimport(a: &Asset) -> Asset {
-    let bytes = export_glb(a, &a.clips).unwrap_or_else(|e| panic!("{}: export: {e}", a.source.display()));
-    import_slice(&bytes, None, Path::new("roundtrip.glb"), &ImportOptions::default())
-        .unwrap_or_else(|e| panic!("{}: re-import: {e}", a.source.display()))
+    let bytes =
+        export_glb(a, &a.clips).unwrap_or_else(|e| panic!("{}: export: {e}", a.source.display()));
+    import_slice(
+        &bytes,
+        None,
+        Path::new("roundtrip.glb"),
+        &ImportOptions::default(),
+    )
+    .unwrap_or_else(|e| panic!("{}: re-import: {e}", a.source.display()))
 }
 
 fn same_clips(a: &[Clip], b: &[Clip], file: &str) {
@@ -38,20 +50,37 @@ fn same_clips(a: &[Clip], b: &[Clip], file: &str) {
         assert_eq!(ca.name, cb.name);
         assert!((ca.duration - cb.duration).abs() <= TOL, "{w}: duration");
         assert_eq!(ca.channel_count(), cb.channel_count(), "{w}");
-        for (x, y) in ca.translations.iter().zip(&cb.translations).chain(ca.scales.iter().zip(&cb.scales)) {
-            assert_eq!((x.joint, x.interpolation), (y.joint, y.interpolation), "{w}");
+        for (x, y) in ca
+            .translations
+            .iter()
+            .zip(&cb.translations)
+            .chain(ca.scales.iter().zip(&cb.scales))
+        {
+            assert_eq!(
+                (x.joint, x.interpolation),
+                (y.joint, y.interpolation),
+                "{w}"
+            );
             same_f32(&x.times, &y.times, &w);
             same_f32(&flat3(&x.values), &flat3(&y.values), &w);
         }
         for (x, y) in ca.rotations.iter().zip(&cb.rotations) {
-            assert_eq!((x.joint, x.interpolation), (y.joint, y.interpolation), "{w}");
+            assert_eq!(
+                (x.joint, x.interpolation),
+                (y.joint, y.interpolation),
+                "{w}"
+            );
             same_f32(&x.times, &y.times, &w);
             let fx: Vec<f32> = x.values.iter().flat_map(|q| q.to_array()).collect();
             let fy: Vec<f32> = y.values.iter().flat_map(|q| q.to_array()).collect();
             same_f32(&fx, &fy, &w);
         }
         for (x, y) in ca.weights.iter().zip(&cb.weights) {
-            assert_eq!((x.joint, x.interpolation, x.width), (y.joint, y.interpolation, y.width), "{w}");
+            assert_eq!(
+                (x.joint, x.interpolation, x.width),
+                (y.joint, y.interpolation, y.width),
+                "{w}"
+            );
             same_f32(&x.times, &y.times, &w);
             same_f32(&x.values, &y.values, &w);
         }
@@ -71,14 +100,29 @@ fn same_mesh(a: &Mesh, b: &Mesh, w: &str) {
         same_f32(&flat3(&p.positions), &flat3(&q.positions), &w);
         let opt3 = |v: &Option<Vec<Vec3>>| v.as_ref().map(|v| flat3(v));
         assert_eq!(p.normals.is_some(), q.normals.is_some(), "{w}");
-        same_f32(&opt3(&p.normals).unwrap_or_default(), &opt3(&q.normals).unwrap_or_default(), &w);
-        let t = |v: &Option<Vec<glam::Vec4>>| v.as_ref().map(|v| v.iter().flat_map(|x| x.to_array()).collect::<Vec<f32>>()).unwrap_or_default();
+        same_f32(
+            &opt3(&p.normals).unwrap_or_default(),
+            &opt3(&q.normals).unwrap_or_default(),
+            &w,
+        );
+        let t = |v: &Option<Vec<glam::Vec4>>| {
+            v.as_ref()
+                .map(|v| v.iter().flat_map(|x| x.to_array()).collect::<Vec<f32>>())
+                .unwrap_or_default()
+        };
         same_f32(&t(&p.tangents), &t(&q.tangents), &w);
         same_f32(&t(&p.colors), &t(&q.colors), &w);
         for s in 0..2 {
-            let u = |v: &Option<Vec<glam::Vec2>>| v.as_ref().map(|v| v.iter().flat_map(|x| x.to_array()).collect::<Vec<f32>>());
+            let u = |v: &Option<Vec<glam::Vec2>>| {
+                v.as_ref()
+                    .map(|v| v.iter().flat_map(|x| x.to_array()).collect::<Vec<f32>>())
+            };
             assert_eq!(u(&p.uvs[s]).is_some(), u(&q.uvs[s]).is_some(), "{w}");
-            same_f32(&u(&p.uvs[s]).unwrap_or_default(), &u(&q.uvs[s]).unwrap_or_default(), &w);
+            same_f32(
+                &u(&p.uvs[s]).unwrap_or_default(),
+                &u(&q.uvs[s]).unwrap_or_default(),
+                &w,
+            );
         }
         match (&p.influences, &q.influences) {
             (Some(x), Some(y)) => {
@@ -91,9 +135,17 @@ fn same_mesh(a: &Mesh, b: &Mesh, w: &str) {
         }
         assert_eq!(p.targets.len(), q.targets.len(), "{w}");
         for (x, y) in p.targets.iter().zip(&q.targets) {
-            for (u, v) in [(&x.positions, &y.positions), (&x.normals, &y.normals), (&x.tangents, &y.tangents)] {
+            for (u, v) in [
+                (&x.positions, &y.positions),
+                (&x.normals, &y.normals),
+                (&x.tangents, &y.tangents),
+            ] {
                 assert_eq!(u.is_some(), v.is_some(), "{w}");
-                same_f32(&opt3(u).unwrap_or_default(), &opt3(v).unwrap_or_default(), &w);
+                same_f32(
+                    &opt3(u).unwrap_or_default(),
+                    &opt3(v).unwrap_or_default(),
+                    &w,
+                );
             }
         }
     }
@@ -103,15 +155,39 @@ fn same_asset(a: &Asset, b: &Asset) {
     let file = a.source.display().to_string();
     assert_eq!(a.skeleton.names(), b.skeleton.names(), "{file}");
     assert_eq!(a.skeleton.parents(), b.skeleton.parents(), "{file}");
-    for (j, (x, y)) in a.skeleton.rest_pose().iter().zip(b.skeleton.rest_pose()).enumerate() {
-        let fx = [x.translation.to_array().as_slice(), &x.rotation.to_array(), &x.scale.to_array()].concat();
-        let fy = [y.translation.to_array().as_slice(), &y.rotation.to_array(), &y.scale.to_array()].concat();
+    for (j, (x, y)) in a
+        .skeleton
+        .rest_pose()
+        .iter()
+        .zip(b.skeleton.rest_pose())
+        .enumerate()
+    {
+        let fx = [
+            x.translation.to_array().as_slice(),
+            &x.rotation.to_array(),
+            &x.scale.to_array(),
+        ]
+        .concat();
+        let fy = [
+            y.translation.to_array().as_slice(),
+            &y.rotation.to_array(),
+            &y.scale.to_array(),
+        ]
+        .concat();
         same_f32(&fx, &fy, &format!("{file} rest of joint {j}"));
     }
     assert_eq!(a.skins.len(), b.skins.len(), "{file}");
     for (s, t) in a.skins.iter().zip(&b.skins) {
-        assert_eq!((&s.name, &s.joints, s.skeleton_root), (&t.name, &t.joints, t.skeleton_root), "{file}");
-        let f = |m: &[Mat4]| m.iter().flat_map(|m| m.to_cols_array()).collect::<Vec<f32>>();
+        assert_eq!(
+            (&s.name, &s.joints, s.skeleton_root),
+            (&t.name, &t.joints, t.skeleton_root),
+            "{file}"
+        );
+        let f = |m: &[Mat4]| {
+            m.iter()
+                .flat_map(|m| m.to_cols_array())
+                .collect::<Vec<f32>>()
+        };
         same_f32(&f(&s.inverse_bind), &f(&t.inverse_bind), &file);
     }
     assert_eq!(a.meshes.len(), b.meshes.len(), "{file}");
@@ -120,7 +196,11 @@ fn same_asset(a: &Asset, b: &Asset) {
     }
     assert_eq!(a.instances.len(), b.instances.len(), "{file}");
     for (x, y) in a.instances.iter().zip(&b.instances) {
-        assert_eq!((x.joint, x.mesh, x.skin, &x.weights), (y.joint, y.mesh, y.skin, &y.weights), "{file}");
+        assert_eq!(
+            (x.joint, x.mesh, x.skin, &x.weights),
+            (y.joint, y.mesh, y.skin, &y.weights),
+            "{file}"
+        );
     }
     assert_eq!(a.materials.len(), b.materials.len(), "{file}");
     for (m, n) in a.materials.iter().zip(&b.materials) {
@@ -148,7 +228,11 @@ fn every_shared_model_round_trips() {
             if !matches!(p.extension().and_then(|e| e.to_str()), Some("glb" | "gltf")) {
                 continue;
             }
-            let rel = p.strip_prefix(models_dir()).expect("prefix").to_string_lossy().into_owned();
+            let rel = p
+                .strip_prefix(models_dir())
+                .expect("prefix")
+                .to_string_lossy()
+                .into_owned();
             let a = load(&rel);
             let b = reimport(&a);
             same_asset(&a, &b);
@@ -167,19 +251,44 @@ fn every_shared_model_round_trips() {
 fn hand_built() -> Asset {
     let raw = RawSkeleton {
         joints: vec![
-            RawJoint { name: "base".into(), parent: None, rest: Transform::IDENTITY },
-            RawJoint { name: "link1".into(), parent: Some(0), rest: Transform::from_translation(Vec3::new(0.0, 0.5, 0.0)) },
-            RawJoint { name: "mesh".into(), parent: None, rest: Transform::IDENTITY },
+            RawJoint {
+                name: "base".into(),
+                parent: None,
+                rest: Transform::IDENTITY,
+            },
+            RawJoint {
+                name: "link1".into(),
+                parent: Some(0),
+                rest: Transform::from_translation(Vec3::new(0.0, 0.5, 0.0)),
+            },
+            RawJoint {
+                name: "mesh".into(),
+                parent: None,
+                rest: Transform::IDENTITY,
+            },
         ],
     };
     let (skeleton, _) = Skeleton::build(&raw).expect("skeleton");
-    let positions = vec![Vec3::new(-0.1, 0.0, 0.0), Vec3::new(0.1, 0.0, 0.0), Vec3::new(0.1, 1.0, 0.0), Vec3::new(-0.1, 1.0, 0.0)];
+    let positions = vec![
+        Vec3::new(-0.1, 0.0, 0.0),
+        Vec3::new(0.1, 0.0, 0.0),
+        Vec3::new(0.1, 1.0, 0.0),
+        Vec3::new(-0.1, 1.0, 0.0),
+    ];
     let prim = Primitive {
         topology: Topology::Triangles,
         positions: positions.clone(),
         normals: Some(vec![Vec3::Z; 4]),
         tangents: None,
-        uvs: [Some(vec![glam::Vec2::ZERO, glam::Vec2::X, glam::Vec2::ONE, glam::Vec2::Y]), None],
+        uvs: [
+            Some(vec![
+                glam::Vec2::ZERO,
+                glam::Vec2::X,
+                glam::Vec2::ONE,
+                glam::Vec2::Y,
+            ]),
+            None,
+        ],
         colors: Some(vec![glam::Vec4::new(1.0, 0.0, 0.0, 1.0); 4]),
         // 6 slots per vertex: written as JOINTS_0/JOINTS_1, read back padded to 8.
         influences: Some(Influences {
@@ -189,37 +298,85 @@ fn hand_built() -> Asset {
         }),
         indices: Some(vec![0, 1, 2, 0, 2, 3]),
         material: Some(0),
-        targets: vec![MorphTarget { positions: Some(vec![Vec3::new(0.0, 0.0, 0.1); 4]), normals: None, tangents: None }],
+        targets: vec![MorphTarget {
+            positions: Some(vec![Vec3::new(0.0, 0.0, 0.1); 4]),
+            normals: None,
+            tangents: None,
+        }],
     };
-    let mat = puppetry_gltf::Material { name: "glow".into(), emissive: Vec3::new(4.0, 2.0, 0.0), ..Default::default() };
+    let mat = puppetry_gltf::Material {
+        name: "glow".into(),
+        emissive: Vec3::new(4.0, 2.0, 0.0),
+        ..Default::default()
+    };
     let j1 = JointIndex(1);
     let clip = Clip {
         name: "wave".into(),
         duration: 2.0,
-        translations: vec![Track { joint: j1, interpolation: Interpolation::Step, times: vec![0.0, 1.0], values: vec![Vec3::Y * 0.5, Vec3::Y] }],
+        translations: vec![Track {
+            joint: j1,
+            interpolation: Interpolation::Step,
+            times: vec![0.0, 1.0],
+            values: vec![Vec3::Y * 0.5, Vec3::Y],
+        }],
         rotations: vec![Track {
             joint: j1,
             interpolation: Interpolation::CubicSpline,
             times: vec![0.0, 2.0],
-            values: vec![Quat::from_xyzw(0.0, 0.0, 0.1, 0.0), Quat::IDENTITY, Quat::from_xyzw(0.0, 0.0, 0.1, 0.0), Quat::from_xyzw(0.0, 0.0, 0.2, 0.0), Quat::from_rotation_z(1.0), Quat::from_xyzw(0.0, 0.0, 0.0, 0.0)],
+            values: vec![
+                Quat::from_xyzw(0.0, 0.0, 0.1, 0.0),
+                Quat::IDENTITY,
+                Quat::from_xyzw(0.0, 0.0, 0.1, 0.0),
+                Quat::from_xyzw(0.0, 0.0, 0.2, 0.0),
+                Quat::from_rotation_z(1.0),
+                Quat::from_xyzw(0.0, 0.0, 0.0, 0.0),
+            ],
         }],
-        scales: vec![Track { joint: JointIndex(0), interpolation: Interpolation::Linear, times: vec![0.5], values: vec![Vec3::splat(2.0)] }],
-        weights: vec![WeightsTrack { joint: JointIndex(2), interpolation: Interpolation::Linear, times: vec![0.0, 1.0], width: 1, values: vec![0.0, 1.0] }],
+        scales: vec![Track {
+            joint: JointIndex(0),
+            interpolation: Interpolation::Linear,
+            times: vec![0.5],
+            values: vec![Vec3::splat(2.0)],
+        }],
+        weights: vec![WeightsTrack {
+            joint: JointIndex(2),
+            interpolation: Interpolation::Linear,
+            times: vec![0.0, 1.0],
+            width: 1,
+            values: vec![0.0, 1.0],
+        }],
     };
     Asset {
         source: "hand-built".into(),
         skeleton,
         node_of_joint: vec![0, 1, 2],
-        joint_of_node: vec![Some(JointIndex(0)), Some(JointIndex(1)), Some(JointIndex(2))],
+        joint_of_node: vec![
+            Some(JointIndex(0)),
+            Some(JointIndex(1)),
+            Some(JointIndex(2)),
+        ],
         node_names: vec!["base".into(), "link1".into(), "mesh".into()],
         skins: vec![Skin {
             name: "arm".into(),
             joints: vec![JointIndex(0), j1],
-            inverse_bind: vec![Mat4::IDENTITY, Mat4::from_translation(Vec3::new(0.0, -0.5, 0.0))],
+            inverse_bind: vec![
+                Mat4::IDENTITY,
+                Mat4::from_translation(Vec3::new(0.0, -0.5, 0.0)),
+            ],
             skeleton_root: Some(JointIndex(0)),
         }],
-        meshes: vec![Mesh { name: "quad".into(), primitives: vec![prim], weights: vec![0.0], target_names: vec!["bulge".into()] }],
-        instances: vec![MeshInstance { joint: JointIndex(2), mesh: 0, skin: Some(0), weights: Some(vec![0.5]) }],
+        meshes: vec![Mesh {
+            name: "quad".into(),
+            primitives: vec![prim],
+            weights: vec![0.0],
+            target_names: vec!["bulge".into()],
+        }],
+        instances: vec![MeshInstance {
+            joint: JointIndex(2),
+            mesh: 0,
+            skin: Some(0),
+            weights: Some(vec![0.5]),
+        }],
         materials: vec![mat],
         clips: vec![clip],
         ..Asset::default()
@@ -233,18 +390,36 @@ fn hand_built_asset_round_trips() {
     same_asset(&a, &b);
     // Emissive above 1 travels through KHR_materials_emissive_strength.
     assert_eq!(b.materials[0].emissive, Vec3::new(4.0, 2.0, 0.0));
-    assert!(b.extensions_used.contains(&"KHR_materials_emissive_strength".to_owned()));
-    assert_eq!(b.clips[0].rotations[0].values.len(), 6, "cubic spline keeps its tangents");
+    assert!(
+        b.extensions_used
+            .contains(&"KHR_materials_emissive_strength".to_owned())
+    );
+    assert_eq!(
+        b.clips[0].rotations[0].values.len(),
+        6,
+        "cubic spline keeps its tangents"
+    );
 }
 
 #[test]
 fn export_rejects_inconsistent_assets() {
     let mut a = hand_built();
     a.meshes[0].primitives[0].normals = Some(vec![Vec3::Z; 3]);
-    assert!(matches!(export_glb(&a, &[]), Err(ExportError::AttributeLength { attribute: "NORMAL", found: 3, expected: 4, .. })));
+    assert!(matches!(
+        export_glb(&a, &[]),
+        Err(ExportError::AttributeLength {
+            attribute: "NORMAL",
+            found: 3,
+            expected: 4,
+            ..
+        })
+    ));
     let mut a = hand_built();
     a.instances.push(a.instances[0].clone());
-    assert!(matches!(export_glb(&a, &[]), Err(ExportError::TwoMeshesOnJoint { joint: 2 })));
+    assert!(matches!(
+        export_glb(&a, &[]),
+        Err(ExportError::TwoMeshesOnJoint { joint: 2 })
+    ));
     let mut a = hand_built();
     a.meshes[0].primitives[0].indices = Some(vec![0, 1, 9]);
     let e = export_glb(&a, &[]).expect_err("index");
@@ -253,11 +428,34 @@ fn export_rejects_inconsistent_assets() {
     let mut clip = a.clips[0].clone();
     clip.translations[0].times = vec![1.0, 0.5];
     let e = export_glb(&a, &[clip]).expect_err("times");
-    assert!(e.to_string().contains("times are not finite and increasing"), "{e}");
+    assert!(
+        e.to_string()
+            .contains("times are not finite and increasing"),
+        "{e}"
+    );
     let mut a = hand_built();
     a.skins[0].inverse_bind.pop();
-    assert!(matches!(export_glb(&a, &[]), Err(ExportError::SkinLength { skin: 0, joints: 2, matrices: 1 })));
+    assert!(matches!(
+        export_glb(&a, &[]),
+        Err(ExportError::SkinLength {
+            skin: 0,
+            joints: 2,
+            matrices: 1
+        })
+    ));
     let mut a = hand_built();
-    a.images.push(puppetry_gltf::Image { name: "x".into(), width: 2, height: 2, rgba8: vec![0; 15] });
-    assert!(matches!(export_glb(&a, &[]), Err(ExportError::ImageSize { expected: 16, found: 15, .. })));
+    a.images.push(puppetry_gltf::Image {
+        name: "x".into(),
+        width: 2,
+        height: 2,
+        rgba8: vec![0; 15],
+    });
+    assert!(matches!(
+        export_glb(&a, &[]),
+        Err(ExportError::ImageSize {
+            expected: 16,
+            found: 15,
+            ..
+        })
+    ));
 }

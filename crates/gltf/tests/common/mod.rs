@@ -6,7 +6,10 @@ use std::path::PathBuf;
 
 /// `../shared/models` beside the checkout.
 pub fn models_dir() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/models"))
+    PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/models"
+    ))
 }
 
 /// Imports `models/<rel>` with default options, panicking with the error text.
@@ -18,7 +21,11 @@ pub fn load(rel: &str) -> Asset {
 /// Asserts two floats agree to `tol`, printing both.
 #[track_caller]
 pub fn close(a: f32, b: f32, tol: f32) {
-    assert!((a - b).abs() <= tol, "{a} vs {b} differ by {} > {tol}", (a - b).abs());
+    assert!(
+        (a - b).abs() <= tol,
+        "{a} vs {b} differ by {} > {tol}",
+        (a - b).abs()
+    );
 }
 
 use base64::Engine;
@@ -45,23 +52,39 @@ pub fn base() -> Doc {
     let mut bin: Vec<u8> = Vec::new();
     let mut views = Vec::new();
     let mut push = |bytes: Vec<u8>| {
-        while bin.len() % 4 != 0 {
+        while !bin.len().is_multiple_of(4) {
             bin.push(0);
         }
         views.push(json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": bytes.len()}));
         bin.extend(bytes);
     };
     push(f32s(&[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0]));
-    push([0u16, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0].iter().flat_map(|x| x.to_le_bytes()).collect());
-    push(f32s(&[0.5, 0.5, 0.0, 0.0, 0.5, 0.5, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]));
+    push(
+        [0u16, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0]
+            .iter()
+            .flat_map(|x| x.to_le_bytes())
+            .collect(),
+    );
+    push(f32s(&[
+        0.5, 0.5, 0.0, 0.0, 0.5, 0.5, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0,
+    ]));
     push([0u16, 1, 2].iter().flat_map(|x| x.to_le_bytes()).collect());
     push(f32s(&[0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0]));
     let id = glam::Mat4::IDENTITY.to_cols_array();
     let ib1 = glam::Mat4::from_translation(glam::Vec3::new(0.0, -1.0, 0.0)).to_cols_array();
     push(f32s(&[id, ib1].concat()));
     push(f32s(&[0.0, 1.0]));
-    push(f32s(&[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.707_106_77, 0.707_106_77]));
-    while bin.len() % 4 != 0 {
+    push(f32s(&[
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+        0.0,
+        0.707_106_77,
+        0.707_106_77,
+    ]));
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let json = json!({
@@ -100,17 +123,19 @@ pub fn base() -> Doc {
 
 /// Byte offset of buffer view `v` in [`Doc::bin`].
 pub fn view_offset(doc: &Doc, v: usize) -> usize {
-    doc.json["bufferViews"][v]["byteOffset"].as_u64().unwrap_or(0) as usize
+    doc.json["bufferViews"][v]["byteOffset"]
+        .as_u64()
+        .unwrap_or(0) as usize
 }
 
 /// The document as GLB.
 pub fn to_glb(doc: &Doc) -> Vec<u8> {
     let mut json = serde_json::to_vec(&doc.json).expect("json");
-    while json.len() % 4 != 0 {
+    while !json.len().is_multiple_of(4) {
         json.push(b' ');
     }
     let mut bin = doc.bin.clone();
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let total = 12 + 8 + json.len() + 8 + bin.len();
