@@ -9,14 +9,15 @@
 //!  base: a pedestal below frame 0; effector: a small cube at frame n
 //! ```
 //!
-//! Box thickness is 4 % of the chain's reach (`Σ |a_i| + |d_i|`), at least 5 mm.
+//! Box thickness is 4 % of the chain's reach (`Σ |a_i| + |d_i|`), at least 5 mm. The base
+//! frame is stood up in glTF's frame (DH `z` → +Y) on the floor, see [`dh_base_transform`].
 
 use crate::mesh::{MeshBuilder, Segment};
 use crate::skinned_asset;
 use glam::{Mat4, Vec2, Vec3};
 use puppetry_anim::{Clip, Interpolation, Track};
 use puppetry_gltf::{Asset, Material};
-use puppetry_rig::{DhChain, DhJoint, JointIndex, Skeleton, local_to_model};
+use puppetry_rig::{DhChain, DhJoint, JointIndex, Skeleton, Transform, local_to_model};
 use std::f32::consts::FRAC_PI_4;
 use thiserror::Error;
 
@@ -68,8 +69,24 @@ fn check(chain: &DhChain) -> Result<(), DhModelError> {
     Ok(())
 }
 
-/// The chain as a glTF-ready model: skeleton `base`, the rows' joints, `effector` (rest
-/// pose at `q = 0`), a mesh node `links` drawing one grey box per link (POSITION,
+/// Half the thickness of the link boxes: 4 % of the chain's reach, at least 5 mm.
+fn link_thickness(chain: &DhChain) -> f32 {
+    let reach: f32 = chain.rows.iter().map(|r| r.a.abs() + r.d.abs()).sum();
+    (0.04 * reach).max(0.005)
+}
+
+/// Where [`dh_model`] puts the chain's base frame (frame 0) in the model: turned so the
+/// DH `z` axis (the usual "up" of a robot's base) is glTF's +Y (DH `x` → +X, `y` → −Z),
+/// and lifted so the pedestal under it stands on y = 0. Model-space frame `i` of the
+/// model is `dh_base_transform(chain) · chain.forward(q)[i]`.
+#[must_use]
+pub fn dh_base_transform(chain: &DhChain) -> Mat4 {
+    Mat4::from_translation(Vec3::new(0.0, 3.0 * link_thickness(chain), 0.0))
+        * Mat4::from_rotation_x(-std::f32::consts::FRAC_PI_2)
+}
+
+/// The chain as a glTF-ready model: skeleton `base` (at [`dh_base_transform`]), the
+/// rows' joints, `effector` (rest pose at `q = 0`), a mesh node `links` drawing one grey box per link (POSITION,
 /// NORMAL, JOINTS_0/WEIGHTS_0 rigidly on the link's joint, indices, one material), a skin
 /// over the armature with inverse bind matrices, and the clip [`dh_sweep_clip`] in
 /// `clips`. Write it with `export_glb(&asset, &asset.clips)`.
@@ -78,14 +95,14 @@ fn check(chain: &DhChain) -> Result<(), DhModelError> {
 /// An empty chain, a non-finite number, or too many rows.
 pub fn dh_model(chain: &DhChain) -> Result<Asset, DhModelError> {
     check(chain)?;
-    let (raw, _) = chain.to_raw_skeleton();
+    let (mut raw, _) = chain.to_raw_skeleton();
+    raw.joints[0].rest = Transform::from_mat4(dh_base_transform(chain));
     let rows = chain.rows.len();
     let (skeleton, _) = Skeleton::build(&raw).map_err(|_| DhModelError::TooManyRows { rows })?;
     let mut model = vec![Mat4::IDENTITY; skeleton.len()];
     local_to_model(&skeleton, skeleton.rest_pose(), &mut model);
 
-    let reach: f32 = chain.rows.iter().map(|r| r.a.abs() + r.d.abs()).sum();
-    let w = (0.04 * reach).max(0.005);
+    let w = link_thickness(chain);
     let half = Vec2::splat(w);
     let mut mesh = MeshBuilder::new();
 

@@ -22,7 +22,7 @@ mod dh_model;
 pub mod mesh;
 
 pub use demo::{DEMO_JOINTS, DemoJoint, demo_character, demo_clips, demo_rig_text, demo_skeleton};
-pub use dh_model::{DhModelError, dh_model, dh_sweep_clip};
+pub use dh_model::{DhModelError, dh_base_transform, dh_model, dh_sweep_clip};
 
 use glam::Mat4;
 use puppetry_anim::Clip;
