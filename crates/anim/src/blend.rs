@@ -267,6 +267,16 @@ fn blend_layers(
             return;
         }
     }
+    blend_layers_portable(rest, layers, threshold, output);
+}
+
+/// Steps 1–4 in plain Rust (any CPU).
+fn blend_layers_portable(
+    rest: &[Transform],
+    layers: &[BlendLayer<'_>],
+    threshold: f32,
+    output: &mut [Transform],
+) {
     for (j, (out, rest)) in output.iter_mut().zip(rest).enumerate() {
         let mut sum_t = Vec3::ZERO;
         let mut sum_s = Vec3::ZERO;
@@ -450,5 +460,58 @@ impl CrossFade {
     #[must_use]
     pub fn is_finished(&self, time: f32) -> bool {
         self.progress(time) >= 1.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn portable_path_matches_the_simd_path() {
+        let pose = |k: f32| -> Vec<Transform> {
+            (0..13)
+                .map(|j| {
+                    let f = j as f32 + k;
+                    Transform::from_trs(
+                        Vec3::new(f.sin(), f.cos(), f * 0.1),
+                        Quat::from_rotation_y(f * 0.7) * Quat::from_rotation_x(f * 0.3),
+                        Vec3::new(1.0 + 0.1 * f.sin(), 1.0, 2.0),
+                    )
+                })
+                .collect()
+        };
+        let (a, b, rest) = (pose(0.0), pose(5.0), pose(9.0));
+        let mask: Vec<f32> = (0..13).map(|j| (j as f32 / 12.0).min(1.0)).collect();
+        let cases = [
+            [0.3, 0.7],
+            [0.02, 0.03], // below the threshold: the rest pose fills in
+            [0.0, 1.0],
+        ];
+        for weights in cases {
+            for masked in [false, true] {
+                let layers = [
+                    BlendLayer {
+                        pose: &a,
+                        weight: weights[0],
+                        joint_weights: None,
+                    },
+                    BlendLayer {
+                        pose: &b,
+                        weight: weights[1],
+                        joint_weights: masked.then_some(&mask[..]),
+                    },
+                ];
+                let mut fast = vec![Transform::IDENTITY; 13];
+                blend_layers(&rest, &layers, DEFAULT_THRESHOLD, &mut fast);
+                let mut plain = vec![Transform::IDENTITY; 13];
+                blend_layers_portable(&rest, &layers, DEFAULT_THRESHOLD, &mut plain);
+                for (x, y) in fast.iter().zip(&plain) {
+                    assert!((x.translation - y.translation).abs().max_element() < 1e-6);
+                    assert!((x.scale - y.scale).abs().max_element() < 1e-6);
+                    assert!((x.rotation - y.rotation).length() < 1e-6, "{x:?} vs {y:?}");
+                }
+            }
+        }
     }
 }

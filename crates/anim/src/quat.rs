@@ -202,11 +202,13 @@ mod tests {
 
     #[test]
     fn opposite_rotations_through_half_turn() {
-        // 0 and 2π·(1/2) apart by a half turn about x: θ = π/2 in quaternion space.
+        // Nearly a half turn about x: θ ≈ π/2 in quaternion space, where the arc is
+        // halved before the series is used. (Exactly π is ambiguous: both ways are
+        // equally short.)
         let q0 = Quat::IDENTITY;
-        let q1 = Quat::from_rotation_x(std::f32::consts::PI);
+        let q1 = Quat::from_rotation_x(3.1);
         let got = slerp(q0, q1, 0.25);
-        let want = Quat::from_rotation_x(std::f32::consts::PI * 0.25);
+        let want = Quat::from_rotation_x(3.1 * 0.25);
         assert!((got - want).length() < 1e-6, "{got:?}");
     }
 

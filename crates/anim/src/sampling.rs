@@ -653,3 +653,114 @@ fn sample_weights(channel: &WeightsChannel, cursor: &mut u32, t: f32, out: &mut 
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::clip::{Clip, Track};
+    use puppetry_rig::JointIndex;
+
+    /// A clip with every interpolation on every property, 19 joints (not a multiple of
+    /// the SIMD width).
+    fn mixed_clip() -> Clip {
+        let mut clip = Clip::default();
+        let times = [0.0f32, 0.3, 0.7, 1.0, 1.6];
+        let modes = [
+            Interpolation::Step,
+            Interpolation::Linear,
+            Interpolation::CubicSpline,
+        ];
+        for j in 0..19u32 {
+            let mode = modes[j as usize % 3];
+            let n = times.len()
+                * if mode == Interpolation::CubicSpline {
+                    3
+                } else {
+                    1
+                };
+            let f = |i: usize, k: f32| ((i as f32 + 1.0) * (k + j as f32 * 0.37)).sin();
+            clip.translations.push(Track {
+                joint: JointIndex(j),
+                interpolation: mode,
+                times: times.to_vec(),
+                values: (0..n)
+                    .map(|i| Vec3::new(f(i, 0.1), f(i, 0.2), f(i, 0.3)))
+                    .collect(),
+            });
+            clip.rotations.push(Track {
+                joint: JointIndex(j),
+                interpolation: mode,
+                times: times.to_vec(),
+                values: (0..n)
+                    .map(|i| {
+                        Quat::from_xyzw(f(i, 0.4), f(i, 0.5), f(i, 0.6), f(i, 0.7)).normalize()
+                    })
+                    .collect(),
+            });
+            clip.scales.push(Track {
+                joint: JointIndex(j),
+                interpolation: mode,
+                times: times.to_vec(),
+                values: (0..n).map(|i| Vec3::splat(1.0 + 0.5 * f(i, 0.8))).collect(),
+            });
+        }
+        clip.duration = 1.6;
+        clip
+    }
+
+    #[test]
+    fn portable_and_dispatched_kernels_agree() {
+        let anim = Animation::new(&mixed_clip(), 19).unwrap();
+        let mut c1 = vec![0u32; anim.groups.len()];
+        let mut c2 = c1.clone();
+        for i in 0..400 {
+            let t = -0.2 + i as f32 * 0.005;
+            let mut a = vec![Transform::IDENTITY; 19];
+            let mut b = a.clone();
+            sample_groups(&anim.groups, &mut c1, t, &mut a);
+            sample_groups_with::<false>(&anim.groups, &mut c2, t, &mut b);
+            for (x, y) in a.iter().zip(&b) {
+                assert!(
+                    (x.translation - y.translation).abs().max_element() < 1e-5,
+                    "t = {t}"
+                );
+                assert!((x.scale - y.scale).abs().max_element() < 1e-5, "t = {t}");
+                assert!(
+                    (x.rotation - y.rotation).length() < 1e-5,
+                    "t = {t}: {x:?} vs {y:?}"
+                );
+                assert!((x.rotation.length() - 1.0).abs() < 1e-5);
+            }
+        }
+    }
+
+    #[test]
+    fn locate_handles_every_cursor_position() {
+        let times = [0.0f32, 1.0, 2.0, 3.0, 4.0];
+        for start in 0..6u32 {
+            for &t in &[-1.0f32, 0.0, 0.5, 1.0, 1.5, 2.5, 3.999, 4.0, 9.0] {
+                let mut cursor = start;
+                let (k0, k1, alpha) = locate(&times, &mut cursor, t);
+                let want_k = if t <= 0.0 {
+                    0
+                } else if t >= 4.0 {
+                    4
+                } else {
+                    t.floor() as usize
+                };
+                assert_eq!(k0, want_k, "t = {t}, cursor {start}");
+                assert_eq!(k1, if t <= 0.0 || t >= 4.0 { k0 } else { k0 + 1 });
+                let want_alpha = if t <= 0.0 || t >= 4.0 {
+                    0.0
+                } else {
+                    t - t.floor()
+                };
+                assert!((alpha - want_alpha).abs() < 1e-6);
+                assert_eq!(cursor as usize, k0);
+            }
+        }
+        // One key: always that key.
+        let mut c = 0;
+        assert_eq!(locate(&[2.0], &mut c, 5.0), (0, 0, 0.0));
+    }
+}

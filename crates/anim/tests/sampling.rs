@@ -21,7 +21,12 @@ fn quat_close(a: Quat, b: Quat, tol: f32) {
     assert!(d <= tol, "{a:?} vs {b:?} differ by {d:e}");
 }
 
-fn translation(joint: u32, interpolation: Interpolation, times: &[f32], values: &[Vec3]) -> Track<Vec3> {
+fn translation(
+    joint: u32,
+    interpolation: Interpolation,
+    times: &[f32],
+    values: &[Vec3],
+) -> Track<Vec3> {
     Track {
         joint: JointIndex(joint),
         interpolation,
@@ -30,7 +35,12 @@ fn translation(joint: u32, interpolation: Interpolation, times: &[f32], values: 
     }
 }
 
-fn rotation(joint: u32, interpolation: Interpolation, times: &[f32], values: &[Quat]) -> Track<Quat> {
+fn rotation(
+    joint: u32,
+    interpolation: Interpolation,
+    times: &[f32],
+    values: &[Quat],
+) -> Track<Quat> {
     Track {
         joint: JointIndex(joint),
         interpolation,
@@ -57,17 +67,35 @@ fn clip_of(translations: Vec<Track<Vec3>>, rotations: Vec<Track<Quat>>) -> Clip 
 /// Samples the pose of `joints` joints at `t`, from the rest (identity) pose.
 fn pose_at(animation: &Animation, ctx: &mut SamplingContext, t: f32, wrap: Wrap) -> Vec<Transform> {
     let mut pose = vec![Transform::IDENTITY; animation.joint_count()];
-    animation.sample(ctx, t, wrap, &mut pose).expect("valid sampling inputs");
+    animation
+        .sample(ctx, t, wrap, &mut pose)
+        .expect("valid sampling inputs");
     pose
 }
 
 #[test]
 fn step_holds_each_key_until_the_next() {
-    let v = [Vec3::new(1.0, 0.0, 0.0), Vec3::new(2.0, 0.0, 0.0), Vec3::new(3.0, 0.0, 0.0)];
-    let clip = clip_of(vec![translation(0, Interpolation::Step, &[0.0, 1.0, 2.0], &v)], vec![]);
+    let v = [
+        Vec3::new(1.0, 0.0, 0.0),
+        Vec3::new(2.0, 0.0, 0.0),
+        Vec3::new(3.0, 0.0, 0.0),
+    ];
+    let clip = clip_of(
+        vec![translation(0, Interpolation::Step, &[0.0, 1.0, 2.0], &v)],
+        vec![],
+    );
     let anim = Animation::new(&clip, 1).unwrap();
     let mut ctx = SamplingContext::for_animation(&anim);
-    for (t, want) in [(-1.0, 1.0), (0.0, 1.0), (0.5, 1.0), (0.999, 1.0), (1.0, 2.0), (1.99, 2.0), (2.0, 3.0), (7.0, 3.0)] {
+    for (t, want) in [
+        (-1.0, 1.0),
+        (0.0, 1.0),
+        (0.5, 1.0),
+        (0.999, 1.0),
+        (1.0, 2.0),
+        (1.99, 2.0),
+        (2.0, 3.0),
+        (7.0, 3.0),
+    ] {
         let p = pose_at(&anim, &mut ctx, t, Wrap::Clamp);
         assert_eq!(p[0].translation, Vec3::new(want, 0.0, 0.0), "t = {t}");
     }
@@ -89,16 +117,32 @@ fn linear_translation_and_holding_outside_a_clip_that_starts_late() {
     let at = |ctx: &mut SamplingContext, t| pose_at(&anim, ctx, t, Wrap::Clamp)[0].translation;
     assert_close!(at(&mut ctx, 2.0), Vec3::new(1.0, 2.0, 3.0), 1e-6);
     assert_close!(at(&mut ctx, 1.5), Vec3::new(0.5, 1.0, 1.5), 1e-6);
-    assert_eq!(at(&mut ctx, 0.0), Vec3::ZERO, "before the first key (t = 1) the first value holds");
+    assert_eq!(
+        at(&mut ctx, 0.0),
+        Vec3::ZERO,
+        "before the first key (t = 1) the first value holds"
+    );
     assert_eq!(at(&mut ctx, 0.0417), Vec3::ZERO);
-    assert_eq!(at(&mut ctx, 4.0), Vec3::new(2.0, 4.0, 6.0), "after the last key the last value holds");
+    assert_eq!(
+        at(&mut ctx, 4.0),
+        Vec3::new(2.0, 4.0, 6.0),
+        "after the last key the last value holds"
+    );
 }
 
 #[test]
 fn linear_rotation_is_shortest_path_slerp() {
     let q1 = Quat::from_rotation_z(1.0);
     for second in [q1, -q1] {
-        let clip = clip_of(vec![], vec![rotation(0, Interpolation::Linear, &[0.0, 1.0], &[Quat::IDENTITY, second])]);
+        let clip = clip_of(
+            vec![],
+            vec![rotation(
+                0,
+                Interpolation::Linear,
+                &[0.0, 1.0],
+                &[Quat::IDENTITY, second],
+            )],
+        );
         let anim = Animation::new(&clip, 1).unwrap();
         let mut ctx = SamplingContext::for_animation(&anim);
         for t in [0.0f32, 0.1, 0.25, 0.5, 0.9, 1.0] {
@@ -114,11 +158,23 @@ fn linear_rotation_across_wide_arcs() {
     // polynomial's direct range; the result must still be the true slerp.
     for degrees in [170.0f32, 300.0] {
         let end = Quat::from_rotation_x(degrees.to_radians());
-        let clip = clip_of(vec![], vec![rotation(0, Interpolation::Linear, &[0.0, 1.0], &[Quat::IDENTITY, end])]);
+        let clip = clip_of(
+            vec![],
+            vec![rotation(
+                0,
+                Interpolation::Linear,
+                &[0.0, 1.0],
+                &[Quat::IDENTITY, end],
+            )],
+        );
         let anim = Animation::new(&clip, 1).unwrap();
         let mut ctx = SamplingContext::for_animation(&anim);
         // Shortest path: 300° forward is 60° backward.
-        let span = if degrees > 180.0 { degrees - 360.0 } else { degrees };
+        let span = if degrees > 180.0 {
+            degrees - 360.0
+        } else {
+            degrees
+        };
         for t in [0.1f32, 0.3, 0.5, 0.7, 0.95] {
             let got = pose_at(&anim, &mut ctx, t, Wrap::Clamp)[0].rotation;
             quat_close(got, Quat::from_rotation_x((span * t).to_radians()), 1e-6);
@@ -134,13 +190,25 @@ fn cubic_spline_with_tangents_scaled_by_the_key_interval() {
     // p = 0.25: 0.140625·2 + 0.15625·4 − 0.046875·2·2 = 0.71875.
     let x = |v: f32| Vec3::new(v, 0.0, 0.0);
     let values = [x(9.0), x(0.0), x(1.0), x(2.0), x(4.0), x(-9.0)];
-    let clip = clip_of(vec![translation(0, Interpolation::CubicSpline, &[0.0, 2.0], &values)], vec![]);
+    let clip = clip_of(
+        vec![translation(
+            0,
+            Interpolation::CubicSpline,
+            &[0.0, 2.0],
+            &values,
+        )],
+        vec![],
+    );
     let anim = Animation::new(&clip, 1).unwrap();
     let mut ctx = SamplingContext::for_animation(&anim);
     let at = |ctx: &mut SamplingContext, t| pose_at(&anim, ctx, t, Wrap::Clamp)[0].translation;
     assert_close!(at(&mut ctx, 1.0), x(1.75), 1e-6);
     assert_close!(at(&mut ctx, 0.5), x(0.71875), 1e-6);
-    assert_eq!(at(&mut ctx, -1.0), x(0.0), "before the first key: its value, not a tangent");
+    assert_eq!(
+        at(&mut ctx, -1.0),
+        x(0.0),
+        "before the first key: its value, not a tangent"
+    );
     assert_eq!(at(&mut ctx, 0.0), x(0.0));
     assert_eq!(at(&mut ctx, 2.0), x(4.0));
     assert_eq!(at(&mut ctx, 3.0), x(4.0));
@@ -151,7 +219,15 @@ fn cubic_spline_rotation_is_renormalised() {
     // Zero tangents, p = 0.5: 0.5·(identity + rot_z(1)), renormalised = rot_z(0.5).
     let z = Quat::from_xyzw(0.0, 0.0, 0.0, 0.0);
     let values = [z, Quat::IDENTITY, z, z, Quat::from_rotation_z(1.0), z];
-    let clip = clip_of(vec![], vec![rotation(0, Interpolation::CubicSpline, &[0.0, 1.0], &values)]);
+    let clip = clip_of(
+        vec![],
+        vec![rotation(
+            0,
+            Interpolation::CubicSpline,
+            &[0.0, 1.0],
+            &values,
+        )],
+    );
     let anim = Animation::new(&clip, 1).unwrap();
     let mut ctx = SamplingContext::for_animation(&anim);
     let q = pose_at(&anim, &mut ctx, 0.5, Wrap::Clamp)[0].rotation;
@@ -165,7 +241,15 @@ fn cubic_spline_rotation_is_renormalised() {
 
 #[test]
 fn looping_wraps_time_into_the_clip() {
-    let clip = clip_of(vec![translation(0, Interpolation::Linear, &[0.0, 2.0], &[Vec3::ZERO, Vec3::new(2.0, 0.0, 0.0)])], vec![]);
+    let clip = clip_of(
+        vec![translation(
+            0,
+            Interpolation::Linear,
+            &[0.0, 2.0],
+            &[Vec3::ZERO, Vec3::new(2.0, 0.0, 0.0)],
+        )],
+        vec![],
+    );
     let anim = Animation::new(&clip, 1).unwrap();
     assert_eq!(anim.duration(), 2.0);
     let mut ctx = SamplingContext::for_animation(&anim);
@@ -182,11 +266,23 @@ fn looping_wraps_time_into_the_clip() {
 
 #[test]
 fn joints_and_properties_not_animated_keep_the_output() {
-    let clip = clip_of(vec![], vec![rotation(1, Interpolation::Linear, &[0.0, 1.0], &[Quat::IDENTITY, Quat::from_rotation_y(1.0)])]);
+    let clip = clip_of(
+        vec![],
+        vec![rotation(
+            1,
+            Interpolation::Linear,
+            &[0.0, 1.0],
+            &[Quat::IDENTITY, Quat::from_rotation_y(1.0)],
+        )],
+    );
     let anim = Animation::new(&clip, 3).unwrap();
     assert!(anim.animates(JointIndex(1)) && !anim.animates(JointIndex(0)));
     let mut ctx = SamplingContext::for_animation(&anim);
-    let marker = Transform::from_trs(Vec3::new(1.0, 2.0, 3.0), Quat::from_rotation_x(0.3), Vec3::splat(2.0));
+    let marker = Transform::from_trs(
+        Vec3::new(1.0, 2.0, 3.0),
+        Quat::from_rotation_x(0.3),
+        Vec3::splat(2.0),
+    );
     let mut pose = vec![marker; 3];
     anim.sample(&mut ctx, 0.5, Wrap::Clamp, &mut pose).unwrap();
     assert_eq!(pose[0], marker);
@@ -206,8 +302,14 @@ fn morph_weights_step_linear_cubic() {
         values,
     };
     let cases = [
-        (weights(Interpolation::Linear, vec![0.0, 1.0, 1.0, 0.0]), [0.25, 0.75]),
-        (weights(Interpolation::Step, vec![0.0, 1.0, 1.0, 0.0]), [0.0, 1.0]),
+        (
+            weights(Interpolation::Linear, vec![0.0, 1.0, 1.0, 0.0]),
+            [0.25, 0.75],
+        ),
+        (
+            weights(Interpolation::Step, vec![0.0, 1.0, 1.0, 0.0]),
+            [0.0, 1.0],
+        ),
         // Cubic, zero tangents, p = 0.25: s0 = 0.84375, s2 = 0.15625.
         (
             weights(
@@ -224,17 +326,33 @@ fn morph_weights_step_linear_cubic() {
             ..Clip::default()
         };
         let anim = Animation::new(&clip, 2).unwrap();
-        assert_eq!(anim.weight_targets().collect::<Vec<_>>(), vec![(JointIndex(1), 2)]);
+        assert_eq!(
+            anim.weight_targets().collect::<Vec<_>>(),
+            vec![(JointIndex(1), 2)]
+        );
         let mut ctx = SamplingContext::for_animation(&anim);
         let mut pose = vec![Transform::IDENTITY; 2];
         let mut w = vec![Vec::new(), vec![9.0, 9.0]];
-        anim.sample_with_weights(&mut ctx, 0.25, Wrap::Clamp, &mut pose, &mut w).unwrap();
-        assert!((w[1][0] - want[0]).abs() < 1e-6 && (w[1][1] - want[1]).abs() < 1e-6, "{w:?} vs {want:?}");
+        anim.sample_with_weights(&mut ctx, 0.25, Wrap::Clamp, &mut pose, &mut w)
+            .unwrap();
+        assert!(
+            (w[1][0] - want[0]).abs() < 1e-6 && (w[1][1] - want[1]).abs() < 1e-6,
+            "{w:?} vs {want:?}"
+        );
         // Outside the keys the end values hold.
-        anim.sample_with_weights(&mut ctx, 5.0, Wrap::Clamp, &mut pose, &mut w).unwrap();
+        anim.sample_with_weights(&mut ctx, 5.0, Wrap::Clamp, &mut pose, &mut w)
+            .unwrap();
         let last = &clip.weights[0].values;
-        let entries = if clip.weights[0].interpolation == Interpolation::CubicSpline { 3 } else { 1 };
-        let end = if entries == 3 { &last[8..10] } else { &last[2..4] };
+        let entries = if clip.weights[0].interpolation == Interpolation::CubicSpline {
+            3
+        } else {
+            1
+        };
+        let end = if entries == 3 {
+            &last[8..10]
+        } else {
+            &last[2..4]
+        };
         assert_eq!(&w[1][..], end);
     }
 }
@@ -244,7 +362,10 @@ fn morph_weights_step_linear_cubic() {
 struct Rng(u64);
 impl Rng {
     fn next(&mut self) -> f32 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((self.0 >> 40) as f32) / ((1u64 << 24) as f32)
     }
 }
@@ -296,14 +417,20 @@ fn random_clip(rng: &mut Rng) -> (Clip, Vec<f32>, Vec<f32>) {
         let q: Vec<Quat> = times_a
             .iter()
             .map(|_| {
-                let axis = Vec3::new(rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5).normalize();
+                let axis =
+                    Vec3::new(rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5).normalize();
                 let q = Quat::from_axis_angle(axis, rng.next() * 2.5);
                 if rng.next() < 0.5 { -q } else { q }
             })
             .collect();
-        clip.rotations.push(rotation(joint, Interpolation::Linear, &times_a, &q));
-        let v: Vec<Vec3> = times_b.iter().map(|_| Vec3::new(rng.next(), rng.next(), rng.next())).collect();
-        clip.translations.push(translation(joint, Interpolation::Linear, &times_b, &v));
+        clip.rotations
+            .push(rotation(joint, Interpolation::Linear, &times_a, &q));
+        let v: Vec<Vec3> = times_b
+            .iter()
+            .map(|_| Vec3::new(rng.next(), rng.next(), rng.next()))
+            .collect();
+        clip.translations
+            .push(translation(joint, Interpolation::Linear, &times_b, &v));
     }
     clip.duration = times_a.last().unwrap().max(*times_b.last().unwrap());
     (clip, times_a, times_b)
@@ -316,7 +443,11 @@ fn check_against_reference(clip: &Clip, anim: &Animation, ctx: &mut SamplingCont
         let want = reference_slerp(track.values[k0], track.values[k1], a);
         let got = pose[track.joint.get()].rotation;
         let d = (got - want).length();
-        assert!(d < 2e-6, "rotation of {} at t = {t}: {got:?} vs {want:?} ({d:e})", track.joint);
+        assert!(
+            d < 2e-6,
+            "rotation of {} at t = {t}: {got:?} vs {want:?} ({d:e})",
+            track.joint
+        );
     }
     for track in &clip.translations {
         let (k0, k1, a) = reference_segment(&track.times, t);
@@ -330,7 +461,11 @@ fn cursor_forward_backward_and_random_seeks_match_binary_search() {
     let mut rng = Rng(42);
     let (clip, _, _) = random_clip(&mut rng);
     let anim = Animation::new(&clip, 80).unwrap();
-    assert_eq!(anim.group_count(), 2, "tracks sharing key times share a group");
+    assert_eq!(
+        anim.group_count(),
+        2,
+        "tracks sharing key times share a group"
+    );
     let mut ctx = SamplingContext::for_animation(&anim);
     let end = anim.duration() + 0.5;
     // Forward playback at 60 Hz, from before the first key to after the last.
@@ -375,7 +510,15 @@ fn context_rebinds_to_another_animation() {
 // ---- validation ----
 
 fn simple() -> Clip {
-    clip_of(vec![translation(0, Interpolation::Linear, &[0.0, 1.0], &[Vec3::ZERO, Vec3::ONE])], vec![])
+    clip_of(
+        vec![translation(
+            0,
+            Interpolation::Linear,
+            &[0.0, 1.0],
+            &[Vec3::ZERO, Vec3::ONE],
+        )],
+        vec![],
+    )
 }
 
 #[test]
@@ -395,7 +538,10 @@ fn sampling_rejects_each_bad_input() {
     let mut small = SamplingContext::new(1);
     assert_eq!(
         anim.sample(&mut small, 0.0, Wrap::Clamp, &mut pose),
-        Err(SamplingError::ContextTooSmall { needed: 2, capacity: 1 })
+        Err(SamplingError::ContextTooSmall {
+            needed: 2,
+            capacity: 1
+        })
     );
     let mut ctx = SamplingContext::for_animation(&anim);
     assert_eq!(
@@ -403,12 +549,15 @@ fn sampling_rejects_each_bad_input() {
         Err(SamplingError::OutputTooShort { needed: 2, len: 1 })
     );
     assert_eq!(
-        anim.sample(&mut ctx, f32::NAN, Wrap::Clamp, &mut pose).map_err(|e| matches!(e, SamplingError::NonFiniteTime { .. })),
+        anim.sample(&mut ctx, f32::NAN, Wrap::Clamp, &mut pose)
+            .map_err(|e| matches!(e, SamplingError::NonFiniteTime { .. })),
         Err(true)
     );
     assert_eq!(
         anim.sample(&mut ctx, f32::INFINITY, Wrap::Loop, &mut pose),
-        Err(SamplingError::NonFiniteTime { time: f32::INFINITY })
+        Err(SamplingError::NonFiniteTime {
+            time: f32::INFINITY
+        })
     );
     let mut w = vec![Vec::new()];
     assert_eq!(
@@ -418,7 +567,11 @@ fn sampling_rejects_each_bad_input() {
     let mut w = vec![Vec::new(), vec![0.0; 2]];
     assert_eq!(
         anim.sample_with_weights(&mut ctx, 0.0, Wrap::Clamp, &mut pose, &mut w),
-        Err(SamplingError::WeightsTooShort { joint: 1, width: 3, len: 2 })
+        Err(SamplingError::WeightsTooShort {
+            joint: 1,
+            width: 3,
+            len: 2
+        })
     );
     let job = SamplingJob {
         animation: &anim,
@@ -432,7 +585,11 @@ fn sampling_rejects_each_bad_input() {
     assert_eq!(job.run(), Ok(()));
     assert_close!(pose[0].translation, Vec3::splat(0.5), 1e-6);
     // The errors print their values.
-    let msg = SamplingError::ContextTooSmall { needed: 2, capacity: 1 }.to_string();
+    let msg = SamplingError::ContextTooSmall {
+        needed: 2,
+        capacity: 1,
+    }
+    .to_string();
     assert!(msg.contains('2') && msg.contains('1'), "{msg}");
 }
 
@@ -441,48 +598,106 @@ fn building_rejects_each_bad_clip() {
     let t = Property::Translation;
     let mut c = simple();
     c.translations[0].joint = JointIndex(5);
-    assert_eq!(Animation::new(&c, 2).unwrap_err(), AnimationError::JointOutOfRange { property: t, track: 0, joint: 5, joint_count: 2 });
+    assert_eq!(
+        Animation::new(&c, 2).unwrap_err(),
+        AnimationError::JointOutOfRange {
+            property: t,
+            track: 0,
+            joint: 5,
+            joint_count: 2
+        }
+    );
 
     let mut c = simple();
     c.translations[0].times.clear();
     c.translations[0].values.clear();
-    assert_eq!(Animation::new(&c, 2).unwrap_err(), AnimationError::NoKeys { property: t, track: 0 });
+    assert_eq!(
+        Animation::new(&c, 2).unwrap_err(),
+        AnimationError::NoKeys {
+            property: t,
+            track: 0
+        }
+    );
 
     let mut c = simple();
     c.translations[0].times[1] = f32::NAN;
-    assert!(matches!(Animation::new(&c, 2).unwrap_err(), AnimationError::NonFiniteTime { key: 1, .. }));
+    assert!(matches!(
+        Animation::new(&c, 2).unwrap_err(),
+        AnimationError::NonFiniteTime { key: 1, .. }
+    ));
 
     let mut c = simple();
     c.translations[0].times = vec![1.0, 0.5];
     assert_eq!(
         Animation::new(&c, 2).unwrap_err(),
-        AnimationError::TimesDecrease { property: t, track: 0, key: 1, time: 0.5, previous: 1.0 }
+        AnimationError::TimesDecrease {
+            property: t,
+            track: 0,
+            key: 1,
+            time: 0.5,
+            previous: 1.0
+        }
     );
 
     let mut c = simple();
     c.translations[0].values.pop();
-    assert!(matches!(Animation::new(&c, 2).unwrap_err(), AnimationError::ValueCount { expected: 2, found: 1, .. }));
+    assert!(matches!(
+        Animation::new(&c, 2).unwrap_err(),
+        AnimationError::ValueCount {
+            expected: 2,
+            found: 1,
+            ..
+        }
+    ));
 
     let mut c = simple();
     c.translations[0].interpolation = Interpolation::CubicSpline;
-    assert!(matches!(Animation::new(&c, 2).unwrap_err(), AnimationError::ValueCount { expected: 6, found: 2, .. }));
+    assert!(matches!(
+        Animation::new(&c, 2).unwrap_err(),
+        AnimationError::ValueCount {
+            expected: 6,
+            found: 2,
+            ..
+        }
+    ));
 
     let mut c = simple();
     c.translations[0].values[1].y = f32::INFINITY;
-    assert_eq!(Animation::new(&c, 2).unwrap_err(), AnimationError::NonFiniteValue { property: t, track: 0, value: 1 });
-
-    let mut c = simple();
-    c.rotations.push(rotation(0, Interpolation::Linear, &[0.0], &[Quat::from_xyzw(f32::NAN, 0.0, 0.0, 1.0)]));
     assert_eq!(
         Animation::new(&c, 2).unwrap_err(),
-        AnimationError::NonFiniteValue { property: Property::Rotation, track: 0, value: 0 }
+        AnimationError::NonFiniteValue {
+            property: t,
+            track: 0,
+            value: 1
+        }
+    );
+
+    let mut c = simple();
+    c.rotations.push(rotation(
+        0,
+        Interpolation::Linear,
+        &[0.0],
+        &[Quat::from_xyzw(f32::NAN, 0.0, 0.0, 1.0)],
+    ));
+    assert_eq!(
+        Animation::new(&c, 2).unwrap_err(),
+        AnimationError::NonFiniteValue {
+            property: Property::Rotation,
+            track: 0,
+            value: 0
+        }
     );
 
     let mut c = simple();
     c.translations.push(c.translations[0].clone());
     assert_eq!(
         Animation::new(&c, 2).unwrap_err(),
-        AnimationError::DuplicateTarget { property: t, joint: 0, first: 0, second: 1 }
+        AnimationError::DuplicateTarget {
+            property: t,
+            joint: 0,
+            first: 0,
+            second: 1
+        }
     );
 
     let mut c = simple();
@@ -493,20 +708,43 @@ fn building_rejects_each_bad_clip() {
         width: 0,
         values: vec![],
     });
-    assert_eq!(Animation::new(&c, 2).unwrap_err(), AnimationError::ZeroWidth { track: 0 });
+    assert_eq!(
+        Animation::new(&c, 2).unwrap_err(),
+        AnimationError::ZeroWidth { track: 0 }
+    );
     c.weights[0].width = 2;
-    assert!(matches!(Animation::new(&c, 2).unwrap_err(), AnimationError::ValueCount { property: Property::Weights, expected: 2, found: 0, .. }));
+    assert!(matches!(
+        Animation::new(&c, 2).unwrap_err(),
+        AnimationError::ValueCount {
+            property: Property::Weights,
+            expected: 2,
+            found: 0,
+            ..
+        }
+    ));
 
     let mut c = simple();
     c.duration = -1.0;
-    assert_eq!(Animation::new(&c, 2).unwrap_err(), AnimationError::BadDuration { duration: -1.0 });
+    assert_eq!(
+        Animation::new(&c, 2).unwrap_err(),
+        AnimationError::BadDuration { duration: -1.0 }
+    );
 
     // Equal key times are accepted (some exporters write them).
     let mut c = simple();
     c.translations[0].times = vec![0.5, 0.5];
     assert!(Animation::new(&c, 2).is_ok());
-    let msg = AnimationError::JointOutOfRange { property: t, track: 3, joint: 9, joint_count: 4 }.to_string();
-    assert!(msg.contains("translation track 3") && msg.contains('9') && msg.contains('4'), "{msg}");
+    let msg = AnimationError::JointOutOfRange {
+        property: t,
+        track: 3,
+        joint: 9,
+        joint_count: 4,
+    }
+    .to_string();
+    assert!(
+        msg.contains("translation track 3") && msg.contains('9') && msg.contains('4'),
+        "{msg}"
+    );
 }
 
 #[test]
