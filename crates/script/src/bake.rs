@@ -271,7 +271,10 @@ fn animated_joints(clip: &Clip) -> usize {
 }
 
 fn key_count(clip: &Clip) -> usize {
-    clip.translations.iter().map(|t| t.times.len()).sum::<usize>()
+    clip.translations
+        .iter()
+        .map(|t| t.times.len())
+        .sum::<usize>()
         + clip.rotations.iter().map(|t| t.times.len()).sum::<usize>()
         + clip.scales.iter().map(|t| t.times.len()).sum::<usize>()
         + clip.weights.iter().map(|t| t.times.len()).sum::<usize>()
@@ -320,7 +323,11 @@ fn reduce<T: Copy>(
     let fits = |a: usize, b: usize| {
         let span = times[b] - times[a];
         (a + 1..b).all(|i| {
-            let alpha = if span > 0.0 { (times[i] - times[a]) / span } else { 0.0 };
+            let alpha = if span > 0.0 {
+                (times[i] - times[a]) / span
+            } else {
+                0.0
+            };
             error(lerp(values[a], values[b], alpha), values[i]) <= tolerance
         })
     };
@@ -359,9 +366,17 @@ impl Frames<'_> {
         for (j, rest_j) in rest.iter().enumerate() {
             let joint = JointIndex(j as u32);
             let translations: Vec<Vec3> = self.poses.iter().map(|p| p[j].translation).collect();
-            if translations.iter().any(|t| t.distance(rest_j.translation) > same) {
-                let (times, values) =
-                    reduce(self.times, &translations, pos_tol, Vec3::lerp, Vec3::distance);
+            if translations
+                .iter()
+                .any(|t| t.distance(rest_j.translation) > same)
+            {
+                let (times, values) = reduce(
+                    self.times,
+                    &translations,
+                    pos_tol,
+                    Vec3::lerp,
+                    Vec3::distance,
+                );
                 clip.translations.push(linear(joint, times, values));
             }
             // Consecutive rotations in one hemisphere, as slerp on the short arc expects.
@@ -424,8 +439,7 @@ impl Frames<'_> {
     /// Samples `clip` at every frame time and measures the worst errors against the frames.
     fn check(&self, clip: &Clip) -> Result<Check, BakeError> {
         let n = self.skeleton.len();
-        let animation =
-            Animation::new(clip, n).map_err(|e| BakeError::Internal(e.to_string()))?;
+        let animation = Animation::new(clip, n).map_err(|e| BakeError::Internal(e.to_string()))?;
         let mut context = SamplingContext::for_animation(&animation);
         let mut local = self.skeleton.rest_pose().to_vec();
         let mut world = vec![Mat4::IDENTITY; n];
@@ -466,7 +480,11 @@ fn reduce_rows(times: &[f32], rows: &[Vec<f32>], tolerance: f32) -> (Vec<f32>, V
     let fits = |a: usize, b: usize| {
         let span = times[b] - times[a];
         (a + 1..b).all(|i| {
-            let alpha = if span > 0.0 { (times[i] - times[a]) / span } else { 0.0 };
+            let alpha = if span > 0.0 {
+                (times[i] - times[a]) / span
+            } else {
+                0.0
+            };
             rows[i]
                 .iter()
                 .zip(rows[a].iter().zip(&rows[b]))
@@ -501,7 +519,10 @@ mod tests {
         let t = frame_times(4.0, 0.5, 1.6).unwrap();
         assert_eq!(t, vec![0.5, 0.75, 1.0, 1.25, 1.5, 1.6]);
         assert_eq!(frame_times(30.0, 2.0, 2.0).unwrap(), vec![2.0]);
-        assert!(matches!(frame_times(0.0, 0.0, 1.0), Err(BakeError::BadFps(_))));
+        assert!(matches!(
+            frame_times(0.0, 0.0, 1.0),
+            Err(BakeError::BadFps(_))
+        ));
         assert!(matches!(
             frame_times(30.0, 1.0, 0.0),
             Err(BakeError::BadRange { .. })
@@ -546,7 +567,10 @@ mod tests {
     fn rotation_reduction_uses_slerp() {
         // A constant-speed rotation about one axis is reproduced by its two end keys.
         let times: Vec<f32> = (0..=20).map(|k| k as f32 / 20.0).collect();
-        let values: Vec<Quat> = times.iter().map(|&t| Quat::from_rotation_y(2.0 * t)).collect();
+        let values: Vec<Quat> = times
+            .iter()
+            .map(|&t| Quat::from_rotation_y(2.0 * t))
+            .collect();
         let (t, _) = reduce(&times, &values, 1e-5, slerp, angle_between);
         assert_eq!(t.len(), 2);
     }
@@ -554,7 +578,12 @@ mod tests {
     #[test]
     fn weight_rows_reduce() {
         let times = [0.0, 0.5, 1.0, 1.5];
-        let rows = vec![vec![0.0, 1.0], vec![0.5, 0.5], vec![1.0, 0.0], vec![0.0, 0.0]];
+        let rows = vec![
+            vec![0.0, 1.0],
+            vec![0.5, 0.5],
+            vec![1.0, 0.0],
+            vec![0.0, 0.0],
+        ];
         let (t, v) = reduce_rows(&times, &rows, 1e-6);
         assert_eq!(t, vec![0.0, 1.0, 1.5]);
         assert_eq!(v, vec![0.0, 1.0, 1.0, 0.0, 0.0, 0.0]);

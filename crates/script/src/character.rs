@@ -151,7 +151,7 @@ impl ScriptedCharacter {
         let mut character = Self {
             constraints: rig_constraints.clone(),
             rig_constraints,
-            solver: ChainSolver::new(skeleton),
+            solver: ChainSolver::default(),
             pose: Pose::rest(skeleton),
             skeleton: skeleton.clone(),
             script,
@@ -330,7 +330,10 @@ fn apply_look_at(
     let mut out = pose.local[j];
     out.rotation = current.slerp(aimed, look.weight.min(1.0)).normalize();
     let kind = constraints.get(j).copied().unwrap_or(JointKind::Free);
-    let _ = kind; // clamped once puppetry_ik lands
+    if kind != JointKind::Free {
+        let bone = puppetry_ik::constraints::bone_axis(skeleton, look.joint);
+        puppetry_ik::constraints::clamp_local(&kind, &skeleton.rest_pose()[j], bone, &mut out);
+    }
     if out.is_finite() {
         pose.local[j] = out;
         local_to_model_subtree(skeleton, look.joint, &pose.local, &mut pose.world);

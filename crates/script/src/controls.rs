@@ -89,8 +89,8 @@ impl Layer {
     }
 }
 
-/// The IK solver a chain uses, by name.
-pub(crate) type SolverChoice = String;
+/// The IK solver a chain uses.
+pub(crate) type SolverChoice = puppetry_ik::Solver;
 
 /// One IK chain as the script declared it.
 #[derive(Clone, Debug, PartialEq)]

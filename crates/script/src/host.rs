@@ -642,9 +642,9 @@ fn default_solver(
 ) -> crate::controls::SolverChoice {
     let joints = skeleton.path(root, effector).map_or(0, |p| p.len());
     if joints == 3 {
-        "two-bone".into()
+        puppetry_ik::Solver::TwoBone
     } else {
-        "fabrik".into()
+        puppetry_ik::Solver::Fabrik
     }
 }
 
@@ -792,7 +792,16 @@ pub(crate) fn register(engine: &mut Engine, host: &SharedHost) {
         let name = string_arg(&name, "solver: the solver name")?;
         let solver =
             crate::solve::parse_solver(&name).map_err(|e| runtime_error(format!("solver: {e}")))?;
-        s.chain(&chain, "solver")?.solver = solver;
+        let skeleton = s.skeleton.clone();
+        let c = s.chain(&chain, "solver")?;
+        let joints = skeleton.path(c.root, c.effector).map_or(0, |p| p.len());
+        if solver == puppetry_ik::Solver::TwoBone && joints != 3 {
+            return Err(runtime_error(format!(
+                "solver: two-bone needs a chain of 3 joints (root, middle, effector); chain {:?} has {joints}",
+                c.name
+            )));
+        }
+        c.solver = solver;
         Ok(())
     });
     api!("target", |s, chain, position| -> NativeResult<()> {
