@@ -17,8 +17,15 @@ const CASES: usize = 1000;
 
 fn record(line: &str) {
     println!("{line}");
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../target/ik-bench-stats.txt");
-    if let Ok(mut f) = std::fs::OpenOptions::new().create(true).append(true).open(path) {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../target/ik-bench-stats.txt"
+    );
+    if let Ok(mut f) = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(path)
+    {
         let _ = writeln!(f, "{line}");
     }
 }
@@ -41,14 +48,26 @@ fn twobone(c: &mut Criterion) {
         weight: 1.0,
         flip: false,
     };
-    let reached = targets.iter().filter(|&&t| TwoBoneJob { target: t, ..job }.run().reached).count();
-    record(&format!("twobone job: reached {:.1} % (targets outside reach count as not reached)", 100.0 * reached as f64 / CASES as f64));
+    let reached = targets
+        .iter()
+        .filter(|&&t| TwoBoneJob { target: t, ..job }.run().reached)
+        .count();
+    record(&format!(
+        "twobone job: reached {:.1} % (targets outside reach count as not reached)",
+        100.0 * reached as f64 / CASES as f64
+    ));
     let mut i = 0;
     c.bench_function("twobone/job", |b| {
         b.iter(|| {
             let t = targets[i % CASES];
             i += 1;
-            black_box(TwoBoneJob { target: t, ..black_box(job) }.run())
+            black_box(
+                TwoBoneJob {
+                    target: t,
+                    ..black_box(job)
+                }
+                .run(),
+            )
         })
     });
     // The same through the full solve (validation, clamping, write-back, local→model).
@@ -76,23 +95,44 @@ fn twobone(c: &mut Criterion) {
         b.iter(|| {
             local.copy_from_slice(&start);
             model.copy_from_slice(&start_model);
-            ctx.solve_into(&skeleton, &kinds, &mut local, &mut model, &problems[i % CASES], &settings, &mut results)
-                .unwrap();
+            ctx.solve_into(
+                &skeleton,
+                &kinds,
+                &mut local,
+                &mut model,
+                &problems[i % CASES],
+                &settings,
+                &mut results,
+            )
+            .unwrap();
             i += 1;
             black_box(results[0])
         })
     });
 }
 
-fn bench_workload(c: &mut Criterion, w: &Workload, solvers: &[Solver], budget: u32, settings: &SolveSettings) {
+fn bench_workload(
+    c: &mut Criterion,
+    w: &Workload,
+    solvers: &[Solver],
+    budget: u32,
+    settings: &SolveSettings,
+) {
     let mut group = c.benchmark_group(w.name);
     for &solver in solvers {
         let (share, iterations, error) = run_workload(w, solver, budget, settings);
         record(&format!(
             "{} {}: reached {:.1} %, mean iterations {:.1}, mean position error {:.2e} (budget {budget}, restarts {})",
-            w.name, solver, share * 100.0, iterations, error, settings.restarts
+            w.name,
+            solver,
+            share * 100.0,
+            iterations,
+            error,
+            settings.restarts
         ));
-        let problems: Vec<_> = (0..w.targets.len()).map(|case| w.problems(case, solver, budget)).collect();
+        let problems: Vec<_> = (0..w.targets.len())
+            .map(|case| w.problems(case, solver, budget))
+            .collect();
         let mut ctx = IkContext::new();
         let (mut local, mut model) = (w.start.clone(), w.start_model.clone());
         let mut results = vec![ChainResult::default(); w.chains.len()];
@@ -101,8 +141,16 @@ fn bench_workload(c: &mut Criterion, w: &Workload, solvers: &[Solver], budget: u
             b.iter(|| {
                 local.copy_from_slice(&w.start);
                 model.copy_from_slice(&w.start_model);
-                ctx.solve_into(&w.skeleton, &w.kinds, &mut local, &mut model, &problems[i % problems.len()], settings, &mut results)
-                    .unwrap();
+                ctx.solve_into(
+                    &w.skeleton,
+                    &w.kinds,
+                    &mut local,
+                    &mut model,
+                    &problems[i % problems.len()],
+                    settings,
+                    &mut results,
+                )
+                .unwrap();
                 i += 1;
                 black_box(results[0])
             })
@@ -122,19 +170,44 @@ const ITERATIVE: [Solver; 6] = [
 
 fn chains(c: &mut Criterion) {
     let settings = SolveSettings::default();
-    bench_workload(c, &chain_workload("chain7", 7, CASES, 7), &ITERATIVE, 100, &settings);
-    bench_workload(c, &chain_workload("chain30", 30, CASES, 30), &ITERATIVE, 100, &settings);
+    bench_workload(
+        c,
+        &chain_workload("chain7", 7, CASES, 7),
+        &ITERATIVE,
+        100,
+        &settings,
+    );
+    bench_workload(
+        c,
+        &chain_workload("chain30", 30, CASES, 30),
+        &ITERATIVE,
+        100,
+        &settings,
+    );
 }
 
 fn arm(c: &mut Criterion) {
-    let settings = SolveSettings { restarts: 10, ..SolveSettings::default() };
+    // Cold start from the home pose, no restarts.
+    let settings = SolveSettings::default();
     bench_workload(c, &arm7_workload(CASES, 76), &ITERATIVE, 200, &settings);
 }
 
 fn fullbody(c: &mut Criterion) {
     let settings = SolveSettings::default();
-    bench_workload(c, &fullbody_workload(CASES, 4, false), &ITERATIVE, 100, &settings);
-    bench_workload(c, &fullbody_workload(CASES, 4, true), &[Solver::TwoBone], 1, &settings);
+    bench_workload(
+        c,
+        &fullbody_workload(CASES, 4, false),
+        &ITERATIVE,
+        100,
+        &settings,
+    );
+    bench_workload(
+        c,
+        &fullbody_workload(CASES, 4, true),
+        &[Solver::TwoBone],
+        1,
+        &settings,
+    );
 }
 
 criterion_group!(benches, twobone, chains, arm, fullbody);

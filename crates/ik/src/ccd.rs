@@ -149,7 +149,8 @@ pub(crate) fn step_joint(g: &mut Group, k: usize, c: usize) {
             let n = g.hinge_axis_world(k, axis);
             let angle = Group::best_angle(n, pairs);
             let axis = axis.normalize_or(Vec3::X);
-            g.local[k].rotation = (g.local[k].rotation * Quat::from_axis_angle(axis, angle)).normalize();
+            g.local[k].rotation =
+                (g.local[k].rotation * Quat::from_axis_angle(axis, angle)).normalize();
             g.clamp(k);
         }
         JointKind::Universal { axes, .. } => {

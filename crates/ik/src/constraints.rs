@@ -255,10 +255,9 @@ pub fn clamp_local(
             let [t0, t1] = universal_angles(delta, a0, a1);
             let t0 = clamp_angle(t0, limits[0][0], limits[0][1]);
             let t1 = clamp_angle(t1, limits[1][0], limits[1][1]);
-            local.rotation = (rest.rotation
-                * Quat::from_axis_angle(a0, t0)
-                * Quat::from_axis_angle(a1, t1))
-            .normalize();
+            local.rotation =
+                (rest.rotation * Quat::from_axis_angle(a0, t0) * Quat::from_axis_angle(a1, t1))
+                    .normalize();
         }
         JointKind::Ball {
             swing,
@@ -373,7 +372,8 @@ mod tests {
             min: -PI,
             max: PI,
         };
-        let mut local = Transform::from_rotation(Quat::from_rotation_z(0.4) * Quat::from_rotation_x(0.2));
+        let mut local =
+            Transform::from_rotation(Quat::from_rotation_z(0.4) * Quat::from_rotation_x(0.2));
         assert!(limit_violation(&kind, &r, Vec3::Y, &local) > 0.1);
         clamp_local(&kind, &r, Vec3::Y, &mut local);
         let carried = local.rotation * Vec3::Z;
@@ -389,14 +389,18 @@ mod tests {
         };
         for (t0, t1) in [(0.3, -0.8), (-0.2, 0.1), (0.39, -0.99)] {
             let mut local = r;
-            local.rotation =
-                r.rotation * Quat::from_rotation_x(t0) * Quat::from_rotation_z(t1);
-            let JointAngles::Universal([m0, m1]) = joint_angles(&kind, &r, Vec3::Y, &local)
-            else {
+            local.rotation = r.rotation * Quat::from_rotation_x(t0) * Quat::from_rotation_z(t1);
+            let JointAngles::Universal([m0, m1]) = joint_angles(&kind, &r, Vec3::Y, &local) else {
                 panic!("universal angles expected");
             };
-            assert!((m0 - t0).abs() < 1e-5 && (m1 - t1).abs() < 1e-5, "{m0} {m1}");
-            assert!(!clamp_local(&kind, &r, Vec3::Y, &mut local) || limit_violation(&kind, &r, Vec3::Y, &local) < 1e-5);
+            assert!(
+                (m0 - t0).abs() < 1e-5 && (m1 - t1).abs() < 1e-5,
+                "{m0} {m1}"
+            );
+            assert!(
+                !clamp_local(&kind, &r, Vec3::Y, &mut local)
+                    || limit_violation(&kind, &r, Vec3::Y, &local) < 1e-5
+            );
         }
         let mut local = r;
         local.rotation = r.rotation * Quat::from_rotation_x(0.9) * Quat::from_rotation_z(0.5);
@@ -404,7 +408,10 @@ mod tests {
         let JointAngles::Universal([m0, m1]) = joint_angles(&kind, &r, Vec3::Y, &local) else {
             panic!("universal angles expected");
         };
-        assert!((m0 - 0.4).abs() < 1e-5 && (m1 - 0.2).abs() < 1e-5, "{m0} {m1}");
+        assert!(
+            (m0 - 0.4).abs() < 1e-5 && (m1 - 0.2).abs() < 1e-5,
+            "{m0} {m1}"
+        );
     }
 
     #[test]
@@ -448,7 +455,11 @@ mod tests {
     #[test]
     fn fixed_returns_to_rest_and_nan_is_repaired() {
         let r = rest();
-        let mut local = Transform::from_trs(Vec3::splat(f32::NAN), Quat::from_xyzw(f32::NAN, 0.0, 0.0, 1.0), Vec3::ONE);
+        let mut local = Transform::from_trs(
+            Vec3::splat(f32::NAN),
+            Quat::from_xyzw(f32::NAN, 0.0, 0.0, 1.0),
+            Vec3::ONE,
+        );
         clamp_local(&JointKind::Free, &r, Vec3::Y, &mut local);
         assert!(local.is_finite());
         assert_eq!(local.rotation, r.rotation);

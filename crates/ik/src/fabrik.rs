@@ -45,6 +45,9 @@ pub(crate) fn solve(g: &mut Group, s: &mut Scratch, max_iterations: u32) -> u32 
     if g.all_reached() {
         return 0;
     }
+    if is_plain_serial(g) {
+        return solve_serial(g, s, max_iterations);
+    }
     s.forward.clear();
     s.forward.resize(n, Vec3::ZERO);
     s.sum.clear();
@@ -223,4 +226,104 @@ fn backward(g: &mut Group, s: &mut Scratch) {
         g.clamp(k);
         g.fk_joint(k);
     }
+}
+
+/// A single unconstrained chain with a plain position target: FABRIK on points alone, the
+/// joints turned once at the end (the paper's original form, and much cheaper).
+fn is_plain_serial(g: &Group) -> bool {
+    if g.effs.len() != 1 {
+        return false;
+    }
+    let e = &g.effs[0];
+    e.position.is_some()
+        && (e.orientation.is_none() || e.orientation_weight <= 0.0)
+        && e.position_weight == Vec3::ONE
+        && e.joint as usize == g.len() - 1
+        && g.kinds.iter().all(|k| matches!(k, JointKind::Free))
+        && (1..g.len()).all(|k| g.parent[k] as usize == k - 1)
+}
+
+fn solve_serial(g: &mut Group, s: &mut Scratch, max_iterations: u32) -> u32 {
+    let n = g.len();
+    let e = g.effs[0];
+    let Some(target) = e.position else { return 0 };
+    let offset = e.offset * g.scl[n - 1];
+    let tip = offset != Vec3::ZERO;
+    let m = n + usize::from(tip);
+    let pts = &mut s.forward;
+    pts.clear();
+    pts.extend_from_slice(&g.pos);
+    if tip {
+        pts.push(g.effector_point(0));
+    }
+    let len = &mut s.length;
+    len.clear();
+    len.push(0.0);
+    for k in 1..m {
+        len.push((pts[k] - pts[k - 1]).length());
+    }
+    let root = pts[0];
+    let total: f32 = len.iter().sum();
+    let tol2 = (0.9 * e.tolerance).powi(2);
+    let mut iterations = 0;
+    let to_target = target - root;
+    if to_target.length() >= total {
+        // Out of reach: straighten towards the target (Aristidou & Lasenby, step 1).
+        let dir = to_target.normalize_or((pts[m - 1] - root).normalize_or(Vec3::Y));
+        for k in 1..m {
+            pts[k] = pts[k - 1] + dir * len[k];
+        }
+        iterations = 1;
+    } else {
+        let mut prev = (pts[m - 1] - target).length_squared();
+        let mut stalled = 0;
+        while iterations < max_iterations && prev > tol2 {
+            iterations += 1;
+            pts[m - 1] = target;
+            for k in (0..m - 1).rev() {
+                let d = pts[k] - pts[k + 1];
+                let l2 = d.length_squared();
+                pts[k] = if l2 > 0.0 {
+                    pts[k + 1] + d * (len[k + 1] / l2.sqrt())
+                } else {
+                    pts[k + 1]
+                };
+            }
+            pts[0] = root;
+            for k in 1..m {
+                let d = pts[k] - pts[k - 1];
+                let l2 = d.length_squared();
+                pts[k] = if l2 > 0.0 {
+                    pts[k - 1] + d * (len[k] / l2.sqrt())
+                } else {
+                    pts[k - 1]
+                };
+            }
+            let err = (pts[m - 1] - target).length_squared();
+            if prev - err <= 1e-9 * prev {
+                stalled += 1;
+                if stalled >= 3 {
+                    break;
+                }
+            } else {
+                stalled = 0;
+            }
+            prev = err;
+        }
+    }
+    // Turn each joint so that its bone points at the next point (shortest arc: keeps twist).
+    for k in 0..n {
+        g.fk_joint(k);
+        let from = if k + 1 < n {
+            g.rot[k] * (g.local[k + 1].translation * g.scl[k])
+        } else if tip {
+            g.rot[k] * offset
+        } else {
+            continue;
+        };
+        let to = pts[k + 1] - g.pos[k];
+        g.rotate_world(k, arc(from, to));
+        g.fk_joint(k);
+    }
+    iterations
 }

@@ -162,7 +162,11 @@ impl Group {
             Some(p) => {
                 let (s, r, t) = model[p.get()].to_scale_rotation_translation();
                 self.base_pos = t;
-                self.base_rot = if r.is_finite() { r.normalize() } else { Quat::IDENTITY };
+                self.base_rot = if r.is_finite() {
+                    r.normalize()
+                } else {
+                    Quat::IDENTITY
+                };
                 self.base_scl = uniform_scale(s);
                 if !self.base_scl.is_finite() {
                     self.base_scl = 1.0;
@@ -345,7 +349,11 @@ impl Group {
             s += w * axis.dot(uu.cross(vv));
             c += w * uu.dot(vv);
         }
-        if s == 0.0 && c == 0.0 { 0.0 } else { s.atan2(c) }
+        if s == 0.0 && c == 0.0 {
+            0.0
+        } else {
+            s.atan2(c)
+        }
     }
 
     /// Model-space hinge axis of hinge joint `k` (unit), from its current rotation.
@@ -382,10 +390,9 @@ impl Group {
         let rest = self.rest[k].rotation;
         let delta = positive_w((rest.inverse() * self.local[k].rotation).normalize());
         let [t0, t1] = universal_angles(delta, a0, a1);
-        self.local[k].rotation = (rest
-            * Quat::from_axis_angle(a0, t0 + d0)
-            * Quat::from_axis_angle(a1, t1 + d1))
-        .normalize();
+        self.local[k].rotation =
+            (rest * Quat::from_axis_angle(a0, t0 + d0) * Quat::from_axis_angle(a1, t1 + d1))
+                .normalize();
     }
 
     /// Number of Jacobian columns of joint `k`.

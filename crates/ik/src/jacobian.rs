@@ -172,7 +172,8 @@ fn apply(g: &mut Group, s: &Scratch, scale: f64) {
             }
             JointKind::Hinge { axis, .. } => {
                 let a = axis.normalize_or(Vec3::X);
-                g.local[k].rotation = (g.local[k].rotation * Quat::from_axis_angle(a, d(i))).normalize();
+                g.local[k].rotation =
+                    (g.local[k].rotation * Quat::from_axis_angle(a, d(i))).normalize();
                 i += 1;
             }
             JointKind::Universal { axes, .. } => {
@@ -330,7 +331,11 @@ fn svd_step(s: &mut Scratch, selective: bool, cutoff: f64, gamma_max: f64) {
     for c in 0..n {
         let mut sum = 0.0;
         for l in 0..blocks {
-            let (a, b, d) = (s.jac[(3 * l, c)], s.jac[(3 * l + 1, c)], s.jac[(3 * l + 2, c)]);
+            let (a, b, d) = (
+                s.jac[(3 * l, c)],
+                s.jac[(3 * l + 1, c)],
+                s.jac[(3 * l + 2, c)],
+            );
             sum += (a * a + b * b + d * d).sqrt();
         }
         s.tmp[c] = sum;

@@ -36,8 +36,8 @@ mod solve;
 mod two_bone;
 
 pub use problem::{
-    Chain, ChainError, ChainResult, IkError, IkProblem, SolveReport, SolveSettings, Solver,
-    Target, UnknownSolver,
+    Chain, ChainError, ChainResult, IkError, IkProblem, SolveReport, SolveSettings, Solver, Target,
+    UnknownSolver,
 };
 pub use solve::{IkContext, solve};
 pub use two_bone::{TwoBoneJob, TwoBoneSolution};

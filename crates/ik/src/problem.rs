@@ -438,7 +438,9 @@ pub struct ChainResult {
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum IkError {
     /// The pose buffers are shorter than the skeleton.
-    #[error("pose buffers too short: skeleton has {joints} joints, local has {local}, model has {model}")]
+    #[error(
+        "pose buffers too short: skeleton has {joints} joints, local has {local}, model has {model}"
+    )]
     PoseTooShort {
         /// Joints in the skeleton.
         joints: usize,
@@ -456,7 +458,9 @@ pub enum IkError {
         source: ChainError,
     },
     /// A target coordinate is NaN or infinite.
-    #[error("chain {chain:?}: target is not finite (position {position:?}, orientation {orientation:?})")]
+    #[error(
+        "chain {chain:?}: target is not finite (position {position:?}, orientation {orientation:?})"
+    )]
     NonFiniteTarget {
         /// The chain's name.
         chain: String,
@@ -482,7 +486,9 @@ pub enum IkError {
         chain: String,
     },
     /// Two-bone asked for a chain that is not three joints long.
-    #[error("chain {chain:?}: two-bone needs exactly 3 joints (root, middle, effector), it has {joints}")]
+    #[error(
+        "chain {chain:?}: two-bone needs exactly 3 joints (root, middle, effector), it has {joints}"
+    )]
     NotTwoBone {
         /// The chain's name.
         chain: String,

@@ -24,7 +24,9 @@
 //! 5. Measure each chain's errors on the new model matrices.
 
 use crate::group::{Effector, Group, MAX_EFFECTORS, NONE};
-use crate::problem::{ChainError, ChainResult, IkError, IkProblem, SolveReport, SolveSettings, Solver};
+use crate::problem::{
+    ChainError, ChainResult, IkError, IkProblem, SolveReport, SolveSettings, Solver,
+};
 use crate::{ccd, fabrik, jacobian, two_bone};
 use glam::{Mat4, Vec3};
 use puppetry_rig::{JointKind, Skeleton, Transform, local_to_model_subtree};
@@ -76,7 +78,10 @@ impl IkContext {
         settings: &SolveSettings,
         results: &mut [ChainResult],
     ) -> Result<(), IkError> {
-        assert!(results.len() >= problems.len(), "results shorter than problems");
+        assert!(
+            results.len() >= problems.len(),
+            "results shorter than problems"
+        );
         validate(skeleton, local, model, problems)?;
         let n = skeleton.len();
         if self.mark.len() != n {
@@ -94,7 +99,16 @@ impl IkContext {
                 continue;
             }
             let id = self.group_of[first];
-            self.solve_group(skeleton, constraints, local, model, problems, settings, id, results);
+            self.solve_group(
+                skeleton,
+                constraints,
+                local,
+                model,
+                problems,
+                settings,
+                id,
+                results,
+            );
             for (i, &gid) in self.group_of.iter().enumerate() {
                 if gid == id {
                     self.done[i] = true;
@@ -105,7 +119,11 @@ impl IkContext {
     }
 
     /// Union of problems into groups: `group_of[i]` = smallest problem index of its group.
-    fn group_problems(&mut self, skeleton: &Skeleton, problems: &[IkProblem]) -> Result<(), IkError> {
+    fn group_problems(
+        &mut self,
+        skeleton: &Skeleton,
+        problems: &[IkProblem],
+    ) -> Result<(), IkError> {
         let count = problems.len();
         self.group_of.clear();
         self.group_of.extend(0..count as u32);
@@ -209,7 +227,14 @@ impl IkContext {
         for &j in &g.joints {
             self.mark[j as usize] = NONE;
         }
-        g.load(skeleton, constraints, Some(&self.bone_axes), local, model, &mut self.mark);
+        g.load(
+            skeleton,
+            constraints,
+            Some(&self.bone_axes),
+            local,
+            model,
+            &mut self.mark,
+        );
 
         // Keyframe copy and per-joint blend weights.
         self.keyframe.clear();
@@ -218,7 +243,11 @@ impl IkContext {
         self.joint_weight.resize(g.len(), 0.0);
         for (c, e) in g.effs.iter().enumerate() {
             let p = &problems[g.problem[c] as usize];
-            let w = if p.weight.is_finite() { p.weight.clamp(0.0, 1.0) } else { 0.0 };
+            let w = if p.weight.is_finite() {
+                p.weight.clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
             let root = p.chain.root.0;
             let mut k = e.joint;
             while k != NONE {
@@ -272,7 +301,12 @@ impl IkContext {
                 out.scale = key.scale;
             }
         }
-        local_to_model_subtree(skeleton, puppetry_rig::JointIndex(g.joints[0]), local, model);
+        local_to_model_subtree(
+            skeleton,
+            puppetry_rig::JointIndex(g.joints[0]),
+            local,
+            model,
+        );
 
         for (c, e) in g.effs.iter().enumerate() {
             let p = &problems[g.problem[c] as usize];
@@ -321,7 +355,10 @@ fn validate(
             if joint.get() >= n {
                 return Err(IkError::Chain {
                     chain: name(),
-                    source: ChainError::JointOutOfRange { joint: joint.0, count: n },
+                    source: ChainError::JointOutOfRange {
+                        joint: joint.0,
+                        count: n,
+                    },
                 });
             }
         }
@@ -363,20 +400,30 @@ fn validate(
         ];
         for (what, value) in checks {
             if !value.is_finite() || value < 0.0 {
-                return Err(IkError::BadParameter { chain: name(), what, value });
+                return Err(IkError::BadParameter {
+                    chain: name(),
+                    what,
+                    value,
+                });
             }
         }
         if p.solver == Solver::TwoBone {
             let joints = chain.joint_count(skeleton);
             if joints != 3 {
-                return Err(IkError::NotTwoBone { chain: name(), joints });
+                return Err(IkError::NotTwoBone {
+                    chain: name(),
+                    joints,
+                });
             }
         }
         let mut j = chain.effector;
         loop {
             let finite_model = model[j.get()].is_finite();
             if !local[j.get()].is_finite() || !finite_model {
-                return Err(IkError::NonFinitePose { chain: name(), joint: j.0 });
+                return Err(IkError::NonFinitePose {
+                    chain: name(),
+                    joint: j.0,
+                });
             }
             if j == chain.root {
                 break;
@@ -389,7 +436,10 @@ fn validate(
         if let Some(parent) = skeleton.parent(chain.root)
             && !model[parent.get()].is_finite()
         {
-            return Err(IkError::NonFinitePose { chain: name(), joint: parent.0 });
+            return Err(IkError::NonFinitePose {
+                chain: name(),
+                joint: parent.0,
+            });
         }
     }
     Ok(())
@@ -416,7 +466,15 @@ pub fn solve(
 ) -> Result<Vec<SolveReport>, IkError> {
     let mut ctx = IkContext::new();
     let mut results = vec![ChainResult::default(); problems.len()];
-    ctx.solve_into(skeleton, constraints, local, model, problems, settings, &mut results)?;
+    ctx.solve_into(
+        skeleton,
+        constraints,
+        local,
+        model,
+        problems,
+        settings,
+        &mut results,
+    )?;
     Ok(problems
         .iter()
         .zip(&results)

@@ -22,7 +22,7 @@
 //! the pole when the start joint cannot twist (a hinge); otherwise the one that keeps the
 //! current bend direction, which [`TwoBoneJob::flip`] reverses.
 
-use crate::group::{arc, Group};
+use crate::group::{Group, arc};
 use glam::{Quat, Vec3};
 use puppetry_rig::JointKind;
 
@@ -170,7 +170,9 @@ impl TwoBoneJob {
                 let len = cross.length();
                 let l12 = l1 * l2;
                 if len > 1e-7 * l12 && l12 > 0.0 {
-                    (cross / len, u.dot(v) / l12, len / l12)
+                    let inv_len = 1.0 / len;
+                    let inv_l12 = 1.0 / l12;
+                    (cross * inv_len, u.dot(v) * inv_l12, len * inv_l12)
                 } else {
                     // Straight (or folded) arm: the plane through start, target and pole.
                     let pole_dir = self.pole.map_or(Vec3::ZERO, |p| p - a);
@@ -214,7 +216,7 @@ impl TwoBoneJob {
                     let ds1 = arc_fast(c1, at);
                     match self.pole {
                         Some(pole) if dist > 0.0 => {
-                            let axis = at / dist;
+                            let axis = at * (1.0 / dist);
                             let (cs, sn) = cos_sin_about(axis, ds1 * ab, pole - a);
                             axis_cos_sin(axis, cs, sn) * ds1
                         }
@@ -232,7 +234,11 @@ impl TwoBoneJob {
                 let second = candidate(-1.0);
                 let near = |q: Quat| (a + q * ab - pole).length_squared();
                 let pick_first = near(first.0) <= near(second.0);
-                if pick_first != self.flip { first } else { second }
+                if pick_first != self.flip {
+                    first
+                } else {
+                    second
+                }
             }
             _ => candidate(keep),
         };
@@ -269,8 +275,13 @@ pub(crate) fn solve(g: &mut Group, soft: Option<f32>) -> u32 {
             best = Some((err, [g.local[0], g.local[1], g.local[2]]));
         }
         // The second elbow solution is only worth trying when limits may have cut the first.
-        let limited = matches!(g.kinds[1], JointKind::Hinge { .. } | JointKind::Universal { .. } | JointKind::Ball { .. })
-            || matches!(g.kinds[0], JointKind::Hinge { .. } | JointKind::Universal { .. } | JointKind::Ball { .. });
+        let limited = matches!(
+            g.kinds[1],
+            JointKind::Hinge { .. } | JointKind::Universal { .. } | JointKind::Ball { .. }
+        ) || matches!(
+            g.kinds[0],
+            JointKind::Hinge { .. } | JointKind::Universal { .. } | JointKind::Ball { .. }
+        );
         if g.all_reached() || !limited {
             break;
         }

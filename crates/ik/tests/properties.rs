@@ -89,7 +89,7 @@ proptest! {
         let mut local: Vec<Transform> = skeleton.rest_pose().to_vec();
         for (j, t) in local.iter_mut().enumerate() {
             let (x, y, z) = start[j];
-            t.rotation = t.rotation * Quat::from_scaled_axis(Vec3::new(x, y, z));
+            t.rotation *= Quat::from_scaled_axis(Vec3::new(x, y, z));
         }
         let input = local.clone();
         let mut model = vec![glam::Mat4::IDENTITY; n];

@@ -66,8 +66,15 @@ fn run(
     problems: &[IkProblem],
 ) -> Vec<SolveReport> {
     let mut model = model_of(skeleton, local);
-    let reports = solve(skeleton, kinds, local, &mut model, problems, &SolveSettings::default())
-        .expect("solve runs");
+    let reports = solve(
+        skeleton,
+        kinds,
+        local,
+        &mut model,
+        problems,
+        &SolveSettings::default(),
+    )
+    .expect("solve runs");
     // The model matrices handed back match the local pose.
     let fresh = model_of(skeleton, local);
     for (a, b) in model.iter().zip(&fresh) {
@@ -95,7 +102,10 @@ fn law_of_cosines_reference_is_self_consistent() {
         for (t1, t2) in closed_form(t.x, t.y) {
             let x = L1 * t1.cos() + L2 * (t1 + t2).cos();
             let y = L1 * t1.sin() + L2 * (t1 + t2).sin();
-            assert!((x - t.x).abs() < 1e-5 && (y - t.y).abs() < 1e-5, "{t}: {x} {y}");
+            assert!(
+                (x - t.x).abs() < 1e-5 && (y - t.y).abs() < 1e-5,
+                "{t}: {x} {y}"
+            );
         }
     }
 }
@@ -111,16 +121,25 @@ fn two_bone_planar_grid_matches_closed_form_both_elbows() {
             let mut local = skeleton.rest_pose().to_vec();
             local[1].rotation = Quat::from_rotation_z(0.3);
             let target = Target::position(t).with_pole(pole);
-            let p = IkProblem::new(Chain::from_names(&skeleton, "p0", "p2").unwrap(), target, Solver::TwoBone)
-                .with_budget(1, 1e-5);
+            let p = IkProblem::new(
+                Chain::from_names(&skeleton, "p0", "p2").unwrap(),
+                target,
+                Solver::TwoBone,
+            )
+            .with_budget(1, 1e-5);
             let r = &run(&skeleton, &kinds, &mut local, &[p])[0];
             assert!(r.reached && r.position_error < 1e-5, "{t}: {r:?}");
             let t1 = hinge_angle(&skeleton, &kinds, &local, 0);
             let t2 = hinge_angle(&skeleton, &kinds, &local, 1);
             let elbow = Vec3::new(L1 * t1.cos(), L1 * t1.sin(), 0.0);
             // The expected solution is the one whose elbow is nearer the pole.
-            let near = |(a, _): (f32, f32)| (Vec3::new(L1 * a.cos(), L1 * a.sin(), 0.0) - pole).length();
-            let expected = if near(solutions[0]) <= near(solutions[1]) { solutions[0] } else { solutions[1] };
+            let near =
+                |(a, _): (f32, f32)| (Vec3::new(L1 * a.cos(), L1 * a.sin(), 0.0) - pole).length();
+            let expected = if near(solutions[0]) <= near(solutions[1]) {
+                solutions[0]
+            } else {
+                solutions[1]
+            };
             assert!(
                 angle_diff(t1, expected.0) < 1e-4 && angle_diff(t2, expected.1) < 1e-4,
                 "target {t} pole {pole}: got ({t1}, {t2}), closed form {expected:?}, elbow {elbow}"
@@ -136,9 +155,17 @@ fn iterative_solvers_planar_grid_reach_and_match_closed_form() {
         for t in grid() {
             let mut local = skeleton.rest_pose().to_vec();
             local[1].rotation = Quat::from_rotation_z(0.4);
-            let budget = if solver == Solver::JacobianTranspose { 5000 } else { 500 };
-            let p = IkProblem::new(Chain::from_names(&skeleton, "p0", "p2").unwrap(), Target::position(t), solver)
-                .with_budget(budget, 5e-6);
+            let budget = if solver == Solver::JacobianTranspose {
+                5000
+            } else {
+                500
+            };
+            let p = IkProblem::new(
+                Chain::from_names(&skeleton, "p0", "p2").unwrap(),
+                Target::position(t),
+                solver,
+            )
+            .with_budget(budget, 5e-6);
             let r = &run(&skeleton, &kinds, &mut local, &[p])[0];
             assert!(r.position_error < 1e-5, "{solver} {t}: {r:?}");
             assert!(r.reached, "{solver} {t}: {r:?}");
@@ -147,7 +174,11 @@ fn iterative_solvers_planar_grid_reach_and_match_closed_form() {
             let ok = closed_form(t.x, t.y)
                 .iter()
                 .any(|&(a, b)| angle_diff(t1, a) < 1e-3 && angle_diff(t2, b) < 1e-3);
-            assert!(ok, "{solver} {t}: ({t1}, {t2}) vs {:?}", closed_form(t.x, t.y));
+            assert!(
+                ok,
+                "{solver} {t}: ({t1}, {t2}) vs {:?}",
+                closed_form(t.x, t.y)
+            );
         }
     }
 }
@@ -160,27 +191,49 @@ fn unreachable_targets_stretch_the_arm_towards_them_without_oscillation() {
             let t = Vec3::new(a.cos(), a.sin(), 0.0) * 2.5;
             let mut local = skeleton.rest_pose().to_vec();
             local[1].rotation = Quat::from_rotation_z(0.5);
-            let p = IkProblem::new(Chain::from_names(&skeleton, "p0", "p2").unwrap(), Target::position(t), solver)
-                .with_budget(500, 1e-5);
+            let p = IkProblem::new(
+                Chain::from_names(&skeleton, "p0", "p2").unwrap(),
+                Target::position(t),
+                solver,
+            )
+            .with_budget(500, 1e-5);
             let r = run(&skeleton, &kinds, &mut local, std::slice::from_ref(&p))[0].clone();
             assert!(!r.reached, "{solver}: {r:?}");
-            assert!((r.position_error - (2.5 - L1 - L2)).abs() < 2e-3, "{solver}: {r:?}");
+            assert!(
+                (r.position_error - (2.5 - L1 - L2)).abs() < 2e-3,
+                "{solver}: {r:?}"
+            );
             let t1 = hinge_angle(&skeleton, &kinds, &local, 0);
             let t2 = hinge_angle(&skeleton, &kinds, &local, 1);
-            assert!(angle_diff(t1, a) < 0.05 && angle_diff(t2, 0.0) < 0.1, "{solver}: {t1} {t2}");
+            assert!(
+                angle_diff(t1, a) < 0.05 && angle_diff(t2, 0.0) < 0.1,
+                "{solver}: {t1} {t2}"
+            );
             // Solving again from the result changes (almost) nothing: no oscillation.
             let before = local.clone();
             let again = run(&skeleton, &kinds, &mut local, &[p])[0].clone();
-            assert!(again.position_error <= r.position_error + 1e-4, "{solver}: {again:?}");
+            assert!(
+                again.position_error <= r.position_error + 1e-4,
+                "{solver}: {again:?}"
+            );
             for (x, y) in before.iter().zip(&local) {
-                assert!(x.rotation.angle_between(y.rotation) < 0.05, "{solver} moved on re-solve");
+                assert!(
+                    x.rotation.angle_between(y.rotation) < 0.05,
+                    "{solver} moved on re-solve"
+                );
             }
         }
     }
 }
 
 /// chain7: 7 joints, 3-DOF, unit links; random reachable targets; rest-pose cold starts.
-fn chain7_rate(solver: Solver, kinds: &[JointKind], count: usize, seed: u64, budget: u32) -> (f32, Vec<Vec<Transform>>) {
+fn chain7_rate(
+    solver: Solver,
+    kinds: &[JointKind],
+    count: usize,
+    seed: u64,
+    budget: u32,
+) -> (f32, Vec<Vec<Transform>>) {
     let skeleton = unit_chain(7);
     let axes = bone_axes(&skeleton);
     let mut rng = Rng(seed);
@@ -191,17 +244,32 @@ fn chain7_rate(solver: Solver, kinds: &[JointKind], count: usize, seed: u64, bud
         // Targets by FK of random angles (inside the limits when there are any).
         let mut pose = random_euler_pose(&skeleton, 7, 0.6, &mut rng);
         for j in 0..7 {
-            puppetry_ik::constraints::clamp_local(&kinds[j], &skeleton.rest_pose()[j], axes[j], &mut pose[j]);
+            puppetry_ik::constraints::clamp_local(
+                &kinds[j],
+                &skeleton.rest_pose()[j],
+                axes[j],
+                &mut pose[j],
+            );
         }
         let target = point(&model_of(&skeleton, &pose), 6, Vec3::Y);
         let mut local = skeleton.rest_pose().to_vec();
         let mut model = model_of(&skeleton, &local);
-        let chain = Chain::from_names(&skeleton, "j0", "j6").unwrap().with_offset(Vec3::Y);
+        let chain = Chain::from_names(&skeleton, "j0", "j6")
+            .unwrap()
+            .with_offset(Vec3::Y);
         // Tolerance: 1e-3 of the chain length (7 unit links).
         let p = IkProblem::new(chain, Target::position(target), solver).with_budget(budget, 7e-3);
         let mut results = [puppetry_ik::ChainResult::default()];
-        ctx.solve_into(&skeleton, kinds, &mut local, &mut model, &[p], &SolveSettings::default(), &mut results)
-            .unwrap();
+        ctx.solve_into(
+            &skeleton,
+            kinds,
+            &mut local,
+            &mut model,
+            &[p],
+            &SolveSettings::default(),
+            &mut results,
+        )
+        .unwrap();
         assert!(results[0].iterations <= budget);
         if results[0].reached {
             reached += 1;
@@ -224,7 +292,12 @@ fn chain7_random_reachable_targets() {
     ] {
         let (rate, _) = chain7_rate(solver, &free, 300, 7, budget);
         eprintln!("chain7 {solver}: {:.1} %", rate * 100.0);
-        assert!(rate >= need, "{solver}: {:.1} % reached, need {:.0} %", rate * 100.0, need * 100.0);
+        assert!(
+            rate >= need,
+            "{solver}: {:.1} % reached, need {:.0} %",
+            rate * 100.0,
+            need * 100.0
+        );
     }
 }
 
@@ -246,7 +319,16 @@ fn chain7_with_limits_never_violates_them() {
         axes: [Vec3::X, Vec3::Z],
         limits: [[-0.5, 0.5], [-0.3, 0.6]],
     };
-    let kinds = vec![ball, hinge, universal, ball, hinge, ball, universal, JointKind::Free];
+    let kinds = vec![
+        ball,
+        hinge,
+        universal,
+        ball,
+        hinge,
+        ball,
+        universal,
+        JointKind::Free,
+    ];
     for solver in ITERATIVE {
         let (_, outputs) = chain7_rate(solver, &kinds, 60, 11, 100);
         for local in outputs {
@@ -274,7 +356,14 @@ fn both_hands_share_the_spine() {
         for _ in 0..trials {
             // Targets from a random pose of spine, chest and both arms.
             let mut pose = skeleton.rest_pose().to_vec();
-            for name in ["spine", "chest", "shoulder_l", "elbow_l", "shoulder_r", "elbow_r"] {
+            for name in [
+                "spine",
+                "chest",
+                "shoulder_l",
+                "elbow_l",
+                "shoulder_r",
+                "elbow_r",
+            ] {
                 let j = idx(&skeleton, name).get();
                 pose[j].rotation = Quat::from_euler(
                     glam::EulerRot::XYZ,
@@ -288,8 +377,16 @@ fn both_hands_share_the_spine() {
             let right = point(&m, idx(&skeleton, "hand_r").get(), Vec3::ZERO);
             let mut local = skeleton.rest_pose().to_vec();
             let problems = [
-                problem(&skeleton, "spine", "hand_l", Target::position(left), solver).with_budget(100, 1e-3),
-                problem(&skeleton, "spine", "hand_r", Target::position(right), solver).with_budget(100, 1e-3),
+                problem(&skeleton, "spine", "hand_l", Target::position(left), solver)
+                    .with_budget(100, 1e-3),
+                problem(
+                    &skeleton,
+                    "spine",
+                    "hand_r",
+                    Target::position(right),
+                    solver,
+                )
+                .with_budget(100, 1e-3),
             ];
             let r = run(&skeleton, &kinds, &mut local, &problems);
             // Solved together: both report the same iteration count.
@@ -299,18 +396,36 @@ fn both_hands_share_the_spine() {
             }
         }
         let rate = reached as f32 / trials as f32;
-        assert!(rate >= 0.9, "{solver}: both hands reached in {:.0} %", rate * 100.0);
+        assert!(
+            rate >= 0.9,
+            "{solver}: both hands reached in {:.0} %",
+            rate * 100.0
+        );
     }
 }
 
 #[test]
 fn position_and_orientation_on_a_six_joint_arm() {
     // Six hinges (a PUMA-like yaw, pitch, pitch, roll, pitch, roll): 6 DOF for a 6-D target.
-    let skeleton = serial("s", Vec3::ZERO, &[Vec3::Y * 0.4, Vec3::Y * 0.4, Vec3::Y * 0.3, Vec3::Y * 0.2, Vec3::Y * 0.1]);
+    let skeleton = serial(
+        "s",
+        Vec3::ZERO,
+        &[
+            Vec3::Y * 0.4,
+            Vec3::Y * 0.4,
+            Vec3::Y * 0.3,
+            Vec3::Y * 0.2,
+            Vec3::Y * 0.1,
+        ],
+    );
     let axes = [Vec3::Y, Vec3::Z, Vec3::Z, Vec3::Y, Vec3::Z, Vec3::Y];
     let kinds: Vec<JointKind> = axes
         .iter()
-        .map(|&axis| JointKind::Hinge { axis, min: -PI, max: PI })
+        .map(|&axis| JointKind::Hinge {
+            axis,
+            min: -PI,
+            max: PI,
+        })
         .collect();
     let home = [0.1, 0.3, 0.4, 0.1, 0.3, 0.1];
     let mut rng = Rng(5);
@@ -327,7 +442,9 @@ fn position_and_orientation_on_a_six_joint_arm() {
             let m = model_of(&skeleton, &goal);
             let target = Target::pose(point(&m, 5, Vec3::Y * 0.1), rotation(&m, 5));
             let mut local = angles_pose(&skeleton, &kinds, &home);
-            let chain = Chain::from_names(&skeleton, "s0", "s5").unwrap().with_offset(Vec3::Y * 0.1);
+            let chain = Chain::from_names(&skeleton, "s0", "s5")
+                .unwrap()
+                .with_offset(Vec3::Y * 0.1);
             let mut p = IkProblem::new(chain, target, solver).with_budget(200, 1e-3);
             p.orientation_tolerance = 1e-3;
             let mut model = model_of(&skeleton, &local);
@@ -344,7 +461,11 @@ fn position_and_orientation_on_a_six_joint_arm() {
         }
         let rate = reached as f32 / trials as f32;
         eprintln!("arm6 {solver}: {:.1} %", rate * 100.0);
-        assert!(rate >= need, "{solver}: {:.0} % of 6-D targets reached", rate * 100.0);
+        assert!(
+            rate >= need,
+            "{solver}: {:.0} % of 6-D targets reached",
+            rate * 100.0
+        );
     }
     // Free joints: CCD and FABRIK handle orientation too (with a 3-DOF wrist).
     let kinds = vec![JointKind::Free; 6];
@@ -355,7 +476,9 @@ fn position_and_orientation_on_a_six_joint_arm() {
             let m = model_of(&skeleton, &goal);
             let target = Target::pose(point(&m, 5, Vec3::Y * 0.1), rotation(&m, 5));
             let mut local = skeleton.rest_pose().to_vec();
-            let chain = Chain::from_names(&skeleton, "s0", "s5").unwrap().with_offset(Vec3::Y * 0.1);
+            let chain = Chain::from_names(&skeleton, "s0", "s5")
+                .unwrap()
+                .with_offset(Vec3::Y * 0.1);
             let p = IkProblem::new(chain, target, solver).with_budget(200, 1e-3);
             let r = &run(&skeleton, &kinds, &mut local, &[p])[0];
             if r.reached {
@@ -363,7 +486,10 @@ fn position_and_orientation_on_a_six_joint_arm() {
             }
         }
         eprintln!("free arm6 {solver}: {reached}/30");
-        assert!(reached >= 27, "{solver}: {reached}/30 pose targets on a free arm");
+        assert!(
+            reached >= 27,
+            "{solver}: {reached}/30 pose targets on a free arm"
+        );
     }
 }
 
@@ -378,7 +504,9 @@ fn fk_ik_blend_is_exact_at_the_ends_and_continuous() {
     let target = Target::position(Vec3::new(1.5, 2.0, 0.5));
     let make = |w: f32| {
         IkProblem::new(
-            Chain::from_names(&skeleton, "j0", "j3").unwrap().with_offset(Vec3::Y),
+            Chain::from_names(&skeleton, "j0", "j3")
+                .unwrap()
+                .with_offset(Vec3::Y),
             target,
             Solver::DampedLeastSquares,
         )
@@ -389,7 +517,11 @@ fn fk_ik_blend_is_exact_at_the_ends_and_continuous() {
         run(&skeleton, &kinds, &mut local, &[make(w)]);
         local
     };
-    assert_eq!(blended(0.0), clip, "weight 0 must give the clip pose exactly");
+    assert_eq!(
+        blended(0.0),
+        clip,
+        "weight 0 must give the clip pose exactly"
+    );
     let full = blended(1.0);
     let mut solved = clip.clone();
     let r = run(&skeleton, &kinds, &mut solved, &[make(1.0)]);
@@ -409,7 +541,11 @@ fn fk_ik_blend_is_exact_at_the_ends_and_continuous() {
             assert!((a - b).length() < 1e-5, "w = {w}: {a} vs {b}");
         }
         let now = tip(&pose);
-        assert!((now - last).length() < 0.2, "jump of {} at w = {w}", (now - last).length());
+        assert!(
+            (now - last).length() < 0.2,
+            "jump of {} at w = {w}",
+            (now - last).length()
+        );
         last = now;
     }
     assert!((last - target.position.unwrap()).length() < 1e-3);
@@ -421,11 +557,19 @@ fn degenerate_inputs_give_defined_results() {
     let skeleton = serial("z", Vec3::ZERO, &[Vec3::Y, Vec3::ZERO, Vec3::ZERO, Vec3::Y]);
     let kinds = vec![JointKind::Free; 5];
     for solver in ITERATIVE {
-        for target in [Vec3::new(0.5, 1.2, 0.3), Vec3::ZERO, Vec3::new(0.0, 2.0, 0.0), Vec3::new(0.0, 1.0, 0.0)] {
+        for target in [
+            Vec3::new(0.5, 1.2, 0.3),
+            Vec3::ZERO,
+            Vec3::new(0.0, 2.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+        ] {
             let mut local = skeleton.rest_pose().to_vec();
             let p = problem(&skeleton, "z0", "z4", Target::position(target), solver);
             let r = &run(&skeleton, &kinds, &mut local, &[p])[0];
-            assert!(local.iter().all(Transform::is_finite), "{solver}: NaN in pose");
+            assert!(
+                local.iter().all(Transform::is_finite),
+                "{solver}: NaN in pose"
+            );
             assert!(r.position_error.is_finite(), "{solver}: {r:?}");
         }
     }
@@ -438,7 +582,10 @@ fn degenerate_inputs_give_defined_results() {
         let p = IkProblem::new(chain, Target::position(Vec3::new(0.0, 1.5, 0.0)), solver);
         let r = &run(&skeleton, &kinds, &mut local, &[p])[0];
         assert!(local.iter().all(Transform::is_finite), "{solver}");
-        assert!(r.position_error.is_finite() && r.position_error <= 0.5 + 1e-4, "{solver}: {r:?}");
+        assert!(
+            r.position_error.is_finite() && r.position_error <= 0.5 + 1e-4,
+            "{solver}: {r:?}"
+        );
     }
     // Two-bone: target at the root, zero-length bone, straight arm.
     let job = TwoBoneJob {
@@ -457,12 +604,24 @@ fn degenerate_inputs_give_defined_results() {
     };
     for j in [
         job,
-        TwoBoneJob { mid_position: Vec3::ZERO, ..job },
-        TwoBoneJob { target: Vec3::new(0.0, 1.0, 0.0), ..job },
-        TwoBoneJob { target: Vec3::new(5.0, 0.0, 0.0), ..job },
+        TwoBoneJob {
+            mid_position: Vec3::ZERO,
+            ..job
+        },
+        TwoBoneJob {
+            target: Vec3::new(0.0, 1.0, 0.0),
+            ..job
+        },
+        TwoBoneJob {
+            target: Vec3::new(5.0, 0.0, 0.0),
+            ..job
+        },
     ] {
         let s = j.run();
-        assert!(s.start_correction.is_finite() && s.mid_correction.is_finite(), "{j:?}");
+        assert!(
+            s.start_correction.is_finite() && s.mid_correction.is_finite(),
+            "{j:?}"
+        );
         assert!(s.end_position.is_finite());
     }
     // Target at the root: both unit bones fold, the end lands on the start.
@@ -477,23 +636,68 @@ fn bad_inputs_are_errors_and_leave_the_pose_alone() {
     let clip: Vec<Transform> = skeleton
         .rest_pose()
         .iter()
-        .map(|t| Transform { rotation: Quat::from_rotation_z(0.3), ..*t })
+        .map(|t| Transform {
+            rotation: Quat::from_rotation_z(0.3),
+            ..*t
+        })
         .collect();
     let chain = Chain::from_names(&skeleton, "j0", "j2").unwrap();
     let cases: Vec<(IkProblem, &str)> = vec![
-        (IkProblem::new(chain.clone(), Target::position(Vec3::new(f32::NAN, 0.0, 0.0)), Solver::Fabrik), "not finite"),
-        (IkProblem::new(chain.clone(), Target::position(Vec3::new(f32::INFINITY, 0.0, 0.0)), Solver::DampedLeastSquares), "not finite"),
-        (IkProblem::new(chain.clone(), Target::pose(Vec3::ONE, Quat::from_xyzw(0.0, 0.0, 0.0, 0.0)), Solver::Ccd), "not finite"),
-        (IkProblem::new(chain.clone(), Target::default(), Solver::Ccd), "neither"),
-        (IkProblem::new(chain.clone(), Target::position(Vec3::ONE), Solver::Ccd).with_weight(f32::NAN), "weight"),
-        (IkProblem::new(Chain::from_names(&skeleton, "j0", "j1").unwrap(), Target::position(Vec3::ONE), Solver::TwoBone), "exactly 3 joints"),
+        (
+            IkProblem::new(
+                chain.clone(),
+                Target::position(Vec3::new(f32::NAN, 0.0, 0.0)),
+                Solver::Fabrik,
+            ),
+            "not finite",
+        ),
+        (
+            IkProblem::new(
+                chain.clone(),
+                Target::position(Vec3::new(f32::INFINITY, 0.0, 0.0)),
+                Solver::DampedLeastSquares,
+            ),
+            "not finite",
+        ),
+        (
+            IkProblem::new(
+                chain.clone(),
+                Target::pose(Vec3::ONE, Quat::from_xyzw(0.0, 0.0, 0.0, 0.0)),
+                Solver::Ccd,
+            ),
+            "not finite",
+        ),
+        (
+            IkProblem::new(chain.clone(), Target::default(), Solver::Ccd),
+            "neither",
+        ),
+        (
+            IkProblem::new(chain.clone(), Target::position(Vec3::ONE), Solver::Ccd)
+                .with_weight(f32::NAN),
+            "weight",
+        ),
+        (
+            IkProblem::new(
+                Chain::from_names(&skeleton, "j0", "j1").unwrap(),
+                Target::position(Vec3::ONE),
+                Solver::TwoBone,
+            ),
+            "exactly 3 joints",
+        ),
     ];
     for (p, message) in cases {
         let mut local = clip.clone();
         let mut model = model_of(&skeleton, &local);
         let before = model.clone();
-        let err = solve(&skeleton, &kinds, &mut local, &mut model, &[p], &SolveSettings::default())
-            .expect_err("bad input must be an error");
+        let err = solve(
+            &skeleton,
+            &kinds,
+            &mut local,
+            &mut model,
+            &[p],
+            &SolveSettings::default(),
+        )
+        .expect_err("bad input must be an error");
         assert!(err.to_string().contains(message), "{err}");
         assert_eq!(local, clip);
         assert_eq!(model, before);
@@ -502,11 +706,24 @@ fn bad_inputs_are_errors_and_leave_the_pose_alone() {
         Chain::from_names(&skeleton, "j2", "j0"),
         Err(puppetry_ik::ChainError::NotAnAncestor { .. })
     ));
-    assert!(Chain::parse(&skeleton, "j0..nope").unwrap_err().to_string().contains("nope"));
+    assert!(
+        Chain::parse(&skeleton, "j0..nope")
+            .unwrap_err()
+            .to_string()
+            .contains("nope")
+    );
     assert_eq!(Chain::parse(&skeleton, "j0..j2").unwrap().name, "j0..j2");
     let mut local = clip.clone();
     let mut model = model_of(&skeleton, &local);
-    let err = solve(&skeleton, &kinds, &mut local, &mut model[..1], &[], &SolveSettings::default()).unwrap_err();
+    let err = solve(
+        &skeleton,
+        &kinds,
+        &mut local,
+        &mut model[..1],
+        &[],
+        &SolveSettings::default(),
+    )
+    .unwrap_err();
     assert!(matches!(err, IkError::PoseTooShort { .. }));
 }
 
@@ -518,7 +735,10 @@ fn solver_names_parse_and_print() {
     assert_eq!("DLS".parse::<Solver>(), Ok(Solver::DampedLeastSquares));
     assert_eq!("two_bone".parse::<Solver>(), Ok(Solver::TwoBone));
     let err = "newton".parse::<Solver>().unwrap_err().to_string();
-    assert!(err.contains("newton") && err.contains("fabrik") && err.contains("sdls"), "{err}");
+    assert!(
+        err.contains("newton") && err.contains("fabrik") && err.contains("sdls"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -558,7 +778,11 @@ fn two_bone_job_soft_reach_eases_and_hinge_axis_sets_the_plane() {
     };
     let hard = base.run();
     assert!(hard.reached && (hard.end_position - base.target).length() < 1e-5);
-    let soft = TwoBoneJob { soft: Some(0.9), ..base }.run();
+    let soft = TwoBoneJob {
+        soft: Some(0.9),
+        ..base
+    }
+    .run();
     assert!(!soft.reached);
     let reach = soft.end_position.length();
     assert!(reach < 1.9 && reach > 1.8, "{reach}");
@@ -572,5 +796,8 @@ fn two_bone_job_soft_reach_eases_and_hinge_axis_sets_the_plane() {
     let s = job.run();
     assert!((s.end_position - job.target).length() < 1e-5, "{s:?}");
     let elbow_turn = s.mid_correction * Vec3::X;
-    assert!(elbow_turn.y.abs() < 1e-5, "bent out of the hinge plane: {elbow_turn}");
+    assert!(
+        elbow_turn.y.abs() < 1e-5,
+        "bent out of the hinge plane: {elbow_turn}"
+    );
 }

@@ -45,7 +45,9 @@ pub fn serial(names: &str, base: Vec3, links: &[Vec3]) -> Skeleton {
             rest: Transform::from_translation(l),
         });
     }
-    Skeleton::build(&RawSkeleton { joints }).expect("valid skeleton").0
+    Skeleton::build(&RawSkeleton { joints })
+        .expect("valid skeleton")
+        .0
 }
 
 /// Model matrices of a local pose.
@@ -66,11 +68,20 @@ pub fn rotation(model: &[Mat4], j: usize) -> Quat {
 }
 
 /// Euler angles uniform in ±`range` per joint on top of the rest pose.
-pub fn random_euler_pose(skeleton: &Skeleton, joints: usize, range: f32, rng: &mut Rng) -> Vec<Transform> {
+pub fn random_euler_pose(
+    skeleton: &Skeleton,
+    joints: usize,
+    range: f32,
+    rng: &mut Rng,
+) -> Vec<Transform> {
     let mut local = skeleton.rest_pose().to_vec();
     for t in local.iter_mut().take(joints) {
-        let (a, b, c) = (rng.range(-range, range), rng.range(-range, range), rng.range(-range, range));
-        t.rotation = t.rotation * Quat::from_euler(EulerRot::XYZ, a, b, c);
+        let (a, b, c) = (
+            rng.range(-range, range),
+            rng.range(-range, range),
+            rng.range(-range, range),
+        );
+        t.rotation *= Quat::from_euler(EulerRot::XYZ, a, b, c);
     }
     local
 }
@@ -84,7 +95,7 @@ pub fn unit_chain(n: usize) -> Skeleton {
 /// The arm7-6d workload: 7 hinges along +Y links of 0.3 m (first joint at the origin),
 /// axes alternating Y (roll), Z (pitch), Y, Z, …; effector offset (0, 0.3, 0) on joint 6.
 pub fn arm7() -> (Skeleton, Vec<JointKind>) {
-    let skeleton = serial("a", Vec3::ZERO, &vec![Vec3::Y * 0.3; 6]);
+    let skeleton = serial("a", Vec3::ZERO, &[Vec3::Y * 0.3; 6]);
     let kinds = (0..7)
         .map(|i| JointKind::Hinge {
             axis: if i % 2 == 0 { Vec3::Y } else { Vec3::Z },
@@ -105,7 +116,7 @@ pub fn angles_pose(skeleton: &Skeleton, kinds: &[JointKind], angles: &[f32]) -> 
     let mut local = skeleton.rest_pose().to_vec();
     for (i, &a) in angles.iter().enumerate() {
         if let JointKind::Hinge { axis, .. } = kinds[i] {
-            local[i].rotation = local[i].rotation * Quat::from_axis_angle(axis, a);
+            local[i].rotation *= Quat::from_axis_angle(axis, a);
         }
     }
     local
@@ -138,14 +149,22 @@ pub fn humanoid() -> Skeleton {
         j("knee_r", Some(14), [0.0, -0.42, 0.0]),     // 15
         j("foot_r", Some(15), [0.0, -0.42, 0.0]),     // 16
     ];
-    Skeleton::build(&RawSkeleton { joints }).expect("valid humanoid").0
+    Skeleton::build(&RawSkeleton { joints })
+        .expect("valid humanoid")
+        .0
 }
 
 pub fn idx(skeleton: &Skeleton, name: &str) -> JointIndex {
     skeleton.find(name).expect("joint exists")
 }
 
-pub fn problem(skeleton: &Skeleton, root: &str, eff: &str, target: Target, solver: Solver) -> IkProblem {
+pub fn problem(
+    skeleton: &Skeleton,
+    root: &str,
+    eff: &str,
+    target: Target,
+    solver: Solver,
+) -> IkProblem {
     IkProblem::new(
         Chain::from_names(skeleton, root, eff).expect("chain"),
         target,
@@ -173,7 +192,8 @@ impl Workload {
             .iter()
             .zip(&self.targets[case])
             .map(|(c, t)| {
-                let mut p = IkProblem::new(c.clone(), *t, solver).with_budget(budget, self.tolerance);
+                let mut p =
+                    IkProblem::new(c.clone(), *t, solver).with_budget(budget, self.tolerance);
                 p.orientation_tolerance = 1e-3;
                 p
             })
@@ -189,7 +209,11 @@ pub fn chain_workload(name: &'static str, n: usize, cases: usize, seed: u64) -> 
     let targets = (0..cases)
         .map(|_| {
             let pose = random_euler_pose(&skeleton, n, 0.6, &mut rng);
-            vec![Target::position(point(&model_of(&skeleton, &pose), n - 1, Vec3::Y))]
+            vec![Target::position(point(
+                &model_of(&skeleton, &pose),
+                n - 1,
+                Vec3::Y,
+            ))]
         })
         .collect();
     let start = skeleton.rest_pose().to_vec();
@@ -241,14 +265,25 @@ pub fn arm7_workload(cases: usize, seed: u64) -> Workload {
 /// fullbody4: the humanoid, four chains from the hips to both hands and both feet,
 /// targets from random poses of hips, spine, chest and limbs (±0.4 rad Euler); cold start
 /// from the rest pose; tolerance 1e-3 m. `limbs` uses the three-joint limb chains instead
-/// (shoulder..hand, hip..foot), for two-bone.
+/// (shoulder..hand, hip..foot), for two-bone, with targets from poses of the limbs alone.
 pub fn fullbody_workload(cases: usize, seed: u64, limbs: bool) -> Workload {
     let skeleton = humanoid();
     let mut rng = Rng(seed);
-    let moving = [
-        "hips", "spine", "chest", "shoulder_l", "elbow_l", "shoulder_r", "elbow_r", "hip_l",
-        "knee_l", "hip_r", "knee_r",
+    let all = [
+        "hips",
+        "spine",
+        "chest",
+        "shoulder_l",
+        "elbow_l",
+        "shoulder_r",
+        "elbow_r",
+        "hip_l",
+        "knee_l",
+        "hip_r",
+        "knee_r",
     ];
+    // The limb variant moves the limbs only, so that three-joint chains can reach.
+    let moving = if limbs { &all[3..] } else { &all[..] };
     let effectors = ["hand_l", "hand_r", "foot_l", "foot_r"];
     let roots = if limbs {
         ["shoulder_l", "shoulder_r", "hip_l", "hip_r"]
@@ -258,9 +293,13 @@ pub fn fullbody_workload(cases: usize, seed: u64, limbs: bool) -> Workload {
     let targets = (0..cases)
         .map(|_| {
             let mut pose = skeleton.rest_pose().to_vec();
-            for name in moving {
+            for &name in moving {
                 let j = idx(&skeleton, name).get();
-                let (a, b, c) = (rng.range(-0.4, 0.4), rng.range(-0.4, 0.4), rng.range(-0.4, 0.4));
+                let (a, b, c) = (
+                    rng.range(-0.4, 0.4),
+                    rng.range(-0.4, 0.4),
+                    rng.range(-0.4, 0.4),
+                );
                 pose[j].rotation = Quat::from_euler(EulerRot::XYZ, a, b, c);
             }
             let m = model_of(&skeleton, &pose);
@@ -272,7 +311,11 @@ pub fn fullbody_workload(cases: usize, seed: u64, limbs: bool) -> Workload {
         .collect();
     let start = skeleton.rest_pose().to_vec();
     Workload {
-        name: if limbs { "fullbody4 (limbs)" } else { "fullbody4" },
+        name: if limbs {
+            "fullbody4 (limbs)"
+        } else {
+            "fullbody4"
+        },
         kinds: vec![JointKind::Free; skeleton.len()],
         start_model: model_of(&skeleton, &start),
         start,
@@ -289,7 +332,12 @@ pub fn fullbody_workload(cases: usize, seed: u64, limbs: bool) -> Workload {
 
 /// Solves every case from the cold start; returns (share of cases with every chain
 /// reached, mean iterations, mean position error).
-pub fn run_workload(w: &Workload, solver: Solver, budget: u32, settings: &puppetry_ik::SolveSettings) -> (f64, f64, f64) {
+pub fn run_workload(
+    w: &Workload,
+    solver: Solver,
+    budget: u32,
+    settings: &puppetry_ik::SolveSettings,
+) -> (f64, f64, f64) {
     let mut ctx = puppetry_ik::IkContext::new();
     let mut local = w.start.clone();
     let mut model = w.start_model.clone();
@@ -299,13 +347,25 @@ pub fn run_workload(w: &Workload, solver: Solver, budget: u32, settings: &puppet
         let problems = w.problems(case, solver, budget);
         local.copy_from_slice(&w.start);
         model.copy_from_slice(&w.start_model);
-        ctx.solve_into(&w.skeleton, &w.kinds, &mut local, &mut model, &problems, settings, &mut results)
-            .expect("workload solves");
+        ctx.solve_into(
+            &w.skeleton,
+            &w.kinds,
+            &mut local,
+            &mut model,
+            &problems,
+            settings,
+            &mut results,
+        )
+        .expect("workload solves");
         if results.iter().all(|r| r.reached) {
             reached += 1;
         }
         iterations += u64::from(results.iter().map(|r| r.iterations).max().unwrap_or(0));
-        error += results.iter().map(|r| f64::from(r.position_error)).sum::<f64>() / results.len() as f64;
+        error += results
+            .iter()
+            .map(|r| f64::from(r.position_error))
+            .sum::<f64>()
+            / results.len() as f64;
     }
     let n = w.targets.len() as f64;
     (reached as f64 / n, iterations as f64 / n, error / n)
