@@ -412,3 +412,131 @@ mod fast {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::{Quat, Vec3};
+
+    fn rng(state: &mut u64) -> f32 {
+        *state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((*state >> 40) as f32) / ((1u64 << 24) as f32) - 0.5
+    }
+
+    /// A random tree of 200 joints and a random pose with non-uniform scales.
+    fn random_case(seed: u64) -> (Skeleton, Vec<Transform>) {
+        let mut s = seed;
+        let joints = (0..200)
+            .map(|i| RawJoint {
+                name: format!("j{i}"),
+                parent: (i > 0 && i % 37 != 0)
+                    .then(|| ((rng(&mut s) + 0.5) * i as f32) as usize % i),
+                rest: Transform::IDENTITY,
+            })
+            .collect();
+        let (skeleton, _) = Skeleton::build(&RawSkeleton { joints }).unwrap();
+        let pose = (0..200)
+            .map(|_| {
+                let axis = Vec3::new(rng(&mut s), rng(&mut s), rng(&mut s)).normalize();
+                Transform::from_trs(
+                    Vec3::new(rng(&mut s), rng(&mut s), rng(&mut s)) * 0.4,
+                    Quat::from_axis_angle(axis, rng(&mut s) * 6.0),
+                    Vec3::new(
+                        1.0 + rng(&mut s) * 0.2,
+                        1.0 + rng(&mut s) * 0.2,
+                        1.0 - rng(&mut s) * 0.2,
+                    ),
+                )
+            })
+            .collect();
+        (skeleton, pose)
+    }
+
+    fn reference(skeleton: &Skeleton, local: &[Transform]) -> Vec<Mat4> {
+        let mut model: Vec<Mat4> = Vec::with_capacity(local.len());
+        for (j, l) in local.iter().enumerate() {
+            let m = l.to_mat4();
+            let m = match skeleton.parent(JointIndex(j as u32)) {
+                Some(p) => model[p.get()] * m,
+                None => m,
+            };
+            model.push(m);
+        }
+        model
+    }
+
+    #[test]
+    fn local_to_model_matches_matrix_products() {
+        for seed in 1..6 {
+            let (skeleton, pose) = random_case(seed);
+            let want = reference(&skeleton, &pose);
+            let mut got = vec![Mat4::ZERO; 200];
+            local_to_model(&skeleton, &pose, &mut got);
+            for (g, w) in got.iter().zip(&want) {
+                let scale = w
+                    .abs()
+                    .to_cols_array()
+                    .iter()
+                    .fold(1.0f32, |a, &b| a.max(b));
+                let err = (*g - *w)
+                    .abs()
+                    .to_cols_array()
+                    .iter()
+                    .fold(0.0f32, |a, &b| a.max(b));
+                assert!(err <= 1e-5 * scale, "err {err:e} (scale {scale})\n{g}\n{w}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_single_joint_gives_its_trs_matrix() {
+        let raw = RawSkeleton {
+            joints: vec![RawJoint {
+                name: "a".into(),
+                parent: None,
+                rest: Transform::IDENTITY,
+            }],
+        };
+        let (skeleton, _) = Skeleton::build(&raw).unwrap();
+        let t = Transform::from_trs(
+            Vec3::new(1.0, 2.0, 3.0),
+            Quat::from_rotation_y(std::f32::consts::FRAC_PI_2),
+            Vec3::new(2.0, 3.0, 4.0),
+        );
+        let mut model = [Mat4::ZERO];
+        local_to_model(&skeleton, &[t], &mut model);
+        // R_y(90°): x → −z, z → x. Columns: (0,0,−2), (0,3,0), (4,0,0), (1,2,3).
+        let want = Mat4::from_cols_array(&[
+            0.0, 0.0, -2.0, 0.0, 0.0, 3.0, 0.0, 0.0, 4.0, 0.0, 0.0, 0.0, 1.0, 2.0, 3.0, 1.0,
+        ]);
+        assert!(model[0].abs_diff_eq(want, 1e-6), "{}", model[0]);
+    }
+
+    #[test]
+    fn subtree_pass_updates_only_the_subtree() {
+        let (skeleton, pose) = random_case(9);
+        let want = reference(&skeleton, &pose);
+        let root = JointIndex(3);
+        let mut got = want.clone();
+        let sentinel = Mat4::from_scale(Vec3::splat(7.0));
+        for m in got.iter_mut() {
+            *m = sentinel;
+        }
+        // The parent chain must be up to date; give it the reference values.
+        let mut j = root;
+        while let Some(p) = skeleton.parent(j) {
+            got[p.get()] = want[p.get()];
+            j = p;
+        }
+        local_to_model_subtree(&skeleton, root, &pose, &mut got);
+        for j in 0..200 {
+            if skeleton.subtree(root).contains(&j) {
+                assert!(got[j].abs_diff_eq(want[j], 1e-4), "joint {j}");
+            } else if !skeleton.is_ancestor_or_self(JointIndex(j as u32), root) {
+                assert_eq!(got[j], sentinel, "joint {j} outside the sub-tree changed");
+            }
+        }
+    }
+}

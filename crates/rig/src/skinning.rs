@@ -129,10 +129,11 @@ pub fn skin(
 }
 
 /// Positions-only skinning with exactly `K` influences per vertex — the hot path the
-/// benchmarks measure. Weights are used as given (assumed to sum to 1).
+/// benchmarks measure. Weights are used as given (assumed to sum to 1). Uses an AVX2 +
+/// FMA kernel when the CPU has one (same sums, fused multiply-adds).
 ///
 /// # Panics
-/// When the slices are too short.
+/// When the slices are too short or a joint index is outside `matrices`.
 pub fn skin_positions_fixed<const K: usize>(
     matrices: &[Mat4],
     joints: &[[u16; K]],
@@ -142,6 +143,14 @@ pub fn skin_positions_fixed<const K: usize>(
 ) {
     let n = positions.len();
     assert!(joints.len() >= n && weights.len() >= n && out.len() >= n);
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU supports the features the function is compiled for.
+            unsafe { fast::positions::<K>(matrices, joints, weights, positions, out) };
+            return;
+        }
+    }
     for v in 0..n {
         let p = positions[v].extend(1.0);
         let mut acc = Vec4::ZERO;
@@ -150,6 +159,228 @@ pub fn skin_positions_fixed<const K: usize>(
             acc += (*m * p) * weights[v][k];
         }
         out[v] = acc.truncate();
+    }
+}
+
+/// Skinning with exactly `K` influences per vertex and optional normals and tangents:
+/// the blended matrix `M = Σ w_k · matrices[j_k]` (weights used as given) moves
+/// positions (`M · p`), tangents (`normalize(M₃ₓ₃ · t.xyz)`, `w` kept) and normals
+/// (`normalize(cof(M₃ₓ₃) · n)`: the cofactor matrix is `det · M⁻ᵀ`, so this is the
+/// inverse-transpose rule, with the sign of the determinant applied). A normal or
+/// tangent that vanishes comes out zero. Outputs are in the space of the matrices.
+///
+/// # Panics
+/// When a slice is too short, a normal (tangent) input is given without its output or
+/// the other way round, or a joint index is outside `matrices`.
+#[allow(clippy::too_many_arguments)] // inputs and outputs, as in `skin`
+pub fn skin_fixed<const K: usize>(
+    matrices: &[Mat4],
+    joints: &[[u16; K]],
+    weights: &[[f32; K]],
+    positions: &[Vec3],
+    normals: Option<&[Vec3]>,
+    tangents: Option<&[Vec4]>,
+    out_positions: &mut [Vec3],
+    mut out_normals: Option<&mut [Vec3]>,
+    mut out_tangents: Option<&mut [Vec4]>,
+) {
+    let n = positions.len();
+    assert!(joints.len() >= n && weights.len() >= n && out_positions.len() >= n);
+    assert_eq!(
+        normals.is_some(),
+        out_normals.is_some(),
+        "normals need an output"
+    );
+    assert_eq!(
+        tangents.is_some(),
+        out_tangents.is_some(),
+        "tangents need an output"
+    );
+    if let (Some(i), Some(o)) = (normals, out_normals.as_deref()) {
+        assert!(i.len() >= n && o.len() >= n);
+    }
+    if let (Some(i), Some(o)) = (tangents, out_tangents.as_deref()) {
+        assert!(i.len() >= n && o.len() >= n);
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU supports the features the function is compiled for.
+            unsafe {
+                fast::full::<K>(
+                    matrices,
+                    joints,
+                    weights,
+                    positions,
+                    normals,
+                    tangents,
+                    out_positions,
+                    out_normals,
+                    out_tangents,
+                );
+            }
+            return;
+        }
+    }
+    for v in 0..n {
+        let mut m = Mat4::ZERO;
+        for k in 0..K {
+            m += matrices[joints[v][k] as usize] * weights[v][k];
+        }
+        out_positions[v] = m.transform_point3(positions[v]);
+        let (c0, c1, c2) = (
+            m.x_axis.truncate(),
+            m.y_axis.truncate(),
+            m.z_axis.truncate(),
+        );
+        if let (Some(i), Some(o)) = (normals, out_normals.as_deref_mut()) {
+            let cof = Mat3::from_cols(c1.cross(c2), c2.cross(c0), c0.cross(c1));
+            let sign = if c0.dot(c1.cross(c2)) < 0.0 {
+                -1.0
+            } else {
+                1.0
+            };
+            o[v] = (cof * i[v] * sign).normalize_or_zero();
+        }
+        if let (Some(i), Some(o)) = (tangents, out_tangents.as_deref_mut()) {
+            let t = Mat3::from_cols(c0, c1, c2) * i[v].truncate();
+            o[v] = t.normalize_or_zero().extend(i[v].w);
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod fast {
+    //! AVX2 + FMA skinning. A column-major matrix is two 256-bit halves, `(c0 | c1)` and
+    //! `(c2 | c3)`, so `M · p = lo + hi` of `(c0 | c1) ⊙ (px | py) + (c2 | c3) ⊙ (pz | 1)`.
+    use glam::{Mat4, Vec3, Vec3A, Vec4};
+    use std::arch::x86_64::*;
+
+    /// The two halves of a matrix.
+    ///
+    /// # Safety
+    /// AVX must be available.
+    #[inline(always)]
+    unsafe fn halves(m: &Mat4) -> (__m256, __m256) {
+        let a: &[f32; 16] = m.as_ref();
+        // SAFETY: `a` holds 16 floats; AVX per the contract.
+        unsafe {
+            (
+                _mm256_loadu_ps(a.as_ptr()),
+                _mm256_loadu_ps(a.as_ptr().add(8)),
+            )
+        }
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn positions<const K: usize>(
+        matrices: &[Mat4],
+        joints: &[[u16; K]],
+        weights: &[[f32; K]],
+        positions: &[Vec3],
+        out: &mut [Vec3],
+    ) {
+        let n = positions.len();
+        for (((o, p), j), w) in out[..n]
+            .iter_mut()
+            .zip(positions)
+            .zip(&joints[..n])
+            .zip(&weights[..n])
+        {
+            let pxy = _mm256_set_m128(_mm_set1_ps(p.y), _mm_set1_ps(p.x));
+            let pz1 = _mm256_set_m128(_mm_set1_ps(1.0), _mm_set1_ps(p.z));
+            let mut acc = _mm256_setzero_ps();
+            for k in 0..K {
+                // SAFETY: AVX2 + FMA are enabled for this function.
+                let (c01, c23) = unsafe { halves(&matrices[j[k] as usize]) };
+                let s = _mm256_fmadd_ps(c01, pxy, _mm256_mul_ps(c23, pz1));
+                acc = _mm256_fmadd_ps(s, _mm256_set1_ps(w[k]), acc);
+            }
+            let r = _mm_add_ps(_mm256_castps256_ps128(acc), _mm256_extractf128_ps::<1>(acc));
+            *o = Vec3::from(Vec3A::from(r));
+        }
+    }
+
+    /// `a × b` of the xyz lanes.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    fn cross(a: __m128, b: __m128) -> __m128 {
+        let a_yzx = _mm_permute_ps::<0b11_00_10_01>(a);
+        let b_yzx = _mm_permute_ps::<0b11_00_10_01>(b);
+        let c = _mm_fmsub_ps(a, b_yzx, _mm_mul_ps(a_yzx, b));
+        _mm_permute_ps::<0b11_00_10_01>(c)
+    }
+
+    /// Sum of the xyz lanes of `a · b`, in every lane.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    fn dot3(a: __m128, b: __m128) -> __m128 {
+        _mm_dp_ps::<0x7F>(a, b)
+    }
+
+    /// `v / |v|`, or zero when `v` vanishes.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    fn normalize_or_zero(v: __m128) -> __m128 {
+        let len2 = dot3(v, v);
+        let r = _mm_div_ps(v, _mm_sqrt_ps(len2));
+        let ok = _mm_and_ps(
+            _mm_cmp_ps::<_CMP_GT_OQ>(len2, _mm_setzero_ps()),
+            _mm_cmp_ps::<_CMP_LT_OQ>(len2, _mm_set1_ps(f32::INFINITY)),
+        );
+        _mm_and_ps(r, ok)
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn full<const K: usize>(
+        matrices: &[Mat4],
+        joints: &[[u16; K]],
+        weights: &[[f32; K]],
+        positions: &[Vec3],
+        normals: Option<&[Vec3]>,
+        tangents: Option<&[Vec4]>,
+        out_positions: &mut [Vec3],
+        mut out_normals: Option<&mut [Vec3]>,
+        mut out_tangents: Option<&mut [Vec4]>,
+    ) {
+        for v in 0..positions.len() {
+            let mut a01 = _mm256_setzero_ps();
+            let mut a23 = _mm256_setzero_ps();
+            for k in 0..K {
+                // SAFETY: AVX2 + FMA are enabled for this function.
+                let (c01, c23) = unsafe { halves(&matrices[joints[v][k] as usize]) };
+                let w = _mm256_set1_ps(weights[v][k]);
+                a01 = _mm256_fmadd_ps(c01, w, a01);
+                a23 = _mm256_fmadd_ps(c23, w, a23);
+            }
+            let p = positions[v];
+            let pxy = _mm256_set_m128(_mm_set1_ps(p.y), _mm_set1_ps(p.x));
+            let pz1 = _mm256_set_m128(_mm_set1_ps(1.0), _mm_set1_ps(p.z));
+            let s = _mm256_fmadd_ps(a01, pxy, _mm256_mul_ps(a23, pz1));
+            let r = _mm_add_ps(_mm256_castps256_ps128(s), _mm256_extractf128_ps::<1>(s));
+            out_positions[v] = Vec3::from(Vec3A::from(r));
+            let c0 = _mm256_castps256_ps128(a01);
+            let c1 = _mm256_extractf128_ps::<1>(a01);
+            let c2 = _mm256_castps256_ps128(a23);
+            if let (Some(i), Some(o)) = (normals, out_normals.as_deref_mut()) {
+                let n = i[v];
+                let x12 = cross(c1, c2);
+                let det = dot3(c0, x12);
+                let sign = _mm_and_ps(det, _mm_set1_ps(-0.0));
+                let m = _mm_mul_ps(x12, _mm_set1_ps(n.x));
+                let m = _mm_fmadd_ps(cross(c2, c0), _mm_set1_ps(n.y), m);
+                let m = _mm_fmadd_ps(cross(c0, c1), _mm_set1_ps(n.z), m);
+                o[v] = Vec3::from(Vec3A::from(normalize_or_zero(_mm_xor_ps(m, sign))));
+            }
+            if let (Some(i), Some(o)) = (tangents, out_tangents.as_deref_mut()) {
+                let t = i[v];
+                let m = _mm_mul_ps(c0, _mm_set1_ps(t.x));
+                let m = _mm_fmadd_ps(c1, _mm_set1_ps(t.y), m);
+                let m = _mm_fmadd_ps(c2, _mm_set1_ps(t.z), m);
+                o[v] = Vec3::from(Vec3A::from(normalize_or_zero(m))).extend(t.w);
+            }
+        }
     }
 }
 
@@ -164,5 +395,186 @@ pub fn apply_morph(base: &[Vec3], deltas: &[&[Vec3]], weights: &[f32], out: &mut
         for (o, d) in out.iter_mut().zip(delta.iter()) {
             *o += *d * w;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Quat;
+
+    fn rng(state: &mut u64) -> f32 {
+        *state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((*state >> 40) as f32) / ((1u64 << 24) as f32)
+    }
+
+    /// Random affine matrices: rotations, translations, non-uniform scales, some mirrored.
+    fn matrices(s: &mut u64) -> Vec<Mat4> {
+        (0..16)
+            .map(|i| {
+                let axis = Vec3::new(rng(s) - 0.5, rng(s) - 0.5, rng(s) - 0.5).normalize();
+                let mut scale = Vec3::new(0.5 + rng(s), 0.5 + rng(s), 0.5 + rng(s));
+                if i % 5 == 0 {
+                    scale.x = -scale.x;
+                }
+                Mat4::from_scale_rotation_translation(
+                    scale,
+                    Quat::from_axis_angle(axis, rng(s) * 6.0),
+                    Vec3::new(rng(s), rng(s), rng(s)) * 4.0 - 2.0,
+                )
+            })
+            .collect()
+    }
+
+    fn close(a: Vec3, b: Vec3, tol: f32) -> bool {
+        (a - b).abs().max_element() <= tol
+    }
+
+    #[test]
+    fn fixed_paths_match_the_reference_skin() {
+        let mut s = 3u64;
+        let mats = matrices(&mut s);
+        let n = 500;
+        let mut joints = Vec::new();
+        let mut weights = Vec::new();
+        for _ in 0..n {
+            let j = [0; 4].map(|_| (rng(&mut s) * 15.99) as u16);
+            let w = [rng(&mut s), rng(&mut s), rng(&mut s), rng(&mut s)];
+            let sum: f32 = w.iter().sum();
+            joints.push(j);
+            weights.push(w.map(|x| x / sum));
+        }
+        let positions: Vec<Vec3> = (0..n)
+            .map(|_| Vec3::new(rng(&mut s), rng(&mut s), rng(&mut s)))
+            .collect();
+        let normals: Vec<Vec3> = (0..n)
+            .map(|_| Vec3::new(rng(&mut s) - 0.5, rng(&mut s) - 0.5, rng(&mut s) - 0.5).normalize())
+            .collect();
+        let tangents: Vec<Vec4> = normals
+            .iter()
+            .map(|n| n.any_orthonormal_vector().extend(-1.0))
+            .collect();
+        let influences = Influences {
+            per_vertex: 4,
+            joints: joints.iter().flatten().copied().collect(),
+            weights: weights.iter().flatten().copied().collect(),
+        };
+        let (mut rp, mut rn, mut rt) = (
+            vec![Vec3::ZERO; n],
+            vec![Vec3::ZERO; n],
+            vec![Vec4::ZERO; n],
+        );
+        skin(
+            &mats,
+            &influences,
+            &positions,
+            Some(&normals),
+            Some(&tangents),
+            &mut rp,
+            Some(&mut rn),
+            Some(&mut rt),
+        );
+
+        let mut p = vec![Vec3::ZERO; n];
+        skin_positions_fixed::<4>(&mats, &joints, &weights, &positions, &mut p);
+        let (mut fp, mut fn_, mut ft) = (
+            vec![Vec3::ZERO; n],
+            vec![Vec3::ZERO; n],
+            vec![Vec4::ZERO; n],
+        );
+        skin_fixed::<4>(
+            &mats,
+            &joints,
+            &weights,
+            &positions,
+            Some(&normals),
+            Some(&tangents),
+            &mut fp,
+            Some(&mut fn_),
+            Some(&mut ft),
+        );
+        for v in 0..n {
+            assert!(
+                close(p[v], rp[v], 2e-5),
+                "position {v}: {} vs {}",
+                p[v],
+                rp[v]
+            );
+            assert!(close(fp[v], rp[v], 2e-5), "position {v}");
+            // Blends of mirrored and plain matrices can be near-singular; compare where
+            // the reference normal is well conditioned.
+            if rn[v].length() > 0.5 {
+                assert!(
+                    close(fn_[v], rn[v], 1e-3),
+                    "normal {v}: {} vs {}",
+                    fn_[v],
+                    rn[v]
+                );
+            }
+            assert!(
+                close(ft[v].truncate(), rt[v].truncate(), 1e-4),
+                "tangent {v}"
+            );
+            assert_eq!(ft[v].w, -1.0);
+        }
+        // One influence: exactly that matrix.
+        let j1: Vec<[u16; 1]> = joints.iter().map(|j| [j[0]]).collect();
+        let w1 = vec![[1.0f32]; n];
+        skin_positions_fixed::<1>(&mats, &j1, &w1, &positions, &mut p);
+        for v in 0..n {
+            let want = mats[j1[v][0] as usize].transform_point3(positions[v]);
+            assert!(close(p[v], want, 1e-5));
+        }
+        // Positions only through skin_fixed.
+        skin_fixed::<1>(&mats, &j1, &w1, &positions, None, None, &mut fp, None, None);
+        for v in 0..n {
+            assert!(close(fp[v], p[v], 1e-5));
+        }
+    }
+
+    #[test]
+    fn mirrored_matrix_keeps_normals_outward() {
+        let m = Mat4::from_scale(Vec3::new(-1.0, 2.0, 1.0));
+        let n = [Vec3::X];
+        let mut out_p = [Vec3::ZERO];
+        let mut out_n = [Vec3::ZERO];
+        skin_fixed::<1>(
+            &[m],
+            &[[0]],
+            &[[1.0]],
+            &[Vec3::X],
+            Some(&n),
+            None,
+            &mut out_p,
+            Some(&mut out_n),
+            None,
+        );
+        assert_eq!(out_p[0], Vec3::new(-1.0, 0.0, 0.0));
+        // Inverse-transpose of diag(−1, 2, 1) maps x to −x.
+        assert!(
+            close(out_n[0], Vec3::new(-1.0, 0.0, 0.0), 1e-6),
+            "{}",
+            out_n[0]
+        );
+        let n = [Vec3::new(0.0, 1.0, 1.0).normalize()];
+        skin_fixed::<1>(
+            &[m],
+            &[[0]],
+            &[[1.0]],
+            &[Vec3::X],
+            Some(&n),
+            None,
+            &mut out_p,
+            Some(&mut out_n),
+            None,
+        );
+        // M⁻ᵀ (0, 1, 1) = (0, 0.5, 1), normalised.
+        assert!(
+            close(out_n[0], Vec3::new(0.0, 0.5, 1.0).normalize(), 1e-6),
+            "{}",
+            out_n[0]
+        );
     }
 }

@@ -1,0 +1,122 @@
+//! The `skin100k` workload of `../shared/BENCHMARKS.md`: 100 000 vertices, 64 random
+//! rigid joint matrices, k = 1, 2, 4 influences with random weights summing to 1;
+//! outputs P, PN and PNT. Reported in vertices per second.
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use glam::{Mat4, Quat, Vec3, Vec4};
+use puppetry_rig::skinning::{skin_fixed, skin_positions_fixed};
+use std::hint::black_box;
+
+const VERTICES: usize = 100_000;
+const JOINTS: usize = 64;
+
+/// Seeded generator (deterministic inputs).
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f32 {
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((self.0 >> 40) as f32) / ((1u64 << 24) as f32)
+    }
+}
+
+struct Mesh<const K: usize> {
+    matrices: Vec<Mat4>,
+    joints: Vec<[u16; K]>,
+    weights: Vec<[f32; K]>,
+    positions: Vec<Vec3>,
+    normals: Vec<Vec3>,
+    tangents: Vec<Vec4>,
+}
+
+fn mesh<const K: usize>() -> Mesh<K> {
+    let mut r = Rng(2024);
+    let matrices = (0..JOINTS)
+        .map(|_| {
+            let axis = Vec3::new(r.next() - 0.5, r.next() - 0.5, r.next() - 0.5).normalize();
+            Mat4::from_rotation_translation(
+                Quat::from_axis_angle(axis, r.next() * 6.28),
+                Vec3::new(r.next(), r.next(), r.next()) * 2.0 - 1.0,
+            )
+        })
+        .collect();
+    let joints = (0..VERTICES)
+        .map(|_| [0u16; K].map(|_| (r.next() * (JOINTS as f32 - 0.01)) as u16))
+        .collect();
+    let weights = (0..VERTICES)
+        .map(|_| {
+            let w = [0.0f32; K].map(|_| 0.05 + r.next());
+            let sum: f32 = w.iter().sum();
+            w.map(|x| x / sum)
+        })
+        .collect();
+    let positions = (0..VERTICES).map(|_| Vec3::new(r.next(), r.next(), r.next())).collect();
+    let normals: Vec<Vec3> = (0..VERTICES)
+        .map(|_| Vec3::new(r.next() - 0.5, r.next() - 0.5, r.next() - 0.5).normalize())
+        .collect();
+    let tangents = normals.iter().map(|n| n.any_orthonormal_vector().extend(1.0)).collect();
+    Mesh {
+        matrices,
+        joints,
+        weights,
+        positions,
+        normals,
+        tangents,
+    }
+}
+
+fn bench_k<const K: usize>(c: &mut Criterion) {
+    let m = mesh::<K>();
+    let mut group = c.benchmark_group(format!("skin100k/k{K}"));
+    group.throughput(Throughput::Elements(VERTICES as u64));
+    let mut p = vec![Vec3::ZERO; VERTICES];
+    let mut n = vec![Vec3::ZERO; VERTICES];
+    let mut t = vec![Vec4::ZERO; VERTICES];
+    group.bench_function("P", |b| {
+        b.iter(|| {
+            skin_positions_fixed::<K>(&m.matrices, &m.joints, &m.weights, &m.positions, &mut p);
+            black_box(&p);
+        });
+    });
+    group.bench_function("PN", |b| {
+        b.iter(|| {
+            skin_fixed::<K>(
+                &m.matrices,
+                &m.joints,
+                &m.weights,
+                &m.positions,
+                Some(&m.normals),
+                None,
+                &mut p,
+                Some(&mut n),
+                None,
+            );
+            black_box((&p, &n));
+        });
+    });
+    group.bench_function("PNT", |b| {
+        b.iter(|| {
+            skin_fixed::<K>(
+                &m.matrices,
+                &m.joints,
+                &m.weights,
+                &m.positions,
+                Some(&m.normals),
+                Some(&m.tangents),
+                &mut p,
+                Some(&mut n),
+                Some(&mut t),
+            );
+            black_box((&p, &n, &t));
+        });
+    });
+    group.finish();
+}
+
+fn bench(c: &mut Criterion) {
+    bench_k::<1>(c);
+    bench_k::<2>(c);
+    bench_k::<4>(c);
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
