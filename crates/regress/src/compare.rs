@@ -129,13 +129,15 @@ impl FlipStats {
             return Self::default();
         }
         let sum: f64 = values.iter().map(|&v| f64::from(v)).sum();
-        values.sort_unstable_by(f32::total_cmp);
+        let max = values.iter().copied().fold(0.0, f32::max);
         let n = values.len();
         let rank = ((f64::from(percentile) * n as f64).ceil() as usize).clamp(1, n);
+        // Linear-time selection: the rank-th smallest value, without sorting everything.
+        let (_, &mut at_rank, _) = values.select_nth_unstable_by(rank - 1, f32::total_cmp);
         Self {
             mean: (sum / n as f64) as f32,
-            percentile: values[rank - 1],
-            max: values[n - 1],
+            percentile: at_rank,
+            max,
             pixels: n as u64,
         }
     }

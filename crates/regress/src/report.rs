@@ -273,9 +273,11 @@ fn shot_html(h: &mut String, s: &ShotResult) {
     );
     for img in &s.images {
         let b64 = base64::engine::general_purpose::STANDARD.encode(&img.png);
+        // Show small renders at least 192 px wide, scaled by a whole factor (pixelated).
+        let width = img.width.max(1) * 192u32.div_ceil(img.width.max(1));
         let _ = writeln!(
             h,
-            "<figure><img alt=\"{id} {0}\" src=\"data:image/png;base64,{b64}\"><figcaption>{0}</figcaption></figure>",
+            "<figure><img alt=\"{id} {0}\" width=\"{width}\" src=\"data:image/png;base64,{b64}\"><figcaption>{0}</figcaption></figure>",
             img.label
         );
     }

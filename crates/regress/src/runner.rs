@@ -273,6 +273,8 @@ pub struct Artefacts {
 pub struct ReportImage {
     /// Caption (`expected`, `actual`, `flip`).
     pub label: &'static str,
+    /// Width in pixels (small images are shown scaled up by a whole factor).
+    pub width: u32,
     /// PNG bytes.
     pub png: Vec<u8>,
 }
@@ -717,6 +719,7 @@ impl ShotContext<'_> {
         } else {
             r.images.push(ReportImage {
                 label: "actual",
+                width: rendered.image.width(),
                 png: encode_png(&rendered.image),
             });
         }
@@ -760,11 +763,13 @@ impl ShotContext<'_> {
             r.artefacts.expected = Some(write("expected.png", expected)?);
             r.images.push(ReportImage {
                 label: "expected",
+                width: expected.width(),
                 png: encode_png(expected),
             });
         }
         r.images.push(ReportImage {
             label: "actual",
+            width: actual.width(),
             png: encode_png(actual),
         });
         if let (Some(expected), Some(c)) = (expected, &r.comparison) {
@@ -776,6 +781,7 @@ impl ShotContext<'_> {
             )?);
             r.images.push(ReportImage {
                 label: "flip",
+                width: heat.width(),
                 png: encode_png(&heat),
             });
         }
