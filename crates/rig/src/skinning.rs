@@ -145,6 +145,11 @@ pub fn skin_positions_fixed<const K: usize>(
     assert!(joints.len() >= n && weights.len() >= n && out.len() >= n);
     #[cfg(target_arch = "x86_64")]
     {
+        if std::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports the features the function is compiled for.
+            unsafe { fast::positions_avx512::<K>(matrices, joints, weights, positions, out) };
+            return;
+        }
         if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
             // SAFETY: the CPU supports the features the function is compiled for.
             unsafe { fast::positions::<K>(matrices, joints, weights, positions, out) };
@@ -297,6 +302,42 @@ mod fast {
                 acc = _mm256_fmadd_ps(s, _mm256_set1_ps(w[k]), acc);
             }
             let r = _mm_add_ps(_mm256_castps256_ps128(acc), _mm256_extractf128_ps::<1>(acc));
+            *o = Vec3::from(Vec3A::from(r));
+        }
+    }
+
+    /// AVX-512: a whole matrix is one register, so blending `K` matrices is `K` FMAs;
+    /// `M · p` is one multiply by `(px×4 | py×4 | pz×4 | 1×4)` and a sum of the four
+    /// column quarters.
+    #[target_feature(enable = "avx512f")]
+    pub(super) fn positions_avx512<const K: usize>(
+        matrices: &[Mat4],
+        joints: &[[u16; K]],
+        weights: &[[f32; K]],
+        positions: &[Vec3],
+        out: &mut [Vec3],
+    ) {
+        let n = positions.len();
+        let spread = _mm512_set_epi32(3, 3, 3, 3, 2, 2, 2, 2, 1, 1, 1, 1, 0, 0, 0, 0);
+        for (((o, p), j), w) in out[..n]
+            .iter_mut()
+            .zip(positions)
+            .zip(&joints[..n])
+            .zip(&weights[..n])
+        {
+            let mut acc = _mm512_setzero_ps();
+            for k in 0..K {
+                let m: &[f32; 16] = matrices[j[k] as usize].as_ref();
+                // SAFETY: `m` holds 16 floats.
+                let m = unsafe { _mm512_loadu_ps(m.as_ptr()) };
+                acc = _mm512_fmadd_ps(m, _mm512_set1_ps(w[k]), acc);
+            }
+            let p4 = _mm512_castps128_ps512(_mm_set_ps(1.0, p.z, p.y, p.x));
+            let prod = _mm512_mul_ps(acc, _mm512_permutexvar_ps(spread, p4));
+            let lo = _mm512_castps512_ps256(prod);
+            let hi = _mm256_castpd_ps(_mm512_extractf64x4_pd::<1>(_mm512_castps_pd(prod)));
+            let s = _mm256_add_ps(lo, hi);
+            let r = _mm_add_ps(_mm256_castps256_ps128(s), _mm256_extractf128_ps::<1>(s));
             *o = Vec3::from(Vec3A::from(r));
         }
     }
@@ -518,6 +559,27 @@ mod tests {
                 "tangent {v}"
             );
             assert_eq!(ft[v].w, -1.0);
+        }
+        // Each kernel on its own (the dispatcher picks only one of them).
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            let mut q = vec![Vec3::ZERO; n];
+            // SAFETY: the features were just detected.
+            unsafe { fast::positions::<4>(&mats, &joints, &weights, &positions, &mut q) };
+            for v in 0..n {
+                assert!(close(q[v], rp[v], 2e-5), "AVX2 position {v}");
+            }
+        }
+        let mut q = vec![Vec3::ZERO; n];
+        for v in 0..n {
+            let mut acc = Vec4::ZERO;
+            for k in 0..4 {
+                acc += (mats[joints[v][k] as usize] * positions[v].extend(1.0)) * weights[v][k];
+            }
+            q[v] = acc.truncate();
+        }
+        for v in 0..n {
+            assert!(close(q[v], p[v], 2e-5), "portable position {v}");
         }
         // One influence: exactly that matrix.
         let j1: Vec<[u16; 1]> = joints.iter().map(|j| [j[0]]).collect();
