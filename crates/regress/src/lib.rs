@@ -12,6 +12,33 @@
 //!
 //! This crate does not render: the caller implements [`CaseRenderer`] (the `puppetry` binary
 //! does, on `puppetry-render`), which keeps the comparison and reports testable without a GPU.
+//!
+//! ```no_run
+//! use puppetry_regress::{Case, CaseRenderer, RenderError, Rendered, RunOptions, Suite, run_suite};
+//!
+//! struct Flat;
+//! impl CaseRenderer for Flat {
+//!     fn render(&self, case: &Case, _time: f32) -> Result<Rendered, RenderError> {
+//!         let size = case.options.size.map_or((256, 256), |s| (s.width, s.height));
+//!         let rgba = vec![128; (size.0 * size.1 * 4) as usize];
+//!         Rendered::from_raw(size.0, size.1, rgba, "llvmpipe", "Mesa")
+//!     }
+//! }
+//!
+//! let suite = match Suite::load("tests/render/suite.toml".as_ref()) {
+//!     Ok(s) => s,
+//!     Err(e) => {
+//!         eprintln!("error: {e}");
+//!         std::process::exit(e.exit_code());
+//!     }
+//! };
+//! let result = run_suite(&suite, &Flat, &RunOptions::default()).unwrap_or_else(|e| {
+//!     eprintln!("error: {e}");
+//!     std::process::exit(e.exit_code())
+//! });
+//! eprintln!("{}", result.summary_line());
+//! std::process::exit(result.exit_code());
+//! ```
 
 #![warn(missing_docs)]
 
