@@ -64,6 +64,9 @@ pub enum ModelError {
         /// What is wrong.
         source: ik::IkError,
     },
+    /// The script could not be loaded, or failed.
+    #[error(transparent)]
+    Script(#[from] puppetry_script::ScriptError),
     /// Sampling failed (a clip that does not fit the model's buffers).
     #[error("{file}: sampling clip {clip}: {source}")]
     Sampling {
@@ -405,5 +408,44 @@ impl Model {
             file: self.asset.source.clone(),
             source,
         })
+    }
+
+    /// Loads a script and binds it to this model (runs its `setup()`).
+    ///
+    /// # Errors
+    /// The script cannot be read or compiled, or `setup()` fails (with file, line, column).
+    pub fn script_character(
+        &self,
+        path: &Path,
+    ) -> Result<puppetry_script::ScriptedCharacter, ModelError> {
+        let script = puppetry_script::Script::from_file(path)?;
+        Ok(puppetry_script::ScriptedCharacter::new(
+            &self.asset.skeleton,
+            &self.asset.clips,
+            &self.constraints,
+            script,
+        )?)
+    }
+
+    /// Evaluates a scripted character at `time` into a frame of this model, with the
+    /// script's chains (targets, weights, and the IK report of those solved this frame).
+    ///
+    /// # Errors
+    /// Whatever the script raises in `frame(t)`.
+    pub fn evaluate_script(
+        &self,
+        character: &mut puppetry_script::ScriptedCharacter,
+        time: f32,
+    ) -> Result<(Frame, Vec<puppetry_script::ChainFrame>), ModelError> {
+        let evaluated = character.evaluate(time)?;
+        let mut frame = self.rest_frame();
+        frame.local = evaluated.local;
+        frame.world = evaluated.world;
+        for (j, w) in evaluated.weights.into_iter().enumerate() {
+            if !w.is_empty() && j < frame.weights.len() {
+                frame.weights[j] = w;
+            }
+        }
+        Ok((frame, evaluated.chains))
     }
 }

@@ -64,6 +64,8 @@ pub struct RenderSpec {
     pub adapter: AdapterChoice,
     /// Times (seconds) the animated bounds must cover besides the clip's own samples.
     pub extra_bound_times: Vec<f32>,
+    /// A script moving IK targets and clip layers (replaces `clip` and `ik`).
+    pub script: Option<std::path::PathBuf>,
 }
 
 impl Default for RenderSpec {
@@ -82,6 +84,7 @@ impl Default for RenderSpec {
             ik_weight: 1.0,
             adapter: AdapterChoice::Auto,
             extra_bound_times: Vec::new(),
+            script: None,
         }
     }
 }
@@ -128,6 +131,8 @@ pub struct RenderSession {
     bounds: Aabb,
     camera: Camera,
     dof_axes: Vec<(rig::JointIndex, Vec3)>,
+    script: Option<puppetry_script::ScriptedCharacter>,
+    last_chains: Vec<IkChainOverlay>,
 }
 
 /// World-space bounds of a posed frame: every mesh vertex after morphing and skinning, or
@@ -175,6 +180,11 @@ impl RenderSession {
             .map(|c| model.clip_index(c))
             .transpose()?;
         let problems = model.ik_problems(&spec.ik, spec.solver, spec.ik_weight)?;
+        let script = spec
+            .script
+            .as_deref()
+            .map(|p| model.script_character(p))
+            .transpose()?;
         let gpu = Gpu::new(&spec.adapter)?;
         let options = RendererOptions {
             sample_count: spec.msaa,
@@ -202,6 +212,8 @@ impl RenderSession {
             spec,
             bounds: Aabb::EMPTY,
             dof_axes: Vec::new(),
+            script,
+            last_chains: Vec::new(),
         };
         session.bounds = session.animated_bounds()?;
         session.camera = session.place_camera();
@@ -209,9 +221,12 @@ impl RenderSession {
         Ok(session)
     }
 
-    fn animated_bounds(&self) -> Result<Aabb, RenderSessionError> {
+    fn animated_bounds(&mut self) -> Result<Aabb, RenderSessionError> {
         let mut times: Vec<f32> = self.spec.extra_bound_times.clone();
-        if let Some(c) = self.clip {
+        if self.script.is_some() {
+            let end = times.iter().copied().fold(0.0f32, f32::max).max(1.0);
+            times.extend((0..16).map(|i| end * i as f32 / 15.0));
+        } else if let Some(c) = self.clip {
             let d = self.model.asset.clips[c].duration;
             times.extend((0..16).map(|i| d * i as f32 / 15.0));
         } else {
@@ -243,7 +258,25 @@ impl RenderSession {
     ///
     /// # Errors
     /// A non-finite time or an IK failure.
-    pub fn frame_at(&self, time: f32) -> Result<(Frame, Vec<ik::SolveReport>), RenderSessionError> {
+    pub fn frame_at(
+        &mut self,
+        time: f32,
+    ) -> Result<(Frame, Vec<ik::SolveReport>), RenderSessionError> {
+        if let Some(character) = self.script.as_mut() {
+            let (frame, chains) = self.model.evaluate_script(character, time)?;
+            let skeleton = &self.model.asset.skeleton;
+            self.last_chains = chains
+                .iter()
+                .filter_map(|c| {
+                    Some(IkChainOverlay {
+                        joints: skeleton.path(c.root, c.effector)?,
+                        target: c.target?,
+                    })
+                })
+                .collect();
+            let reports = chains.into_iter().filter_map(|c| c.report).collect();
+            return Ok((frame, reports));
+        }
         let mut frame = self.model.evaluate(self.clip, time)?;
         let reports = if self.problems.is_empty() {
             Vec::new()

@@ -513,8 +513,8 @@ fn pose_ik_bad_requests_exit_2() {
 
 /// `puppetry rig` on the lecture's planar arm: the exported model's effector sits where the
 /// lecture's forward kinematics puts it, E = (l1 cos θ1 + l2 cos(θ1+θ2), l1 sin θ1 +
-/// l2 sin(θ1+θ2)), with θ1, θ2 read off the joints' frames, at every sampled time; and
-/// two-bone IK on it lands on the closed-form elbow angle.
+/// l2 sin(θ1+θ2)) in the DH base frame, with θ1, θ2 read off the joints' frames, at every
+/// sampled time; and two-bone IK on it lands on the closed-form elbow angle.
 #[test]
 fn rig_builds_the_lecture_planar_arm() {
     let rig = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/rigs/planar-arm.toml");
@@ -527,28 +527,35 @@ fn rig_builds_the_lecture_planar_arm() {
         String::from_utf8_lossy(&built.stderr)
     );
     let (l1, l2) = (0.6, 0.4);
+    // Everything is measured in the DH base frame (the model stands the base up on a
+    // pedestal): p_base = R_base^T (p_world - t_base).
+    let base_frame = |pose: &Value| {
+        let w = world_of_name(pose, "base");
+        let to_base = move |p: [f64; 3]| {
+            let d = [p[0] - w[12], p[1] - w[13], p[2] - w[14]];
+            [0, 1, 2].map(|c| (0..3).map(|r| w[4 * c + r] * d[r]).sum::<f64>())
+        };
+        let dir_to_base =
+            move |v: [f64; 3]| [0, 1, 2].map(|c| (0..3).map(|r| w[4 * c + r] * v[r]).sum::<f64>());
+        (to_base, dir_to_base)
+    };
     let rest = json_of(&puppetry(&["pose", o, "--json"]));
+    let (to_base, _) = base_frame(&rest);
     assert_close(
-        node_translation(&rest, "effector"),
+        to_base(node_translation(&rest, "effector")),
         [l1 + l2, 0.0, 0.0],
-        1e-6,
+        1e-5,
         "rest effector",
     );
     for t in ["0.3", "1.1", "2.6", "3.9"] {
         let pose = json_of(&puppetry(&[
             "pose", o, "--clip", "0", "--time", t, "--json",
         ]));
+        let (to_base, dir_to_base) = base_frame(&pose);
         let frame_angle = |name: &str| {
-            let n = pose["nodes"]
-                .as_array()
-                .expect("nodes")
-                .iter()
-                .find(|n| n["name"] == name)
-                .expect("joint");
-            n["world"][1]
-                .as_f64()
-                .expect("m10")
-                .atan2(n["world"][0].as_f64().expect("m00"))
+            let w = world_of_name(&pose, name);
+            let x = dir_to_base([w[0], w[1], w[2]]);
+            x[1].atan2(x[0])
         };
         let t1 = frame_angle("shoulder");
         let t2 = frame_angle("elbow") - t1;
@@ -558,41 +565,39 @@ fn rig_builds_the_lecture_planar_arm() {
             0.0,
         ];
         assert_close(
-            node_translation(&pose, "effector"),
+            to_base(node_translation(&pose, "effector")),
             e,
             1e-5,
             &format!("effector at t={t}"),
         );
     }
-    // Closed-form IK: for a target (x, y), cos θ2 = (x² + y² − l1² − l2²) / (2 l1 l2).
+    // Closed-form IK: for a target (x, y) in the base frame, cos θ2 = (x² + y² − l1² −
+    // l2²) / (2 l1 l2). The target is given in world space.
     let (x, y) = (0.5, 0.45);
+    let w = world_of_name(&rest, "base");
+    let world_target = [0, 1, 2].map(|r| w[r] * x + w[4 + r] * y + w[12 + r]);
+    let ik = format!(
+        "shoulder..effector={},{},{}",
+        world_target[0], world_target[1], world_target[2]
+    );
     let r = rig.to_str().expect("utf-8");
     let solved = json_of(&puppetry(&[
-        "pose",
-        o,
-        "--rig",
-        r,
-        "--ik",
-        "shoulder..effector=0.5,0.45,0",
-        "--solver",
-        "two-bone",
-        "--json",
+        "pose", o, "--rig", r, "--ik", &ik, "--solver", "two-bone", "--json",
     ]));
     assert_eq!(solved["ik"][0]["reached"], true, "{}", solved["ik"]);
+    let (to_base, _) = base_frame(&solved);
     assert_close(
-        node_translation(&solved, "effector"),
+        to_base(node_translation(&solved, "effector")),
         [x, y, 0.0],
         1e-5,
         "IK effector",
     );
-    let elbow = node_translation(&solved, "elbow");
+    let elbow = to_base(node_translation(&solved, "elbow"));
     assert!(
         elbow[2].abs() < 1e-5,
         "the hinges keep the arm in its plane: elbow at {elbow:?}"
     );
-    let (ex, ey) = (x - elbow[0], y - elbow[1]);
-    let (sx, sy) = (elbow[0], elbow[1]);
-    let relative = (ey.atan2(ex) - sy.atan2(sx)).abs();
+    let relative = ((y - elbow[1]).atan2(x - elbow[0]) - elbow[1].atan2(elbow[0])).abs();
     let relative = relative.min(2.0 * std::f64::consts::PI - relative);
     let closed = ((x * x + y * y - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)).acos();
     assert!(
@@ -600,4 +605,14 @@ fn rig_builds_the_lecture_planar_arm() {
         "elbow angle {relative} vs closed form {closed}"
     );
     std::fs::remove_file(&out).ok();
+}
+
+fn world_of_name(pose: &Value, name: &str) -> [f64; 16] {
+    let n = pose["nodes"]
+        .as_array()
+        .expect("nodes")
+        .iter()
+        .find(|n| n["name"] == name)
+        .unwrap_or_else(|| panic!("no node {name}"));
+    std::array::from_fn(|i| n["world"][i].as_f64().expect("number"))
 }

@@ -29,6 +29,7 @@ mod info;
 mod pose;
 mod render;
 mod rig;
+mod test;
 
 /// Exit code for input that could not be read or understood (bad file, bad arguments).
 pub const EXIT_BAD_INPUT: u8 = 2;
@@ -99,6 +100,19 @@ pub enum Command {
         after_help = "Examples:\n  puppetry render -o demo.png\n  puppetry render ../shared/models/Fox/Fox.glb --clip Walk --time 0.3 --size 256x256 -o fox.png\n  puppetry render ../shared/models/CesiumMan/CesiumMan.glb --frames 0..48 --fps 24 -o walk.gif\n  puppetry render model.glb --overlay skeleton,joints --camera front --background transparent -o out.png"
     )]
     Render(render::RenderArgs),
+    /// Run a render regression suite: render every case, compare with its golden (exact,
+    /// then FLIP), write diff images and HTML/JUnit/JSON reports. Exit 0 all pass, 1 some
+    /// failed, 2 the suite or a model could not be read.
+    #[command(
+        after_help = "Examples:\n  puppetry test tests/render/suite.toml\n  puppetry test tests/render/suite.toml --filter 'fox-*' --jobs 2\n  puppetry test tests/render/suite.toml --update=fox-walk   # write goldens for failing/missing shots\n  puppetry test suite.toml --shard 1/4 --out artefacts/"
+    )]
+    Test(test::TestArgs),
+    /// Compare two PNGs as `puppetry test` does (FLIP); exit 0 within thresholds, 1 not, 2
+    /// unreadable or different sizes.
+    #[command(
+        after_help = "Example:\n  puppetry diff golden.png actual.png --out heat.png --mean 0.01 --p99 0.05"
+    )]
+    Diff(test::DiffArgs),
 }
 
 /// Sets up logging to stderr from `-v` flags (and `RUST_LOG`).
@@ -122,5 +136,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Pose(args) => pose::run(args),
         Command::Rig(args) => rig::run(args),
         Command::Render(args) => render::run(args),
+        Command::Test(args) => test::run_test(args),
+        Command::Diff(args) => test::run_diff(args),
     }
 }

@@ -37,6 +37,10 @@ pub struct PoseArgs {
     /// Blend weight of the IK result against the keyframe pose, 0..1.
     #[arg(long, default_value_t = 1.0)]
     pub ik_weight: f32,
+    /// Rhai script moving IK targets and clip layers (evaluated at --time; see
+    /// docs/scripting.md). Its chains' reports go into `ik`.
+    #[arg(long, conflicts_with_all = ["clip", "ik"])]
+    pub script: Option<PathBuf>,
     /// Print JSON (the stable format documented in the README).
     #[arg(long)]
     pub json: bool,

@@ -48,6 +48,9 @@ pub struct RenderArgs {
     /// Blend weight of the IK result against the keyframe pose, 0..1.
     #[arg(long, default_value_t = 1.0)]
     pub ik_weight: f32,
+    /// Rhai script moving IK targets and clip layers over time (see docs/scripting.md).
+    #[arg(long)]
+    pub script: Option<PathBuf>,
     /// Image size, WxH.
     #[arg(long, default_value = "512x512", value_parser = parse_size)]
     pub size: (u32, u32),
@@ -260,7 +263,7 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
     let mut clip = args.clip.clone();
     let mut ik = args.ik.clone();
     let mut overlay = args.overlay;
-    if demo && clip.is_none() && ik.is_empty() {
+    if demo && clip.is_none() && ik.is_empty() && args.script.is_none() {
         clip = Some(ClipRef::Name(DEMO_CLIP.into()));
         ik.push(
             DEMO_IK
@@ -324,6 +327,7 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
         ik_weight: args.ik_weight,
         adapter: args.adapter.clone(),
         extra_bound_times: times.clone(),
+        script: args.script.clone(),
     };
     let mut session = RenderSession::new(model, spec).map_err(classify)?;
     let info = session.adapter_info().clone();
