@@ -567,19 +567,29 @@ fn node_rest(node: &json::Node, n: usize) -> R<Transform> {
     finite(&format!("/nodes/{n}/translation"), "translation", &t)?;
     finite(&format!("/nodes/{n}/rotation"), "rotation", &r)?;
     finite(&format!("/nodes/{n}/scale"), "scale", &s)?;
-    let q = Quat::from_array(r);
-    let len = q.length();
-    if !(len > 1e-6 && len.is_finite()) {
-        return Err(invalid(
+    let q = unit_quat(Quat::from_array(r)).ok_or_else(|| {
+        invalid(
             format!("/nodes/{n}/rotation"),
-            format!("rotation {r:?} has length {len}, not a unit quaternion"),
-        ));
-    }
+            format!("rotation {r:?} has length 0, not a unit quaternion"),
+        )
+    })?;
     Ok(Transform::from_trs(
         Vec3::from_array(t),
-        q / len,
+        q,
         Vec3::from_array(s),
     ))
+}
+
+/// Normalizes in f64, so that huge (squares past f32) and tiny finite quaternions become
+/// unit ones too; `None` for a zero quaternion.
+fn unit_quat(q: Quat) -> Option<Quat> {
+    let v = q.to_array().map(f64::from);
+    let len = v.iter().map(|c| c * c).sum::<f64>().sqrt();
+    if !(len > 1e-30 && len.is_finite()) {
+        return None;
+    }
+    let u = v.map(|c| (c / len) as f32);
+    Some(Quat::from_array(u))
 }
 
 fn vec3s(v: &[f32]) -> Vec<Vec3> {
@@ -1589,14 +1599,13 @@ impl<'a> Ctx<'a> {
                         let q = Quat::from_xyzw(q[0], q[1], q[2], q[3]);
                         let is_value = per_key == 1 || k % 3 == 1;
                         if is_value {
-                            let len = q.length();
-                            if len < 1e-6 {
-                                return Err(invalid(
+                            let unit = unit_quat(q).ok_or_else(|| {
+                                invalid(
                                     format!("/accessors/{}", sampler.output),
                                     format!("rotation key {} is a zero quaternion", k / per_key),
-                                ));
-                            }
-                            quats.push(q / len);
+                                )
+                            })?;
+                            quats.push(unit);
                         } else {
                             quats.push(q);
                         }
