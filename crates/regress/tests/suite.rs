@@ -299,6 +299,14 @@ fn bad_size_strings_are_errors_with_their_line() {
 }
 
 #[test]
+fn columns_count_characters_not_bytes() {
+    let (line, column, _) = parse_error("unicode", "# ünïcödé\n[defaults]\nfov = \"wide\" # ✓\n");
+    assert_eq!((line, column), (3, 7));
+    let (line, column, message) = parse_error("unicode2", "[defaults]\ncamera = \"fröñt\"\n");
+    assert_eq!((line, column), (2, 10), "{message}");
+}
+
+#[test]
 fn toml_syntax_error_has_a_line() {
     let (line, _, _) = parse_error("syntax", "[defaults]\nsize = \"8x8\n");
     assert_eq!(line, 2);
