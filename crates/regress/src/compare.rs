@@ -24,7 +24,9 @@
 //!
 //! The FLIP error map is always computed over the whole image (FLIP filters spatially, so a
 //! crop would change values at its edge); the foreground statistics are the same error map
-//! restricted to the foreground pixels. An empty foreground has all statistics 0.
+//! restricted to the foreground pixels. An empty foreground has all statistics 0. Everything
+//! drawn counts as foreground, a floor included: suites judging the character alone render
+//! without the floor or on a transparent background.
 //!
 //! # Pass rule
 //! A comparison passes when the images are byte-identical, or when the mean *and* the chosen
