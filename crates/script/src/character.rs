@@ -160,6 +160,19 @@ impl ScriptedCharacter {
         Ok(character)
     }
 
+    /// [`ScriptedCharacter::new`] with the skeleton and clips of an imported asset and its
+    /// joint kinds (e.g. `puppetry::Model::constraints`, or `RigFile::resolve`).
+    ///
+    /// # Errors
+    /// As [`ScriptedCharacter::new`].
+    pub fn from_asset(
+        asset: &puppetry_gltf::Asset,
+        constraints: &[JointKind],
+        script: Script,
+    ) -> Result<Self, ScriptError> {
+        Self::new(&asset.skeleton, &asset.clips, constraints, script)
+    }
+
     /// The skeleton.
     #[must_use]
     pub fn skeleton(&self) -> &Skeleton {

@@ -10,7 +10,7 @@ use crate::types::{NativeResult, finite_f32, number, runtime_error, vec3_arg};
 use glam::{Quat, Vec3};
 use puppetry_anim::{Clip, CrossFade};
 use puppetry_rig::{JointIndex, JointKind, Skeleton};
-use rhai::{Array, Dynamic, Engine, FLOAT, Map};
+use rhai::{Array, Dynamic, Engine, FLOAT, Map, NativeCallContext};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, MutexGuard};
 
@@ -648,12 +648,27 @@ fn default_solver(
     }
 }
 
+/// The character API works inside script functions only: top-level statements run again
+/// before every call of `setup` and `frame` (Rhai's way of making `const` values visible
+/// to functions as `global::NAME`), so an API call there would repeat every frame.
+fn in_function(ctx: &NativeCallContext, function: &str) -> NativeResult<()> {
+    if ctx.call_level() == 0 {
+        Err(runtime_error(format!(
+            "{function}() can only be called from inside a function (setup, frame or a \
+             helper); top-level statements are for const values and fn definitions"
+        )))
+    } else {
+        Ok(())
+    }
+}
+
 /// Registers the character API on `engine`, bound to `host`.
 pub(crate) fn register(engine: &mut Engine, host: &SharedHost) {
     macro_rules! api {
         ($name:literal, |$s:ident $(, $arg:ident)*| -> $ret:ty $body:block) => {{
             let h = host.clone();
-            engine.register_fn($name, move |$($arg: Dynamic),*| -> $ret {
+            engine.register_fn($name, move |ctx: NativeCallContext, $($arg: Dynamic),*| -> $ret {
+                in_function(&ctx, $name)?;
                 let mut guard = lock(&h);
                 let $s: &mut Host = &mut guard;
                 $body
@@ -661,7 +676,8 @@ pub(crate) fn register(engine: &mut Engine, host: &SharedHost) {
         }};
         ($name:literal, |$s:ident $(, $arg:ident)*| $body:expr) => {{
             let h = host.clone();
-            engine.register_fn($name, move |$($arg: Dynamic),*| {
+            engine.register_fn($name, move |ctx: NativeCallContext, $($arg: Dynamic),*| {
+                in_function(&ctx, $name)?;
                 let mut guard = lock(&h);
                 let $s: &mut Host = &mut guard;
                 $body
@@ -674,13 +690,18 @@ pub(crate) fn register(engine: &mut Engine, host: &SharedHost) {
         .play(&clip, &weight, None, false));
     {
         let h = host.clone();
-        engine.register_fn("play", move |clip: Dynamic, weight: Dynamic, opts: Map| {
-            lock(&h).play(&clip, &weight, Some(&opts), false)
-        });
+        engine.register_fn(
+            "play",
+            move |ctx: NativeCallContext, clip: Dynamic, weight: Dynamic, opts: Map| {
+                in_function(&ctx, "play")?;
+                lock(&h).play(&clip, &weight, Some(&opts), false)
+            },
+        );
         let h = host.clone();
         engine.register_fn(
             "play_additive",
-            move |clip: Dynamic, weight: Dynamic, opts: Map| {
+            move |ctx: NativeCallContext, clip: Dynamic, weight: Dynamic, opts: Map| {
+                in_function(&ctx, "play_additive")?;
                 lock(&h).play(&clip, &weight, Some(&opts), true)
             },
         );
@@ -767,22 +788,30 @@ pub(crate) fn register(engine: &mut Engine, host: &SharedHost) {
     });
     {
         let h = host.clone();
-        engine.register_fn("clip_names", move || -> Array {
-            lock(&h)
-                .clip_names
-                .iter()
-                .map(|n| Dynamic::from(n.clone()))
-                .collect()
-        });
+        engine.register_fn(
+            "clip_names",
+            move |ctx: NativeCallContext| -> NativeResult<Array> {
+                in_function(&ctx, "clip_names")?;
+                Ok(lock(&h)
+                    .clip_names
+                    .iter()
+                    .map(|n| Dynamic::from(n.clone()))
+                    .collect())
+            },
+        );
         let h = host.clone();
-        engine.register_fn("joint_names", move || -> Array {
-            lock(&h)
-                .skeleton
-                .names()
-                .iter()
-                .map(|n| Dynamic::from(n.clone()))
-                .collect()
-        });
+        engine.register_fn(
+            "joint_names",
+            move |ctx: NativeCallContext| -> NativeResult<Array> {
+                in_function(&ctx, "joint_names")?;
+                Ok(lock(&h)
+                    .skeleton
+                    .names()
+                    .iter()
+                    .map(|n| Dynamic::from(n.clone()))
+                    .collect())
+            },
+        );
     }
 
     // IK chains.
@@ -857,7 +886,8 @@ pub(crate) fn register(engine: &mut Engine, host: &SharedHost) {
         let h = host.clone();
         engine.register_fn(
             "limit",
-            move |joint: Dynamic, map: Map| -> NativeResult<()> {
+            move |ctx: NativeCallContext, joint: Dynamic, map: Map| -> NativeResult<()> {
+                in_function(&ctx, "limit")?;
                 let mut s = lock(&h);
                 let j = s.joint(&joint, "limit")?;
                 let kind = parse_limit(&map)?;
@@ -871,7 +901,8 @@ pub(crate) fn register(engine: &mut Engine, host: &SharedHost) {
         let h = host.clone();
         engine.register_fn(
             "look_at",
-            move |joint: Dynamic, target: Dynamic, opts: Map| {
+            move |ctx: NativeCallContext, joint: Dynamic, target: Dynamic, opts: Map| {
+                in_function(&ctx, "look_at")?;
                 lock(&h).look_at(&joint, &target, Some(&opts))
             },
         );

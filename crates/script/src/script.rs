@@ -13,7 +13,10 @@ use std::sync::{Arc, Mutex};
 ///
 /// The script may define `fn setup()` (called once, before the first frame) and
 /// `fn frame(t)` (called every frame with the time in seconds); both are optional.
-/// Top-level statements run once, before `setup`.
+/// Top-level statements run once when the script is bound (to report their errors early),
+/// and again before every call of `setup` and `frame` (Rhai's rule that makes `const` values
+/// visible in functions as `global::NAME`); keep them to `const` declarations and `fn`
+/// definitions. The character API refuses calls from the top level.
 pub struct Script {
     file: String,
     engine: Engine,
@@ -146,7 +149,9 @@ impl Script {
     }
 
     fn call(&mut self, name: &str, arg: Option<FLOAT>) -> Result<(), ScriptError> {
-        let options = CallFnOptions::new().eval_ast(false).rewind_scope(true);
+        // Top-level statements run first on every call: that is how Rhai makes `const`
+        // values visible inside functions (as `global::NAME`).
+        let options = CallFnOptions::new().eval_ast(true).rewind_scope(true);
         self.last_position.reset();
         let result = match arg {
             Some(t) => self.engine.call_fn_with_options::<Dynamic>(
