@@ -10,6 +10,31 @@
 //!
 //! Every per-frame step validates its inputs up front, returns a `thiserror` error for
 //! bad ones, and never allocates.
+//!
+//! From an imported clip to a pose, once per frame:
+//!
+//! ```
+//! use puppetry_anim::{Animation, Clip, Interpolation, SamplingContext, Track, Wrap};
+//! use puppetry_rig::{JointIndex, Transform, glam::Vec3};
+//!
+//! let clip = Clip {
+//!     duration: 1.0,
+//!     translations: vec![Track {
+//!         joint: JointIndex(0),
+//!         interpolation: Interpolation::Linear,
+//!         times: vec![0.0, 1.0],
+//!         values: vec![Vec3::ZERO, Vec3::new(0.0, 2.0, 0.0)],
+//!     }],
+//!     ..Clip::default()
+//! };
+//! let rest = vec![Transform::IDENTITY; 2]; // skeleton.rest_pose() in real use
+//! let animation = Animation::new(&clip, rest.len())?; // once per clip
+//! let mut context = SamplingContext::for_animation(&animation); // once per character
+//! let mut pose = rest.clone(); // joints the clip does not animate keep the rest pose
+//! animation.sample(&mut context, 0.25, Wrap::Clamp, &mut pose)?;
+//! assert_eq!(pose[0].translation, Vec3::new(0.0, 0.5, 0.0));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 #![warn(missing_docs)]
 
 mod animation;

@@ -34,7 +34,7 @@ fn mesh<const K: usize>() -> Mesh<K> {
         .map(|_| {
             let axis = Vec3::new(r.next() - 0.5, r.next() - 0.5, r.next() - 0.5).normalize();
             Mat4::from_rotation_translation(
-                Quat::from_axis_angle(axis, r.next() * 6.28),
+                Quat::from_axis_angle(axis, r.next() * std::f32::consts::TAU),
                 Vec3::new(r.next(), r.next(), r.next()) * 2.0 - 1.0,
             )
         })
