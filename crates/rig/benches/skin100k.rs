@@ -14,7 +14,10 @@ const JOINTS: usize = 64;
 struct Rng(u64);
 impl Rng {
     fn next(&mut self) -> f32 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((self.0 >> 40) as f32) / ((1u64 << 24) as f32)
     }
 }
@@ -49,11 +52,16 @@ fn mesh<const K: usize>() -> Mesh<K> {
             w.map(|x| x / sum)
         })
         .collect();
-    let positions = (0..VERTICES).map(|_| Vec3::new(r.next(), r.next(), r.next())).collect();
+    let positions = (0..VERTICES)
+        .map(|_| Vec3::new(r.next(), r.next(), r.next()))
+        .collect();
     let normals: Vec<Vec3> = (0..VERTICES)
         .map(|_| Vec3::new(r.next() - 0.5, r.next() - 0.5, r.next() - 0.5).normalize())
         .collect();
-    let tangents = normals.iter().map(|n| n.any_orthonormal_vector().extend(1.0)).collect();
+    let tangents = normals
+        .iter()
+        .map(|n| n.any_orthonormal_vector().extend(1.0))
+        .collect();
     Mesh {
         matrices,
         joints,
