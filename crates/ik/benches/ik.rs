@@ -120,7 +120,12 @@ fn bench_workload(
 ) {
     let mut group = c.benchmark_group(w.name);
     for &solver in solvers {
-        let (share, iterations, error) = run_workload(w, solver, budget, settings);
+        // IK_BENCH_NO_STATS=1 skips the reach statistics (for profiling one benchmark).
+        let (share, iterations, error) = if std::env::var_os("IK_BENCH_NO_STATS").is_some() {
+            (f64::NAN, f64::NAN, f64::NAN)
+        } else {
+            run_workload(w, solver, budget, settings)
+        };
         record(&format!(
             "{} {}: reached {:.1} %, mean iterations {:.1}, mean position error {:.2e} (budget {budget}, restarts {})",
             w.name,

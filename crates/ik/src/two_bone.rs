@@ -179,7 +179,7 @@ impl TwoBoneJob {
                     let lever = if l1s > 0.0 { ab } else { at };
                     let n = match pole_dir.cross(lever).try_normalize() {
                         Some(n) => n,
-                        None => lever.any_orthonormal_vector().normalize_or(Vec3::Z),
+                        None => lever.normalize_or(Vec3::X).any_orthonormal_vector(),
                     };
                     let (cs, sn) = cos_sin_about(n, u, v);
                     (n, cs, sn)

@@ -624,6 +624,18 @@ fn degenerate_inputs_give_defined_results() {
         );
         assert!(s.end_position.is_finite());
     }
+    // A straight arm bends in some plane and lands on any reachable target.
+    for target in [
+        Vec3::new(0.5, 0.5, 0.3),
+        Vec3::new(1.9, 0.0, 0.0),
+        Vec3::new(-0.3, 0.0, 0.2),
+    ] {
+        let s = TwoBoneJob { target, ..job }.run();
+        assert!(
+            s.reached && (s.end_position - target).length() < 1e-5,
+            "{target}: {s:?}"
+        );
+    }
     // Target at the root: both unit bones fold, the end lands on the start.
     let s = job.run();
     assert!(s.reached && s.end_position.length() < 1e-5, "{s:?}");
