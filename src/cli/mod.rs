@@ -25,6 +25,7 @@ pub fn emit_line(line: &str) {
     }
 }
 
+mod bake;
 mod info;
 mod pose;
 mod render;
@@ -113,6 +114,11 @@ pub enum Command {
         after_help = "Example:\n  puppetry diff golden.png actual.png --out heat.png --mean 0.01 --p99 0.05"
     )]
     Diff(test::DiffArgs),
+    /// Bake FK + script + IK into a plain glTF animation (same meshes, skins, materials).
+    #[command(
+        after_help = "Example:\n  puppetry bake --script assets/scripts/hand-circle.rhai --fps 30 --range 0..2 -o baked.glb\n  puppetry pose baked.glb --clip baked --time 0.5 --json"
+    )]
+    Bake(bake::BakeArgs),
 }
 
 /// Sets up logging to stderr from `-v` flags (and `RUST_LOG`).
@@ -138,5 +144,6 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Render(args) => render::run(args),
         Command::Test(args) => test::run_test(args),
         Command::Diff(args) => test::run_diff(args),
+        Command::Bake(args) => bake::run(args),
     }
 }

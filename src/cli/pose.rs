@@ -53,16 +53,28 @@ pub fn run(args: PoseArgs) -> Result<ExitCode> {
         Some(c) => Some(model.clip_index(c).map_err(super::bad_input)?),
         None => None,
     };
-    let mut frame = model.evaluate(clip, args.time).map_err(super::bad_input)?;
-    let problems = model
-        .ik_problems(&args.ik, args.solver, args.ik_weight)
-        .map_err(super::bad_input)?;
-    let reports = if problems.is_empty() {
-        Vec::new()
-    } else {
-        model
-            .solve_ik(&mut frame, &problems)
-            .map_err(super::bad_input)?
+    let (frame, reports) = match &args.script {
+        Some(path) => {
+            let mut character = model.script_character(path).map_err(super::bad_input)?;
+            let (frame, chains) = model
+                .evaluate_script(&mut character, args.time)
+                .map_err(super::bad_input)?;
+            (frame, chains.into_iter().filter_map(|c| c.report).collect())
+        }
+        None => {
+            let mut frame = model.evaluate(clip, args.time).map_err(super::bad_input)?;
+            let problems = model
+                .ik_problems(&args.ik, args.solver, args.ik_weight)
+                .map_err(super::bad_input)?;
+            let reports = if problems.is_empty() {
+                Vec::new()
+            } else {
+                model
+                    .solve_ik(&mut frame, &problems)
+                    .map_err(super::bad_input)?
+            };
+            (frame, reports)
+        }
     };
     let a = &model.asset;
     let clip_json = clip.map(|c| json!({"index": c, "name": a.clips[c].name}));
