@@ -598,6 +598,7 @@ fn parallel_and_serial_runs_agree() {
             &renderer,
             &RunOptions {
                 jobs: 0,
+                progress: ProgressMode::Plain,
                 ..options(&dir)
             },
         )
