@@ -652,7 +652,10 @@ fn default_solver(
 /// before every call of `setup` and `frame` (Rhai's way of making `const` values visible
 /// to functions as `global::NAME`), so an API call there would repeat every frame.
 fn in_function(ctx: &NativeCallContext, function: &str) -> NativeResult<()> {
-    if ctx.call_level() == 0 {
+    // Rhai's debugger (registered by the engine to track positions) keeps the stack of
+    // calls; at the top level it holds only this native call itself.
+    let depth = ctx.debugger().map_or(2, |d| d.call_stack().len());
+    if depth <= 1 {
         Err(runtime_error(format!(
             "{function}() can only be called from inside a function (setup, frame or a \
              helper); top-level statements are for const values and fn definitions"

@@ -432,3 +432,32 @@ fn evaluation_is_deterministic_and_independent_of_history() {
     assert_eq!(fa.local, fb.local);
     assert_eq!(fa.world, fb.world);
 }
+
+#[test]
+fn global_constants_are_visible_in_functions() {
+    let mut c = character(
+        r#"
+        const LIFT = vec3(0, 0.5, 0);
+        const W = 0.0;
+        fn offset() { global::LIFT * 2 }
+        fn setup() { chain("arm", "A", "C"); ik_weight("arm", global::W); }
+        fn frame(t) { target("arm", offset() + vec3(t, 0, 0)); }
+        "#,
+    )
+    .unwrap();
+    let f = c.evaluate(0.5).unwrap();
+    assert_eq!(
+        f.chain("arm").unwrap().target,
+        Some(Vec3::new(0.5, 1.0, 0.0))
+    );
+}
+
+#[test]
+fn the_api_refuses_top_level_calls() {
+    let e = character("play(\"Lift\", 1.0);\nfn frame(t) {}").unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.starts_with("test.rhai:1:1: play() can only be called from inside a function"),
+        "{msg}"
+    );
+}
