@@ -83,7 +83,7 @@ fn round_trip(script: &str, start: f32, end: f32) -> puppetry_script::BakeStats 
                 got.rotation
             };
             worst_q = worst_q.max(
-                (Vec3::from(want.rotation.xyz()) - Vec3::from(q.xyz()))
+                (want.rotation.xyz() - q.xyz())
                     .abs()
                     .max_element()
                     .max((want.rotation.w - q.w).abs()),
