@@ -186,9 +186,11 @@ impl RenderSession {
             .map(|p| model.script_character(p))
             .transpose()?;
         let gpu = Gpu::new(&spec.adapter)?;
+        // No on-disk pipeline cache: lavapipe gains nothing measurable from it (first PNG
+        // in ~0.4 s without), and concurrent test processes sharing one cache file are a
+        // risk not worth taking.
         let options = RendererOptions {
             sample_count: spec.msaa,
-            pipeline_cache_dir: puppetry_render::default_pipeline_cache_dir(),
             ..RendererOptions::default()
         };
         let renderer = Renderer::new(&gpu, &options)?;
