@@ -491,6 +491,29 @@ mod tests {
     }
 
     #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn every_kernel_matches_matrix_products() {
+        let (skeleton, pose) = random_case(11);
+        let want = reference(&skeleton, &pose);
+        let check = |got: &[Mat4]| {
+            for (g, w) in got.iter().zip(&want) {
+                let scale = w
+                    .abs()
+                    .to_cols_array()
+                    .iter()
+                    .fold(1.0f32, |a, &b| a.max(b));
+                assert!(g.abs_diff_eq(*w, 1e-5 * scale), "{g}\n{w}");
+            }
+        };
+        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            let mut got = vec![Mat4::ZERO; 200];
+            // SAFETY: the features were just detected.
+            unsafe { fast::forward_pass_avx2(&skeleton.parents, 0..200, &pose, &mut got) };
+            check(&got);
+        }
+    }
+
+    #[test]
     fn a_single_joint_gives_its_trs_matrix() {
         let raw = RawSkeleton {
             joints: vec![RawJoint {
