@@ -1,0 +1,664 @@
+//! The window, the GPU objects and the frame loop (winit 0.30 `ApplicationHandler`).
+//!
+//! One frame (`RedrawRequested`):
+//! 1. poll watched files (once a second) and reload what changed;
+//! 2. take egui's input from egui-winit and append this frame's replay events;
+//! 3. run the UI (it edits the scene and camera and reports the 3-D view's size);
+//! 4. advance the playhead, evaluate the scene;
+//! 5. encode the 3-D view with the puppetry renderer into the view texture, then egui
+//!    into the surface, submit, present;
+//! 6. screenshots (P, the button, `--screenshot`) render the same pose and settings into
+//!    an offscreen target and write the PNG.
+
+use crate::replay::{self, ReplayEvent, ReplayInput};
+use crate::scene::ModelSource;
+use crate::ui::{Action, Viewer};
+use crate::{ViewerError, ViewerOptions};
+use puppetry_render::{Gpu, GpuModel, Renderer, RendererOptions, RgbaImage, wgpu};
+use std::path::Path;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use winit::application::ApplicationHandler;
+use winit::event::WindowEvent;
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
+use winit::window::{Window, WindowId};
+
+use crate::ui::{BOTTOM_PANEL, LEFT_PANEL, RIGHT_PANEL, TOP_PANEL};
+
+const VIEW_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+
+pub fn run(options: ViewerOptions) -> Result<(), ViewerError> {
+    let (w, h) = options.size;
+    if !(1..=8192).contains(&w) || !(1..=8192).contains(&h) {
+        return Err(ViewerError::Size(w, h));
+    }
+    // Everything that can fail on bad input is checked before a window opens.
+    let source = match &options.model {
+        Some(p) => ModelSource::File(p.clone()),
+        None => ModelSource::Demo,
+    };
+    let viewer = Viewer::new(&options, source)?;
+    let replay = match &options.replay {
+        Some(p) => replay::load(p)?,
+        None => Vec::new(),
+    };
+    let event_loop = EventLoop::new().map_err(|e| ViewerError::Window(e.to_string()))?;
+    event_loop.set_control_flow(ControlFlow::Poll);
+    let mut app = App {
+        options,
+        viewer: Some(viewer),
+        replay,
+        running: None,
+        result: Ok(()),
+    };
+    event_loop
+        .run_app(&mut app)
+        .map_err(|e| ViewerError::Window(e.to_string()))?;
+    app.result
+}
+
+struct App {
+    options: ViewerOptions,
+    viewer: Option<Viewer>,
+    replay: Vec<ReplayEvent>,
+    running: Option<Running>,
+    result: Result<(), ViewerError>,
+}
+
+struct ViewTexture {
+    /// Kept alive with its view.
+    _texture: wgpu::Texture,
+    view: wgpu::TextureView,
+    id: egui::TextureId,
+    width: u32,
+    height: u32,
+}
+
+struct Running {
+    window: Arc<Window>,
+    gpu: Gpu,
+    surface: wgpu::Surface<'static>,
+    config: wgpu::SurfaceConfiguration,
+    renderer: Renderer,
+    model: GpuModel,
+    egui_state: egui_winit::State,
+    egui_renderer: egui_wgpu::Renderer,
+    view: ViewTexture,
+    viewer: Viewer,
+    frame: u64,
+    replay_cursor: usize,
+    pointer: egui::Pos2,
+    last_frame: Instant,
+    last_poll: Instant,
+    quit: bool,
+}
+
+fn view_texture(
+    device: &wgpu::Device,
+    width: u32,
+    height: u32,
+) -> (wgpu::Texture, wgpu::TextureView) {
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("viewer 3-D view"),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: VIEW_FORMAT,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+        view_formats: &[],
+    });
+    let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+    (texture, view)
+}
+
+impl App {
+    fn start(&mut self, event_loop: &ActiveEventLoop) -> Result<(), ViewerError> {
+        let Some(viewer) = self.viewer.take() else {
+            return Ok(());
+        };
+        let (w, h) = self.options.size;
+        let attrs = Window::default_attributes()
+            .with_title(format!(
+                "puppetry view — {}",
+                viewer.scene.source.display_name()
+            ))
+            .with_inner_size(winit::dpi::LogicalSize::new(
+                f64::from(w) + f64::from(LEFT_PANEL + RIGHT_PANEL),
+                f64::from(h) + f64::from(TOP_PANEL + BOTTOM_PANEL),
+            ));
+        let window = Arc::new(
+            event_loop
+                .create_window(attrs)
+                .map_err(|e| ViewerError::Window(e.to_string()))?,
+        );
+        let gpu = Gpu::new(&self.options.adapter)?;
+        log::info!("puppetry view: {}", gpu.info);
+        let surface = gpu
+            .instance
+            .create_surface(window.clone())
+            .map_err(|e| ViewerError::Gpu(format!("window surface: {e}")))?;
+        let size = window.inner_size();
+        let caps = surface.get_capabilities(&gpu.adapter);
+        let format = caps
+            .formats
+            .iter()
+            .copied()
+            .find(|f| {
+                matches!(
+                    f,
+                    wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Rgba8Unorm
+                )
+            })
+            .or_else(|| caps.formats.first().copied())
+            .ok_or_else(|| {
+                ViewerError::Gpu(format!(
+                    "adapter {} cannot present to this window",
+                    gpu.info.name
+                ))
+            })?;
+        let mut usage = wgpu::TextureUsages::RENDER_ATTACHMENT;
+        if caps.usages.contains(wgpu::TextureUsages::COPY_SRC) {
+            usage |= wgpu::TextureUsages::COPY_SRC;
+        }
+        let config = wgpu::SurfaceConfiguration {
+            usage,
+            format,
+            width: size.width.max(1),
+            height: size.height.max(1),
+            present_mode: wgpu::PresentMode::AutoVsync,
+            desired_maximum_frame_latency: 2,
+            alpha_mode: caps
+                .alpha_modes
+                .first()
+                .copied()
+                .unwrap_or(wgpu::CompositeAlphaMode::Auto),
+            view_formats: vec![],
+            color_space: wgpu::SurfaceColorSpace::Auto,
+        };
+        surface.configure(&gpu.device, &config);
+        let renderer = Renderer::new(&gpu, &RendererOptions::default())
+            .map_err(|e| ViewerError::Gpu(e.to_string()))?;
+        let model = renderer.upload(&viewer.scene.asset)?;
+        let egui_ctx = egui::Context::default();
+        let egui_state = egui_winit::State::new(
+            egui_ctx,
+            egui::ViewportId::ROOT,
+            &window,
+            Some(window.scale_factor() as f32),
+            None,
+            Some(gpu.device.limits().max_texture_dimension_2d as usize),
+        );
+        let mut egui_renderer =
+            egui_wgpu::Renderer::new(&gpu.device, format, egui_wgpu::RendererOptions::default());
+        let (texture, view) = view_texture(&gpu.device, w, h);
+        let id =
+            egui_renderer.register_native_texture(&gpu.device, &view, wgpu::FilterMode::Nearest);
+        let now = Instant::now();
+        self.running = Some(Running {
+            window,
+            surface,
+            config,
+            renderer,
+            model,
+            egui_state,
+            egui_renderer,
+            view: ViewTexture {
+                _texture: texture,
+                view,
+                id,
+                width: w,
+                height: h,
+            },
+            viewer,
+            frame: 0,
+            replay_cursor: 0,
+            pointer: egui::Pos2::ZERO,
+            last_frame: now,
+            last_poll: now,
+            quit: false,
+            gpu,
+        });
+        Ok(())
+    }
+
+    fn finish(&mut self, event_loop: &ActiveEventLoop, result: Result<(), ViewerError>) {
+        if let Some(r) = &self.running
+            && let Some(path) = &self.options.report
+        {
+            let written = r.viewer.write_report(path, r.frame);
+            if self.result.is_ok() {
+                self.result = written;
+            }
+        }
+        if self.result.is_ok() {
+            self.result = result;
+        }
+        self.close();
+        event_loop.exit();
+    }
+
+    /// Drops the surface before the window and both while the X connection of the event
+    /// loop still exists (Mesa's WSI crashes when a surface outlives its display).
+    fn close(&mut self) {
+        if let Some(r) = self.running.take() {
+            let Running {
+                surface,
+                window,
+                gpu,
+                ..
+            } = r;
+            gpu.wait();
+            drop(surface);
+            drop(window);
+        }
+    }
+}
+
+impl ApplicationHandler for App {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.running.is_none()
+            && let Err(e) = self.start(event_loop)
+        {
+            self.result = Err(e);
+            event_loop.exit();
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        let Some(r) = self.running.as_mut() else {
+            return;
+        };
+        let response = r.egui_state.on_window_event(&r.window, &event);
+        match event {
+            WindowEvent::CloseRequested => self.finish(event_loop, Ok(())),
+            WindowEvent::Resized(size) => {
+                r.config.width = size.width.max(1);
+                r.config.height = size.height.max(1);
+                r.surface.configure(&r.gpu.device, &r.config);
+                r.window.request_redraw();
+            }
+            WindowEvent::DroppedFile(path) => {
+                r.viewer.open_dropped(&path);
+                r.window.request_redraw();
+            }
+            WindowEvent::RedrawRequested => {
+                let out = r.redraw(&self.options, &self.replay);
+                match out {
+                    Ok(true) => self.finish(event_loop, Ok(())),
+                    Ok(false) => {}
+                    Err(e) => self.finish(event_loop, Err(e)),
+                }
+            }
+            _ => {
+                if response.repaint {
+                    r.window.request_redraw();
+                }
+            }
+        }
+    }
+
+    fn exiting(&mut self, _event_loop: &ActiveEventLoop) {
+        self.close();
+    }
+
+    fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
+        let Some(r) = self.running.as_ref() else {
+            return;
+        };
+        let busy = r.viewer.busy()
+            || r.replay_cursor < self.replay.len()
+            || self.options.screenshot.is_some()
+            || self.options.window_screenshot.is_some();
+        if busy {
+            event_loop.set_control_flow(ControlFlow::Poll);
+            r.window.request_redraw();
+        } else {
+            // Idle: wake once a second to look for changed files.
+            event_loop.set_control_flow(ControlFlow::WaitUntil(
+                Instant::now() + Duration::from_millis(500),
+            ));
+            if r.last_poll.elapsed() >= Duration::from_secs(1) {
+                r.window.request_redraw();
+            }
+        }
+    }
+}
+
+impl Running {
+    /// One frame. Returns true when the viewer should close.
+    fn redraw(
+        &mut self,
+        options: &ViewerOptions,
+        replay_events: &[ReplayEvent],
+    ) -> Result<bool, ViewerError> {
+        let now = Instant::now();
+        let dt = now.duration_since(self.last_frame).as_secs_f32().min(0.25);
+        self.last_frame = now;
+        if now.duration_since(self.last_poll) >= Duration::from_secs(1) {
+            self.last_poll = now;
+            if self.viewer.poll_files() {
+                self.model = self.renderer.upload(&self.viewer.scene.asset)?;
+            }
+        }
+        let mut raw = self.egui_state.take_egui_input(&self.window);
+        while let Some(ev) = replay_events
+            .get(self.replay_cursor)
+            .filter(|e| e.frame <= self.frame)
+        {
+            self.replay_cursor += 1;
+            if ev.input == ReplayInput::Quit {
+                self.quit = true;
+                continue;
+            }
+            let viewer = &self.viewer;
+            let events = replay::to_egui(&ev.input, &mut self.pointer, |xy, at| {
+                viewer.replay_point(xy, at)
+            });
+            raw.events.extend(events);
+        }
+        let ctx = self.egui_state.egui_ctx().clone();
+        let tex = self.view.id;
+        let mut full = ctx.run_ui(raw, |ui| self.viewer.ui(ui, tex));
+        self.egui_state
+            .handle_platform_output(&self.window, full.platform_output);
+
+        // The view texture follows the central panel's size in pixels.
+        let ppp = full.pixels_per_point;
+        let (vw, vh) = self.viewer.view_pixels(ppp);
+        if (vw, vh) != (self.view.width, self.view.height) {
+            let (texture, view) = view_texture(&self.gpu.device, vw, vh);
+            self.egui_renderer.update_egui_texture_from_wgpu_texture(
+                &self.gpu.device,
+                &view,
+                wgpu::FilterMode::Nearest,
+                self.view.id,
+            );
+            self.view = ViewTexture {
+                _texture: texture,
+                view,
+                id: self.view.id,
+                width: vw,
+                height: vh,
+            };
+        }
+
+        self.viewer.step(dt);
+        if self.viewer.take_reupload() {
+            self.model = self.renderer.upload(&self.viewer.scene.asset)?;
+        }
+
+        let device = self.gpu.device.clone();
+        let queue = self.gpu.queue.clone();
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("viewer frame"),
+        });
+        self.viewer.encode_view(
+            &mut self.renderer,
+            &mut self.model,
+            &mut encoder,
+            &self.view.view,
+            vw,
+            vh,
+        )?;
+
+        let prims = ctx.tessellate(full.shapes, ppp);
+        for (id, deltas) in &full.textures_delta.set {
+            for delta in deltas {
+                self.egui_renderer
+                    .update_texture(&device, &queue, *id, delta);
+            }
+        }
+        // egui asserts every delta is handled before the list is dropped: frees happen
+        // after this frame's submit.
+        let to_free: Vec<egui::TextureId> = full.textures_delta.free.iter().copied().collect();
+        full.textures_delta.clear();
+        let sd = egui_wgpu::ScreenDescriptor {
+            size_in_pixels: [self.config.width, self.config.height],
+            pixels_per_point: ppp,
+        };
+        let mut cmds =
+            self.egui_renderer
+                .update_buffers(&device, &queue, &mut encoder, &prims, &sd);
+        let surface_texture = match self.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(t)
+            | wgpu::CurrentSurfaceTexture::Suboptimal(t) => Some(t),
+            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+                self.surface.configure(&device, &self.config);
+                None
+            }
+            _ => None,
+        };
+        let window_shot = options.window_screenshot.is_some()
+            && self.frame + 1 >= u64::from(options.after_frames.max(1));
+        let capture = window_shot.then(|| {
+            WindowCapture::new(
+                &device,
+                self.config.format,
+                self.config.width,
+                self.config.height,
+            )
+        });
+        if let Some(st) = &surface_texture {
+            let target = st
+                .texture
+                .create_view(&wgpu::TextureViewDescriptor::default());
+            self.egui_pass(&mut encoder, &target, &prims, &sd);
+        }
+        if let Some(c) = &capture {
+            self.egui_pass(&mut encoder, &c.view, &prims, &sd);
+            c.encode_copy(&mut encoder);
+        }
+        cmds.push(encoder.finish());
+        queue.submit(cmds);
+        if let Some(st) = surface_texture {
+            queue.present(st);
+        }
+        for id in &to_free {
+            self.egui_renderer.free_texture(id);
+        }
+        self.frame += 1;
+
+        for action in self.viewer.take_actions() {
+            match action {
+                Action::Screenshot(path) => match self.viewer.screenshot(
+                    &mut self.renderer,
+                    &mut self.model,
+                    &self.gpu,
+                    &path,
+                    (vw, vh),
+                ) {
+                    Ok(()) => self.viewer.message(format!("saved {}", path.display())),
+                    Err(e) => self.viewer.error(format!("screenshot: {e}")),
+                },
+            }
+        }
+        if let (Some(c), Some(path)) = (capture, &options.window_screenshot) {
+            let image = c.read(&device)?;
+            puppetry_render::write_png(
+                path,
+                &image,
+                &self.gpu.info,
+                &[("puppetry:what", "viewer window")],
+            )?;
+            return Ok(true);
+        }
+        if let Some(path) = &options.screenshot
+            && self.frame >= u64::from(options.after_frames.max(1))
+        {
+            self.viewer.screenshot(
+                &mut self.renderer,
+                &mut self.model,
+                &self.gpu,
+                path,
+                options.size,
+            )?;
+            return Ok(true);
+        }
+        Ok(self.quit)
+    }
+
+    fn egui_pass(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::TextureView,
+        prims: &[egui::ClippedPrimitive],
+        sd: &egui_wgpu::ScreenDescriptor,
+    ) {
+        let mut pass = encoder
+            .begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("egui"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: target,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color {
+                            r: 0.1,
+                            g: 0.1,
+                            b: 0.1,
+                            a: 1.0,
+                        }),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            })
+            .forget_lifetime();
+        self.egui_renderer.render(&mut pass, prims, sd);
+    }
+}
+
+/// An offscreen copy of the whole window (egui drawn a second time into a texture of the
+/// surface's format), read back for `--window-screenshot`.
+struct WindowCapture {
+    texture: wgpu::Texture,
+    view: wgpu::TextureView,
+    buffer: wgpu::Buffer,
+    format: wgpu::TextureFormat,
+    width: u32,
+    height: u32,
+    padded: u32,
+}
+
+impl WindowCapture {
+    fn new(device: &wgpu::Device, format: wgpu::TextureFormat, width: u32, height: u32) -> Self {
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("window capture"),
+            size: wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let padded = (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("window capture readback"),
+            size: u64::from(padded) * u64::from(height),
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        Self {
+            texture,
+            view,
+            buffer,
+            format,
+            width,
+            height,
+            padded,
+        }
+    }
+
+    fn encode_copy(&self, encoder: &mut wgpu::CommandEncoder) {
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.buffer,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(self.padded),
+                    rows_per_image: Some(self.height),
+                },
+            },
+            wgpu::Extent3d {
+                width: self.width,
+                height: self.height,
+                depth_or_array_layers: 1,
+            },
+        );
+    }
+
+    fn read(&self, device: &wgpu::Device) -> Result<RgbaImage, ViewerError> {
+        let (tx, rx) = std::sync::mpsc::channel();
+        self.buffer.map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = tx.send(r);
+        });
+        device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| ViewerError::Gpu(format!("window capture: {e}")))?;
+        rx.recv()
+            .map_err(|e| ViewerError::Gpu(format!("window capture: {e}")))?
+            .map_err(|e| ViewerError::Gpu(format!("window capture: {e}")))?;
+        let data = self
+            .buffer
+            .get_mapped_range(..)
+            .map_err(|e| ViewerError::Gpu(format!("window capture: {e:?}")))?;
+        let bgra = matches!(
+            self.format,
+            wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb
+        );
+        let row = (self.width * 4) as usize;
+        let mut rgba8 = Vec::with_capacity(row * self.height as usize);
+        for y in 0..self.height as usize {
+            let start = y * self.padded as usize;
+            for px in data[start..start + row].chunks_exact(4) {
+                if bgra {
+                    rgba8.extend_from_slice(&[px[2], px[1], px[0], 255]);
+                } else {
+                    rgba8.extend_from_slice(&[px[0], px[1], px[2], 255]);
+                }
+            }
+        }
+        drop(data);
+        self.buffer.unmap();
+        Ok(RgbaImage {
+            width: self.width,
+            height: self.height,
+            rgba8,
+        })
+    }
+}
+
+/// Whether a path names a script (by extension), a rig file, or else a model.
+pub fn dropped_kind(path: &Path) -> &'static str {
+    match path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
+        Some("rhai") => "script",
+        Some("toml") => "rig",
+        _ => "model",
+    }
+}

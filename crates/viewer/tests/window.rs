@@ -1,0 +1,373 @@
+//! Real-window tests of the viewer: X11 (Xvfb when `DISPLAY` is unset) and lavapipe.
+//!
+//! `harness = false`: winit allows one event loop per process, on the main thread, so
+//! each scenario runs the viewer in a child process (this binary with `--child NAME
+//! ARGS…`), under `xvfb-run` when there is no display. No display and no `xvfb-run`
+//! is a failure, not a skip.
+
+use glam::Mat4;
+use puppetry_render::{
+    Camera, CameraPreset, FrameSettings, Gpu, OffscreenTarget, Pose, Projection, Renderer,
+    RendererOptions,
+};
+use puppetry_viewer::{ModelSource, Scene, ViewerOptions};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const MODELS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/models");
+
+fn out_dir() -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("viewer-window-tests");
+    std::fs::create_dir_all(&d).expect("create test output folder");
+    d
+}
+
+/// Runs this binary as `--child args…`, under xvfb-run when there is no display.
+fn child(args: &[&str]) -> std::process::Output {
+    let exe = std::env::current_exe().expect("test executable path");
+    let has_display = std::env::var_os("DISPLAY").is_some_and(|d| !d.is_empty());
+    let mut cmd = if has_display {
+        let mut c = Command::new(&exe);
+        c.arg("--child");
+        c
+    } else {
+        let found = Command::new("sh")
+            .args(["-c", "command -v xvfb-run"])
+            .output()
+            .is_ok_and(|o| o.status.success());
+        assert!(
+            found,
+            "no DISPLAY and no xvfb-run: install xvfb (apt-get install xvfb xauth) to run the window tests"
+        );
+        let mut c = Command::new("xvfb-run");
+        c.args(["-a", "-s", "-screen 0 1280x1024x24"])
+            .arg(&exe)
+            .arg("--child");
+        c
+    };
+    cmd.args(args);
+    // Mesa 22.3's lavapipe corrupts its heap intermittently with LP_NATIVE_VECTOR_WIDTH=128
+    // (set by .cargo/config.toml for goldens); these tests compare renders made on the same
+    // machine with each other, so they run at lavapipe's native width.
+    cmd.env_remove("LP_NATIVE_VECTOR_WIDTH");
+    let out = cmd.output().expect("spawn child viewer");
+    eprintln!(
+        "--- child {args:?} exit {:?}\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+fn run_child(args: &[String]) -> std::process::ExitCode {
+    let get = |i: usize| args.get(i).cloned().unwrap_or_default();
+    let mut o = ViewerOptions {
+        paused: true,
+        ..ViewerOptions::default()
+    };
+    match get(0).as_str() {
+        // screenshot MODEL CLIP TIME W H OUT [WINDOW_OUT]
+        "screenshot" => {
+            o.model = Some(PathBuf::from(get(1)));
+            o.clip = Some(get(2));
+            o.time = get(3).parse().unwrap_or(0.0);
+            o.size = (get(4).parse().unwrap_or(256), get(5).parse().unwrap_or(256));
+            o.screenshot = Some(PathBuf::from(get(6)));
+            o.after_frames = 3;
+        }
+        // window W H OUT  (demo model, skeleton overlay, a chain)
+        "window" => {
+            o.size = (get(1).parse().unwrap_or(256), get(2).parse().unwrap_or(256));
+            o.window_screenshot = Some(PathBuf::from(get(3)));
+            o.after_frames = 3;
+        }
+        // replay REPLAY REPORT CHAIN  (demo model)
+        "replay" => {
+            o.size = (320, 320);
+            o.replay = Some(PathBuf::from(get(1)));
+            o.report = Some(PathBuf::from(get(2)));
+            o.chains = vec![get(3)];
+            o.solver = get(4).parse().unwrap_or(puppetry_ik::Solver::Fabrik);
+        }
+        // offscreen MODEL CLIP TIME OUT: the reference render alone (no window), for debugging
+        "offscreen" => {
+            let img = reference(
+                Path::new(&get(1)),
+                &get(2),
+                get(3).parse().unwrap_or(0.0),
+                256,
+                192,
+            );
+            let info = puppetry_render::AdapterInfo {
+                name: String::new(),
+                backend: String::new(),
+                driver: String::new(),
+                device_type: String::new(),
+            };
+            puppetry_render::write_png(Path::new(&get(4)), &img, &info, &[]).expect("write");
+            return std::process::ExitCode::SUCCESS;
+        }
+        other => {
+            eprintln!("unknown child scenario {other:?}");
+            return std::process::ExitCode::from(3);
+        }
+    }
+    match puppetry_viewer::run(o) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("viewer error: {e}");
+            std::process::ExitCode::from(if e.is_bad_input() { 2 } else { 1 })
+        }
+    }
+}
+
+fn read_rgba(path: &Path) -> puppetry_render::RgbaImage {
+    puppetry_render::read_png(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .image
+}
+
+/// The reference: the renderer called directly with the pose and framing `puppetry
+/// render` uses (clip sampled at `time`, camera framed on the clip's animated bounds).
+fn reference(model: &Path, clip: &str, time: f32, w: u32, h: u32) -> puppetry_render::RgbaImage {
+    let mut scene = Scene::load(ModelSource::File(model.to_owned()), None).expect("load model");
+    let c = scene.clip_index(clip).expect("clip");
+    scene.select_clip(c);
+    let frame = scene.sample_clips(time).expect("sample");
+    let d = scene.animations[c].duration();
+    let mut bounds = puppetry_render::pose_bounds(&scene.asset, &frame.world, &frame.morph);
+    let n = ((d * 30.0).ceil() as usize).clamp(1, 240);
+    for i in 0..=n {
+        let f = scene.sample_clips(d * i as f32 / n as f32).expect("sample");
+        bounds = bounds.union(puppetry_render::pose_bounds(
+            &scene.asset,
+            &f.world,
+            &f.morph,
+        ));
+    }
+    let gpu = Gpu::new(&Default::default()).expect("GPU adapter (install mesa-vulkan-drivers)");
+    let mut renderer = Renderer::new(&gpu, &RendererOptions::default()).expect("renderer");
+    let mut gm = renderer.upload(&scene.asset).expect("upload");
+    let camera = Camera::framing(
+        bounds,
+        CameraPreset::ThreeQuarter,
+        Projection::default(),
+        w as f32 / h as f32,
+    );
+    let settings = FrameSettings::new(camera, bounds);
+    let target = OffscreenTarget::new(&gpu.device, w, h).expect("target");
+    let world: Vec<Mat4> = frame.world.clone();
+    renderer
+        .render(
+            &mut gm,
+            &Pose {
+                joint_world: &world,
+                morph_weights: &frame.morph,
+            },
+            &settings,
+            &target,
+        )
+        .expect("render")
+}
+
+/// Largest per-channel difference and the share of pixels differing by more than 2.
+fn diff(a: &puppetry_render::RgbaImage, b: &puppetry_render::RgbaImage) -> (u8, f64) {
+    assert_eq!((a.width, a.height), (b.width, b.height), "sizes differ");
+    let mut max = 0u8;
+    let mut off = 0usize;
+    for (p, q) in a.rgba8.chunks_exact(4).zip(b.rgba8.chunks_exact(4)) {
+        let d = p
+            .iter()
+            .zip(q)
+            .map(|(x, y)| x.abs_diff(*y))
+            .max()
+            .unwrap_or(0);
+        max = max.max(d);
+        if d > 2 {
+            off += 1;
+        }
+    }
+    (max, off as f64 / (a.width * a.height) as f64)
+}
+
+fn screenshot_matches_the_renderer() {
+    let model = format!("{MODELS}/CesiumMan/CesiumMan.glb");
+    let out = out_dir().join("cesium-view.png");
+    let _ = std::fs::remove_file(&out);
+    let o = child(&[
+        "screenshot",
+        &model,
+        "0",
+        "0.5",
+        "256",
+        "192",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        o.status.success(),
+        "viewer failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let shot = read_rgba(&out);
+    assert_eq!((shot.width, shot.height), (256, 192));
+    let ref_png = out_dir().join("cesium-reference.png");
+    let o = child(&["offscreen", &model, "0", "0.5", ref_png.to_str().unwrap()]);
+    assert!(o.status.success(), "reference render failed");
+    let want = read_rgba(&ref_png);
+    let (max, share) = diff(&shot, &want);
+    assert!(
+        share < 0.001 && max < 40,
+        "screenshot differs from the renderer: max {max}, {:.3} % of pixels",
+        share * 100.0
+    );
+    // Not a blank frame: the model covers a good part of the view.
+    let bg = shot.pixel(0, 0);
+    let covered = shot
+        .rgba8
+        .chunks_exact(4)
+        .filter(|p| p.iter().zip(bg).any(|(a, b)| a.abs_diff(b) > 20))
+        .count();
+    assert!(
+        covered > 256 * 192 / 20,
+        "only {covered} pixels differ from the background"
+    );
+}
+
+fn window_shows_the_3d_view() {
+    let out = out_dir().join("window.png");
+    let _ = std::fs::remove_file(&out);
+    let o = child(&["window", "320", "240", out.to_str().unwrap()]);
+    assert!(o.status.success(), "viewer failed");
+    let win = read_rgba(&out);
+    let w = 320 + puppetry_viewer::window_layout::LEFT + puppetry_viewer::window_layout::RIGHT;
+    let h = 240 + puppetry_viewer::window_layout::TOP + puppetry_viewer::window_layout::BOTTOM;
+    assert_eq!((win.width, win.height), (w, h), "window size");
+}
+
+fn replay_drags_an_ik_target() {
+    let dir = out_dir();
+    let replay = dir.join("drag.jsonl");
+    let report = dir.join("drag-report.json");
+    let _ = std::fs::remove_file(&report);
+    let chain = "LeftUpperArm..LeftHand";
+    let mut lines = vec![
+        format!(r#"{{"frame": 2, "event": "move", "at": "target:{chain}"}}"#),
+        r#"{"frame": 3, "event": "press", "button": "left"}"#.to_owned(),
+    ];
+    // 30 px up over 10 frames: each move goes 3 px above where the dragged target is now.
+    for k in 1..=10 {
+        lines.push(format!(
+            r#"{{"frame": {}, "event": "move", "at": "target:{chain}", "dy": -3}}"#,
+            3 + k
+        ));
+    }
+    lines.push(r#"{"frame": 15, "event": "release", "button": "left"}"#.to_owned());
+    lines.push(r#"{"frame": 20, "event": "quit"}"#.to_owned());
+    std::fs::write(&replay, lines.join("\n")).unwrap();
+    let o = child(&[
+        "replay",
+        replay.to_str().unwrap(),
+        report.to_str().unwrap(),
+        chain,
+        "dls",
+    ]);
+    assert!(o.status.success(), "viewer failed");
+    let r: Value = serde_json::from_str(&std::fs::read_to_string(&report).expect("report written"))
+        .expect("report JSON");
+    let v = |x: &Value| -> glam::Vec3 {
+        glam::Vec3::new(
+            x[0].as_f64().unwrap() as f32,
+            x[1].as_f64().unwrap() as f32,
+            x[2].as_f64().unwrap() as f32,
+        )
+    };
+    let first = &r["initial_chains"][0];
+    let last = &r["chains"][0];
+    assert_eq!(last["name"], chain);
+    let (t0, t1) = (v(&first["target"]), v(&last["target"]));
+    let (e0, e1) = (v(&first["effector"]), v(&last["effector"]));
+    // The target starts on the effector, moves with the drag (up on screen: +Y here)…
+    assert!(
+        (t0 - e0).length() < 1e-4,
+        "target {t0} starts off the effector {e0}"
+    );
+    assert!(
+        (t1 - t0).length() > 0.08,
+        "target moved only {} m",
+        (t1 - t0).length()
+    );
+    assert!(
+        t1.y > t0.y + 0.03,
+        "dragging up moved the target to {t1} from {t0}"
+    );
+    // …and the chain follows it.
+    assert!(
+        (e1 - e0).length() > 0.08,
+        "effector moved only {} m",
+        (e1 - e0).length()
+    );
+    let err = last["position_error"].as_f64().unwrap();
+    assert!(
+        (e1 - t1).length() < 0.01 && err < 0.01,
+        "effector {e1} far from target {t1} (solver error {err})"
+    );
+    assert_eq!(last["reached"], true);
+    assert_eq!(r["frames"].as_u64(), Some(21));
+}
+
+fn bad_model_is_bad_input() {
+    let o = child(&[
+        "screenshot",
+        "/nonexistent/model.glb",
+        "0",
+        "0",
+        "64",
+        "64",
+        "/tmp/never.png",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "exit code");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("nonexistent/model.glb"));
+}
+
+fn main() -> std::process::ExitCode {
+    let args: Vec<String> = std::env::args().collect();
+    if args.get(1).map(String::as_str) == Some("--child") {
+        return run_child(&args[2..]);
+    }
+    let filter: Vec<&String> = args
+        .iter()
+        .skip(1)
+        .filter(|a| !a.starts_with('-'))
+        .collect();
+    let tests: [(&str, fn()); 4] = [
+        (
+            "screenshot_matches_the_renderer",
+            screenshot_matches_the_renderer,
+        ),
+        ("window_shows_the_3d_view", window_shows_the_3d_view),
+        ("replay_drags_an_ik_target", replay_drags_an_ik_target),
+        ("bad_model_is_bad_input", bad_model_is_bad_input),
+    ];
+    let mut failed = Vec::new();
+    for (name, f) in tests {
+        if !filter.is_empty() && !filter.iter().any(|x| name.contains(x.as_str())) {
+            continue;
+        }
+        println!("test {name} ...");
+        match std::panic::catch_unwind(f) {
+            Ok(()) => println!("test {name} ... ok"),
+            Err(_) => {
+                println!("test {name} ... FAILED");
+                failed.push(name);
+            }
+        }
+    }
+    if failed.is_empty() {
+        println!("test result: ok");
+        std::process::ExitCode::SUCCESS
+    } else {
+        println!("test result: FAILED: {failed:?}");
+        std::process::ExitCode::FAILURE
+    }
+}
