@@ -118,7 +118,6 @@ pub struct Pose<'a> {
 #[derive(Debug)]
 pub(crate) struct GpuInstance {
     pub joint: usize,
-    pub mesh: usize,
     pub skin: Option<usize>,
     pub joint_buffer: wgpu::Buffer,
     pub weight_buffer: wgpu::Buffer,
@@ -136,7 +135,6 @@ pub(crate) struct GpuPrimitive {
     pub instance: usize,
     pub vertex_count: u32,
     pub skinned_by_joints: bool,
-    pub influences_per_vertex: u32,
     pub params: wgpu::Buffer,
     pub bind_group: wgpu::BindGroup,
     pub skinned: wgpu::Buffer,
@@ -505,7 +503,6 @@ impl GpuModel {
             let local_center = if lo.x <= hi.x { (lo + hi) * 0.5 } else { Vec3::ZERO };
             instances.push(GpuInstance {
                 joint: inst.joint.get(),
-                mesh: inst.mesh,
                 skin: inst.skin,
                 joint_buffer,
                 weight_buffer,
@@ -644,7 +641,6 @@ impl GpuModel {
                     instance: ii,
                     vertex_count: n as u32,
                     skinned_by_joints: k > 0,
-                    influences_per_vertex: k,
                     params,
                     bind_group,
                     skinned,

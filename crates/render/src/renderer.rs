@@ -22,6 +22,7 @@ use crate::texture::MipmapGenerator;
 use glam::{Mat4, Vec3};
 use puppetry_gltf::AlphaMode;
 use std::collections::HashMap;
+use std::path::PathBuf;
 use thiserror::Error;
 use wgpu::util::DeviceExt;
 
@@ -36,6 +37,19 @@ pub struct RendererOptions {
     pub sample_count: u32,
     /// Side of the square shadow map in texels.
     pub shadow_map_size: u32,
+    /// Folder of the on-disk pipeline cache (Vulkan only; see
+    /// [`Renderer::save_pipeline_cache`]); `None` for none. [`default_pipeline_cache_dir`]
+    /// is the usual choice for a command-line program.
+    pub pipeline_cache_dir: Option<PathBuf>,
+}
+
+/// `$XDG_CACHE_HOME/puppetry`, else `$HOME/.cache/puppetry`.
+#[must_use]
+pub fn default_pipeline_cache_dir() -> Option<PathBuf> {
+    let base = std::env::var_os("XDG_CACHE_HOME")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))?;
+    Some(base.join("puppetry"))
 }
 
 impl Default for RendererOptions {
@@ -44,6 +58,7 @@ impl Default for RendererOptions {
             format: OFFSCREEN_FORMAT,
             sample_count: 1,
             shadow_map_size: 1024,
+            pipeline_cache_dir: None,
         }
     }
 }
@@ -134,10 +149,10 @@ pub struct Renderer {
     info: AdapterInfo,
     options: RendererOptions,
     cache: Option<wgpu::PipelineCache>,
+    cache_file: Option<PathBuf>,
     skinning: SkinningPipeline,
     mipmaps: MipmapGenerator,
     material_layout: wgpu::BindGroupLayout,
-    frame_layout: wgpu::BindGroupLayout,
     pbr_layout: wgpu::PipelineLayout,
     pbr_module: wgpu::ShaderModule,
     pbr: HashMap<PbrKey, wgpu::RenderPipeline>,
@@ -268,7 +283,29 @@ impl Renderer {
         }
         let device = gpu.device.clone();
         let queue = gpu.queue.clone();
-        let cache = None;
+        let cache_file = options
+            .pipeline_cache_dir
+            .as_ref()
+            .zip(wgpu::util::pipeline_cache_key(&gpu.adapter.get_info()))
+            .map(|(dir, key)| dir.join(key));
+        let cache_obj = match &cache_file {
+            Some(file) if device.features().contains(wgpu::Features::PIPELINE_CACHE) => {
+                let data = std::fs::read(file).ok();
+                // SAFETY: the data can only come from `save_pipeline_cache`, i.e. from
+                // `PipelineCache::get_data` of an adapter with the same cache key; wgpu
+                // checks its header against this device and, with `fallback`, starts an
+                // empty cache when it does not match.
+                Some(unsafe {
+                    device.create_pipeline_cache(&wgpu::PipelineCacheDescriptor {
+                        label: Some("puppetry pipeline cache"),
+                        data: data.as_deref(),
+                        fallback: true,
+                    })
+                })
+            }
+            _ => None,
+        };
+        let cache = cache_obj.as_ref();
         let skinning = SkinningPipeline::new(&device, cache);
         let mipmaps = MipmapGenerator::new(&device, cache);
         let float = wgpu::TextureSampleType::Float { filterable: true };
@@ -498,11 +535,11 @@ impl Renderer {
             queue,
             info: gpu.info.clone(),
             options: options.clone(),
-            cache: None,
+            cache: cache_obj,
+            cache_file,
             skinning,
             mipmaps,
             material_layout,
-            frame_layout,
             pbr_layout,
             pbr_module,
             pbr: HashMap::new(),
@@ -529,6 +566,28 @@ impl Renderer {
             blend: false,
         });
         Ok(r)
+    }
+
+    /// Writes the pipeline cache to its file (atomically, via a temporary file), when
+    /// [`RendererOptions::pipeline_cache_dir`] is set and the backend supports caching.
+    /// Returns whether a file was written.
+    ///
+    /// # Errors
+    /// File system errors.
+    pub fn save_pipeline_cache(&self) -> std::io::Result<bool> {
+        let (Some(cache), Some(file)) = (&self.cache, &self.cache_file) else {
+            return Ok(false);
+        };
+        let Some(data) = cache.get_data() else {
+            return Ok(false);
+        };
+        if let Some(dir) = file.parent() {
+            std::fs::create_dir_all(dir)?;
+        }
+        let tmp = file.with_extension("tmp");
+        std::fs::write(&tmp, &data)?;
+        std::fs::rename(&tmp, file)?;
+        Ok(true)
     }
 
     /// The adapter the renderer draws with.

@@ -1,17 +1,9 @@
-//! Shared helpers of the GPU tests: the device (failing loudly without one), the shared
-//! models, and a deterministic non-rest pose.
-#![allow(dead_code)]
+//! Shared helpers of the GPU tests: the shared models, deterministic poses.
 
 use glam::{Mat4, Quat, Vec3};
 use puppetry_gltf::Asset;
-use puppetry_render::{AdapterChoice, Gpu};
 use puppetry_rig::{Transform, local_to_model};
 use std::path::PathBuf;
-
-/// The device. Panics (fails the test) when there is none: GPU tests never skip.
-pub fn gpu() -> Gpu {
-    Gpu::new(&AdapterChoice::Auto).unwrap_or_else(|e| panic!("{e}"))
-}
 
 /// `../shared/models` beside the checkout.
 pub fn models_dir() -> PathBuf {
@@ -70,4 +62,34 @@ pub fn rest_pose(asset: &Asset) -> Vec<Mat4> {
     let mut world = vec![Mat4::IDENTITY; asset.skeleton.len()];
     local_to_model(&asset.skeleton, asset.skeleton.rest_pose(), &mut world);
     world
+}
+
+/// World matrices and per-instance morph weights of clip `clip` at `time` seconds.
+pub fn clip_pose(asset: &Asset, clip: usize, time: f32) -> (Vec<Mat4>, Vec<Vec<f32>>) {
+    use puppetry_anim::{Animation, SamplingContext, SamplingJob, Wrap};
+    let sk = &asset.skeleton;
+    let mut local = sk.rest_pose().to_vec();
+    let mut weights: Vec<Vec<f32>> = vec![Vec::new(); sk.len()];
+    for inst in &asset.instances {
+        let mesh = &asset.meshes[inst.mesh];
+        weights[inst.joint.get()] = inst.weights.clone().unwrap_or_else(|| mesh.weights.clone());
+    }
+    if let Some(c) = asset.clips.get(clip) {
+        let animation = Animation::new(c, sk.len()).unwrap_or_else(|e| panic!("{e}"));
+        let mut context = SamplingContext::new(animation.cursor_count());
+        SamplingJob {
+            animation: &animation,
+            context: &mut context,
+            time,
+            wrap: Wrap::Clamp,
+            local: &mut local,
+            weights: Some(&mut weights),
+        }
+        .run()
+        .unwrap_or_else(|e| panic!("{e}"));
+    }
+    let mut world = vec![Mat4::IDENTITY; sk.len()];
+    local_to_model(sk, &local, &mut world);
+    let per_instance = asset.instances.iter().map(|i| weights[i.joint.get()].clone()).collect();
+    (world, per_instance)
 }

@@ -2,11 +2,9 @@
 //! (`puppetry_rig::skinning::{apply_morph, skin}`) on every skinned or morphed shared model,
 //! in a bent pose with every morph weight at 0.5; positions to 1e-4 of the model's size.
 
-mod common;
-
 use glam::{Mat4, Vec3, Vec4};
 use puppetry_gltf::{Asset, Topology};
-use puppetry_render::{Pose, Renderer, RendererOptions};
+use puppetry_render::{Gpu, Pose, Renderer, RendererOptions};
 use puppetry_rig::skinning::{apply_morph, joint_matrices, skin};
 
 /// CPU reference of what the GPU writes for one instance's primitive.
@@ -47,19 +45,17 @@ fn cpu_reference(asset: &Asset, inst: usize, prim: usize, world: &[Mat4], weight
     (op, on, ot)
 }
 
-#[test]
-fn gpu_skinning_matches_cpu_reference_on_every_shared_model() {
-    let gpu = common::gpu();
-    let mut renderer = Renderer::new(&gpu, &RendererOptions::default()).unwrap();
+pub fn gpu_skinning_matches_cpu_reference_on_every_shared_model(gpu: &Gpu) {
+    let mut renderer = Renderer::new(gpu, &RendererOptions::default()).unwrap();
     let mut checked = Vec::new();
-    for file in common::model_files() {
+    for file in crate::common::model_files() {
         let asset = puppetry_gltf::import(&file, &Default::default()).unwrap_or_else(|e| panic!("{e}"));
         let deforms = asset.instances.iter().any(|i| i.skin.is_some())
             || asset.meshes.iter().any(|m| m.primitives.iter().any(|p| !p.targets.is_empty()));
         if !deforms {
             continue;
         }
-        let world = common::bent_pose(&asset, 1.0);
+        let world = crate::common::bent_pose(&asset, 1.0);
         let weights: Vec<Vec<f32>> = asset
             .instances
             .iter()

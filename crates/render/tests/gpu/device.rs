@@ -1,23 +1,15 @@
 //! GPU tests of the device and offscreen target. They need an adapter (lavapipe counts)
 //! and fail, not skip, without one.
 
-use puppetry_render::{AdapterChoice, Gpu, OffscreenTarget, RgbaImage};
+use puppetry_render::{Gpu, OffscreenTarget, RgbaImage};
 
-fn gpu() -> Gpu {
-    Gpu::new(&AdapterChoice::Auto).unwrap_or_else(|e| panic!("{e}"))
-}
-
-#[test]
-fn adapter_info_is_filled() {
-    let gpu = gpu();
+pub fn adapter_info_is_filled(gpu: &Gpu) {
     assert!(!gpu.info.name.is_empty());
     assert!(["vulkan", "gl", "metal", "dx12"].contains(&gpu.info.backend.as_str()));
 }
 
 /// A clear of an odd-sized target (rows padded 268 → 512 bytes) reads back exactly.
-#[test]
-fn clear_reads_back_unpadded() {
-    let gpu = gpu();
+pub fn clear_reads_back_unpadded(gpu: &Gpu) {
     let target = OffscreenTarget::new(&gpu.device, 67, 5).unwrap();
     let mut enc = gpu.device.create_command_encoder(&Default::default());
     {
