@@ -19,6 +19,9 @@
 //! 3. Blend: a joint's weight is the largest weight of the group's chains that contain it;
 //!    `local = slerp(keyframe, solved, w)` for rotations, lerp for translations; weight 0
 //!    copies the keyframe exactly, weight 1 the solved pose exactly.
+//!    The solved pose is inside the limits; a blend in between is the slerp of the keyframe
+//!    and the solved rotations, inside hinge and prismatic limits whenever the keyframe is,
+//!    but not clamped again (clamping would break continuity in the weight).
 //! 4. Write back and redo local→model for the group root's sub-tree only
 //!    ([`puppetry_rig::local_to_model_subtree`]).
 //! 5. Measure each chain's errors on the new model matrices.
@@ -33,7 +36,8 @@ use puppetry_rig::{JointKind, Skeleton, Transform, local_to_model_subtree};
 
 /// Reusable buffers for [`IkContext::solve_into`]: after the first solve of a given shape, a
 /// solve with FABRIK, CCD, two-bone or DLS allocates nothing (`pinv` and `sdls` allocate
-/// inside the SVD).
+/// inside the SVD). It caches each joint's bone axis per skeleton (recognised by the address
+/// of its rest pose and its joint count), so one context can serve several skeletons.
 #[derive(Default)]
 pub struct IkContext {
     group: Group,
@@ -45,6 +49,8 @@ pub struct IkContext {
     fabrik: fabrik::Scratch,
     jacobian: jacobian::Scratch,
     bone_axes: Vec<Vec3>,
+    /// Which skeleton `bone_axes` belongs to: (rest pose address, joint count).
+    bone_axes_of: (usize, usize),
 }
 
 impl IkContext {
@@ -88,8 +94,10 @@ impl IkContext {
             self.mark.clear();
             self.mark.resize(n, NONE);
         }
-        if self.bone_axes.len() != n {
+        let fingerprint = (skeleton.rest_pose().as_ptr() as usize, n);
+        if self.bone_axes.len() != n || self.bone_axes_of != fingerprint {
             self.bone_axes = crate::constraints::bone_axes(skeleton);
+            self.bone_axes_of = fingerprint;
         }
         self.group_problems(skeleton, problems)?;
         self.done.clear();
