@@ -173,6 +173,38 @@ impl ScriptedCharacter {
         Self::new(&asset.skeleton, &asset.clips, constraints, script)
     }
 
+    /// Plays clip `clip` (an index into the clips given to [`ScriptedCharacter::new`]) at
+    /// `weight` from time 0, looping, as if `setup` had called `play` — for a command
+    /// line's `--clip` beside `--script`. A clip the script already plays gets the weight.
+    ///
+    /// # Errors
+    /// No such clip, or a weight that is negative or not finite.
+    pub fn play(&mut self, clip: usize, weight: f32) -> Result<(), ScriptError> {
+        let file = self.script.file().to_owned();
+        let mut host = lock(&self.script.host);
+        if clip >= host.clip_names.len() || !(weight.is_finite() && weight >= 0.0) {
+            return Err(ScriptError::Invalid {
+                file,
+                message: format!(
+                    "cannot play clip {clip} at weight {weight}: the model has {} clips and weights must be ≥ 0",
+                    host.clip_names.len()
+                ),
+            });
+        }
+        match host.controls.layer_mut(clip) {
+            Some(layer) => {
+                layer.weight = weight;
+                layer.fade = None;
+            }
+            None => host
+                .controls
+                .layers
+                .push(crate::controls::Layer::new(clip, weight, 0.0)),
+        }
+        host.fk_valid = false;
+        Ok(())
+    }
+
     /// The skeleton.
     #[must_use]
     pub fn skeleton(&self) -> &Skeleton {

@@ -461,3 +461,13 @@ fn the_api_refuses_top_level_calls() {
         "{msg}"
     );
 }
+
+#[test]
+fn the_host_can_add_a_base_clip() {
+    let mut c = character("fn frame(t) { }").unwrap();
+    c.play(0, 1.0).unwrap();
+    let f = c.evaluate(0.5).unwrap();
+    assert!((f.local[0].translation.y - 0.5).abs() < 1e-6);
+    assert!(c.play(5, 1.0).is_err());
+    assert!(c.play(0, -1.0).is_err());
+}
