@@ -185,6 +185,7 @@ impl App {
             .map_err(|e| ViewerError::Gpu(e.to_string()))?;
         let model = renderer.upload(&viewer.scene.asset)?;
         let egui_ctx = egui::Context::default();
+        install_fonts(&egui_ctx);
         let egui_state = egui_winit::State::new(
             egui_ctx,
             egui::ViewportId::ROOT,
@@ -661,4 +662,52 @@ pub fn dropped_kind(path: &Path) -> &'static str {
         Some("toml") => "rig",
         _ => "model",
     }
+}
+
+/// egui 0.38's bundled fonts (`epaint_default_fonts`) are not published for this version,
+/// so the UI uses a system font: the first of these that exists, else `PUPPETRY_FONT`.
+const FONT_CANDIDATES: [&str; 5] = [
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/truetype/noto/NotoSans-Regular.ttf",
+    "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
+    "/System/Library/Fonts/Helvetica.ttc",
+    "C:\\Windows\\Fonts\\arial.ttf",
+];
+
+fn install_fonts(ctx: &egui::Context) {
+    let env = std::env::var_os("PUPPETRY_FONT").map(std::path::PathBuf::from);
+    let found = env
+        .into_iter()
+        .chain(FONT_CANDIDATES.iter().map(std::path::PathBuf::from))
+        .find_map(|p| std::fs::read(&p).ok().map(|b| (p, b)));
+    let Some((path, bytes)) = found else {
+        log::warn!(
+            "puppetry view: no UI font found (set PUPPETRY_FONT to a .ttf); text will not render"
+        );
+        return;
+    };
+    log::info!("puppetry view: UI font {}", path.display());
+    let mut fonts = egui::FontDefinitions::empty();
+    fonts
+        .font_data
+        .insert("ui".to_owned(), Arc::new(egui::FontData::from_owned(bytes)));
+    for family in [egui::FontFamily::Proportional, egui::FontFamily::Monospace] {
+        fonts
+            .families
+            .entry(family)
+            .or_default()
+            .push("ui".to_owned());
+    }
+    let mono = std::path::Path::new("/usr/share/fonts/truetype/dejavu/DejaVuSansMono.ttf");
+    if let Ok(b) = std::fs::read(mono) {
+        fonts
+            .font_data
+            .insert("mono".to_owned(), Arc::new(egui::FontData::from_owned(b)));
+        fonts
+            .families
+            .entry(egui::FontFamily::Monospace)
+            .or_default()
+            .insert(0, "mono".to_owned());
+    }
+    ctx.set_fonts(fonts);
 }

@@ -101,25 +101,29 @@ fn dof_axes(constraints: &[JointKind]) -> Vec<(JointIndex, Vec3)> {
     v
 }
 
-/// World-space bounds of the model over the current clip (sampled at 0, every 1/30 s
-/// and the end, at most 241 samples), or of the current frame without a clip.
+/// World-space bounds of the model as `puppetry render` computes them (src/render.rs):
+/// the frame at the playhead, 16 samples over the current clip (`d·i/15`), padded by
+/// [`Aabb::or_unit`]. With a script: 16 samples over `[0, max(t, 1)]` seconds.
 fn animated_bounds(scene: &mut Scene, frame: &Frame) -> Aabb {
     let mut b = pose_bounds(&scene.asset, &frame.world, &frame.morph);
-    let Some(clip) = scene.current_clip else {
-        return b;
+    let times: Vec<f32> = if scene.script.is_some() {
+        let end = scene.time.max(1.0);
+        (0..16).map(|i| end * i as f32 / 15.0).collect()
+    } else if let Some(c) = scene.current_clip {
+        let d = scene.asset.clips[c].duration;
+        (0..16).map(|i| d * i as f32 / 15.0).collect()
+    } else {
+        Vec::new()
     };
-    let d = scene.animations[clip].duration();
-    if d <= 0.0 || scene.script.is_some() {
-        return b;
-    }
-    let n = ((d * 30.0).ceil() as usize).clamp(1, 240);
-    for i in 0..=n {
-        let t = d * i as f32 / n as f32;
-        if let Ok(f) = scene.sample_clips(t) {
+    let saved = scene.time;
+    for t in times {
+        scene.time = t;
+        if let Ok(f) = scene.evaluate() {
             b = b.union(pose_bounds(&scene.asset, &f.world, &f.morph));
         }
     }
-    b
+    scene.time = saved;
+    b.or_unit()
 }
 
 fn v3(v: Vec3) -> String {
@@ -587,7 +591,7 @@ impl Viewer {
         let details_h = 230.0;
         egui::ScrollArea::vertical()
             .id_salt("tree")
-            .max_height((ui.available_height() - details_h).max(80.0))
+            .max_height((ui.available_height() - details_h).max(ui.available_height() * 0.5))
             .show(ui, |ui| {
                 let skel = &self.scene.asset.skeleton;
                 let roots: Vec<JointIndex> = (0..skel.len())
@@ -722,7 +726,7 @@ impl Viewer {
         }
         ui.horizontal(|ui| {
             if ui
-                .button(if s.playing { "⏸ Pause" } else { "▶ Play" })
+                .button(if s.playing { "Pause" } else { "Play" })
                 .clicked()
             {
                 s.playing = !s.playing;
@@ -793,7 +797,7 @@ impl Viewer {
             ui.separator();
             ui.horizontal(|ui| {
                 ui.checkbox(&mut c.enabled, &c.chain.name);
-                if ui.small_button("✖").clicked() {
+                if ui.small_button("remove").clicked() {
                     remove = Some(i);
                 }
             });
@@ -892,7 +896,7 @@ impl Viewer {
         let d = self.scene.duration();
         ui.horizontal(|ui| {
             if ui
-                .button(if self.scene.playing { "⏸" } else { "▶" })
+                .button(if self.scene.playing { "Pause" } else { "Play" })
                 .clicked()
             {
                 self.scene.playing = !self.scene.playing;

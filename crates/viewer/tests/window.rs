@@ -135,17 +135,18 @@ fn reference(model: &Path, clip: &str, time: f32, w: u32, h: u32) -> puppetry_re
     let c = scene.clip_index(clip).expect("clip");
     scene.select_clip(c);
     let frame = scene.sample_clips(time).expect("sample");
-    let d = scene.animations[c].duration();
+    // As src/render.rs: the rendered frame plus 16 samples over the clip, padded.
+    let d = scene.asset.clips[c].duration;
     let mut bounds = puppetry_render::pose_bounds(&scene.asset, &frame.world, &frame.morph);
-    let n = ((d * 30.0).ceil() as usize).clamp(1, 240);
-    for i in 0..=n {
-        let f = scene.sample_clips(d * i as f32 / n as f32).expect("sample");
+    for i in 0..16 {
+        let f = scene.sample_clips(d * i as f32 / 15.0).expect("sample");
         bounds = bounds.union(puppetry_render::pose_bounds(
             &scene.asset,
             &f.world,
             &f.morph,
         ));
     }
+    let bounds = bounds.or_unit();
     let gpu = Gpu::new(&Default::default()).expect("GPU adapter (install mesa-vulkan-drivers)");
     let mut renderer = Renderer::new(&gpu, &RendererOptions::default()).expect("renderer");
     let mut gm = renderer.upload(&scene.asset).expect("upload");
