@@ -31,6 +31,7 @@ mod pose;
 mod render;
 mod rig;
 mod test;
+mod view;
 
 /// Exit code for input that could not be read or understood (bad file, bad arguments).
 pub const EXIT_BAD_INPUT: u8 = 2;
@@ -119,6 +120,10 @@ pub enum Command {
         after_help = "Example:\n  puppetry bake --script assets/scripts/hand-circle.rhai --fps 30 --range 0..2 -o baked.glb\n  puppetry pose baked.glb --clip baked --time 0.5 --json"
     )]
     Bake(bake::BakeArgs),
+    /// Open the interactive previewer: play and scrub clips, inspect the joint hierarchy,
+    /// drag IK targets, reload models and scripts live.
+    #[command(after_help = "Examples:\n  puppetry view ../shared/models/Fox/Fox.glb --clip Walk\n  puppetry view --script assets/scripts/hand-circle.rhai\n  puppetry view model.glb --clip 0 --time 1 --size 256x256 --screenshot out.png --after-frames 3")]
+    View(view::ViewArgs),
 }
 
 /// Sets up logging to stderr from `-v` flags (and `RUST_LOG`).
@@ -145,5 +150,6 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Test(args) => test::run_test(args),
         Command::Diff(args) => test::run_diff(args),
         Command::Bake(args) => bake::run(args),
+        Command::View(args) => view::run(args),
     }
 }
