@@ -246,8 +246,32 @@ pub fn clamp_local(
         JointKind::Hinge { axis, min, max } => {
             let axis = unit(axis);
             let delta = rest_offset(rest, local);
-            let theta = clamp_angle(twist_angle(delta, axis), min, max);
-            local.rotation = (rest.rotation * Quat::from_axis_angle(axis, theta)).normalize();
+            // The twist part of Δ about the axis, found without trigonometry; only an angle
+            // outside the range needs the angle itself.
+            let s = Vec3::new(delta.x, delta.y, delta.z).dot(axis);
+            let twist = Quat::from_xyzw(axis.x * s, axis.y * s, axis.z * s, delta.w);
+            let inside = if max - min >= TAU {
+                true
+            } else {
+                let theta = twist_angle(delta, axis);
+                let clamped = clamp_angle(theta, min, max);
+                if wrap_angle(clamped - theta).abs() > 0.0 {
+                    local.rotation =
+                        (rest.rotation * Quat::from_axis_angle(axis, clamped)).normalize();
+                    false
+                } else {
+                    true
+                }
+            };
+            if inside {
+                let len = twist.length();
+                local.rotation = if len > 1e-12 {
+                    (rest.rotation * (twist * (1.0 / len))).normalize()
+                } else {
+                    // A half turn about a perpendicular axis: no twist at all.
+                    rest.rotation
+                };
+            }
         }
         JointKind::Universal { axes, limits } => {
             let (a0, a1) = (unit(axes[0]), unit(axes[1]));
