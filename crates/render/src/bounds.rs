@@ -18,7 +18,9 @@ pub fn pose_bounds(asset: &Asset, joint_world: &[Mat4], morph_weights: &[Vec<f32
     let mut skinned = Vec::new();
     let mut mats = Vec::new();
     for (ii, inst) in asset.instances.iter().enumerate() {
-        let Some(mesh) = asset.meshes.get(inst.mesh) else { continue };
+        let Some(mesh) = asset.meshes.get(inst.mesh) else {
+            continue;
+        };
         let weights: &[f32] = morph_weights
             .get(ii)
             .filter(|w| !w.is_empty())
@@ -44,7 +46,11 @@ pub fn pose_bounds(asset: &Asset, joint_world: &[Mat4], morph_weights: &[Vec<f32
                 .skin
                 .and_then(|s| asset.skins.get(s))
                 .zip(p.influences.as_ref())
-                .filter(|(s, inf)| inf.per_vertex > 0 && inf.vertex_count() >= n && s.joints.iter().all(|j| j.get() < joint_world.len()));
+                .filter(|(s, inf)| {
+                    inf.per_vertex > 0
+                        && inf.vertex_count() >= n
+                        && s.joints.iter().all(|j| j.get() < joint_world.len())
+                });
             match skin_data {
                 Some((s, inf)) => {
                     mats.resize(s.joints.len(), Mat4::IDENTITY);
@@ -52,7 +58,10 @@ pub fn pose_bounds(asset: &Asset, joint_world: &[Mat4], morph_weights: &[Vec<f32
                     skin(&mats, inf, &morphed, None, None, &mut skinned, None, None);
                 }
                 None => {
-                    let m = joint_world.get(inst.joint.get()).copied().unwrap_or(Mat4::IDENTITY);
+                    let m = joint_world
+                        .get(inst.joint.get())
+                        .copied()
+                        .unwrap_or(Mat4::IDENTITY);
                     for (o, p) in skinned.iter_mut().zip(&morphed) {
                         *o = m.transform_point3(*p);
                     }

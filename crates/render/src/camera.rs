@@ -165,7 +165,9 @@ pub enum Projection {
 
 impl Default for Projection {
     fn default() -> Self {
-        Self::Perspective { fov_y_degrees: 45.0 }
+        Self::Perspective {
+            fov_y_degrees: 45.0,
+        }
     }
 }
 
@@ -186,11 +188,20 @@ impl Camera {
     /// A camera that shows all of `bounds` from `preset`, filling about 90 % of the
     /// image's limiting side at this `aspect` (width / height).
     #[must_use]
-    pub fn framing(bounds: Aabb, preset: CameraPreset, projection: Projection, aspect: f32) -> Self {
+    pub fn framing(
+        bounds: Aabb,
+        preset: CameraPreset,
+        projection: Projection,
+        aspect: f32,
+    ) -> Self {
         let bounds = bounds.or_unit();
         let (dir, up) = preset.direction_and_up();
         let center = bounds.center();
-        let aspect = if aspect.is_finite() && aspect > 0.0 { aspect } else { 1.0 };
+        let aspect = if aspect.is_finite() && aspect > 0.0 {
+            aspect
+        } else {
+            1.0
+        };
         // Camera basis: z towards the eye, x right, y up.
         let z = dir;
         let x = up.cross(z).normalize();
@@ -246,7 +257,11 @@ impl Camera {
         } else {
             self.up
         };
-        let target = if fwd == Vec3::ZERO { self.eye + Vec3::NEG_Z } else { self.target };
+        let target = if fwd == Vec3::ZERO {
+            self.eye + Vec3::NEG_Z
+        } else {
+            self.target
+        };
         Mat4::look_at_rh(self.eye, target, up)
     }
 
@@ -278,9 +293,12 @@ impl Camera {
     pub fn view_proj(&self, aspect: f32, visible: Aabb) -> Mat4 {
         let (near, far) = self.near_far(visible);
         let proj = match self.projection {
-            Projection::Perspective { fov_y_degrees } => {
-                Mat4::perspective_rh(fov_y_degrees.clamp(1.0, 170.0).to_radians(), aspect, near, far)
-            }
+            Projection::Perspective { fov_y_degrees } => Mat4::perspective_rh(
+                fov_y_degrees.clamp(1.0, 170.0).to_radians(),
+                aspect,
+                near,
+                far,
+            ),
             Projection::Orthographic { height } => {
                 let h = height.max(1e-6) * 0.5;
                 let w = h * aspect;
@@ -313,7 +331,10 @@ mod tests {
             CameraPreset::Top,
             CameraPreset::ThreeQuarter,
         ] {
-            for projection in [Projection::default(), Projection::Orthographic { height: 1.0 }] {
+            for projection in [
+                Projection::default(),
+                Projection::Orthographic { height: 1.0 },
+            ] {
                 for aspect in [0.5, 1.0, 2.0] {
                     let b = unit_box();
                     let cam = Camera::framing(b, preset, projection, aspect);
@@ -325,7 +346,10 @@ mod tests {
                         assert!((0.0..=1.0).contains(&p.z), "{preset:?} depth {p}");
                         extent = extent.max(p.x.abs()).max(p.y.abs());
                     }
-                    assert!(extent > 0.8, "{preset:?} {projection:?} {aspect} fills only {extent}");
+                    assert!(
+                        extent > 0.8,
+                        "{preset:?} {projection:?} {aspect} fills only {extent}"
+                    );
                 }
             }
         }
@@ -351,12 +375,15 @@ mod tests {
             max: Vec3::splat(1.0),
         });
         assert!(n <= 9.0 && n > 8.0, "{n}");
-        assert!(f >= 11.0 && f < 12.0, "{f}");
+        assert!((11.0..12.0).contains(&f), "{f}");
     }
 
     #[test]
     fn presets_parse() {
-        assert_eq!("three-quarter".parse::<CameraPreset>(), Ok(CameraPreset::ThreeQuarter));
+        assert_eq!(
+            "three-quarter".parse::<CameraPreset>(),
+            Ok(CameraPreset::ThreeQuarter)
+        );
         assert_eq!("Top".parse::<CameraPreset>(), Ok(CameraPreset::Top));
         assert!("diagonal".parse::<CameraPreset>().is_err());
     }

@@ -257,7 +257,10 @@ mod tests {
 
     #[test]
     fn choice_parses() {
-        assert_eq!("auto".parse::<AdapterChoice>().unwrap(), AdapterChoice::Auto);
+        assert_eq!(
+            "auto".parse::<AdapterChoice>().unwrap(),
+            AdapterChoice::Auto
+        );
         assert_eq!(
             "Vulkan".parse::<AdapterChoice>().unwrap(),
             AdapterChoice::Backend(wgpu::Backend::Vulkan)

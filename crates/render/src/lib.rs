@@ -19,9 +19,11 @@ pub use bounds::pose_bounds;
 pub use camera::{Aabb, Camera, CameraPreset, Projection};
 pub use device::{AdapterChoice, AdapterInfo, DeviceError, Gpu};
 pub use model::{GpuModel, Pose, PoseError, UploadError, generate_tangents};
-pub use png_io::{PngError, PngImage, decode_png, encode_png, read_png, write_png};
 pub use overlay::{IkChainOverlay, Overlay, OverlayLayers};
-pub use renderer::{default_pipeline_cache_dir, Background, FrameSettings, RenderError, Renderer, RendererOptions};
+pub use png_io::{PngError, PngImage, decode_png, encode_png, read_png, write_png};
+pub use renderer::{
+    Background, FrameSettings, RenderError, Renderer, RendererOptions, default_pipeline_cache_dir,
+};
 pub use target::{Attachments, OffscreenTarget, RgbaImage, TargetError};
 pub use texture::mip_level_count;
 pub use wgpu;

@@ -21,7 +21,9 @@ use wgpu::util::DeviceExt;
 #[derive(Debug, Error, PartialEq)]
 pub enum UploadError {
     /// A vertex attribute's length differs from the position count.
-    #[error("mesh {mesh} primitive {primitive}: {attribute} has {len} entries, POSITION has {positions}")]
+    #[error(
+        "mesh {mesh} primitive {primitive}: {attribute} has {len} entries, POSITION has {positions}"
+    )]
     AttributeLength {
         /// Mesh index.
         mesh: usize,
@@ -69,7 +71,9 @@ pub enum UploadError {
         len: usize,
     },
     /// A primitive larger than a storage buffer binding allows.
-    #[error("mesh {mesh} primitive {primitive}: {bytes} bytes exceeds the device's storage binding limit {limit}")]
+    #[error(
+        "mesh {mesh} primitive {primitive}: {bytes} bytes exceeds the device's storage binding limit {limit}"
+    )]
     TooLarge {
         /// Mesh index.
         mesh: usize,
@@ -94,7 +98,9 @@ pub enum PoseError {
         want: usize,
     },
     /// Morph weights given for a different number of instances.
-    #[error("pose has morph weights for {got} instances, the model has {want} (pass none for defaults)")]
+    #[error(
+        "pose has morph weights for {got} instances, the model has {want} (pass none for defaults)"
+    )]
     InstanceCount {
         /// Weight lists given.
         got: usize,
@@ -258,7 +264,11 @@ pub fn generate_tangents(
             };
             // glTF's V axis points down the image while a normal map's green points up it,
             // so the bitangent (n × t · w) must run against increasing V.
-            let w = if nrm.cross(t).dot(bit[v]) > 0.0 { -1.0 } else { 1.0 };
+            let w = if nrm.cross(t).dot(bit[v]) > 0.0 {
+                -1.0
+            } else {
+                1.0
+            };
             t.extend(w)
         })
         .collect()
@@ -283,7 +293,12 @@ fn check_len<T>(
     }
 }
 
-fn validate_primitive(mesh: usize, pi: usize, p: &Primitive, asset: &Asset) -> Result<(), UploadError> {
+fn validate_primitive(
+    mesh: usize,
+    pi: usize,
+    p: &Primitive,
+    asset: &Asset,
+) -> Result<(), UploadError> {
     let n = p.positions.len();
     check_len(mesh, pi, "NORMAL", p.normals.as_ref(), n)?;
     check_len(mesh, pi, "TANGENT", p.tangents.as_ref(), n)?;
@@ -335,7 +350,12 @@ fn slot(r: Option<&puppetry_gltf::TextureRef>) -> GpuTextureSlot {
         Some(t) => {
             let m = t.transform.matrix();
             GpuTextureSlot {
-                row0: [m.x_axis.x, m.y_axis.x, m.z_axis.x, t.tex_coord.min(1) as f32],
+                row0: [
+                    m.x_axis.x,
+                    m.y_axis.x,
+                    m.z_axis.x,
+                    t.tex_coord.min(1) as f32,
+                ],
                 row1: [m.x_axis.y, m.y_axis.y, m.z_axis.y, 1.0],
             }
         }
@@ -370,7 +390,12 @@ pub(crate) fn material_constants(m: &Material) -> GpuMaterial {
     }
 }
 
-fn storage_or_dummy(device: &wgpu::Device, label: &str, bytes: &[u8], extra: wgpu::BufferUsages) -> wgpu::Buffer {
+fn storage_or_dummy(
+    device: &wgpu::Device,
+    label: &str,
+    bytes: &[u8],
+    extra: wgpu::BufferUsages,
+) -> wgpu::Buffer {
     // Bindings must not be empty: a zero-length input becomes one zeroed 48-byte element.
     let dummy = [0u8; 64];
     device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -383,7 +408,7 @@ fn storage_or_dummy(device: &wgpu::Device, label: &str, bytes: &[u8], extra: wgp
 impl GpuModel {
     pub(crate) fn new(cx: &UploadContext<'_>, asset: &Asset) -> Result<Self, UploadError> {
         let device = cx.device;
-        let limit = u64::from(device.limits().max_storage_buffer_binding_size);
+        let limit = device.limits().max_storage_buffer_binding_size;
         // Validate references first: nothing is allocated for a bad file.
         for inst in &asset.instances {
             if inst.mesh >= asset.meshes.len() {
@@ -448,7 +473,11 @@ impl GpuModel {
                 m.occlusion_texture,
                 m.emissive_texture,
             ];
-            if let Some(r) = refs.iter().flatten().find(|r| r.texture >= asset.textures.len()) {
+            if let Some(r) = refs
+                .iter()
+                .flatten()
+                .find(|r| r.texture >= asset.textures.len())
+            {
                 return Err(UploadError::BadReference {
                     what: "texture",
                     index: r.texture,
@@ -496,11 +525,19 @@ impl GpuModel {
                 usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             });
-            let (lo, hi) = mesh.primitives.iter().flat_map(|p| p.positions.iter()).fold(
-                (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
-                |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-            );
-            let local_center = if lo.x <= hi.x { (lo + hi) * 0.5 } else { Vec3::ZERO };
+            let (lo, hi) = mesh
+                .primitives
+                .iter()
+                .flat_map(|p| p.positions.iter())
+                .fold(
+                    (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+                    |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+                );
+            let local_center = if lo.x <= hi.x {
+                (lo + hi) * 0.5
+            } else {
+                Vec3::ZERO
+            };
             instances.push(GpuInstance {
                 joint: inst.joint.get(),
                 skin: inst.skin,
@@ -518,7 +555,11 @@ impl GpuModel {
             let mesh = &asset.meshes[inst.mesh];
             for (pi, p) in mesh.primitives.iter().enumerate() {
                 let Some(indices) = triangle_indices(p) else {
-                    log::warn!("mesh {} primitive {pi}: {:?} is not drawn", inst.mesh, p.topology);
+                    log::warn!(
+                        "mesh {} primitive {pi}: {:?} is not drawn",
+                        inst.mesh,
+                        p.topology
+                    );
                     continue;
                 };
                 if indices.is_empty() || p.positions.is_empty() {
@@ -576,7 +617,9 @@ impl GpuModel {
                         });
                     }
                 }
-                let skin = inst.skin.filter(|_| p.influences.as_ref().is_some_and(|i| i.per_vertex > 0));
+                let skin = inst
+                    .skin
+                    .filter(|_| p.influences.as_ref().is_some_and(|i| i.per_vertex > 0));
                 let (influences, k) = match (skin, &p.influences) {
                     (Some(_), Some(inf)) => (
                         (0..n * inf.per_vertex)
@@ -597,9 +640,24 @@ impl GpuModel {
                     })
                     .collect();
                 let label = format!("mesh {} primitive {pi}", inst.mesh);
-                let base_buf = storage_or_dummy(device, &label, bytemuck::cast_slice(&base), wgpu::BufferUsages::empty());
-                let inf_buf = storage_or_dummy(device, &label, bytemuck::cast_slice(&influences), wgpu::BufferUsages::empty());
-                let delta_buf = storage_or_dummy(device, &label, bytemuck::cast_slice(&deltas), wgpu::BufferUsages::empty());
+                let base_buf = storage_or_dummy(
+                    device,
+                    &label,
+                    bytemuck::cast_slice(&base),
+                    wgpu::BufferUsages::empty(),
+                );
+                let inf_buf = storage_or_dummy(
+                    device,
+                    &label,
+                    bytemuck::cast_slice(&influences),
+                    wgpu::BufferUsages::empty(),
+                );
+                let delta_buf = storage_or_dummy(
+                    device,
+                    &label,
+                    bytemuck::cast_slice(&deltas),
+                    wgpu::BufferUsages::empty(),
+                );
                 let skinned = device.create_buffer(&wgpu::BufferDescriptor {
                     label: Some("skinned vertices"),
                     size: (n * size_of::<GpuVertex>()) as u64,
@@ -619,13 +677,34 @@ impl GpuModel {
                     label: Some("skinning bind group"),
                     layout: &cx.skinning.layout,
                     entries: &[
-                        wgpu::BindGroupEntry { binding: 0, resource: params.as_entire_binding() },
-                        wgpu::BindGroupEntry { binding: 1, resource: base_buf.as_entire_binding() },
-                        wgpu::BindGroupEntry { binding: 2, resource: inf_buf.as_entire_binding() },
-                        wgpu::BindGroupEntry { binding: 3, resource: delta_buf.as_entire_binding() },
-                        wgpu::BindGroupEntry { binding: 4, resource: gi.weight_buffer.as_entire_binding() },
-                        wgpu::BindGroupEntry { binding: 5, resource: gi.joint_buffer.as_entire_binding() },
-                        wgpu::BindGroupEntry { binding: 6, resource: skinned.as_entire_binding() },
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: params.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: base_buf.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 2,
+                            resource: inf_buf.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 3,
+                            resource: delta_buf.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 4,
+                            resource: gi.weight_buffer.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 5,
+                            resource: gi.joint_buffer.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 6,
+                            resource: skinned.as_entire_binding(),
+                        },
                     ],
                 });
                 // Static parameters now; the rigid model matrix is rewritten per frame.
@@ -659,7 +738,12 @@ impl GpuModel {
                 });
             }
         }
-        let max_joints = asset.skins.iter().map(|s| s.joints.len()).max().unwrap_or(0);
+        let max_joints = asset
+            .skins
+            .iter()
+            .map(|s| s.joints.len())
+            .max()
+            .unwrap_or(0);
         let max_targets = instances.iter().map(|i| i.target_count).max().unwrap_or(0);
         Ok(Self {
             skeleton: asset.skeleton.clone(),
@@ -667,7 +751,11 @@ impl GpuModel {
             default_weights: asset
                 .instances
                 .iter()
-                .map(|i| i.weights.clone().unwrap_or_else(|| asset.meshes[i.mesh].weights.clone()))
+                .map(|i| {
+                    i.weights
+                        .clone()
+                        .unwrap_or_else(|| asset.meshes[i.mesh].weights.clone())
+                })
                 .collect(),
             instances,
             primitives,
@@ -707,7 +795,8 @@ impl GpuModel {
                         let slot = &mut views[tex.image][usize::from(*srgb)];
                         let view = slot
                             .get_or_insert_with(|| {
-                                cx.mipmaps.upload(device, cx.queue, &asset.images[tex.image], *srgb)
+                                cx.mipmaps
+                                    .upload(device, cx.queue, &asset.images[tex.image], *srgb)
                             })
                             .clone();
                         tex_views.push(view);
@@ -722,7 +811,11 @@ impl GpuModel {
                         tex_samplers.push(s);
                     }
                     None => {
-                        tex_views.push(if i == 2 { cx.flat_normal.clone() } else { cx.white.clone() });
+                        tex_views.push(if i == 2 {
+                            cx.flat_normal.clone()
+                        } else {
+                            cx.white.clone()
+                        });
                         tex_samplers.push(cx.default_sampler.clone());
                     }
                 }
@@ -778,7 +871,11 @@ impl GpuModel {
     ///
     /// # Errors
     /// A pose that does not fit the model.
-    pub(crate) fn write_pose(&mut self, queue: &wgpu::Queue, pose: &Pose<'_>) -> Result<(), PoseError> {
+    pub(crate) fn write_pose(
+        &mut self,
+        queue: &wgpu::Queue,
+        pose: &Pose<'_>,
+    ) -> Result<(), PoseError> {
         if pose.joint_world.len() < self.skeleton.len() {
             return Err(PoseError::JointCount {
                 got: pose.joint_world.len(),
@@ -796,9 +893,17 @@ impl GpuModel {
             if let Some(s) = inst.skin {
                 let skin = &self.skins[s];
                 self.scratch_joints.clear();
-                self.scratch_joints
-                    .extend(skin.joints.iter().zip(&skin.inverse_bind).map(|(j, ib)| pose.joint_world[j.get()] * *ib));
-                queue.write_buffer(&inst.joint_buffer, 0, bytemuck::cast_slice(&self.scratch_joints));
+                self.scratch_joints.extend(
+                    skin.joints
+                        .iter()
+                        .zip(&skin.inverse_bind)
+                        .map(|(j, ib)| pose.joint_world[j.get()] * *ib),
+                );
+                queue.write_buffer(
+                    &inst.joint_buffer,
+                    0,
+                    bytemuck::cast_slice(&self.scratch_joints),
+                );
                 let n = skin.joints.len().max(1) as f32;
                 inst.world_center = skin
                     .joints
@@ -818,7 +923,11 @@ impl GpuModel {
                 self.scratch_weights.clear();
                 self.scratch_weights
                     .extend((0..inst.target_count).map(|t| src.get(t).copied().unwrap_or(0.0)));
-                queue.write_buffer(&inst.weight_buffer, 0, bytemuck::cast_slice(&self.scratch_weights));
+                queue.write_buffer(
+                    &inst.weight_buffer,
+                    0,
+                    bytemuck::cast_slice(&self.scratch_weights),
+                );
             }
         }
         for p in &self.primitives {
@@ -831,7 +940,11 @@ impl GpuModel {
     }
 
     /// Records the skinning compute pass for every primitive.
-    pub(crate) fn encode_skinning(&self, encoder: &mut wgpu::CommandEncoder, pipeline: &SkinningPipeline) {
+    pub(crate) fn encode_skinning(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        pipeline: &SkinningPipeline,
+    ) {
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("skinning"),
             timestamp_writes: None,
@@ -868,9 +981,15 @@ mod tests {
             material: None,
             targets: vec![],
         };
-        assert_eq!(triangle_indices(&p).unwrap(), vec![0, 1, 2, 2, 1, 3, 2, 3, 4]);
+        assert_eq!(
+            triangle_indices(&p).unwrap(),
+            vec![0, 1, 2, 2, 1, 3, 2, 3, 4]
+        );
         p.topology = Topology::TriangleFan;
-        assert_eq!(triangle_indices(&p).unwrap(), vec![0, 1, 2, 0, 2, 3, 0, 3, 4]);
+        assert_eq!(
+            triangle_indices(&p).unwrap(),
+            vec![0, 1, 2, 0, 2, 3, 0, 3, 4]
+        );
         p.topology = Topology::Lines;
         assert!(triangle_indices(&p).is_none());
     }
@@ -878,9 +997,19 @@ mod tests {
     #[test]
     fn tangents_follow_u_direction() {
         // A quad in the XY plane, normal +Z, u along +X, v along -Y (glTF UVs).
-        let pos = [Vec3::new(0.0, 0.0, 0.0), Vec3::new(1.0, 0.0, 0.0), Vec3::new(1.0, 1.0, 0.0), Vec3::new(0.0, 1.0, 0.0)];
+        let pos = [
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(1.0, 1.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+        ];
         let nrm = [Vec3::Z; 4];
-        let uv = [Vec2::new(0.0, 1.0), Vec2::new(1.0, 1.0), Vec2::new(1.0, 0.0), Vec2::new(0.0, 0.0)];
+        let uv = [
+            Vec2::new(0.0, 1.0),
+            Vec2::new(1.0, 1.0),
+            Vec2::new(1.0, 0.0),
+            Vec2::new(0.0, 0.0),
+        ];
         let t = generate_tangents(&pos, &nrm, &uv, &[0, 1, 2, 0, 2, 3]);
         for v in t {
             assert!((v.truncate() - Vec3::X).length() < 1e-6, "{v}");

@@ -45,7 +45,9 @@ impl OverlayLayers {
 
 /// An unknown overlay layer name.
 #[derive(Debug, Error, PartialEq, Eq)]
-#[error("unknown overlay layer {0:?} (use skeleton, joints, axes, names, targets, bounds, all or none)")]
+#[error(
+    "unknown overlay layer {0:?} (use skeleton, joints, axes, names, targets, bounds, all or none)"
+)]
 pub struct OverlayParseError(pub String);
 
 impl FromStr for OverlayLayers {
@@ -199,27 +201,55 @@ pub fn build_segments(
         }
         for &(j, axis) in overlay.dof_axes {
             if j.get() < n {
-                let d = joint_world[j.get()].transform_vector3(axis).normalize_or_zero();
-                out.push(line(pos(j.get()), pos(j.get()) + d * len * 1.6, DOF, width * 1.5));
+                let d = joint_world[j.get()]
+                    .transform_vector3(axis)
+                    .normalize_or_zero();
+                out.push(line(
+                    pos(j.get()),
+                    pos(j.get()) + d * len * 1.6,
+                    DOF,
+                    width * 1.5,
+                ));
             }
         }
     }
     if l.bounds && !bounds.is_empty() {
         let c = bounds.corners();
         for (a, b) in [
-            (0, 1), (2, 3), (4, 5), (6, 7), (0, 2), (1, 3), (4, 6), (5, 7), (0, 4), (1, 5), (2, 6), (3, 7),
+            (0, 1),
+            (2, 3),
+            (4, 5),
+            (6, 7),
+            (0, 2),
+            (1, 3),
+            (4, 6),
+            (5, 7),
+            (0, 4),
+            (1, 5),
+            (2, 6),
+            (3, 7),
         ] {
             out.push(line(c[a], c[b], BOUNDS, width));
         }
     }
     if l.targets {
         for chain in overlay.chains {
-            let joints: Vec<usize> = chain.joints.iter().map(|j| j.get()).filter(|&j| j < n).collect();
+            let joints: Vec<usize> = chain
+                .joints
+                .iter()
+                .map(|j| j.get())
+                .filter(|&j| j < n)
+                .collect();
             for w in joints.windows(2) {
                 out.push(line(pos(w[0]), pos(w[1]), CHAIN, width * 2.0));
             }
             if let Some(&tip) = joints.last() {
-                out.push(line(pos(tip), chain.target, [TARGET[0], TARGET[1], TARGET[2], 0.6], width));
+                out.push(line(
+                    pos(tip),
+                    chain.target,
+                    [TARGET[0], TARGET[1], TARGET[2], 0.6],
+                    width,
+                ));
             }
             out.push(dot(chain.target, TARGET, dot_size * 1.6));
         }
@@ -244,16 +274,31 @@ mod tests {
         let l: OverlayLayers = "skeleton, joints".parse().unwrap();
         assert!(l.skeleton && l.joints && !l.axes && !l.bounds);
         assert!("none".parse::<OverlayLayers>().unwrap().is_none());
-        assert_eq!("bogus".parse::<OverlayLayers>(), Err(OverlayParseError("bogus".into())));
+        assert_eq!(
+            "bogus".parse::<OverlayLayers>(),
+            Err(OverlayParseError("bogus".into()))
+        );
     }
 
     #[test]
     fn bones_join_parents_to_children() {
         let raw = RawSkeleton {
             joints: vec![
-                RawJoint { name: "a".into(), parent: None, rest: Transform::IDENTITY },
-                RawJoint { name: "b".into(), parent: Some(0), rest: Transform::from_translation(Vec3::Y) },
-                RawJoint { name: "c".into(), parent: Some(0), rest: Transform::from_translation(Vec3::X) },
+                RawJoint {
+                    name: "a".into(),
+                    parent: None,
+                    rest: Transform::IDENTITY,
+                },
+                RawJoint {
+                    name: "b".into(),
+                    parent: Some(0),
+                    rest: Transform::from_translation(Vec3::Y),
+                },
+                RawJoint {
+                    name: "c".into(),
+                    parent: Some(0),
+                    rest: Transform::from_translation(Vec3::X),
+                },
             ],
         };
         let (sk, _) = Skeleton::build(&raw).unwrap();

@@ -56,7 +56,15 @@ pub enum PngError {
 
 /// tEXt needs Latin-1: other characters become `?`.
 fn latin1(s: &str) -> String {
-    s.chars().map(|c| if (c as u32) < 256 && c != '\0' { c } else { '?' }).collect()
+    s.chars()
+        .map(|c| {
+            if (c as u32) < 256 && c != '\0' {
+                c
+            } else {
+                '?'
+            }
+        })
+        .collect()
 }
 
 /// The text chunks written for an adapter, in order.
@@ -88,13 +96,17 @@ pub fn encode_png<W: Write>(
             len: image.rgba8.len(),
         });
     }
-    let enc_err = |source| PngError::Encode { path: path(), source };
+    let enc_err = |source| PngError::Encode {
+        path: path(),
+        source,
+    };
     let mut enc = png::Encoder::new(w, image.width, image.height);
     enc.set_color(png::ColorType::Rgba);
     enc.set_depth(png::BitDepth::Eight);
     enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
     for (k, v) in adapter_text(adapter) {
-        enc.add_text_chunk(k.to_string(), latin1(&v)).map_err(enc_err)?;
+        enc.add_text_chunk(k.to_string(), latin1(&v))
+            .map_err(enc_err)?;
     }
     for (k, v) in extra {
         enc.add_text_chunk(latin1(k), latin1(v)).map_err(enc_err)?;
@@ -145,7 +157,10 @@ impl PngImage {
     /// The text of the first chunk with this keyword.
     #[must_use]
     pub fn text(&self, keyword: &str) -> Option<&str> {
-        self.text.iter().find(|(k, _)| k == keyword).map(|(_, v)| v.as_str())
+        self.text
+            .iter()
+            .find(|(k, _)| k == keyword)
+            .map(|(_, v)| v.as_str())
     }
 
     /// The adapter recorded by [`write_png`], when all three chunks are present.
@@ -170,7 +185,9 @@ pub fn decode_png<R: BufRead + Seek>(r: R) -> Result<PngImage, PngError> {
         source,
     };
     let mut dec = png::Decoder::new(r);
-    dec.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16 | png::Transformations::ALPHA);
+    dec.set_transformations(
+        png::Transformations::EXPAND | png::Transformations::STRIP_16 | png::Transformations::ALPHA,
+    );
     let mut reader = dec.read_info().map_err(dec_err)?;
     let size = reader.output_buffer_size().ok_or(PngError::BadImage {
         width: reader.info().width,
@@ -182,8 +199,14 @@ pub fn decode_png<R: BufRead + Seek>(r: R) -> Result<PngImage, PngError> {
     buf.truncate(frame.buffer_size());
     let rgba8 = match frame.color_type {
         png::ColorType::Rgba => buf,
-        png::ColorType::GrayscaleAlpha => buf.chunks_exact(2).flat_map(|p| [p[0], p[0], p[0], p[1]]).collect(),
-        png::ColorType::Rgb => buf.chunks_exact(3).flat_map(|p| [p[0], p[1], p[2], 255]).collect(),
+        png::ColorType::GrayscaleAlpha => buf
+            .chunks_exact(2)
+            .flat_map(|p| [p[0], p[0], p[0], p[1]])
+            .collect(),
+        png::ColorType::Rgb => buf
+            .chunks_exact(3)
+            .flat_map(|p| [p[0], p[1], p[2], 255])
+            .collect(),
         png::ColorType::Grayscale => buf.iter().flat_map(|&g| [g, g, g, 255]).collect(),
         png::ColorType::Indexed => buf,
     };
@@ -200,7 +223,11 @@ pub fn decode_png<R: BufRead + Seek>(r: R) -> Result<PngImage, PngError> {
             .iter()
             .filter_map(|t| t.get_text().ok().map(|s| (t.keyword.clone(), s))),
     );
-    text.extend(info.utf8_text.iter().filter_map(|t| t.get_text().ok().map(|s| (t.keyword.clone(), s))));
+    text.extend(
+        info.utf8_text
+            .iter()
+            .filter_map(|t| t.get_text().ok().map(|s| (t.keyword.clone(), s))),
+    );
     Ok(PngImage {
         image: RgbaImage {
             width: frame.width,
@@ -255,13 +282,29 @@ mod tests {
         assert_eq!(back.image, image);
         assert_eq!(back.text("puppetry:time"), Some("0.5"));
         let a = back.adapter().unwrap();
-        assert_eq!((a.name.as_str(), a.backend.as_str(), a.driver.as_str()), ("llvmpipe (LLVM 15.0.7, 256 bits)", "vulkan", "llvmpipe / Mesa 23.2.1"));
+        assert_eq!(
+            (a.name.as_str(), a.backend.as_str(), a.driver.as_str()),
+            (
+                "llvmpipe (LLVM 15.0.7, 256 bits)",
+                "vulkan",
+                "llvmpipe / Mesa 23.2.1"
+            )
+        );
     }
 
     #[test]
     fn size_mismatch_is_an_error() {
-        let image = RgbaImage { width: 2, height: 2, rgba8: vec![0; 15] };
-        let adapter = AdapterInfo { name: String::new(), backend: String::new(), driver: String::new(), device_type: String::new() };
+        let image = RgbaImage {
+            width: 2,
+            height: 2,
+            rgba8: vec![0; 15],
+        };
+        let adapter = AdapterInfo {
+            name: String::new(),
+            backend: String::new(),
+            driver: String::new(),
+            device_type: String::new(),
+        };
         let e = encode_png(Vec::new(), &image, &adapter, &[]).unwrap_err();
         assert!(e.to_string().contains("2x2"), "{e}");
     }

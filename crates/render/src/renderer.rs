@@ -17,7 +17,9 @@ use crate::model::{GpuModel, Pose, PoseError, StaticAttributes, UploadContext, U
 use crate::overlay::{Overlay, OverlaySegment, build_segments};
 use crate::shaders;
 use crate::skinning::SkinningPipeline;
-use crate::target::{Attachments, DEPTH_FORMAT, OFFSCREEN_FORMAT, OffscreenTarget, RgbaImage, TargetError};
+use crate::target::{
+    Attachments, DEPTH_FORMAT, OFFSCREEN_FORMAT, OffscreenTarget, RgbaImage, TargetError,
+};
 use crate::texture::MipmapGenerator;
 use glam::{Mat4, Vec3};
 use puppetry_gltf::AlphaMode;
@@ -173,7 +175,12 @@ pub struct Renderer {
     blend_order: Vec<(f32, usize)>,
 }
 
-fn pixel(device: &wgpu::Device, queue: &wgpu::Queue, rgba: [u8; 4], label: &str) -> wgpu::TextureView {
+fn pixel(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    rgba: [u8; 4],
+    label: &str,
+) -> wgpu::TextureView {
     let tex = device.create_texture_with_data(
         queue,
         &wgpu::TextureDescriptor {
@@ -311,7 +318,8 @@ impl Renderer {
         let float = wgpu::TextureSampleType::Float { filterable: true };
         let mut material_entries = vec![uniform_entry(0, wgpu::ShaderStages::FRAGMENT)];
         material_entries.extend((1..=5).map(|b| texture_entry(b, float)));
-        material_entries.extend((6..=10).map(|b| sampler_entry(b, wgpu::SamplerBindingType::Filtering)));
+        material_entries
+            .extend((6..=10).map(|b| sampler_entry(b, wgpu::SamplerBindingType::Filtering)));
         let material_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("material bind group layout"),
             entries: &material_entries,
@@ -419,7 +427,11 @@ impl Renderer {
         let overlay_pipeline = |occluded: bool| {
             let constants = [("OCCLUDED", if occluded { 1.0 } else { 0.0 })];
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(if occluded { "overlay pipeline (hidden)" } else { "overlay pipeline (visible)" }),
+                label: Some(if occluded {
+                    "overlay pipeline (hidden)"
+                } else {
+                    "overlay pipeline (visible)"
+                }),
                 layout: Some(&frame_only_layout),
                 vertex: wgpu::VertexState {
                     module: &overlay_module,
@@ -480,7 +492,8 @@ impl Renderer {
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
                 format: DEPTH_FORMAT,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::TEXTURE_BINDING,
                 view_formats: &[],
             })
             .create_view(&Default::default());
@@ -639,50 +652,52 @@ impl Renderer {
         if self.pbr.contains_key(&key) {
             return;
         }
-        let pipeline = self.device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("pbr pipeline"),
-            layout: Some(&self.pbr_layout),
-            vertex: wgpu::VertexState {
-                module: &self.pbr_module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[Some(SKINNED_LAYOUT), Some(STATIC_LAYOUT)],
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleList,
-                front_face: if key.clockwise {
-                    wgpu::FrontFace::Cw
-                } else {
-                    wgpu::FrontFace::Ccw
+        let pipeline = self
+            .device
+            .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("pbr pipeline"),
+                layout: Some(&self.pbr_layout),
+                vertex: wgpu::VertexState {
+                    module: &self.pbr_module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(SKINNED_LAYOUT), Some(STATIC_LAYOUT)],
                 },
-                cull_mode: key.cull.then_some(wgpu::Face::Back),
-                ..Default::default()
-            },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(!key.blend),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: wgpu::MultisampleState {
-                count: self.options.sample_count,
-                mask: !0,
-                alpha_to_coverage_enabled: false,
-            },
-            fragment: Some(wgpu::FragmentState {
-                module: &self.pbr_module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: self.options.format,
-                    blend: key.blend.then_some(BLEND),
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: self.cache.as_ref(),
-        });
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    front_face: if key.clockwise {
+                        wgpu::FrontFace::Cw
+                    } else {
+                        wgpu::FrontFace::Ccw
+                    },
+                    cull_mode: key.cull.then_some(wgpu::Face::Back),
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(!key.blend),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: wgpu::MultisampleState {
+                    count: self.options.sample_count,
+                    mask: !0,
+                    alpha_to_coverage_enabled: false,
+                },
+                fragment: Some(wgpu::FragmentState {
+                    module: &self.pbr_module,
+                    entry_point: Some("fs_main"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: self.options.format,
+                        blend: key.blend.then_some(BLEND),
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: self.cache.as_ref(),
+            });
         self.pbr.insert(key, pipeline);
     }
 
@@ -713,12 +728,18 @@ impl Renderer {
         let fwd = (cam.target - cam.eye).normalize_or_zero();
         // Lights follow the camera around the vertical axis so any preset reads well:
         // key from above, front-left; fill from the right, lower.
-        let flat_fwd = Vec3::new(fwd.x, 0.0, fwd.z).try_normalize().unwrap_or(Vec3::NEG_Z);
+        let flat_fwd = Vec3::new(fwd.x, 0.0, fwd.z)
+            .try_normalize()
+            .unwrap_or(Vec3::NEG_Z);
         let right = flat_fwd.cross(Vec3::Y);
         let key_dir = (Vec3::Y * 1.6 - flat_fwd * 0.9 - right * 0.7).normalize();
         let fill_dir = (Vec3::Y * 0.3 - flat_fwd * 0.6 + right * 1.0).normalize();
         let light_eye = center + key_dir * radius * 2.0;
-        let up = if key_dir.cross(Vec3::Y).length_squared() < 1e-6 { Vec3::Z } else { Vec3::Y };
+        let up = if key_dir.cross(Vec3::Y).length_squared() < 1e-6 {
+            Vec3::Z
+        } else {
+            Vec3::Y
+        };
         let light_view = Mat4::look_at_rh(light_eye, center, up);
         let r = radius * 1.05;
         let light_proj = Mat4::orthographic_rh(-r, r, -r, r, 0.0, radius * 4.0);
@@ -747,7 +768,12 @@ impl Renderer {
             ground_color: [0.16, 0.14, 0.12, 1.0],
             floor: [bounds.min.y, grid_cell(radius), floor_radius, exposure],
             footprint: [foot.x, foot.z, ext.x * 0.5, ext.z * 0.5],
-            viewport: [width as f32, height as f32, 1.0 / width as f32, 1.0 / height as f32],
+            viewport: [
+                width as f32,
+                height as f32,
+                1.0 / width as f32,
+                1.0 / height as f32,
+            ],
             flags: [
                 u32::from(!self.options.format.is_srgb()),
                 u32::from(settings.shadows),
@@ -781,11 +807,18 @@ impl Renderer {
             .as_ref()
             .is_some_and(|a| a.fits(width, height, self.options.format, samples))
         {
-            self.attachments = Some(Attachments::new(&self.device, width, height, self.options.format, samples)?);
+            self.attachments = Some(Attachments::new(
+                &self.device,
+                width,
+                height,
+                self.options.format,
+                samples,
+            )?);
         }
         model.write_pose(&self.queue, pose)?;
         let constants = self.frame_constants(settings, width, height);
-        self.queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&constants));
+        self.queue
+            .write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&constants));
 
         // Overlay geometry.
         let bounds = settings.bounds.or_unit();
@@ -820,8 +853,11 @@ impl Renderer {
             });
         }
         if overlay_bytes > 0 {
-            self.queue
-                .write_buffer(&self.overlay_buffer, 0, bytemuck::cast_slice(&self.overlay_scratch));
+            self.queue.write_buffer(
+                &self.overlay_buffer,
+                0,
+                bytemuck::cast_slice(&self.overlay_scratch),
+            );
         }
 
         // Pipelines for every variant this model needs, before any pass borrows them.
@@ -834,7 +870,8 @@ impl Renderer {
         for (i, p) in model.primitives.iter().enumerate() {
             if model.materials[p.material].alpha == AlphaMode::Blend {
                 let c = model.instances[p.instance].world_center;
-                self.blend_order.push(((c - settings.camera.eye).dot(fwd), i));
+                self.blend_order
+                    .push(((c - settings.camera.eye).dot(fwd), i));
             }
         }
         self.blend_order
@@ -869,7 +906,10 @@ impl Renderer {
             }
         }
 
-        let att = self.attachments.as_ref().ok_or(TargetError::BadSampleCount(samples))?;
+        let att = self
+            .attachments
+            .as_ref()
+            .ok_or(TargetError::BadSampleCount(samples))?;
         let clear = match settings.background {
             Background::Color(c) => wgpu::Color {
                 r: f64::from(srgb_to_linear(c[0])),
@@ -964,10 +1004,20 @@ impl Renderer {
                 renderer: self.options.format,
             });
         }
-        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("frame"),
-        });
-        self.encode(&mut encoder, model, pose, settings, &target.view, target.width, target.height)?;
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("frame"),
+            });
+        self.encode(
+            &mut encoder,
+            model,
+            pose,
+            settings,
+            &target.view,
+            target.width,
+            target.height,
+        )?;
         target.encode_readback(&mut encoder);
         self.queue.submit([encoder.finish()]);
         target.read_into(&self.device, out)?;

@@ -100,7 +100,10 @@ mod tests {
                 continue;
             }
             seen += 1;
-            let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or_default();
+            let stem = path
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .unwrap_or_default();
             let on_disk = std::fs::read_to_string(&path).expect("readable shader");
             if stem == "common" {
                 assert_eq!(on_disk, COMMON);

@@ -32,7 +32,10 @@ impl RgbaImage {
     /// When `x` or `y` is outside the image.
     #[must_use]
     pub fn pixel(&self, x: u32, y: u32) -> [u8; 4] {
-        assert!(x < self.width && y < self.height, "pixel ({x}, {y}) outside image");
+        assert!(
+            x < self.width && y < self.height,
+            "pixel ({x}, {y}) outside image"
+        );
         let i = ((y * self.width + x) * 4) as usize;
         [
             self.rgba8[i],
@@ -86,7 +89,11 @@ pub struct OffscreenTarget {
     readback: wgpu::Buffer,
 }
 
-pub(crate) fn check_size(device: &wgpu::Device, width: u32, height: u32) -> Result<(), TargetError> {
+pub(crate) fn check_size(
+    device: &wgpu::Device,
+    width: u32,
+    height: u32,
+) -> Result<(), TargetError> {
     let max = device.limits().max_texture_dimension_2d;
     if width == 0 || height == 0 || width > max || height > max {
         return Err(TargetError::BadSize { width, height, max });

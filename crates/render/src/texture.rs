@@ -79,7 +79,10 @@ impl MipmapGenerator {
             ..Default::default()
         });
         Self {
-            srgb: make(wgpu::TextureFormat::Rgba8UnormSrgb, "mipmap pipeline (sRGB)"),
+            srgb: make(
+                wgpu::TextureFormat::Rgba8UnormSrgb,
+                "mipmap pipeline (sRGB)",
+            ),
             linear: make(wgpu::TextureFormat::Rgba8Unorm, "mipmap pipeline (linear)"),
             layout,
             sampler,

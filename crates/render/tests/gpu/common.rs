@@ -7,7 +7,10 @@ use std::path::PathBuf;
 
 /// `../shared/models` beside the checkout.
 pub fn models_dir() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/models"))
+    PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/models"
+    ))
 }
 
 /// Every model file of the shared set, sorted.
@@ -46,9 +49,10 @@ pub fn bent_pose(asset: &Asset, amount: f32) -> Vec<Mat4> {
         .map(|(j, t)| {
             let axis = Vec3::new((j as f32 * 1.7).sin(), 1.0, (j as f32 * 0.9).cos()).normalize();
             let mut t = *t;
-            t.rotation = (Quat::from_axis_angle(axis, amount * (0.2 + 0.2 * (j as f32 * 0.37).sin().abs()))
-                * t.rotation)
-                .normalize();
+            t.rotation =
+                (Quat::from_axis_angle(axis, amount * (0.2 + 0.2 * (j as f32 * 0.37).sin().abs()))
+                    * t.rotation)
+                    .normalize();
             t
         })
         .collect();
@@ -90,6 +94,10 @@ pub fn clip_pose(asset: &Asset, clip: usize, time: f32) -> (Vec<Mat4>, Vec<Vec<f
     }
     let mut world = vec![Mat4::IDENTITY; sk.len()];
     local_to_model(sk, &local, &mut world);
-    let per_instance = asset.instances.iter().map(|i| weights[i.joint.get()].clone()).collect();
+    let per_instance = asset
+        .instances
+        .iter()
+        .map(|i| weights[i.joint.get()].clone())
+        .collect();
     (world, per_instance)
 }

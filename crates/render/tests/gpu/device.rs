@@ -21,7 +21,12 @@ pub fn clear_reads_back_unpadded(gpu: &Gpu) {
                 resolve_target: None,
                 ops: wgpu::Operations {
                     // linear 0.5 -> sRGB 188
-                    load: wgpu::LoadOp::Clear(wgpu::Color { r: 1.0, g: 0.5, b: 0.0, a: 1.0 }),
+                    load: wgpu::LoadOp::Clear(wgpu::Color {
+                        r: 1.0,
+                        g: 0.5,
+                        b: 0.0,
+                        a: 1.0,
+                    }),
                     store: wgpu::StoreOp::Store,
                 },
             })],
@@ -35,7 +40,10 @@ pub fn clear_reads_back_unpadded(gpu: &Gpu) {
     gpu.queue.submit([enc.finish()]);
     let mut img = RgbaImage::default();
     target.read_into(&gpu.device, &mut img).unwrap();
-    assert_eq!((img.width, img.height, img.rgba8.len()), (67, 5, 67 * 5 * 4));
+    assert_eq!(
+        (img.width, img.height, img.rgba8.len()),
+        (67, 5, 67 * 5 * 4)
+    );
     for y in 0..5 {
         for x in 0..67 {
             assert_eq!(img.pixel(x, y), [255, 188, 0, 255], "pixel {x},{y}");

@@ -12,8 +12,8 @@
 use glam::{Mat4, Quat, Vec2, Vec3, Vec4};
 use puppetry_gltf::{AlphaMode, Asset, Material, Mesh, MeshInstance, Primitive, Topology};
 use puppetry_render::{
-    Aabb, Background, Camera, CameraPreset, FrameSettings, Gpu, OffscreenTarget, Overlay, Pose, Projection,
-    Renderer, RendererOptions, RgbaImage, pose_bounds, read_png, write_png,
+    Aabb, Background, Camera, CameraPreset, FrameSettings, Gpu, OffscreenTarget, Overlay, Pose,
+    Projection, Renderer, RendererOptions, RgbaImage, pose_bounds, read_png, write_png,
 };
 use puppetry_rig::{JointIndex, RawJoint, RawSkeleton, Skeleton, Transform};
 use std::path::PathBuf;
@@ -35,7 +35,11 @@ fn check_golden(name: &str, image: &RgbaImage, gpu: &Gpu) {
     let golden = read_png(&path)
         .unwrap_or_else(|e| panic!("{e}; run with PUPPETRY_UPDATE_GOLDENS=1 to create the golden"))
         .image;
-    assert_eq!((golden.width, golden.height), (image.width, image.height), "{name}: size");
+    assert_eq!(
+        (golden.width, golden.height),
+        (image.width, image.height),
+        "{name}: size"
+    );
     let differing = golden
         .rgba8
         .chunks_exact(4)
@@ -64,16 +68,36 @@ fn render_model(
 ) -> RgbaImage {
     let mut model = renderer.upload(asset).unwrap();
     let bounds = pose_bounds(asset, world, weights);
-    let camera = Camera::framing(bounds, CameraPreset::ThreeQuarter, Projection::default(), 1.0);
+    let camera = Camera::framing(
+        bounds,
+        CameraPreset::ThreeQuarter,
+        Projection::default(),
+        1.0,
+    );
     let mut settings = FrameSettings::new(camera, bounds);
     configure(&mut settings);
     let target = OffscreenTarget::new(&gpu.device, SIZE, SIZE).unwrap();
     renderer
-        .render(&mut model, &Pose { joint_world: world, morph_weights: weights }, &settings, &target)
+        .render(
+            &mut model,
+            &Pose {
+                joint_world: world,
+                morph_weights: weights,
+            },
+            &settings,
+            &target,
+        )
         .unwrap()
 }
 
-fn shared_case(gpu: &Gpu, name: &str, file: &str, clip: usize, time: f32, configure: impl FnOnce(&mut FrameSettings<'_>)) {
+fn shared_case(
+    gpu: &Gpu,
+    name: &str,
+    file: &str,
+    clip: usize,
+    time: f32,
+    configure: impl FnOnce(&mut FrameSettings<'_>),
+) {
     let mut renderer = Renderer::new(gpu, &RendererOptions::default()).unwrap();
     let asset = crate::common::load(file);
     let (world, weights) = crate::common::clip_pose(&asset, clip, time);
@@ -82,17 +106,31 @@ fn shared_case(gpu: &Gpu, name: &str, file: &str, clip: usize, time: f32, config
 }
 
 pub fn cesium_man_walking(gpu: &Gpu) {
-    shared_case(gpu, "cesiumman-t0.5", "CesiumMan/CesiumMan.glb", 0, 0.5, |_| {});
+    shared_case(
+        gpu,
+        "cesiumman-t0.5",
+        "CesiumMan/CesiumMan.glb",
+        0,
+        0.5,
+        |_| {},
+    );
 }
 
 pub fn cesium_man_overlay(gpu: &Gpu) {
-    shared_case(gpu, "cesiumman-overlay", "CesiumMan/CesiumMan.glb", 0, 0.5, |s| {
-        s.overlay = Overlay {
-            layers: "skeleton,joints,axes,bounds".parse().unwrap(),
-            ..Default::default()
-        };
-        s.camera = Camera::framing(s.bounds, CameraPreset::Front, Projection::default(), 1.0);
-    });
+    shared_case(
+        gpu,
+        "cesiumman-overlay",
+        "CesiumMan/CesiumMan.glb",
+        0,
+        0.5,
+        |s| {
+            s.overlay = Overlay {
+                layers: "skeleton,joints,axes,bounds".parse().unwrap(),
+                ..Default::default()
+            };
+            s.camera = Camera::framing(s.bounds, CameraPreset::Front, Projection::default(), 1.0);
+        },
+    );
 }
 
 pub fn fox_survey(gpu: &Gpu) {
@@ -100,33 +138,73 @@ pub fn fox_survey(gpu: &Gpu) {
 }
 
 pub fn brain_stem_left_ortho(gpu: &Gpu) {
-    shared_case(gpu, "brainstem-left-ortho", "BrainStem/BrainStem.glb", 0, 1.0, |s| {
-        s.camera = Camera::framing(s.bounds, CameraPreset::Left, Projection::Orthographic { height: 1.0 }, 1.0);
-    });
+    shared_case(
+        gpu,
+        "brainstem-left-ortho",
+        "BrainStem/BrainStem.glb",
+        0,
+        1.0,
+        |s| {
+            s.camera = Camera::framing(
+                s.bounds,
+                CameraPreset::Left,
+                Projection::Orthographic { height: 1.0 },
+                1.0,
+            );
+        },
+    );
 }
 
 pub fn damaged_helmet_textures(gpu: &Gpu) {
-    shared_case(gpu, "damagedhelmet", "DamagedHelmet/DamagedHelmet.glb", 0, 0.0, |s| {
-        s.camera = Camera::framing(s.bounds, CameraPreset::Front, Projection::default(), 1.0);
-        s.floor = false;
-    });
+    shared_case(
+        gpu,
+        "damagedhelmet",
+        "DamagedHelmet/DamagedHelmet.glb",
+        0,
+        0.0,
+        |s| {
+            s.camera = Camera::framing(s.bounds, CameraPreset::Front, Projection::default(), 1.0);
+            s.floor = false;
+        },
+    );
 }
 
 pub fn morph_cube(gpu: &Gpu) {
-    shared_case(gpu, "animatedmorphcube-t1", "AnimatedMorphCube/AnimatedMorphCube.glb", 0, 1.0, |_| {});
+    shared_case(
+        gpu,
+        "animatedmorphcube-t1",
+        "AnimatedMorphCube/AnimatedMorphCube.glb",
+        0,
+        1.0,
+        |_| {},
+    );
 }
 
 pub fn negative_scale(gpu: &Gpu) {
-    shared_case(gpu, "negativescale", "NegativeScaleTest/NegativeScaleTest.glb", 0, 0.0, |s| {
-        s.camera = Camera::framing(s.bounds, CameraPreset::Front, Projection::default(), 1.0);
-    });
+    shared_case(
+        gpu,
+        "negativescale",
+        "NegativeScaleTest/NegativeScaleTest.glb",
+        0,
+        0.0,
+        |s| {
+            s.camera = Camera::framing(s.bounds, CameraPreset::Front, Projection::default(), 1.0);
+        },
+    );
 }
 
 pub fn texture_transform(gpu: &Gpu) {
-    shared_case(gpu, "texturetransform", "TextureTransformTest/TextureTransformTest.gltf", 0, 0.0, |s| {
-        s.camera = Camera::framing(s.bounds, CameraPreset::Front, Projection::default(), 1.0);
-        s.floor = false;
-    });
+    shared_case(
+        gpu,
+        "texturetransform",
+        "TextureTransformTest/TextureTransformTest.gltf",
+        0,
+        0.0,
+        |s| {
+            s.camera = Camera::framing(s.bounds, CameraPreset::Front, Projection::default(), 1.0);
+            s.floor = false;
+        },
+    );
 }
 
 pub fn transparent_background_without_floor(gpu: &Gpu) {
@@ -150,7 +228,14 @@ pub fn msaa_4x_smooths_edges(gpu: &Gpu) {
     let asset = crate::common::load("CesiumMan/CesiumMan.glb");
     let world = crate::common::rest_pose(&asset);
     let mut r1 = Renderer::new(gpu, &RendererOptions::default()).unwrap();
-    let mut r4 = Renderer::new(gpu, &RendererOptions { sample_count: 4, ..Default::default() }).unwrap();
+    let mut r4 = Renderer::new(
+        gpu,
+        &RendererOptions {
+            sample_count: 4,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let settings = |s: &mut FrameSettings<'_>| {
         s.background = Background::Transparent;
         s.floor = false;
@@ -158,9 +243,18 @@ pub fn msaa_4x_smooths_edges(gpu: &Gpu) {
     let one = render_model(&mut r1, gpu, &asset, &world, &[], settings);
     let four = render_model(&mut r4, gpu, &asset, &world, &[], settings);
     // Partial coverage (0 < alpha < 255) exists only with MSAA.
-    let partial = |img: &RgbaImage| img.rgba8.chunks_exact(4).filter(|p| p[3] > 0 && p[3] < 255).count();
+    let partial = |img: &RgbaImage| {
+        img.rgba8
+            .chunks_exact(4)
+            .filter(|p| p[3] > 0 && p[3] < 255)
+            .count()
+    };
     assert_eq!(partial(&one), 0);
-    assert!(partial(&four) > 50, "{} partially covered pixels", partial(&four));
+    assert!(
+        partial(&four) > 50,
+        "{} partially covered pixels",
+        partial(&four)
+    );
     check_golden("cesiumman-msaa4", &four, gpu);
 }
 
@@ -184,7 +278,14 @@ pub fn same_render_twice_is_byte_identical(gpu: &Gpu) {
 
 // ---- built-in scenes with known pixels ----------------------------------------------
 
-fn quad(min: Vec2, max: Vec2, z: f32, facing_camera: bool, alpha: [f32; 2], material: usize) -> Primitive {
+fn quad(
+    min: Vec2,
+    max: Vec2,
+    z: f32,
+    facing_camera: bool,
+    alpha: [f32; 2],
+    material: usize,
+) -> Primitive {
     let positions = vec![
         Vec3::new(min.x, min.y, z),
         Vec3::new(max.x, min.y, z),
@@ -192,7 +293,11 @@ fn quad(min: Vec2, max: Vec2, z: f32, facing_camera: bool, alpha: [f32; 2], mate
         Vec3::new(min.x, max.y, z),
     ];
     let n = if facing_camera { Vec3::Z } else { Vec3::NEG_Z };
-    let indices = if facing_camera { vec![0, 1, 2, 0, 2, 3] } else { vec![0, 2, 1, 0, 3, 2] };
+    let indices = if facing_camera {
+        vec![0, 1, 2, 0, 2, 3]
+    } else {
+        vec![0, 2, 1, 0, 3, 2]
+    };
     Primitive {
         topology: Topology::Triangles,
         positions,
@@ -226,7 +331,11 @@ fn material(color: Vec4, alpha_mode: AlphaMode, double_sided: bool) -> Material 
 /// One node (optionally scaled) drawing `primitives`.
 fn scene(primitives: Vec<Primitive>, materials: Vec<Material>, node: Transform) -> Asset {
     let (skeleton, _) = Skeleton::build(&RawSkeleton {
-        joints: vec![RawJoint { name: "root".into(), parent: None, rest: node }],
+        joints: vec![RawJoint {
+            name: "root".into(),
+            parent: None,
+            rest: node,
+        }],
     })
     .unwrap();
     Asset {
@@ -234,8 +343,18 @@ fn scene(primitives: Vec<Primitive>, materials: Vec<Material>, node: Transform) 
         node_of_joint: vec![0],
         joint_of_node: vec![Some(JointIndex(0))],
         node_names: vec!["root".into()],
-        meshes: vec![Mesh { name: "quads".into(), primitives, weights: vec![], target_names: vec![] }],
-        instances: vec![MeshInstance { joint: JointIndex(0), mesh: 0, skin: None, weights: None }],
+        meshes: vec![Mesh {
+            name: "quads".into(),
+            primitives,
+            weights: vec![],
+            target_names: vec![],
+        }],
+        instances: vec![MeshInstance {
+            joint: JointIndex(0),
+            mesh: 0,
+            skin: None,
+            weights: None,
+        }],
         materials,
         ..Default::default()
     }
@@ -245,7 +364,10 @@ fn scene(primitives: Vec<Primitive>, materials: Vec<Material>, node: Transform) 
 fn flat_render(gpu: &Gpu, asset: &Asset) -> RgbaImage {
     let mut renderer = Renderer::new(gpu, &RendererOptions::default()).unwrap();
     let world = crate::common::rest_pose(asset);
-    let bounds = Aabb { min: Vec3::new(-2.0, -2.0, -0.5), max: Vec3::new(2.0, 2.0, 0.5) };
+    let bounds = Aabb {
+        min: Vec3::new(-2.0, -2.0, -0.5),
+        max: Vec3::new(2.0, 2.0, 0.5),
+    };
     let camera = Camera {
         eye: Vec3::new(0.0, 0.0, 5.0),
         target: Vec3::ZERO,
@@ -259,7 +381,15 @@ fn flat_render(gpu: &Gpu, asset: &Asset) -> RgbaImage {
     let mut model = renderer.upload(asset).unwrap();
     let target = OffscreenTarget::new(&gpu.device, SIZE, SIZE).unwrap();
     renderer
-        .render(&mut model, &Pose { joint_world: &world, morph_weights: &[] }, &settings, &target)
+        .render(
+            &mut model,
+            &Pose {
+                joint_world: &world,
+                morph_weights: &[],
+            },
+            &settings,
+            &target,
+        )
         .unwrap()
 }
 
@@ -295,27 +425,64 @@ pub fn alpha_modes_and_double_sided(gpu: &Gpu) {
     );
     let img = flat_render(gpu, &asset);
     let red = px(&img, -1.5, 0.4);
-    assert!(red[0] > 150 && red[0] > 2 * red[1] && red[0] > 2 * red[2], "opaque red {red:?}");
+    assert!(
+        red[0] > 150 && red[0] > 2 * red[1] && red[0] > 2 * red[2],
+        "opaque red {red:?}"
+    );
     let over_red = px(&img, -0.5, 1.0);
-    assert!(over_red[0] > 60 && over_red[2] > 60, "blue over red {over_red:?}");
+    assert!(
+        over_red[0] > 60 && over_red[2] > 60,
+        "blue over red {over_red:?}"
+    );
     let over_bg = px(&img, 0.4, 1.0);
-    assert!(over_bg[2] > 80 && over_bg[2] > 2 * over_bg[0] && over_bg[2] < 230, "blue over black {over_bg:?}");
-    assert_eq!(px(&img, 0.6, 0.4), [0, 0, 0, 255], "masked-out half shows the background");
+    assert!(
+        over_bg[2] > 80 && over_bg[2] > 2 * over_bg[0] && over_bg[2] < 230,
+        "blue over black {over_bg:?}"
+    );
+    assert_eq!(
+        px(&img, 0.6, 0.4),
+        [0, 0, 0, 255],
+        "masked-out half shows the background"
+    );
     let green = px(&img, 1.5, 0.4);
-    assert!(green[1] > 150 && green[1] > 2 * green[0] && green[1] > 2 * green[2], "masked-in half {green:?}");
-    assert_eq!(px(&img, -1.0, -1.0), [0, 0, 0, 255], "single-sided back face is culled");
+    assert!(
+        green[1] > 150 && green[1] > 2 * green[0] && green[1] > 2 * green[2],
+        "masked-in half {green:?}"
+    );
+    assert_eq!(
+        px(&img, -1.0, -1.0),
+        [0, 0, 0, 255],
+        "single-sided back face is culled"
+    );
     let white = px(&img, 1.0, -1.0);
-    assert!(white[0] > 60 && white[1] > 60 && white[2] > 60, "double-sided back face {white:?}");
+    assert!(
+        white[0] > 60 && white[1] > 60 && white[2] > 60,
+        "double-sided back face {white:?}"
+    );
     check_golden("alpha-modes", &img, gpu);
 }
 
 pub fn mirrored_node_flips_winding(gpu: &Gpu) {
     let asset = scene(
-        vec![quad(Vec2::new(-1.0, -1.0), Vec2::new(1.0, 1.0), 0.0, true, [1.0, 1.0], 0)],
-        vec![material(Vec4::new(1.0, 0.5, 0.0, 1.0), AlphaMode::Opaque, false)],
+        vec![quad(
+            Vec2::new(-1.0, -1.0),
+            Vec2::new(1.0, 1.0),
+            0.0,
+            true,
+            [1.0, 1.0],
+            0,
+        )],
+        vec![material(
+            Vec4::new(1.0, 0.5, 0.0, 1.0),
+            AlphaMode::Opaque,
+            false,
+        )],
         Transform::from_trs(Vec3::ZERO, Quat::IDENTITY, Vec3::new(-1.0, 1.0, 1.0)),
     );
     let img = flat_render(gpu, &asset);
     let c = px(&img, 0.0, 0.0);
-    assert!(c[0] > 100 && c[1] > 30, "mirrored single-sided quad must stay visible, got {c:?}");
+    assert!(
+        c[0] > 100 && c[1] > 30,
+        "mirrored single-sided quad must stay visible, got {c:?}"
+    );
 }

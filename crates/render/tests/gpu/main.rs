@@ -16,8 +16,14 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 type Case = (&'static str, fn(&Gpu));
 
 const CASES: &[Case] = &[
-    ("device::adapter_info_is_filled", device::adapter_info_is_filled),
-    ("device::clear_reads_back_unpadded", device::clear_reads_back_unpadded),
+    (
+        "device::adapter_info_is_filled",
+        device::adapter_info_is_filled,
+    ),
+    (
+        "device::clear_reads_back_unpadded",
+        device::clear_reads_back_unpadded,
+    ),
     (
         "skinning::gpu_skinning_matches_cpu_reference_on_every_shared_model",
         skinning::gpu_skinning_matches_cpu_reference_on_every_shared_model,
@@ -25,16 +31,37 @@ const CASES: &[Case] = &[
     ("images::cesium_man_walking", images::cesium_man_walking),
     ("images::cesium_man_overlay", images::cesium_man_overlay),
     ("images::fox_survey", images::fox_survey),
-    ("images::brain_stem_left_ortho", images::brain_stem_left_ortho),
-    ("images::damaged_helmet_textures", images::damaged_helmet_textures),
+    (
+        "images::brain_stem_left_ortho",
+        images::brain_stem_left_ortho,
+    ),
+    (
+        "images::damaged_helmet_textures",
+        images::damaged_helmet_textures,
+    ),
     ("images::morph_cube", images::morph_cube),
     ("images::negative_scale", images::negative_scale),
     ("images::texture_transform", images::texture_transform),
-    ("images::transparent_background_without_floor", images::transparent_background_without_floor),
-    ("images::msaa_4x_smooths_edges", images::msaa_4x_smooths_edges),
-    ("images::same_render_twice_is_byte_identical", images::same_render_twice_is_byte_identical),
-    ("images::alpha_modes_and_double_sided", images::alpha_modes_and_double_sided),
-    ("images::mirrored_node_flips_winding", images::mirrored_node_flips_winding),
+    (
+        "images::transparent_background_without_floor",
+        images::transparent_background_without_floor,
+    ),
+    (
+        "images::msaa_4x_smooths_edges",
+        images::msaa_4x_smooths_edges,
+    ),
+    (
+        "images::same_render_twice_is_byte_identical",
+        images::same_render_twice_is_byte_identical,
+    ),
+    (
+        "images::alpha_modes_and_double_sided",
+        images::alpha_modes_and_double_sided,
+    ),
+    (
+        "images::mirrored_node_flips_winding",
+        images::mirrored_node_flips_winding,
+    ),
 ];
 
 fn main() {
@@ -74,7 +101,11 @@ fn main() {
     if failed.is_empty() {
         println!("\ntest result: ok. {passed} passed; 0 failed");
     } else {
-        println!("\nfailures:\n    {}\n\ntest result: FAILED. {passed} passed; {} failed", failed.join("\n    "), failed.len());
+        println!(
+            "\nfailures:\n    {}\n\ntest result: FAILED. {passed} passed; {} failed",
+            failed.join("\n    "),
+            failed.len()
+        );
         std::process::exit(101);
     }
 }
