@@ -588,6 +588,10 @@ fn unit_quat(q: Quat) -> Option<Quat> {
     if !(len > 1e-30 && len.is_finite()) {
         return None;
     }
+    // Already unit to f32 precision: keep the bits, so export → import → export is stable.
+    if (len - 1.0).abs() < 1e-6 {
+        return Some(q);
+    }
     let u = v.map(|c| (c / len) as f32);
     Some(Quat::from_array(u))
 }

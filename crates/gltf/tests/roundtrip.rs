@@ -236,10 +236,11 @@ fn every_shared_model_round_trips() {
             let a = load(&rel);
             let b = reimport(&a);
             same_asset(&a, &b);
-            // The output is deterministic: same asset, same bytes.
+            // Export → import is a fixed point: exporting the re-imported asset again gives
+            // the same bytes.
             let once = export_glb(&b, &b.clips).expect("export");
-            let twice = export_glb(&b, &b.clips).expect("export");
-            assert!(once == twice, "{rel}: export is not deterministic");
+            let twice = export_glb(&reimport(&b), &b.clips).expect("export");
+            assert!(once == twice, "{rel}: export of the re-import differs");
             count += 1;
         }
     }
