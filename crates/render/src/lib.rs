@@ -1,5 +1,25 @@
 //! The wgpu renderer of puppetry: device choice, GPU skinning, PBR shading, overlays, and
 //! offscreen and surface targets.
+//!
+//! ```text
+//!  Gpu::new(&AdapterChoice)                       device on a GPU, else lavapipe, else GL
+//!  Renderer::new(&gpu, &RendererOptions)          pipelines for one format + MSAA count
+//!  renderer.upload(&asset) -> GpuModel            buffers, textures (mipmapped), bind groups
+//!  per frame:
+//!    Pose { joint_world, morph_weights }          world matrix per skeleton joint (FK output)
+//!    FrameSettings { camera, bounds, background, floor, shadows, exposure, overlay }
+//!    renderer.render(&mut model, &pose, &settings, &OffscreenTarget) -> RgbaImage
+//!      or renderer.encode(&mut encoder, .., &surface_view, w, h)   (window surfaces)
+//!  write_png(path, &image, &gpu.info, &[("puppetry:time", "0.5")])  adapter in tEXt chunks
+//! ```
+//!
+//! Frame order: skinning (compute: morphs, then linear blend skinning into world-space
+//! vertex buffers) → key-light shadow map → opaque and masked draws → floor → blended draws
+//! back to front → overlay where hidden (faded) → overlay where visible → MSAA resolve.
+//!
+//! Auto-framing: [`pose_bounds`] gives the world bounds of a posed model (CPU reference
+//! skinning); union them over a clip's frames and pass them to [`Camera::framing`] and
+//! [`FrameSettings::bounds`].
 #![warn(missing_docs)]
 
 mod bounds;
@@ -22,7 +42,8 @@ pub use model::{GpuModel, Pose, PoseError, UploadError, generate_tangents};
 pub use overlay::{IkChainOverlay, Overlay, OverlayLayers};
 pub use png_io::{PngError, PngImage, decode_png, encode_png, read_png, write_png};
 pub use renderer::{
-    Background, FrameSettings, RenderError, Renderer, RendererOptions, default_pipeline_cache_dir,
+    Background, BackgroundParseError, FrameSettings, RenderError, Renderer, RendererOptions,
+    default_pipeline_cache_dir,
 };
 pub use target::{Attachments, OffscreenTarget, RgbaImage, TargetError};
 pub use texture::mip_level_count;

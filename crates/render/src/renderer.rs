@@ -80,6 +80,36 @@ impl Default for Background {
     }
 }
 
+/// A background that could not be parsed.
+#[derive(Debug, Error, PartialEq, Eq)]
+#[error("bad background {0:?}: use R,G,B[,A] with 0-1 sRGB values, or `transparent`")]
+pub struct BackgroundParseError(pub String);
+
+impl std::str::FromStr for Background {
+    type Err = BackgroundParseError;
+
+    /// `transparent`, or `R,G,B` / `R,G,B,A` with 0–1 sRGB values (alpha defaults to 1).
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let err = || BackgroundParseError(s.to_string());
+        if s.trim().eq_ignore_ascii_case("transparent") {
+            return Ok(Self::Transparent);
+        }
+        let v: Vec<f32> = s
+            .split(',')
+            .map(|p| p.trim().parse::<f32>().map_err(|_| err()))
+            .collect::<Result<_, _>>()?;
+        if !(3..=4).contains(&v.len()) || v.iter().any(|c| !(0.0..=1.0).contains(c)) {
+            return Err(err());
+        }
+        Ok(Self::Color([
+            v[0],
+            v[1],
+            v[2],
+            v.get(3).copied().unwrap_or(1.0),
+        ]))
+    }
+}
+
 /// Everything about one frame except the pose: camera, bounds, background, floor, overlay.
 #[derive(Clone, Copy, Debug)]
 pub struct FrameSettings<'a> {
@@ -1105,6 +1135,24 @@ const _: () = assert!(size_of::<GpuMaterial>() == 224);
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn backgrounds_parse() {
+        assert_eq!(
+            "transparent".parse::<Background>(),
+            Ok(Background::Transparent)
+        );
+        assert_eq!(
+            "0.5,0.25,1".parse::<Background>(),
+            Ok(Background::Color([0.5, 0.25, 1.0, 1.0]))
+        );
+        assert_eq!(
+            "0,0,0,0.5".parse::<Background>(),
+            Ok(Background::Color([0.0, 0.0, 0.0, 0.5]))
+        );
+        assert!("1,2,3".parse::<Background>().is_err());
+        assert!("red".parse::<Background>().is_err());
+    }
 
     #[test]
     fn grid_cells_are_powers_of_ten() {
