@@ -122,7 +122,9 @@ pub enum Command {
     Bake(bake::BakeArgs),
     /// Open the interactive previewer: play and scrub clips, inspect the joint hierarchy,
     /// drag IK targets, reload models and scripts live.
-    #[command(after_help = "Examples:\n  puppetry view ../shared/models/Fox/Fox.glb --clip Walk\n  puppetry view --script assets/scripts/hand-circle.rhai\n  puppetry view model.glb --clip 0 --time 1 --size 256x256 --screenshot out.png --after-frames 3")]
+    #[command(
+        after_help = "Examples:\n  puppetry view ../shared/models/Fox/Fox.glb --clip Walk\n  puppetry view --script assets/scripts/hand-circle.rhai\n  puppetry view model.glb --clip 0 --time 1 --size 256x256 --screenshot out.png --after-frames 3"
+    )]
     View(view::ViewArgs),
 }
 
