@@ -364,13 +364,8 @@ fn interpolation_test_step_linear_cubic() {
 }
 
 fn node_translation(pose: &Value, name: &str) -> [f64; 3] {
-    let n = pose["nodes"]
-        .as_array()
-        .expect("nodes")
-        .iter()
-        .find(|n| n["name"] == name)
-        .unwrap_or_else(|| panic!("no node {name}"));
-    [12, 13, 14].map(|i| n["world"][i].as_f64().expect("number"))
+    let w = world_of_name(pose, name);
+    [w[12], w[13], w[14]]
 }
 
 #[test]
