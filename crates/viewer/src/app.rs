@@ -26,6 +26,7 @@ use winit::window::{Window, WindowId};
 use crate::ui::{BOTTOM_PANEL, LEFT_PANEL, RIGHT_PANEL, TOP_PANEL};
 
 const VIEW_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+const EGUI_VIEW_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 
 pub fn run(options: ViewerOptions) -> Result<(), ViewerError> {
     let (w, h) = options.size;
@@ -97,7 +98,7 @@ fn view_texture(
     device: &wgpu::Device,
     width: u32,
     height: u32,
-) -> (wgpu::Texture, wgpu::TextureView) {
+) -> (wgpu::Texture, wgpu::TextureView, wgpu::TextureView) {
     let texture = device.create_texture(&wgpu::TextureDescriptor {
         label: Some("viewer 3-D view"),
         size: wgpu::Extent3d {
@@ -110,10 +111,17 @@ fn view_texture(
         dimension: wgpu::TextureDimension::D2,
         format: VIEW_FORMAT,
         usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-        view_formats: &[],
+        view_formats: &[EGUI_VIEW_FORMAT],
     });
     let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-    (texture, view)
+    // egui samples textures as gamma-encoded values (its own are `Rgba8Unorm`), so it reads
+    // the same bytes through a non-sRGB view: the window shows what the PNG holds.
+    let egui_view = texture.create_view(&wgpu::TextureViewDescriptor {
+        label: Some("viewer 3-D view (egui)"),
+        format: Some(EGUI_VIEW_FORMAT),
+        ..Default::default()
+    });
+    (texture, view, egui_view)
 }
 
 impl App {
@@ -196,9 +204,12 @@ impl App {
         );
         let mut egui_renderer =
             egui_wgpu::Renderer::new(&gpu.device, format, egui_wgpu::RendererOptions::default());
-        let (texture, view) = view_texture(&gpu.device, w, h);
-        let id =
-            egui_renderer.register_native_texture(&gpu.device, &view, wgpu::FilterMode::Nearest);
+        let (texture, view, egui_view) = view_texture(&gpu.device, w, h);
+        let id = egui_renderer.register_native_texture(
+            &gpu.device,
+            &egui_view,
+            wgpu::FilterMode::Nearest,
+        );
         let now = Instant::now();
         self.running = Some(Running {
             window,
@@ -274,7 +285,25 @@ impl ApplicationHandler for App {
         let Some(r) = self.running.as_mut() else {
             return;
         };
-        let response = r.egui_state.on_window_event(&r.window, &event);
+        // During a replay the replayed pointer is the only pointer: real ones (the X
+        // server's cursor entering the new window, say) would move it under the replay.
+        let replaying = !self.replay.is_empty();
+        let pointer_event = matches!(
+            event,
+            WindowEvent::CursorMoved { .. }
+                | WindowEvent::CursorEntered { .. }
+                | WindowEvent::CursorLeft { .. }
+                | WindowEvent::MouseInput { .. }
+                | WindowEvent::MouseWheel { .. }
+        );
+        let response = if replaying && pointer_event {
+            egui_winit::EventResponse {
+                consumed: true,
+                repaint: false,
+            }
+        } else {
+            r.egui_state.on_window_event(&r.window, &event)
+        };
         match event {
             WindowEvent::CloseRequested => self.finish(event_loop, Ok(())),
             WindowEvent::Resized(size) => {
@@ -372,10 +401,10 @@ impl Running {
         let ppp = full.pixels_per_point;
         let (vw, vh) = self.viewer.view_pixels(ppp);
         if (vw, vh) != (self.view.width, self.view.height) {
-            let (texture, view) = view_texture(&self.gpu.device, vw, vh);
+            let (texture, view, egui_view) = view_texture(&self.gpu.device, vw, vh);
             self.egui_renderer.update_egui_texture_from_wgpu_texture(
                 &self.gpu.device,
-                &view,
+                &egui_view,
                 wgpu::FilterMode::Nearest,
                 self.view.id,
             );
@@ -478,6 +507,7 @@ impl Running {
                 },
             }
         }
+        let mut done = self.quit;
         if let (Some(c), Some(path)) = (capture, &options.window_screenshot) {
             let image = c.read(&device)?;
             puppetry_render::write_png(
@@ -486,7 +516,7 @@ impl Running {
                 &self.gpu.info,
                 &[("puppetry:what", "viewer window")],
             )?;
-            return Ok(true);
+            done = true;
         }
         if let Some(path) = &options.screenshot
             && self.frame >= u64::from(options.after_frames.max(1))
@@ -498,9 +528,9 @@ impl Running {
                 path,
                 options.size,
             )?;
-            return Ok(true);
+            done = true;
         }
-        Ok(self.quit)
+        Ok(done)
     }
 
     fn egui_pass(

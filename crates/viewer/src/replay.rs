@@ -10,7 +10,7 @@
 //!
 //! | `event`   | fields | meaning |
 //! | --- | --- | --- |
-//! | `move`    | `x`, `y` (view pixels) or `at` (`"target:NAME"`, `"joint:NAME"`), optional `dx`, `dy` | pointer moves to that point of the 3-D view (origin top-left) |
+//! | `move`    | `x`, `y` (view pixels) or `at` (`"target:NAME"`, `"joint:NAME"`), optional `dx`, `dy` | pointer moves to that point of the 3-D view (origin top-left), offset by `dx`, `dy`; with neither `x`/`y` nor `at`, by `dx`, `dy` from where it is |
 //! | `press`   | `button` (`left`, `middle`, `right`; default `left`), optional `shift` | button goes down at the pointer |
 //! | `release` | `button`, optional `shift` | button goes up at the pointer |
 //! | `wheel`   | `dy` (lines; positive zooms in) | mouse wheel over the pointer |
@@ -19,12 +19,13 @@
 //!
 //! `at` resolves at injection time: `target:NAME` is the projected IK target of the chain
 //! called `NAME` (e.g. `"target:LeftUpperArm..LeftHand"`), `joint:NAME` the projected
-//! joint; `dx`/`dy` add a pixel offset. Example — drag a chain's target 40 px right:
+//! joint; `dx`/`dy` add a pixel offset. Example — drag a chain's target 40 px right
+//! (egui starts a drag once the pointer has moved a few pixels from the press):
 //! ```text
 //! {"frame": 2, "event": "move", "at": "target:LeftUpperArm..LeftHand"}
 //! {"frame": 3, "event": "press", "button": "left"}
-//! {"frame": 4, "event": "move", "at": "target:LeftUpperArm..LeftHand", "dx": 20}
-//! {"frame": 5, "event": "move", "at": "target:LeftUpperArm..LeftHand", "dx": 20}
+//! {"frame": 4, "event": "move", "dx": 20}
+//! {"frame": 5, "event": "move", "dx": 20}
 //! {"frame": 6, "event": "release", "button": "left"}
 //! ```
 
@@ -174,8 +175,8 @@ pub fn parse(text: &str, path: &Path) -> Result<Vec<ReplayEvent>, ReplayError> {
             serde_json::from_value(line.input).map_err(|e| err(e.to_string()))?;
         match &input {
             ReplayInput::Move { x, y, at, .. } => {
-                if at.is_none() && (x.is_none() || y.is_none()) {
-                    return Err(err("move needs x and y, or at".into()));
+                if x.is_some() != y.is_some() {
+                    return Err(err("move needs both x and y (or at, or only dx/dy)".into()));
                 }
                 if let Some(a) = at
                     && !(a.starts_with("target:") || a.starts_with("joint:"))
@@ -231,6 +232,10 @@ pub fn to_egui(
     match input {
         ReplayInput::Move { x, y, at, dx, dy } => {
             let xy = x.zip(*y);
+            if xy.is_none() && at.is_none() {
+                *pointer += egui::vec2(*dx, *dy);
+                return vec![egui::Event::PointerMoved(*pointer)];
+            }
             match resolve(xy, at.as_deref()) {
                 Some(p) => {
                     *pointer = p + egui::vec2(*dx, *dy);

@@ -213,7 +213,6 @@ pub struct Scene {
     pub script: Option<ScriptState>,
     contexts: Vec<SamplingContext>,
     scratch: Vec<Vec<Transform>>,
-    scratch_weights: Vec<Vec<f32>>,
 }
 
 /// Modification time of a file, for reload polling (`None` when it cannot be read).
@@ -287,7 +286,6 @@ impl Scene {
             script: None,
             contexts,
             scratch: Vec::new(),
-            scratch_weights: Vec::new(),
             asset,
         })
     }
@@ -521,8 +519,6 @@ impl Scene {
                 let pose = &mut self.scratch[k];
                 pose.clear();
                 pose.extend_from_slice(skel.rest_pose());
-                self.scratch_weights.clear();
-                self.scratch_weights.resize(n, Vec::new());
                 let mut w = vec![Vec::new(); n];
                 self.animations[c]
                     .sample_with_weights(&mut self.contexts[c], time, Wrap::Clamp, pose, &mut w)

@@ -293,7 +293,6 @@ impl Viewer {
     /// Advances the playhead and evaluates the frame; errors are shown and the last good
     /// frame kept.
     pub fn step(&mut self, dt: f32) {
-        let t0 = std::time::Instant::now();
         self.scene.advance(dt);
         match self.scene.evaluate() {
             Ok(f) => {
@@ -310,7 +309,6 @@ impl Viewer {
         }
         self.rebuild_chain_overlays();
         self.frame_ms.push_back(dt * 1000.0);
-        let _ = t0;
         while self.frame_ms.len() > 60 {
             self.frame_ms.pop_front();
         }

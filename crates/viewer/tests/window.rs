@@ -80,6 +80,7 @@ fn run_child(args: &[String]) -> std::process::ExitCode {
         "window" => {
             o.size = (get(1).parse().unwrap_or(256), get(2).parse().unwrap_or(256));
             o.window_screenshot = Some(PathBuf::from(get(3)));
+            o.screenshot = Some(PathBuf::from(get(4)));
             o.after_frames = 3;
         }
         // replay REPLAY REPORT CHAIN  (demo model)
@@ -237,13 +238,47 @@ fn screenshot_matches_the_renderer() {
 
 fn window_shows_the_3d_view() {
     let out = out_dir().join("window.png");
+    let view = out_dir().join("window-view.png");
     let _ = std::fs::remove_file(&out);
-    let o = child(&["window", "320", "240", out.to_str().unwrap()]);
+    let o = child(&[
+        "window",
+        "320",
+        "240",
+        out.to_str().unwrap(),
+        view.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "viewer failed");
     let win = read_rgba(&out);
-    let w = 320 + puppetry_viewer::window_layout::LEFT + puppetry_viewer::window_layout::RIGHT;
-    let h = 240 + puppetry_viewer::window_layout::TOP + puppetry_viewer::window_layout::BOTTOM;
+    let (l, t) = (
+        puppetry_viewer::window_layout::LEFT,
+        puppetry_viewer::window_layout::TOP,
+    );
+    let w = 320 + l + puppetry_viewer::window_layout::RIGHT;
+    let h = 240 + t + puppetry_viewer::window_layout::BOTTOM;
     assert_eq!((win.width, win.height), (w, h), "window size");
+    // The central panel shows the renderer's image of the 3-D view pixel for pixel (egui
+    // dithers by at most one 8-bit step).
+    let shot = read_rgba(&view);
+    assert_eq!((shot.width, shot.height), (320, 240));
+    let mut worst = 0u8;
+    for y in 0..240 {
+        for x in 0..320 {
+            let a = win.pixel(l + x, t + y);
+            let b = shot.pixel(x, y);
+            worst = worst.max(
+                a.iter()
+                    .zip(b)
+                    .take(3)
+                    .map(|(p, q)| p.abs_diff(q))
+                    .max()
+                    .unwrap_or(0),
+            );
+        }
+    }
+    assert!(
+        worst <= 3,
+        "window's 3-D view differs from the view screenshot by {worst} levels"
+    );
 }
 
 fn replay_drags_an_ik_target() {
@@ -256,10 +291,10 @@ fn replay_drags_an_ik_target() {
         format!(r#"{{"frame": 2, "event": "move", "at": "target:{chain}"}}"#),
         r#"{"frame": 3, "event": "press", "button": "left"}"#.to_owned(),
     ];
-    // 30 px up over 10 frames: each move goes 3 px above where the dragged target is now.
+    // 30 px up over 10 frames, 3 px a frame from the press point.
     for k in 1..=10 {
         lines.push(format!(
-            r#"{{"frame": {}, "event": "move", "at": "target:{chain}", "dy": -3}}"#,
+            r#"{{"frame": {}, "event": "move", "dy": -3}}"#,
             3 + k
         ));
     }
