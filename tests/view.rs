@@ -116,7 +116,7 @@ fn replayed_drag_moves_the_ik_chain() {
     ];
     for k in 1..=10 {
         lines.push(format!(
-            r#"{{"frame": {}, "event": "move", "at": "target:{chain}", "dy": -3}}"#,
+            r#"{{"frame": {}, "event": "move", "dy": -3}}"#,
             3 + k
         ));
     }
