@@ -1219,3 +1219,75 @@ fn limits_text(kind: &JointKind) -> String {
         other => format!("{other:?}"),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::{Duration, SystemTime};
+
+    fn touch(path: &Path, bytes: &[u8], secs: u64) {
+        std::fs::write(path, bytes).unwrap();
+        let f = std::fs::File::options().write(true).open(path).unwrap();
+        f.set_modified(SystemTime::UNIX_EPOCH + Duration::from_secs(1_700_000_000 + secs))
+            .unwrap();
+    }
+
+    #[test]
+    fn a_bad_reload_keeps_the_last_good_model_and_shows_the_error() {
+        let dir =
+            std::env::temp_dir().join(format!("puppetry-viewer-reload-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let model = dir.join("m.glb");
+        touch(&model, puppetry_assets::DEMO_GLB, 1);
+        let options = ViewerOptions {
+            model: Some(model.clone()),
+            paused: true,
+            ..ViewerOptions::default()
+        };
+        let mut v = Viewer::new(&options, ModelSource::File(model.clone())).unwrap();
+        let joints = v.scene.asset.skeleton.len();
+        assert!(!v.poll_files(), "nothing changed yet");
+        touch(&model, b"glTF broken", 2);
+        assert!(!v.poll_files(), "a bad file is not loaded");
+        assert_eq!(v.scene.asset.skeleton.len(), joints);
+        let (is_error, text) = v.messages.back().unwrap();
+        assert!(
+            *is_error && text.contains("m.glb") && text.contains("keeping the last good model"),
+            "{text}"
+        );
+        touch(&model, puppetry_assets::DEMO_GLB, 3);
+        assert!(v.poll_files(), "the fixed file is reloaded");
+        assert!(!v.messages.back().unwrap().0);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_bad_script_reload_keeps_the_last_good_script() {
+        let dir =
+            std::env::temp_dir().join(format!("puppetry-viewer-script-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let script = dir.join("s.rhai");
+        touch(&script, b"fn setup() { play(\"Wave\", 1.0); }\n", 1);
+        let options = ViewerOptions {
+            script: Some(script.clone()),
+            paused: true,
+            ..ViewerOptions::default()
+        };
+        let mut v = Viewer::new(&options, ModelSource::Demo).unwrap();
+        assert!(v.scene.script.is_some());
+        touch(&script, b"fn setup( {\n", 2);
+        v.poll_files();
+        let (is_error, text) = v.messages.back().unwrap();
+        assert!(
+            *is_error && text.contains("s.rhai") && text.contains("keeping the last good script"),
+            "{text}"
+        );
+        assert!(
+            v.scene.script.is_some(),
+            "the old script still drives the character"
+        );
+        v.step(0.0);
+        assert!(v.last_error.is_none());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
