@@ -21,7 +21,9 @@ impl std::str::FromStr for Size {
                 .parse::<u32>()
                 .ok()
                 .filter(|n| (1..=8192).contains(n))
-                .ok_or_else(|| format!("size {s:?}: {v:?} is not a whole number of pixels in 1..=8192"))
+                .ok_or_else(|| {
+                    format!("size {s:?}: {v:?} is not a whole number of pixels in 1..=8192")
+                })
         };
         Ok(Self(parse(w)?, parse(h)?))
     }
@@ -85,7 +87,10 @@ pub struct ViewArgs {
 }
 
 pub fn run(args: ViewArgs) -> Result<ExitCode> {
-    let paused = args.paused || args.time.is_some() || args.screenshot.is_some() || args.window_screenshot.is_some();
+    let paused = args.paused
+        || args.time.is_some()
+        || args.screenshot.is_some()
+        || args.window_screenshot.is_some();
     let options = ViewerOptions {
         model: args.model,
         clip: args.clip,
