@@ -147,16 +147,7 @@ impl Model {
             ..gltf::ImportOptions::default()
         };
         let asset = gltf::import(path, &options)?;
-        let rig = match rig_path {
-            Some(p) => {
-                let text = std::fs::read_to_string(p).map_err(|source| ModelError::ReadRig {
-                    path: p.to_owned(),
-                    source,
-                })?;
-                Some(rig::RigFile::parse(&text, p)?)
-            }
-            None => None,
-        };
+        let rig = rig_path.map(read_rig).transpose()?;
         Self::from_asset(asset, rig)
     }
 
@@ -174,13 +165,7 @@ impl Model {
             &gltf::ImportOptions::default(),
         )?;
         let rig = match rig_path {
-            Some(p) => {
-                let text = std::fs::read_to_string(p).map_err(|source| ModelError::ReadRig {
-                    path: p.to_owned(),
-                    source,
-                })?;
-                rig::RigFile::parse(&text, p)?
-            }
+            Some(p) => read_rig(p)?,
             None => rig::RigFile::parse(
                 crate::assets::DEMO_RIG,
                 Path::new("<built-in demo>/demo.rig.toml"),
@@ -448,4 +433,13 @@ impl Model {
         }
         Ok((frame, evaluated.chains))
     }
+}
+
+/// Reads and parses a rig file.
+fn read_rig(path: &Path) -> Result<rig::RigFile, ModelError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ModelError::ReadRig {
+        path: path.to_owned(),
+        source,
+    })?;
+    Ok(rig::RigFile::parse(&text, path)?)
 }
