@@ -16,6 +16,9 @@ use std::io::Write;
 const CASES: usize = 1000;
 
 fn record(line: &str) {
+    if std::env::var_os("IK_BENCH_NO_STATS").is_some() {
+        return;
+    }
     println!("{line}");
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -59,8 +62,10 @@ fn twobone(c: &mut Criterion) {
     let mut i = 0;
     c.bench_function("twobone/job", |b| {
         b.iter(|| {
-            let t = targets[i % CASES];
-            i += 1;
+            // A wrapping index, not `i % CASES`: a 64-bit division would cost a fair share
+            // of the solve it is measuring.
+            let t = targets[i];
+            i = if i + 1 == CASES { 0 } else { i + 1 };
             black_box(
                 TwoBoneJob {
                     target: t,

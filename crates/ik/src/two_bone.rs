@@ -101,6 +101,17 @@ fn cos_sin_about(axis: Vec3, u: Vec3, v: Vec3) -> (f32, f32) {
     (uu.dot(vv) * inv, axis.dot(uu.cross(vv)) * inv)
 }
 
+/// Four times the area of the triangle with sides `l1`, `l2`, `d` (Heron's formula as a
+/// product of four factors): gives the sines of its angles without the
+/// cancellation of `√(1 − cos²)`, and exactly 0 for a straight or folded arm.
+#[inline]
+fn four_area(l1: f32, l2: f32, d: f32) -> f32 {
+    // The same expressions for the reach limits as `TwoBoneJob::reach`, so a clamped `d`
+    // zeroes its factor exactly.
+    let (dmax, dmin) = (l1 + l2, (l1 - l2).abs());
+    ((dmax + d) * (dmax - d).max(0.0) * (d - dmin).max(0.0) * (d + dmin)).sqrt()
+}
+
 /// Shortest rotation from `u` to `v` (not unit), identity when either is zero.
 #[inline]
 fn arc_fast(u: Vec3, v: Vec3) -> Quat {
@@ -122,19 +133,20 @@ impl TwoBoneJob {
     /// a straight arm all have defined results (a zero-length bone leaves the elbow as it is).
     /// No trigonometric calls: angles are carried as cosine–sine pairs.
     #[must_use]
+    #[inline]
     pub fn run(&self) -> TwoBoneSolution {
-        let a = self.start_position;
-        let b = self.mid_position;
-        let c = self.end_position;
-        let t = self.target;
-        let ab = b - a;
-        let v = c - b;
-        let at = t - a;
-        let l1s = ab.length_squared();
-        let l2s = v.length_squared();
-        let l1 = l1s.sqrt();
-        let l2 = l2s.sqrt();
-        let dist = at.length();
+        if let (Some(pole), None, None) = (self.pole, self.mid_axis, self.start_axis)
+            && let Some(s) = self.run_pole_ball(pole)
+        {
+            return s;
+        }
+        self.run_general()
+    }
+
+    /// Reach distance after the soft-reach easing and the clamp into `[dmin, dmax]`, and
+    /// whether the target itself is reached.
+    #[inline]
+    fn reach(&self, dist: f32, l1: f32, l2: f32) -> (f32, bool) {
         let dmax = l1 + l2;
         let dmin = (l1 - l2).abs();
         let mut d = dist;
@@ -156,6 +168,113 @@ impl TwoBoneJob {
             d = dmin;
             reached = false;
         }
+        (d, reached)
+    }
+
+    /// The common case, a pole and no hinge axes, as one frame-to-frame rotation: the final
+    /// elbow direction `ê′ = cos α t̂ + sin α p̂` (`t̂` towards the target, `p̂` the pole's
+    /// direction normal to it, `cos α` by the law of cosines in the triangle start, elbow,
+    /// end) and the final bend normal `±t̂ × p̂` fix the start joint's rotation as the one
+    /// taking the current frame (bone `ab̂`, bend normal `n`) to that one, so the aim and the
+    /// twist towards the pole come out of one matrix-to-quaternion conversion. Gives the
+    /// same rotations as [`Self::run_general`] (which aims by a shortest arc, then twists),
+    /// and where that one is ill-conditioned (a target out of reach: the arm ends straight)
+    /// the bend plane still follows the pole. `None` for the degenerate inputs the general
+    /// path handles: a zero-length bone, a straight arm, a target at the start joint, a
+    /// pole on the start→target line.
+    #[inline]
+    fn run_pole_ball(&self, pole: Vec3) -> Option<TwoBoneSolution> {
+        let a = self.start_position;
+        let ab = self.mid_position - a;
+        let v = self.end_position - self.mid_position;
+        let at = self.target - a;
+        let l1s = ab.length_squared();
+        let l2s = v.length_squared();
+        let dist2 = at.length_squared();
+        let l1 = l1s.sqrt();
+        let l2 = l2s.sqrt();
+        let dist = dist2.sqrt();
+        // Current bend normal and signed elbow angle σ (its sine is positive about n).
+        let u = -ab;
+        let cross = u.cross(v);
+        let cross_len = cross.length();
+        let l12 = l1 * l2;
+        if !(l1 > 1e-9 && l2 > 1e-9 && cross_len > 1e-7 * l12 && dist > 1e-6 * (l1 + l2)) {
+            return None;
+        }
+        let t_hat = at * (1.0 / dist);
+        let pa = pole - a;
+        let pp = pa - t_hat * pa.dot(t_hat);
+        let pp2 = pp.length_squared();
+        if !(pp2 > 1e-12 * pa.length_squared() && pp2 > 1e-30) {
+            return None;
+        }
+        let p_hat = pp * (1.0 / pp2.sqrt());
+        let (d, reached) = self.reach(dist, l1, l2);
+
+        // Elbow: rotate about n from σ to sign·ψ*, ψ* the interior angle for reach d.
+        let inv_l12 = 1.0 / l12;
+        let n = cross * (1.0 / cross_len);
+        let cos_s = u.dot(v) * inv_l12;
+        let sin_s = cross_len * inv_l12;
+        let four_area = four_area(l1, l2, d);
+        let cos_i = ((l1s + l2s - d * d) * (0.5 * inv_l12)).clamp(-1.0, 1.0);
+        let sign = if self.flip { -1.0 } else { 1.0 };
+        let sin_i = sign * four_area * (0.5 * inv_l12);
+        let dm = axis_cos_sin(
+            n,
+            cos_i * cos_s + sin_i * sin_s,
+            sin_i * cos_s - cos_i * sin_s,
+        );
+
+        // Start: frame (ab̂, n, ab̂ × n) to (ê′, ±t̂ × p̂, ê′ × (±t̂ × p̂)).
+        let inv_l1d = 1.0 / (l1 * d);
+        let cos_a = ((l1s + d * d - l2s) * (0.5 * inv_l1d)).clamp(-1.0, 1.0);
+        let sin_a = four_area * (0.5 * inv_l1d);
+        let x0 = ab * (1.0 / l1);
+        let z0 = x0.cross(n);
+        let x1 = t_hat * cos_a + p_hat * sin_a;
+        let y1 = t_hat.cross(p_hat) * sign;
+        let z1 = x1.cross(y1);
+        let m = glam::Mat3::from_cols(
+            x1 * x0.x + y1 * n.x + z1 * z0.x,
+            x1 * x0.y + y1 * n.y + z1 * z0.y,
+            x1 * x0.z + y1 * n.z + z1 * z0.z,
+        );
+        let ds = Quat::from_mat3(&m);
+
+        let w = self.weight;
+        let (ds, dm, end) = if w >= 1.0 {
+            (ds, dm, a + t_hat * d)
+        } else {
+            let w = w.max(0.0);
+            let ds = Quat::IDENTITY.slerp(ds, w);
+            let dm = Quat::IDENTITY.slerp(dm, w);
+            (ds, dm, a + ds * (dm * v + ab))
+        };
+        Some(TwoBoneSolution {
+            start_correction: self.start_rotation.inverse() * ds * self.start_rotation,
+            mid_correction: self.mid_rotation.inverse() * dm * self.mid_rotation,
+            end_position: end,
+            reached: reached && w >= 1.0,
+        })
+    }
+
+    /// Every case: hinge axes, no pole, straight arms, zero-length bones.
+    fn run_general(&self) -> TwoBoneSolution {
+        let a = self.start_position;
+        let b = self.mid_position;
+        let c = self.end_position;
+        let t = self.target;
+        let ab = b - a;
+        let v = c - b;
+        let at = t - a;
+        let l1s = ab.length_squared();
+        let l2s = v.length_squared();
+        let l1 = l1s.sqrt();
+        let l2 = l2s.sqrt();
+        let dist = at.length();
+        let (d, reached) = self.reach(dist, l1, l2);
 
         let u = -ab;
         // Bend axis and the current signed elbow angle σ (cosine, sine) about it.
@@ -193,7 +312,11 @@ impl TwoBoneJob {
         } else {
             1.0
         };
-        let sin_i = (1.0 - cos_i * cos_i).max(0.0).sqrt();
+        let sin_i = if elbow_ok {
+            four_area(l1, l2, d) / (2.0 * l1 * l2)
+        } else {
+            0.0
+        };
         let start_hinge = self
             .start_axis
             .map(|ax| (self.start_rotation * ax).normalize_or(Vec3::Z));
@@ -338,5 +461,115 @@ fn solve_once(g: &mut Group, soft: Option<f32>, flip: bool) {
         g.rotate_world(2, want * g.rot[2].inverse());
         g.clamp(2);
         g.fk();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// splitmix64 in [-1, 1).
+    fn rand(state: &mut u64) -> f32 {
+        *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = *state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 40) as f32 / (1u64 << 23) as f32 - 1.0
+    }
+
+    fn vec(state: &mut u64, r: f32) -> Vec3 {
+        Vec3::new(rand(state), rand(state), rand(state)) * r
+    }
+
+    fn rotation(state: &mut u64) -> Quat {
+        Quat::from_xyzw(rand(state), rand(state), rand(state), rand(state) + 1.5).normalize()
+    }
+
+    /// Where the elbow and the end go under a solution's corrections, model space.
+    fn placed(job: &TwoBoneJob, s: &TwoBoneSolution) -> (Vec3, Vec3) {
+        let ds = job.start_rotation * s.start_correction * job.start_rotation.inverse();
+        let dm = job.mid_rotation * s.mid_correction * job.mid_rotation.inverse();
+        let a = job.start_position;
+        let ab = job.mid_position - a;
+        let v = job.end_position - job.mid_position;
+        (a + ds * ab, a + ds * (dm * v + ab))
+    }
+
+    fn same_rotation(p: Quat, q: Quat) -> bool {
+        p.dot(q).abs() > 1.0 - 2e-6
+    }
+
+    #[test]
+    fn pole_fast_path_matches_the_general_solve() {
+        let mut state = 7;
+        let mut fast = 0;
+        for case in 0..20_000 {
+            let a = vec(&mut state, 1.0);
+            let job = TwoBoneJob {
+                start_position: a,
+                start_rotation: rotation(&mut state),
+                mid_position: a + vec(&mut state, 1.0),
+                mid_rotation: rotation(&mut state),
+                end_position: a + vec(&mut state, 2.0),
+                target: a + vec(&mut state, 1.5),
+                pole: Some(a + vec(&mut state, 2.0)),
+                mid_axis: None,
+                start_axis: None,
+                soft: (case % 5 == 0).then_some(0.8),
+                weight: if case % 7 == 0 { 0.5 } else { 1.0 },
+                flip: case % 3 == 0,
+            };
+            let Some(s) = job.run_pole_ball(job.pole.unwrap()) else {
+                continue;
+            };
+            fast += 1;
+            let g = job.run_general();
+            assert_eq!(s.reached, g.reached, "{job:?}");
+            let (elbow, end) = placed(&job, &s);
+            let (l1, l2) = (
+                (job.mid_position - a).length(),
+                (job.end_position - job.mid_position).length(),
+            );
+            let tol = 2e-5 * (l1 + l2).max(1.0);
+            assert!((s.end_position - end).length() < tol, "{job:?}: {s:?}");
+            let to_target = job.target - a;
+            let d = to_target.length();
+            if job.weight >= 1.0 {
+                // The end lies on the start→target line at the (eased, clamped) reach, the
+                // elbow in the plane of that line and the pole, on the pole's side.
+                let t_hat = to_target / d;
+                let reach = (end - a).dot(t_hat);
+                assert!((end - a - t_hat * reach).length() < tol, "{job:?}: {s:?}");
+                if job.soft.is_none() {
+                    let expected = d.clamp((l1 - l2).abs(), l1 + l2);
+                    assert!(
+                        (reach - expected).abs() < tol,
+                        "{job:?}: {reach} vs {expected}"
+                    );
+                }
+                let pa = job.pole.unwrap() - a;
+                let p_hat = (pa - t_hat * pa.dot(t_hat)).normalize();
+                let normal = t_hat.cross(p_hat);
+                assert!((elbow - a).dot(normal).abs() < tol, "{job:?}: {s:?}");
+                assert!((elbow - a).dot(p_hat) > -tol, "{job:?}: {s:?}");
+            }
+            // Where the general path is well-conditioned (the arm ends bent) the rotations
+            // agree, the bones' twist included.
+            let eased = job.soft.is_some() && d > 0.8 * (l1 + l2);
+            if !eased && d < 0.99 * (l1 + l2) && d > 1.01 * (l1 - l2).abs() {
+                assert!(
+                    same_rotation(s.start_correction, g.start_correction)
+                        && same_rotation(s.mid_correction, g.mid_correction),
+                    "{job:?}: {s:?} vs {g:?}"
+                );
+                let (elbow_g, end_g) = placed(&job, &g);
+                assert!((elbow - elbow_g).length() < tol && (end - end_g).length() < tol);
+            }
+            if s.reached {
+                assert!((end - job.target).length() < tol, "{job:?}: {s:?}");
+            }
+        }
+        assert!(fast > 19_000, "fast path taken {fast} times");
     }
 }
