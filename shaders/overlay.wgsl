@@ -1,5 +1,5 @@
 // Overlay pass: bones, joint-local axes, IK chains and bounds as screen-space quads of a
-// given pixel width, joints and targets as round dots. Drawn twice after the model: once
+// given pixel width, joints and targets as round dots, joint names as pixel rectangles. Drawn twice after the model: once
 // where it is hidden (depth test GREATER, faded, OCCLUDED = true), once where it is visible
 // (LESS_EQUAL), so the rig reads without ever vanishing behind the mesh.
 
@@ -11,7 +11,8 @@ struct SegmentIn {
     @location(0) a: vec3<f32>,
     @location(1) b: vec3<f32>,
     @location(2) color: vec4<f32>,
-    // x: width in pixels; y: 1 for a dot (a == b), 0 for a line
+    // y: 0 for a line (x: width in pixels), 1 for a dot (a == b; x: diameter), 2 for a
+    // screen rectangle anchored at a (b = x, y, width and style.x = height, pixels, y up)
     @location(3) style: vec2<f32>,
 }
 
@@ -31,6 +32,21 @@ fn vs_overlay(@builtin(vertex_index) i: u32, s: SegmentIn) -> OverlayOut {
     let end = ends[i];
     let side = sides[i];
     let ca = frame.view_proj * vec4<f32>(s.a, 1.0);
+    if (s.style.y > 1.5) {
+        // Snap the anchor to a pixel corner so text stays crisp.
+        let w = max(ca.w, 1e-5);
+        let anchor = floor(ca.xy / w * frame.viewport.xy * 0.5);
+        let corner = anchor + vec2<f32>(s.b.x + end * s.b.z, s.b.y - (side * 0.5 + 0.5) * s.style.x);
+        var rect: OverlayOut;
+        rect.clip = vec4<f32>(corner * frame.viewport.zw * 2.0 * w, ca.z, w);
+        if (ca.w <= 0.0) {
+            rect.clip = vec4<f32>(2.0, 2.0, 2.0, 1.0); // behind the eye: outside the view
+        }
+        rect.color = s.color;
+        rect.local = vec2<f32>(0.0, 0.0);
+        rect.dot_flag = 2.0;
+        return rect;
+    }
     let cb = frame.view_proj * vec4<f32>(s.b, 1.0);
     let wa = max(ca.w, 1e-5);
     let wb = max(cb.w, 1e-5);
@@ -62,7 +78,7 @@ fn vs_overlay(@builtin(vertex_index) i: u32, s: SegmentIn) -> OverlayOut {
 
 @fragment
 fn fs_overlay(in: OverlayOut) -> @location(0) vec4<f32> {
-    if (in.dot_flag > 0.5 && dot(in.local, in.local) > 1.0) {
+    if (abs(in.dot_flag - 1.0) < 0.5 && dot(in.local, in.local) > 1.0) {
         discard;
     }
     var a = in.color.a;

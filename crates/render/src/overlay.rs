@@ -3,7 +3,7 @@
 //! `shaders/overlay.wgsl`.
 
 use crate::camera::Aabb;
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Vec2, Vec3};
 use puppetry_rig::{JointIndex, Skeleton};
 use std::str::FromStr;
 use thiserror::Error;
@@ -17,7 +17,7 @@ pub struct OverlayLayers {
     pub joints: bool,
     /// Each joint's local X/Y/Z axes (red/green/blue) and the DOF axes the caller passes.
     pub axes: bool,
-    /// Joint names (not drawn yet: reserved so the command line can accept it).
+    /// Each joint's name in a small bitmap font, on a dark label beside the joint.
     pub names: bool,
     /// IK chains and their targets.
     pub targets: bool,
@@ -108,8 +108,13 @@ pub struct Overlay<'a> {
     pub joints: &'a [JointIndex],
 }
 
-/// One overlay primitive: a line from `a` to `b` (world space) of `style[0]` pixels, or a
-/// dot at `a` of that diameter when `style[1]` is 1. Matches `SegmentIn` in overlay.wgsl.
+/// One overlay primitive, by `style[1]`:
+/// - 0: a line from `a` to `b` (world space) `style[0]` pixels wide;
+/// - 1: a round dot at `a`, `style[0]` pixels across;
+/// - 2: a screen-aligned rectangle anchored at `a`: `b` = (x, y, width) and `style[0]` =
+///   height, in pixels from the anchor's pixel (y up, `y` the top edge). Text is made of these.
+///
+/// Matches `SegmentIn` in overlay.wgsl.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct OverlaySegment {
@@ -129,6 +134,122 @@ const CHAIN: [f32; 4] = [1.0, 0.25, 0.05, 1.0];
 const TARGET: [f32; 4] = [1.0, 0.05, 0.6, 1.0];
 const BOUNDS: [f32; 4] = [0.5, 0.5, 0.5, 1.0];
 const DOF: [f32; 4] = [1.0, 1.0, 0.0, 1.0];
+const LABEL_BG: [f32; 4] = [0.0, 0.0, 0.0, 0.6];
+const LABEL_TEXT: [f32; 4] = [1.0, 1.0, 1.0, 1.0];
+
+/// Font glyph size in font pixels (font8x8: 8 × 8, bit 0 the leftmost pixel).
+const GLYPH: f32 = 8.0;
+
+fn rect(anchor: Vec3, x: f32, y: f32, w: f32, h: f32, color: [f32; 4]) -> OverlaySegment {
+    OverlaySegment {
+        a: anchor.to_array(),
+        b: [x, y, w],
+        color,
+        style: [h, 2.0],
+    }
+}
+
+/// Pushes `text` as a label anchored at `anchor`: a dark box whose top-left corner is
+/// `(left, top)` pixels from the anchor's pixel (y up), then one rectangle per run of lit
+/// pixels in each glyph row. `scale` is screen pixels per font pixel. Characters outside
+/// printable ASCII are drawn as `?`.
+pub fn push_label(
+    anchor: Vec3,
+    text: &str,
+    scale: f32,
+    (left, top): (f32, f32),
+    out: &mut Vec<OverlaySegment>,
+) {
+    let count = text.chars().count();
+    if count == 0 {
+        return;
+    }
+    let (w, h) = label_size(count, scale);
+    out.push(rect(anchor, left, top, w, h, LABEL_BG));
+    let (x0, y0) = (left + scale, top - scale);
+    for (i, c) in text.chars().enumerate() {
+        let code = if c.is_ascii() && !c.is_ascii_control() {
+            c as usize
+        } else {
+            usize::from(b'?')
+        };
+        let glyph = font8x8::legacy::BASIC_LEGACY[code];
+        let gx = x0 + i as f32 * GLYPH * scale;
+        for (row, &bits) in glyph.iter().enumerate() {
+            let y = y0 - row as f32 * scale;
+            let mut bit = 0;
+            while bit < 8 {
+                if bits & (1 << bit) == 0 {
+                    bit += 1;
+                    continue;
+                }
+                let start = bit;
+                while bit < 8 && bits & (1 << bit) != 0 {
+                    bit += 1;
+                }
+                out.push(rect(
+                    anchor,
+                    gx + start as f32 * scale,
+                    y,
+                    (bit - start) as f32 * scale,
+                    scale,
+                    LABEL_TEXT,
+                ));
+            }
+        }
+    }
+}
+
+/// Width and height in pixels of the label box for `chars` characters: the glyphs and one
+/// font pixel of padding all round.
+fn label_size(chars: usize, scale: f32) -> (f32, f32) {
+    ((chars as f32 * GLYPH + 2.0) * scale, (GLYPH + 2.0) * scale)
+}
+
+/// Greedy label placement in screen pixels: each label takes the first of four spots
+/// around its joint (right-above, right-below, left-above, left-below) that overlaps no
+/// label placed before, or else the spot that overlaps least.
+#[derive(Default)]
+struct LabelPlacer {
+    /// Placed boxes: min x, min y, max x, max y (pixels, y up).
+    boxes: Vec<[f32; 4]>,
+}
+
+impl LabelPlacer {
+    fn place(&mut self, at: Vec2, (w, h): (f32, f32), gap: f32) -> (f32, f32) {
+        let spots = [
+            (gap, gap + h),
+            (gap, -gap),
+            (-gap - w, gap + h),
+            (-gap - w, -gap),
+        ];
+        let overlap = |(left, top): (f32, f32)| -> f32 {
+            let b = [at.x + left, at.y + top - h, at.x + left + w, at.y + top];
+            self.boxes
+                .iter()
+                .map(|o| {
+                    let dx = (b[2].min(o[2]) - b[0].max(o[0])).max(0.0);
+                    let dy = (b[3].min(o[3]) - b[1].max(o[1])).max(0.0);
+                    dx * dy
+                })
+                .sum()
+        };
+        let mut best = (spots[0], f32::INFINITY);
+        for spot in spots {
+            let o = overlap(spot);
+            if o < best.1 {
+                best = (spot, o);
+            }
+            if o == 0.0 {
+                break;
+            }
+        }
+        let (left, top) = best.0;
+        self.boxes
+            .push([at.x + left, at.y + top - h, at.x + left + w, at.y + top]);
+        best.0
+    }
+}
 
 fn line(a: Vec3, b: Vec3, color: [f32; 4], width: f32) -> OverlaySegment {
     OverlaySegment {
@@ -150,7 +271,8 @@ fn dot(p: Vec3, color: [f32; 4], size: f32) -> OverlaySegment {
 
 /// Builds the overlay primitives into `out` (cleared first). `skin_joints[j]` says whether
 /// joint `j` belongs to a skin; `scale` is the model's size in metres (axis length is
-/// 6 % of it); `pixels` the target height, for line widths.
+/// 6 % of it); `view_proj` and `size` (pixels) are the frame's, for line widths and for
+/// placing name labels so they overlap as little as they can.
 #[allow(clippy::too_many_arguments)]
 pub fn build_segments(
     overlay: &Overlay<'_>,
@@ -159,10 +281,12 @@ pub fn build_segments(
     skin_joints: &[bool],
     bounds: Aabb,
     scale: f32,
-    pixels: u32,
+    view_proj: Mat4,
+    size: (u32, u32),
     out: &mut Vec<OverlaySegment>,
 ) {
     out.clear();
+    let pixels = size.1;
     let l = overlay.layers;
     let n = skeleton.len().min(joint_world.len());
     let width = (pixels as f32 / 256.0).max(1.0) * 1.5;
@@ -262,6 +386,24 @@ pub fn build_segments(
             out.push(dot(pos(j), JOINT, dot_size));
         }
     }
+    if l.names {
+        // One font pixel per screen pixel up to 512 px high, then whole multiples.
+        let scale = (pixels as f32 / 512.0).floor().max(1.0);
+        let half = Vec2::new(size.0 as f32, size.1 as f32) * 0.5;
+        let mut placer = LabelPlacer::default();
+        for j in (0..n).filter(|&j| shown(j)) {
+            let clip = view_proj * pos(j).extend(1.0);
+            if clip.w <= 0.0 {
+                continue;
+            }
+            // The anchor pixel exactly as overlay.wgsl computes it.
+            let at = (clip.truncate().truncate() / clip.w * half).floor();
+            let name = &skeleton.names()[j];
+            let dims = label_size(name.chars().count(), scale);
+            let spot = placer.place(at, dims, 3.0 * scale);
+            push_label(pos(j), name, scale, spot, out);
+        }
+    }
 }
 
 #[cfg(test)]
@@ -308,7 +450,17 @@ mod tests {
             layers: "skeleton,joints".parse().unwrap(),
             ..Default::default()
         };
-        build_segments(&overlay, &sk, &world, &[], Aabb::EMPTY, 1.0, 256, &mut out);
+        build_segments(
+            &overlay,
+            &sk,
+            &world,
+            &[],
+            Aabb::EMPTY,
+            1.0,
+            Mat4::IDENTITY,
+            (256, 256),
+            &mut out,
+        );
         let lines: Vec<_> = out.iter().filter(|s| s.style[1] == 0.0).collect();
         let dots = out.iter().filter(|s| s.style[1] == 1.0).count();
         assert_eq!(lines.len(), 2);
@@ -316,5 +468,38 @@ mod tests {
         assert_eq!(lines[0].a, [0.0; 3]);
         assert!(lines.iter().any(|s| s.b == [0.0, 1.0, 0.0]));
         assert!(lines.iter().any(|s| s.b == [1.0, 0.0, 0.0]));
+    }
+
+    #[test]
+    fn labels_are_the_glyph_runs_on_a_box() {
+        let mut out = Vec::new();
+        // font8x8 'I': rows 0x1E, 0x0C ×5, 0x1E, 0x00 → runs of 4, 2×5, 4, none.
+        push_label(Vec3::ONE, "I", 2.0, (6.0, 26.0), &mut out);
+        assert_eq!(out.len(), 1 + 7);
+        assert!(out.iter().all(|s| s.style[1] == 2.0 && s.a == [1.0; 3]));
+        // The box: 8 font pixels + 1 font pixel of padding each side, at scale 2.
+        assert_eq!(out[0].b, [6.0, 26.0, 20.0]);
+        assert_eq!(out[0].style[0], 20.0);
+        // First row 0x1E = bits 1..=4: x = 6 + 2 (padding) + 1·2, width 4·2, top 26 − 2.
+        assert_eq!(out[1].b, [10.0, 24.0, 8.0]);
+        assert_eq!(out[1].style[0], 2.0);
+        // Second row 0x0C = bits 2..=3, one font pixel lower.
+        assert_eq!(out[2].b, [12.0, 22.0, 4.0]);
+        // A non-ASCII name still gets one glyph per character.
+        let mut other = Vec::new();
+        push_label(Vec3::ZERO, "é", 1.0, (0.0, 0.0), &mut other);
+        assert_eq!(other[0].b[2], 10.0);
+    }
+
+    #[test]
+    fn labels_avoid_each_other() {
+        let mut p = LabelPlacer::default();
+        let dims = (50.0, 10.0);
+        // Three joints on one pixel: right-above, right-below, left-above.
+        assert_eq!(p.place(Vec2::ZERO, dims, 3.0), (3.0, 13.0));
+        assert_eq!(p.place(Vec2::ZERO, dims, 3.0), (3.0, -3.0));
+        assert_eq!(p.place(Vec2::ZERO, dims, 3.0), (-53.0, 13.0));
+        // Far away: the first spot again.
+        assert_eq!(p.place(Vec2::new(500.0, 0.0), dims, 3.0), (3.0, 13.0));
     }
 }

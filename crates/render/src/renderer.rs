@@ -867,7 +867,8 @@ impl Renderer {
                 &self.skin_joint_scratch,
                 settings.bounds,
                 bounds.radius() * 2.0,
-                height,
+                Mat4::from_cols_array_2d(&constants.view_proj),
+                (width, height),
                 &mut self.overlay_scratch,
             );
         } else {
