@@ -181,6 +181,18 @@ pub(crate) struct KeyGroup {
     pub dense: bool,
     pub lanes: usize,
     pub values: Vec<f32>,
+    /// Sampled as part of a [`Bundle`] (by the SIMD path).
+    pub bundled: bool,
+}
+
+/// A rotation group with the translation and scale groups over exactly the same joints
+/// (none CUBICSPLINE): the SIMD path samples all three in one pass, writing each
+/// joint's transform once instead of once per property.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Bundle {
+    pub translation: Option<usize>,
+    pub rotation: usize,
+    pub scale: Option<usize>,
 }
 
 impl KeyGroup {
@@ -232,6 +244,7 @@ pub struct Animation {
     duration: f32,
     joint_count: usize,
     pub(crate) groups: Vec<KeyGroup>,
+    pub(crate) bundles: Vec<Bundle>,
     pub(crate) weights: Vec<WeightsChannel>,
     animated: Vec<bool>,
 }
@@ -387,6 +400,7 @@ impl Planner {
                     dense: false,
                     lanes: 0,
                     values: Vec::new(),
+                    bundled: false,
                 });
                 members.push(Vec::new());
                 groups.len() - 1
@@ -395,6 +409,40 @@ impl Planner {
         }
         Ok(())
     }
+}
+
+/// Pairs every rotation group with the translation and scale groups (if any) that
+/// animate exactly its joints, when none of them is CUBICSPLINE, and marks them
+/// bundled. Rotation groups without a partner stay on their own.
+fn bundle(groups: &mut [KeyGroup]) -> Vec<Bundle> {
+    let mut bundles = Vec::new();
+    for r in 0..groups.len() {
+        let candidate = |g: &KeyGroup| {
+            !g.bundled && g.interpolation != Interpolation::CubicSpline && !g.joints.is_empty()
+        };
+        if groups[r].property != Property::Rotation || !candidate(&groups[r]) {
+            continue;
+        }
+        let partner = |groups: &[KeyGroup], property: Property| {
+            groups.iter().position(|g| {
+                g.property == property && candidate(g) && g.joints == groups[r].joints
+            })
+        };
+        let translation = partner(groups, Property::Translation);
+        let scale = partner(groups, Property::Scale);
+        if translation.is_none() && scale.is_none() {
+            continue;
+        }
+        for g in [Some(r), translation, scale].into_iter().flatten() {
+            groups[g].bundled = true;
+        }
+        bundles.push(Bundle {
+            translation,
+            rotation: r,
+            scale,
+        });
+    }
+    bundles
 }
 
 impl Animation {
@@ -472,6 +520,7 @@ impl Animation {
             }
         }
 
+        let bundles = bundle(&mut groups);
         let weights = Self::weights_channels(&clip.weights, joint_count, &mut duration)?;
         Ok(Self {
             id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
@@ -479,6 +528,7 @@ impl Animation {
             duration,
             joint_count,
             groups,
+            bundles,
             weights,
             animated,
         })

@@ -215,7 +215,7 @@ impl SamplingJob<'_> {
         }
         let t = self.wrap.apply(self.time, animation.duration());
         let (group_cursors, weight_cursors) = context.cursors.split_at_mut(animation.groups.len());
-        sample_groups(&animation.groups, group_cursors, t, self.local);
+        sample_groups(animation, group_cursors, t, self.local);
         if let Some(weights) = self.weights {
             for (channel, cursor) in animation.weights.iter().zip(weight_cursors.iter_mut()) {
                 sample_weights(channel, cursor, t, weights);
@@ -311,24 +311,61 @@ pub(crate) fn locate(times: &[f32], cursor: &mut u32, t: f32) -> (usize, usize, 
 }
 
 /// Samples every key group; picks the AVX2 + FMA build when the CPU has it.
-fn sample_groups(groups: &[KeyGroup], cursors: &mut [u32], t: f32, out: &mut [Transform]) {
+fn sample_groups(animation: &Animation, cursors: &mut [u32], t: f32, out: &mut [Transform]) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
             // SAFETY: the CPU supports the features the function is compiled for.
-            unsafe { sample_groups_avx2(groups, cursors, t, out) };
+            unsafe { sample_groups_avx2(animation, cursors, t, out) };
             return;
         }
     }
-    sample_groups_with::<false>(groups, cursors, t, out);
+    sample_groups_with::<false>(&animation.groups, cursors, t, out);
+}
+
+/// Where a LINEAR or STEP group is at `t`: the keys to interpolate, or one key twice
+/// (alpha 0) to hold it.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+fn span<'a>(group: &'a KeyGroup, cursor: &mut u32, t: f32) -> crate::simd::Span<'a> {
+    let (k0, k1, alpha) = locate(&group.times, cursor, t);
+    if k0 == k1 || group.interpolation == Interpolation::Step || alpha == 0.0 {
+        let a = group.block(k0, 0);
+        crate::simd::Span {
+            a,
+            b: a,
+            alpha: 0.0,
+        }
+    } else {
+        crate::simd::Span {
+            a: group.block(k0, 0),
+            b: group.block(k1, 0),
+            alpha,
+        }
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn sample_groups_avx2(groups: &[KeyGroup], cursors: &mut [u32], t: f32, out: &mut [Transform]) {
+fn sample_groups_avx2(animation: &Animation, cursors: &mut [u32], t: f32, out: &mut [Transform]) {
     use crate::animation::Property;
     use crate::simd;
+    let groups = &animation.groups;
+    for b in &animation.bundles {
+        let rotation = &groups[b.rotation];
+        let r = span(rotation, &mut cursors[b.rotation], t);
+        let tr = b.translation.map(|g| span(&groups[g], &mut cursors[g], t));
+        let sc = b.scale.map(|g| span(&groups[g], &mut cursors[g], t));
+        let targets = simd::Targets {
+            joints: &rotation.joints,
+            dense: rotation.dense,
+        };
+        simd::sample_bundle(tr, r, sc, rotation.lanes, targets, out);
+    }
     for (group, cursor) in groups.iter().zip(cursors.iter_mut()) {
+        if group.bundled {
+            continue;
+        }
         let (k0, k1, alpha) = locate(&group.times, cursor, t);
         let lanes = group.lanes;
         let targets = simd::Targets {
@@ -708,16 +745,16 @@ mod tests {
         clip
     }
 
-    #[test]
-    fn portable_and_dispatched_kernels_agree() {
-        let anim = Animation::new(&mixed_clip(), 19).unwrap();
+    /// The dispatched sampler (SIMD and bundles where the CPU has them) against the
+    /// portable one, over the clip and beyond both ends.
+    fn check_kernels_agree(anim: &Animation, joints: usize) {
         let mut c1 = vec![0u32; anim.groups.len()];
         let mut c2 = c1.clone();
         for i in 0..400 {
             let t = -0.2 + i as f32 * 0.005;
-            let mut a = vec![Transform::IDENTITY; 19];
+            let mut a = vec![Transform::IDENTITY; joints];
             let mut b = a.clone();
-            sample_groups(&anim.groups, &mut c1, t, &mut a);
+            sample_groups(anim, &mut c1, t, &mut a);
             sample_groups_with::<false>(&anim.groups, &mut c2, t, &mut b);
             for (x, y) in a.iter().zip(&b) {
                 assert!(
@@ -730,6 +767,59 @@ mod tests {
                     "t = {t}: {x:?} vs {y:?}"
                 );
                 assert!((x.rotation.length() - 1.0).abs() < 1e-5);
+            }
+        }
+    }
+
+    #[test]
+    fn portable_and_dispatched_kernels_agree() {
+        let anim = Animation::new(&mixed_clip(), 19).unwrap();
+        // STEP and LINEAR: rotation, translation and scale over the same joints.
+        assert_eq!(anim.bundles.len(), 2);
+        assert!(
+            anim.bundles
+                .iter()
+                .all(|b| b.translation.is_some() && b.scale.is_some())
+        );
+        check_kernels_agree(&anim, 19);
+    }
+
+    #[test]
+    fn partial_bundles_agree() {
+        // LINEAR scales on some joints only, translations on none of the STEP joints:
+        // bundles of rotation + scale (STEP), rotation + translation (LINEAR), and
+        // groups left on their own.
+        let mut clip = mixed_clip();
+        clip.scales
+            .retain(|t| t.interpolation != Interpolation::Linear || t.joint.0 < 10);
+        clip.translations
+            .retain(|t| t.interpolation != Interpolation::Step);
+        let anim = Animation::new(&clip, 19).unwrap();
+        let kinds: Vec<(bool, bool)> = anim
+            .bundles
+            .iter()
+            .map(|b| (b.translation.is_some(), b.scale.is_some()))
+            .collect();
+        assert_eq!(
+            kinds,
+            vec![(false, true), (true, false)],
+            "{:?}",
+            anim.bundles
+        );
+        let unbundled = anim.groups.iter().filter(|g| !g.bundled).count();
+        assert_eq!(unbundled, anim.groups.len() - 4);
+        check_kernels_agree(&anim, 19);
+        // Everything but the rotation of a bundle: the pose outside the clip's tracks
+        // is left as it was.
+        let mut pose = vec![Transform::from_translation(Vec3::splat(7.0)); 19];
+        let mut cursors = vec![0u32; anim.groups.len()];
+        sample_groups(&anim, &mut cursors, 0.5, &mut pose);
+        for (j, p) in pose.iter().enumerate() {
+            if j % 3 == 0 {
+                assert_eq!(p.translation, Vec3::splat(7.0), "joint {j}");
+            }
+            if j >= 10 && j % 3 == 1 {
+                assert_eq!(p.scale, Vec3::ONE, "joint {j}");
             }
         }
     }

@@ -232,6 +232,167 @@ fn wide_chunk(
     }
 }
 
+/// Two key blocks and the factor between them, `a · (1 − alpha) + b · alpha` (slerp
+/// for rotations); `b = a` with `alpha = 0` holds a key exactly.
+#[derive(Clone, Copy)]
+pub(crate) struct Span<'a> {
+    /// Block of key k0.
+    pub a: &'a [f32],
+    /// Block of key k1.
+    pub b: &'a [f32],
+    /// Position between them, in [0, 1].
+    pub alpha: f32,
+}
+
+/// Translation, rotation and scale groups over the same joints (a
+/// [`crate::animation::Bundle`]), sampled in one pass: each joint's transform is
+/// written once, from registers, instead of once per property.
+#[target_feature(enable = "avx2,fma")]
+pub(crate) fn sample_bundle(
+    t: Option<Span<'_>>,
+    r: Span<'_>,
+    s: Option<Span<'_>>,
+    lanes: usize,
+    targets: Targets<'_>,
+    out: &mut [Transform],
+) {
+    match (t, s) {
+        (Some(t), Some(s)) => bundle_with::<true, true>(t, r, s, lanes, targets, out),
+        (Some(t), None) => bundle_with::<true, false>(t, r, t, lanes, targets, out),
+        (None, Some(s)) => bundle_with::<false, true>(s, r, s, lanes, targets, out),
+        (None, None) => bundle_with::<false, false>(r, r, r, lanes, targets, out),
+    }
+}
+
+/// Lerp of 3-component rows at chunk offset `first`.
+///
+/// # Safety
+/// The CPU must support AVX2 + FMA (callers are AVX2 + FMA functions).
+#[inline(always)]
+unsafe fn lerp_rows(span: Span<'_>, lanes: usize, first: usize) -> [__m256; 3] {
+    // SAFETY: AVX2 + FMA per the contract; `load8` checks the length.
+    unsafe {
+        let wa = _mm256_set1_ps(1.0 - span.alpha);
+        let wb = _mm256_set1_ps(span.alpha);
+        // No closures here: they would not inherit the caller's target features.
+        let mut r = [_mm256_setzero_ps(); 3];
+        for (c, r) in r.iter_mut().enumerate() {
+            let o = c * lanes + first;
+            let (a, b) = (load8(&span.a[o..]), load8(&span.b[o..]));
+            *r = _mm256_fmadd_ps(b, wb, _mm256_mul_ps(a, wa));
+        }
+        r
+    }
+}
+
+/// The slerp coefficients shared by a chunk: polynomial of `f(alpha, ·)` and
+/// `f(1 − alpha, ·)` (see [`crate::quat`]).
+struct SlerpCoeffs {
+    pt: [f32; TERMS + 1],
+    pd: [f32; TERMS + 1],
+    alpha: f32,
+}
+
+/// Slerp of 8 quaternion pairs at chunk offset `first`; a chunk with a pair more than
+/// 90° apart is done lane by lane with the scalar slerp (arc halving).
+///
+/// # Safety
+/// The CPU must support AVX2 + FMA (callers are AVX2 + FMA functions).
+#[inline(always)]
+unsafe fn slerp_rows(span: Span<'_>, k: &SlerpCoeffs, lanes: usize, first: usize) -> [__m256; 4] {
+    let (a, b) = (span.a, span.b);
+    // SAFETY: AVX2 + FMA per the contract; `load8` checks the length.
+    unsafe {
+        // No closures here: they would not inherit the caller's target features.
+        let mut qa = [_mm256_setzero_ps(); 4];
+        let mut qb = [_mm256_setzero_ps(); 4];
+        for c in 0..4 {
+            qa[c] = load8(&a[c * lanes + first..]);
+            qb[c] = load8(&b[c * lanes + first..]);
+        }
+        let mut x = _mm256_mul_ps(qa[0], qb[0]);
+        x = _mm256_fmadd_ps(qa[1], qb[1], x);
+        x = _mm256_fmadd_ps(qa[2], qb[2], x);
+        x = _mm256_fmadd_ps(qa[3], qb[3], x);
+        let sign_mask = _mm256_set1_ps(-0.0);
+        let sign = _mm256_and_ps(x, sign_mask);
+        let ax = _mm256_andnot_ps(sign_mask, x);
+        let wide = _mm256_cmp_ps::<_CMP_LT_OQ>(ax, _mm256_set1_ps(COS_FRAC_PI_4));
+        if _mm256_movemask_ps(wide) != 0 {
+            return wide_rows(span, lanes, first);
+        }
+        let one = _mm256_set1_ps(1.0);
+        let xm1 = _mm256_sub_ps(_mm256_min_ps(ax, one), one);
+        let mut c1 = _mm256_set1_ps(k.pt[TERMS]);
+        let mut c0 = _mm256_set1_ps(k.pd[TERMS]);
+        for i in (0..TERMS).rev() {
+            c1 = _mm256_fmadd_ps(c1, xm1, _mm256_set1_ps(k.pt[i]));
+            c0 = _mm256_fmadd_ps(c0, xm1, _mm256_set1_ps(k.pd[i]));
+        }
+        let c1 = _mm256_xor_ps(_mm256_mul_ps(c1, _mm256_set1_ps(k.alpha)), sign);
+        let c0 = _mm256_mul_ps(c0, _mm256_set1_ps(1.0 - k.alpha));
+        for c in 0..4 {
+            qa[c] = _mm256_fmadd_ps(qb[c], c1, _mm256_mul_ps(qa[c], c0));
+        }
+        qa
+    }
+}
+
+/// The scalar slerp (with arc halving) for one chunk, as 4 component rows.
+#[inline(never)]
+#[target_feature(enable = "avx2,fma")]
+fn wide_rows(span: Span<'_>, lanes: usize, first: usize) -> [__m256; 4] {
+    let (a, b) = (span.a, span.b);
+    let mut r = [[0.0f32; LANES]; 4];
+    for (l, s) in (first..first + LANES).enumerate() {
+        let q0 = Quat::from_xyzw(a[s], a[lanes + s], a[2 * lanes + s], a[3 * lanes + s]);
+        let q1 = Quat::from_xyzw(b[s], b[lanes + s], b[2 * lanes + s], b[3 * lanes + s]);
+        let q = slerp(q0, q1, span.alpha);
+        (r[0][l], r[1][l], r[2][l], r[3][l]) = (q.x, q.y, q.z, q.w);
+    }
+    // SAFETY: AVX is enabled; each row holds 8 floats.
+    std::array::from_fn(|c| unsafe { load8(&r[c]) })
+}
+
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+fn bundle_with<const T: bool, const S: bool>(
+    t: Span<'_>,
+    r: Span<'_>,
+    s: Span<'_>,
+    lanes: usize,
+    targets: Targets<'_>,
+    out: &mut [Transform],
+) {
+    let coeffs = SlerpCoeffs {
+        pt: series_poly(r.alpha),
+        pd: series_poly(1.0 - r.alpha),
+        alpha: r.alpha,
+    };
+    let zero = _mm256_setzero_ps();
+    for first in (0..lanes).step_by(LANES) {
+        // SAFETY: AVX2 + FMA are enabled for this function.
+        let q = unsafe { slerp_rows(r, &coeffs, lanes, first) };
+        // SAFETY: as above.
+        let q = unsafe { transpose(q[0], q[1], q[2], q[3]) };
+        store::<ROTATION>(targets, first, &q, out);
+        if T {
+            // SAFETY: as above.
+            let v = unsafe { lerp_rows(t, lanes, first) };
+            // SAFETY: as above.
+            let v = unsafe { transpose(v[0], v[1], v[2], zero) };
+            store::<TRANSLATION>(targets, first, &v, out);
+        }
+        if S {
+            // SAFETY: as above.
+            let v = unsafe { lerp_rows(s, lanes, first) };
+            // SAFETY: as above.
+            let v = unsafe { transpose(v[0], v[1], v[2], zero) };
+            store::<SCALE>(targets, first, &v, out);
+        }
+    }
+}
+
 /// Sum of the four lanes of `a · b`, in every lane.
 #[inline]
 #[target_feature(enable = "avx2,fma")]
