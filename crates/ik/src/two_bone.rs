@@ -23,7 +23,7 @@
 //! current bend direction, which [`TwoBoneJob::flip`] reverses.
 
 use crate::group::{Group, arc};
-use glam::{Quat, Vec3};
+use glam::{Mat3A, Quat, Vec3, Vec3A, Vec4};
 use puppetry_rig::JointKind;
 
 /// Inputs of one closed-form two-bone solve, all in model space unless said otherwise.
@@ -85,6 +85,37 @@ fn axis_cos_sin(axis: Vec3, c: f32, s: f32) -> Quat {
         (0.5 * s / sh, sh)
     };
     Quat::from_xyzw(axis.x * sh, axis.y * sh, axis.z * sh, ch)
+}
+
+/// [`axis_cos_sin`] on SIMD vectors.
+#[inline]
+fn axis_cos_sin_a(axis: Vec3A, c: f32, s: f32) -> Quat {
+    let (ch, sh) = if c >= 0.0 {
+        let ch = (0.5 * (1.0 + c)).sqrt();
+        (ch, 0.5 * s / ch)
+    } else {
+        let sh = (0.5 * (1.0 - c)).sqrt().copysign(s);
+        (0.5 * s / sh, sh)
+    };
+    Quat::from_vec4((axis * sh).extend(ch))
+}
+
+/// The rotation taking the orthonormal right-handed frame `from` to `to`, by Shepperd's
+/// branches on the matrix `Σ to_k from_kᵀ` (for the turns near a half turn, where the
+/// branch-free form loses precision).
+#[cold]
+fn frame_rotation_matrix(from: [Vec3A; 3], to: [Vec3A; 3]) -> Quat {
+    let col = |j: usize| to[0] * from[0][j] + to[1] * from[1][j] + to[2] * from[2][j];
+    Quat::from_mat3a(&Mat3A::from_cols(col(0), col(1), col(2)))
+}
+
+/// The model-space rotation `d` as a correction in the frame of a joint with model rotation
+/// `q` (unit): `q⁻¹ d q`, which keeps `d`'s scalar part and turns its vector part by `q⁻¹`
+/// (one vector rotation instead of two quaternion products).
+#[inline]
+fn to_local(d: Quat, q: Quat) -> Quat {
+    let v = q.inverse() * Vec3A::from_vec4(Vec4::from(d));
+    Quat::from_vec4(v.extend(d.w))
 }
 
 /// Cosine and sine of the signed angle from `u` to `v` about the unit `axis`, both
@@ -176,7 +207,8 @@ impl TwoBoneJob {
     /// direction normal to it, `cos α` by the law of cosines in the triangle start, elbow,
     /// end) and the final bend normal `±t̂ × p̂` fix the start joint's rotation as the one
     /// taking the current frame (bone `ab̂`, bend normal `n`) to that one, so the aim and the
-    /// twist towards the pole come out of one matrix-to-quaternion conversion. Gives the
+    /// twist towards the pole come out of one frame-to-frame quaternion (no trigonometry,
+    /// no branch but the rare turn near a half turn). Gives the
     /// same rotations as [`Self::run_general`] (which aims by a shortest arc, then twists),
     /// and where that one is ill-conditioned (a target out of reach: the arm ends straight)
     /// the bend plane still follows the pole. `None` for the degenerate inputs the general
@@ -184,77 +216,99 @@ impl TwoBoneJob {
     /// pole on the start→target line.
     #[inline]
     fn run_pole_ball(&self, pole: Vec3) -> Option<TwoBoneSolution> {
-        let a = self.start_position;
-        let ab = self.mid_position - a;
-        let v = self.end_position - self.mid_position;
-        let at = self.target - a;
+        // SIMD vectors throughout, and the work ordered for a short critical path: what
+        // does not depend on the reach `d` (the frames' vectors and their cross and dot
+        // products) is formed while `d`, `cos α` and `sin α` are still being computed.
+        let a = Vec3A::from(self.start_position);
+        let ab = Vec3A::from(self.mid_position) - a;
+        let v = Vec3A::from(self.end_position) - Vec3A::from(self.mid_position);
+        let at = Vec3A::from(self.target) - a;
+        let pa = Vec3A::from(pole) - a;
         let l1s = ab.length_squared();
         let l2s = v.length_squared();
         let dist2 = at.length_squared();
-        let l1 = l1s.sqrt();
-        let l2 = l2s.sqrt();
-        let dist = dist2.sqrt();
+        let pa_at = pa.dot(at);
         // Current bend normal and signed elbow angle σ (its sine is positive about n).
         let u = -ab;
         let cross = u.cross(v);
         let cross_len = cross.length();
+        // Normal of the new bend plane, `|at × pa| = dist · |pole offset normal to at|`.
+        let bx = at.cross(pa);
+        let bx2 = bx.length_squared();
+        let l1 = l1s.sqrt();
+        let l2 = l2s.sqrt();
+        let dist = dist2.sqrt();
         let l12 = l1 * l2;
-        if !(l1 > 1e-9 && l2 > 1e-9 && cross_len > 1e-7 * l12 && dist > 1e-6 * (l1 + l2)) {
+        if !(l1 > 1e-9
+            && l2 > 1e-9
+            && cross_len > 1e-7 * l12
+            && dist > 1e-6 * (l1 + l2)
+            && bx2 > 1e-12 * dist2 * pa.length_squared()
+            && bx2 > 1e-30)
+        {
             return None;
         }
-        let t_hat = at * (1.0 / dist);
-        let pa = pole - a;
-        let pp = pa - t_hat * pa.dot(t_hat);
-        let pp2 = pp.length_squared();
-        if !(pp2 > 1e-12 * pa.length_squared() && pp2 > 1e-30) {
-            return None;
-        }
-        let p_hat = pp * (1.0 / pp2.sqrt());
+        let inv_dist = 1.0 / dist;
+        let inv_bx = 1.0 / bx2.sqrt();
+        let t_hat = at * inv_dist;
+        let p_hat = (pa - at * (pa_at * inv_dist * inv_dist)) * (dist * inv_bx);
+        let sign = if self.flip { -1.0 } else { 1.0 };
+        let b_hat = bx * (sign * inv_bx);
+        // Old frame (ab̂, n, ab̂ × n); the new one is (c t̂ + s p̂, ±b̂, ±(s t̂ − c p̂)) with
+        // c, s = cos α, sin α. The rotation between them, (Σ old × new, 1 + Σ old · new),
+        // is linear in (c, s): its coefficients need no α.
+        let x0 = ab * (1.0 / l1);
+        let n = cross * (1.0 / cross_len);
+        let z0 = x0.cross(n);
+        let zs = z0 * sign;
+        let axial_c = x0.cross(t_hat) - zs.cross(p_hat);
+        let axial_s = x0.cross(p_hat) + zs.cross(t_hat);
+        let axial_1 = n.cross(b_hat);
+        let dot_c = x0.dot(t_hat) - zs.dot(p_hat);
+        let dot_s = x0.dot(p_hat) + zs.dot(t_hat);
+        let dot_1 = 1.0 + n.dot(b_hat);
+
         let (d, reached) = self.reach(dist, l1, l2);
+        let four_area = four_area(l1, l2, d);
+        let inv_l1d = 1.0 / (l1 * d);
+        let cos_a = ((l1s + d * d - l2s) * (0.5 * inv_l1d)).clamp(-1.0, 1.0);
+        let sin_a = four_area * (0.5 * inv_l1d);
+        let w4 = dot_1 + cos_a * dot_c + sin_a * dot_s;
+        let ds = if w4 > 0.04 {
+            let axial = axial_1 + axial_c * cos_a + axial_s * sin_a;
+            let q = axial.extend(w4);
+            Quat::from_vec4(q * (1.0 / q.length()))
+        } else {
+            let x1 = t_hat * cos_a + p_hat * sin_a;
+            let y1 = b_hat;
+            let z1 = (t_hat * sin_a - p_hat * cos_a) * sign;
+            frame_rotation_matrix([x0, n, z0], [x1, y1, z1])
+        };
 
         // Elbow: rotate about n from σ to sign·ψ*, ψ* the interior angle for reach d.
         let inv_l12 = 1.0 / l12;
-        let n = cross * (1.0 / cross_len);
         let cos_s = u.dot(v) * inv_l12;
         let sin_s = cross_len * inv_l12;
-        let four_area = four_area(l1, l2, d);
         let cos_i = ((l1s + l2s - d * d) * (0.5 * inv_l12)).clamp(-1.0, 1.0);
-        let sign = if self.flip { -1.0 } else { 1.0 };
         let sin_i = sign * four_area * (0.5 * inv_l12);
-        let dm = axis_cos_sin(
+        let dm = axis_cos_sin_a(
             n,
             cos_i * cos_s + sin_i * sin_s,
             sin_i * cos_s - cos_i * sin_s,
         );
 
-        // Start: frame (ab̂, n, ab̂ × n) to (ê′, ±t̂ × p̂, ê′ × (±t̂ × p̂)).
-        let inv_l1d = 1.0 / (l1 * d);
-        let cos_a = ((l1s + d * d - l2s) * (0.5 * inv_l1d)).clamp(-1.0, 1.0);
-        let sin_a = four_area * (0.5 * inv_l1d);
-        let x0 = ab * (1.0 / l1);
-        let z0 = x0.cross(n);
-        let x1 = t_hat * cos_a + p_hat * sin_a;
-        let y1 = t_hat.cross(p_hat) * sign;
-        let z1 = x1.cross(y1);
-        let m = glam::Mat3::from_cols(
-            x1 * x0.x + y1 * n.x + z1 * z0.x,
-            x1 * x0.y + y1 * n.y + z1 * z0.y,
-            x1 * x0.z + y1 * n.z + z1 * z0.z,
-        );
-        let ds = Quat::from_mat3(&m);
-
         let w = self.weight;
         let (ds, dm, end) = if w >= 1.0 {
-            (ds, dm, a + t_hat * d)
+            (ds, dm, Vec3::from(a + t_hat * d))
         } else {
             let w = w.max(0.0);
             let ds = Quat::IDENTITY.slerp(ds, w);
             let dm = Quat::IDENTITY.slerp(dm, w);
-            (ds, dm, a + ds * (dm * v + ab))
+            (ds, dm, Vec3::from(a + ds * (dm * v + ab)))
         };
         Some(TwoBoneSolution {
-            start_correction: self.start_rotation.inverse() * ds * self.start_rotation,
-            mid_correction: self.mid_rotation.inverse() * dm * self.mid_rotation,
+            start_correction: to_local(ds, self.start_rotation),
+            mid_correction: to_local(dm, self.mid_rotation),
             end_position: end,
             reached: reached && w >= 1.0,
         })
@@ -375,8 +429,8 @@ impl TwoBoneJob {
             (ds, dm, a + ds * (dm * v + ab))
         };
         TwoBoneSolution {
-            start_correction: self.start_rotation.inverse() * ds * self.start_rotation,
-            mid_correction: self.mid_rotation.inverse() * dm * self.mid_rotation,
+            start_correction: to_local(ds, self.start_rotation),
+            mid_correction: to_local(dm, self.mid_rotation),
             end_position: end,
             reached: reached && w >= 1.0,
         }
@@ -496,8 +550,10 @@ mod tests {
         (a + ds * ab, a + ds * (dm * v + ab))
     }
 
+    /// Within 1e-4 rad of each other.
     fn same_rotation(p: Quat, q: Quat) -> bool {
-        p.dot(q).abs() > 1.0 - 2e-6
+        let r = p * q.conjugate();
+        2.0 * Vec3::new(r.x, r.y, r.z).length() < 1e-4
     }
 
     #[test]
@@ -554,17 +610,22 @@ mod tests {
                 assert!((elbow - a).dot(normal).abs() < tol, "{job:?}: {s:?}");
                 assert!((elbow - a).dot(p_hat) > -tol, "{job:?}: {s:?}");
             }
-            // Where the general path is well-conditioned (the arm ends bent) the rotations
-            // agree, the bones' twist included.
+            // Where the general path is well-conditioned (the arm ends bent, the pole is off
+            // the start→target line) the rotations agree, the bones' twist included.
             let eased = job.soft.is_some() && d > 0.8 * (l1 + l2);
-            if !eased && d < 0.99 * (l1 + l2) && d > 1.01 * (l1 - l2).abs() {
+            let pa = job.pole.unwrap() - a;
+            let pole_off_line = to_target.cross(pa).length() > 0.05 * d * pa.length();
+            if pole_off_line && !eased && d < 0.99 * (l1 + l2) && d > 1.01 * (l1 - l2).abs() {
                 assert!(
                     same_rotation(s.start_correction, g.start_correction)
                         && same_rotation(s.mid_correction, g.mid_correction),
                     "{job:?}: {s:?} vs {g:?}"
                 );
                 let (elbow_g, end_g) = placed(&job, &g);
-                assert!((elbow - elbow_g).length() < tol && (end - end_g).length() < tol);
+                assert!(
+                    (elbow - elbow_g).length() < tol && (end - end_g).length() < tol,
+                    "{job:?}: elbow {elbow} vs {elbow_g}, end {end} vs {end_g}"
+                );
             }
             if s.reached {
                 assert!((end - job.target).length() < tol, "{job:?}: {s:?}");
