@@ -72,7 +72,7 @@ pub struct RenderArgs {
     /// Orthographic projection showing HEIGHT metres top to bottom.
     #[arg(long, value_name = "HEIGHT", conflicts_with = "fov")]
     pub ortho: Option<f32>,
-    /// Overlay layers: skeleton,joints,axes,names,targets,bounds, all or none.
+    /// Overlay layers: skeleton,joints,axes,names,targets,bounds,wireframe,normals, all or none.
     #[arg(long, default_value = "none")]
     pub overlay: OverlayLayers,
     /// Background R,G,B,A (0–1, sRGB) or `transparent`.

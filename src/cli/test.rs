@@ -226,6 +226,8 @@ fn spec_of(case: &regress::Case) -> Result<RenderSpec> {
                 regress::OverlayItem::Names => l.names = true,
                 regress::OverlayItem::Targets => l.targets = true,
                 regress::OverlayItem::Bounds => l.bounds = true,
+                regress::OverlayItem::Wireframe => l.wireframe = true,
+                regress::OverlayItem::Normals => l.normals = true,
             }
         }
         spec.overlay = l;

@@ -199,6 +199,10 @@ pub enum OverlayItem {
     Targets,
     /// Animated bounds.
     Bounds,
+    /// Every triangle edge of the skinned mesh.
+    Wireframe,
+    /// Vertex normals as short lines.
+    Normals,
 }
 
 /// Overlay layers: `"none"`, `"all"`, `"skeleton,joints"` or `["skeleton", "joints"]`.
@@ -221,13 +225,15 @@ impl<'de> Deserialize<'de> for Overlays {
                     OverlayItem::Names,
                     OverlayItem::Targets,
                     OverlayItem::Bounds,
+                    OverlayItem::Wireframe,
+                    OverlayItem::Normals,
                 ]);
                 continue;
             }
             let item = OverlayItem::deserialize(de::value::StrDeserializer::<de::value::Error>::new(n))
                 .map_err(|_| {
                     de::Error::custom(format!(
-                        "unknown overlay {n:?}: expected none, all, skeleton, joints, axes, names, targets or bounds"
+                        "unknown overlay {n:?}: expected none, all, skeleton, joints, axes, names, targets, bounds, wireframe or normals"
                     ))
                 })?;
             items.push(item);

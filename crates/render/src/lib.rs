@@ -26,6 +26,7 @@ mod bounds;
 pub mod camera;
 pub mod device;
 pub mod gpu_types;
+mod mesh_lines;
 mod model;
 pub mod overlay;
 pub mod png_io;

@@ -9,6 +9,7 @@
 //! ```
 
 use crate::gpu_types::{GpuInfluence, GpuMaterial, GpuSkinParams, GpuTextureSlot, GpuVertex};
+use crate::mesh_lines::MeshLines;
 use crate::skinning::{self, SkinningPipeline};
 use crate::texture::{self, MipmapGenerator};
 use glam::{Mat4, Vec2, Vec3, Vec4};
@@ -148,6 +149,9 @@ pub(crate) struct GpuPrimitive {
     pub indices: wgpu::Buffer,
     pub index_count: u32,
     pub material: usize,
+    /// Skinned vertices and indices for the wireframe and normals layers, when the
+    /// adapter can draw them.
+    pub lines: Option<wgpu::BindGroup>,
 }
 
 /// Material state on the GPU.
@@ -192,6 +196,7 @@ pub(crate) struct UploadContext<'a> {
     pub white: &'a wgpu::TextureView,
     pub flat_normal: &'a wgpu::TextureView,
     pub default_sampler: &'a wgpu::Sampler,
+    pub mesh_lines: Option<&'a MeshLines>,
 }
 
 /// Triangle-list indices of a primitive, or `None` for points and lines (not drawn).
@@ -716,6 +721,20 @@ impl GpuModel {
                     joint_count: skin.map_or(0, |s| asset.skins[s].joints.len() as u32),
                 };
                 cx.queue.write_buffer(&params, 0, bytemuck::bytes_of(&sp));
+                let index_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("indices"),
+                    contents: bytemuck::cast_slice(&indices),
+                    usage: wgpu::BufferUsages::INDEX | wgpu::BufferUsages::STORAGE,
+                });
+                let lines = cx.mesh_lines.and_then(|m| {
+                    m.primitive_bind_group(
+                        device,
+                        &skinned,
+                        n as u32,
+                        &index_buf,
+                        indices.len() as u32,
+                    )
+                });
                 primitives.push(GpuPrimitive {
                     instance: ii,
                     vertex_count: n as u32,
@@ -729,12 +748,9 @@ impl GpuModel {
                         usage: wgpu::BufferUsages::VERTEX,
                     }),
                     index_count: indices.len() as u32,
-                    indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                        label: Some("indices"),
-                        contents: bytemuck::cast_slice(&indices),
-                        usage: wgpu::BufferUsages::INDEX,
-                    }),
+                    indices: index_buf,
                     material,
+                    lines,
                 });
             }
         }

@@ -23,6 +23,11 @@ pub struct OverlayLayers {
     pub targets: bool,
     /// The bounds box.
     pub bounds: bool,
+    /// Every triangle edge of the skinned mesh (needs an adapter with storage buffers in
+    /// the vertex stage: any Vulkan one).
+    pub wireframe: bool,
+    /// Each skinned vertex's normal as a short line (same requirement as `wireframe`).
+    pub normals: bool,
 }
 
 impl OverlayLayers {
@@ -34,6 +39,8 @@ impl OverlayLayers {
         names: false,
         targets: false,
         bounds: false,
+        wireframe: false,
+        normals: false,
     };
 
     /// True when no layer is on.
@@ -46,14 +53,15 @@ impl OverlayLayers {
 /// An unknown overlay layer name.
 #[derive(Debug, Error, PartialEq, Eq)]
 #[error(
-    "unknown overlay layer {0:?} (use skeleton, joints, axes, names, targets, bounds, all or none)"
+    "unknown overlay layer {0:?} (use skeleton, joints, axes, names, targets, bounds, wireframe, normals, all or none)"
 )]
 pub struct OverlayParseError(pub String);
 
 impl FromStr for OverlayLayers {
     type Err = OverlayParseError;
 
-    /// A comma-separated list: `skeleton,joints,axes,names,targets,bounds`, or `all`, or `none`.
+    /// A comma-separated list of `skeleton,joints,axes,names,targets,bounds,wireframe,normals`,
+    /// or `all`, or `none`.
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         let mut l = Self::NONE;
         for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
@@ -67,6 +75,8 @@ impl FromStr for OverlayLayers {
                         names: true,
                         targets: true,
                         bounds: true,
+                        wireframe: true,
+                        normals: true,
                     }
                 }
                 "skeleton" | "bones" => l.skeleton = true,
@@ -75,6 +85,8 @@ impl FromStr for OverlayLayers {
                 "names" => l.names = true,
                 "targets" | "ik" => l.targets = true,
                 "bounds" => l.bounds = true,
+                "wireframe" | "wire" => l.wireframe = true,
+                "normals" => l.normals = true,
                 _ => return Err(OverlayParseError(part.to_string())),
             }
         }
@@ -416,6 +428,10 @@ mod tests {
         let l: OverlayLayers = "skeleton, joints".parse().unwrap();
         assert!(l.skeleton && l.joints && !l.axes && !l.bounds);
         assert!("none".parse::<OverlayLayers>().unwrap().is_none());
+        let m: OverlayLayers = "wireframe,normals".parse().unwrap();
+        assert!(m.wireframe && m.normals && !m.skeleton);
+        let all: OverlayLayers = "all".parse().unwrap();
+        assert!(all.names && all.wireframe && all.normals && all.bounds);
         assert_eq!(
             "bogus".parse::<OverlayLayers>(),
             Err(OverlayParseError("bogus".into()))

@@ -13,6 +13,7 @@
 use crate::camera::{Aabb, Camera};
 use crate::device::{AdapterInfo, Gpu};
 use crate::gpu_types::{GpuFrame, GpuMaterial};
+use crate::mesh_lines::{GpuLineParams, MeshLines};
 use crate::model::{GpuModel, Pose, PoseError, StaticAttributes, UploadContext, UploadError};
 use crate::overlay::{Overlay, OverlaySegment, build_segments};
 use crate::shaders;
@@ -156,6 +157,9 @@ pub enum RenderError {
     /// The target is unusable or could not be read.
     #[error(transparent)]
     Target(#[from] TargetError),
+    /// The frame asks for something this adapter cannot draw.
+    #[error("{0}")]
+    Unsupported(&'static str),
     /// The target's format is not the renderer's.
     #[error("target format {target:?} differs from the renderer's {renderer:?}")]
     Format {
@@ -191,6 +195,7 @@ pub struct Renderer {
     shadow_pipeline: wgpu::RenderPipeline,
     floor_pipeline: wgpu::RenderPipeline,
     overlay_pipelines: [wgpu::RenderPipeline; 2],
+    mesh_lines: Option<MeshLines>,
     frame_buffer: wgpu::Buffer,
     frame_bind_group: wgpu::BindGroup,
     shadow_bind_group: wgpu::BindGroup,
@@ -572,6 +577,8 @@ impl Renderer {
             usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        let mesh_lines = MeshLines::supported(gpu.adapter.get_downlevel_capabilities().flags)
+            .then(|| MeshLines::new(&device, &frame_layout, options.format, multisample, BLEND));
         let pbr_module = shaders::module(&device, "pbr");
         let mut r = Self {
             device,
@@ -589,6 +596,7 @@ impl Renderer {
             shadow_pipeline,
             floor_pipeline,
             overlay_pipelines,
+            mesh_lines,
             frame_buffer,
             frame_bind_group,
             shadow_bind_group,
@@ -673,6 +681,7 @@ impl Renderer {
                 white: &self.white,
                 flat_normal: &self.flat_normal,
                 default_sampler: &self.default_sampler,
+                mesh_lines: self.mesh_lines.as_ref(),
             },
             asset,
         )
@@ -895,6 +904,29 @@ impl Renderer {
         for i in 0..model.primitives.len() {
             self.ensure_pbr(Self::key_of(model, i));
         }
+        let layers = settings.overlay.layers;
+        let mesh_lines = if layers.wireframe || layers.normals {
+            let lines = self.mesh_lines.as_mut().ok_or(RenderError::Unsupported(
+                "the wireframe and normals layers need an adapter that reads storage buffers \
+                 in vertex shaders (any Vulkan adapter, lavapipe included; not wgpu's GL backend)",
+            ))?;
+            let params = GpuLineParams {
+                wire_color: [0.0, 0.0, 0.0, 0.45],
+                normal_color: [0.15, 0.85, 1.0, 1.0],
+                sizes: [
+                    bounds.radius() * 0.025,
+                    (height as f32 / 384.0).max(1.0),
+                    0.0,
+                    0.0,
+                ],
+            };
+            self.queue
+                .write_buffer(&lines.params, 0, bytemuck::bytes_of(&params));
+            lines.pipelines(&self.device, self.cache.as_ref());
+            self.mesh_lines.as_ref()
+        } else {
+            None
+        };
         // Blended primitives, farthest first along the view direction.
         let fwd = (settings.camera.target - settings.camera.eye).normalize_or_zero();
         self.blend_order.clear();
@@ -1002,6 +1034,30 @@ impl Renderer {
         }
         for &(_, i) in &self.blend_order {
             draw(&mut pass, i);
+        }
+        if let Some(lines) = mesh_lines
+            && let Some(pipelines) = lines.built()
+        {
+            pass.set_bind_group(1, &lines.params_bind_group, &[]);
+            for (on, pipeline, normals) in [
+                (layers.wireframe, &pipelines[0], false),
+                (layers.normals, &pipelines[1], true),
+            ] {
+                if !on {
+                    continue;
+                }
+                pass.set_pipeline(pipeline);
+                for p in &model.primitives {
+                    if let Some(group) = &p.lines {
+                        pass.set_bind_group(2, group, &[]);
+                        if normals {
+                            pass.draw(0..6, 0..p.vertex_count);
+                        } else {
+                            pass.draw(0..18, 0..p.index_count / 3);
+                        }
+                    }
+                }
+            }
         }
         let segments = self.overlay_scratch.len() as u32;
         if segments > 0 {

@@ -40,6 +40,10 @@ pub const PASSES: &[PassSource] = &[
         name: "overlay",
         source: include_str!("../../../shaders/overlay.wgsl"),
     },
+    PassSource {
+        name: "mesh_lines",
+        source: include_str!("../../../shaders/mesh_lines.wgsl"),
+    },
 ];
 
 /// The complete WGSL of a pass: the common prelude followed by the pass file.

@@ -66,7 +66,6 @@ pub struct Viewer {
     bounds: Aabb,
     layers: OverlayLayers,
     floor: bool,
-    show_names: bool,
     show_gizmos: bool,
     selected: Option<JointIndex>,
     view_rect: Rect,
@@ -180,7 +179,6 @@ impl Viewer {
             bounds,
             layers: options.overlay,
             floor: options.floor,
-            show_names: false,
             show_gizmos: true,
             selected: None,
             view_rect: Rect::from_min_size(Pos2::ZERO, Vec2::new(w as f32, h as f32)),
@@ -834,16 +832,14 @@ impl Viewer {
         ui.checkbox(&mut l.skeleton, "Skeleton (bones)");
         ui.checkbox(&mut l.joints, "Joints");
         ui.checkbox(&mut l.axes, "Joint axes (+ rig DOF axes)");
+        ui.checkbox(&mut l.names, "Joint names");
         ui.checkbox(&mut l.targets, "IK chains and targets");
         ui.checkbox(&mut l.bounds, "Bounds");
+        ui.checkbox(&mut l.wireframe, "Wireframe");
+        ui.checkbox(&mut l.normals, "Normals");
         ui.checkbox(&mut self.floor, "Floor");
-        ui.checkbox(&mut self.show_names, "Joint names (UI only)");
         ui.checkbox(&mut self.show_gizmos, "Target gizmos (UI only)");
         ui.checkbox(&mut self.scene.rest_pose, "Bind (rest) pose");
-        ui.add_enabled(false, egui::Checkbox::new(&mut false, "Wireframe"))
-            .on_disabled_hover_text("the renderer has no wireframe pass");
-        ui.add_enabled(false, egui::Checkbox::new(&mut false, "Normals"))
-            .on_disabled_hover_text("the renderer does not draw normals");
     }
 
     fn camera_ui(&mut self, ui: &mut egui::Ui) {
@@ -1123,19 +1119,6 @@ impl Viewer {
     fn paint_view_overlay(&self, ui: &egui::Ui, rect: Rect) {
         let p = ui.painter_at(rect);
         let pos = |m: &Mat4| self.project(m.w_axis.truncate());
-        if self.show_names {
-            for (j, m) in self.frame.world.iter().enumerate() {
-                if let Some(q) = pos(m) {
-                    p.text(
-                        q + Vec2::new(4.0, -4.0),
-                        egui::Align2::LEFT_BOTTOM,
-                        self.scene.asset.skeleton.name(JointIndex(j as u32)),
-                        egui::FontId::proportional(11.0),
-                        Color32::from_rgb(230, 230, 200),
-                    );
-                }
-            }
-        }
         if let Some(j) = self.selected
             && let Some(q) = self.frame.world.get(j.get()).and_then(pos)
         {
