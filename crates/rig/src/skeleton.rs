@@ -318,20 +318,18 @@ fn forward_pass(
 
 #[cfg(target_arch = "x86_64")]
 mod fast {
-    //! `parent · T · R · S` with 128-bit FMA. The rotation matrix comes from the
-    //! quaternion in three vectors (DirectXMath's `XMMatrixRotationQuaternion` layout):
+    //! `parent · T · R · S` with FMA, 8 joints at a time. The rotation matrices of a
+    //! chunk come from its quaternions in 256-bit lanes, one joint per lane:
     //!
     //! ```text
-    //! r0 = (1 − 2yy − 2zz, 1 − 2xx − 2zz, 1 − 2xx − 2yy)   diagonal
-    //! r1 = (2xz + 2wy, 2xy + 2wz, 2yz + 2wx)
-    //! r2 = (2xz − 2wy, 2xy − 2wz, 2yz − 2wx)
-    //! R = | r0.x r2.y r1.x |
-    //!     | r1.y r0.y r2.z |
-    //!     | r2.x r1.z r0.z |
+    //! R = | 1 − 2yy − 2zz   2xy − 2wz       2xz + 2wy     |
+    //!     | 2xy + 2wz       1 − 2xx − 2zz   2yz − 2wx     |
+    //!     | 2xz − 2wy       2yz + 2wx       1 − 2xx − 2yy |
     //! ```
     //!
-    //! They are spilled to the stack and read back as broadcasts (load ports, not
-    //! shuffles); each model column is then three FMAs on the parent's columns.
+    //! They go to a small aligned buffer and are read back per joint as broadcasts (load
+    //! ports, not shuffles); each model column is then three FMAs on the parent's
+    //! columns and one multiply by the scale.
     use super::JointIndex;
     use crate::Transform;
     use glam::Mat4;
@@ -341,60 +339,110 @@ mod fast {
         1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0,
     ];
 
-    /// `parent · local` into `out`, all column-major.
+    /// The rotation matrices of 8 joints, structure-of-arrays: `r[e][lane]` with `e` =
+    /// `3 · column + row`.
+    #[repr(C, align(32))]
+    struct Rotations([[f32; 8]; 9]);
+
+    /// Quaternions `q[0..8]` to rotation matrices, 8 at a time (256-bit lanes: one
+    /// joint per lane, so no shuffles beyond the transpose in).
     #[inline]
     #[target_feature(enable = "avx2,fma")]
-    pub(super) fn compose(parent: &[f32; 16], local: &Transform, out: &mut [f32; 16]) {
-        let q: &[f32; 4] = local.rotation.as_ref();
+    fn rotations(q: &[&[f32; 4]; 8], out: &mut Rotations) {
+        // SAFETY: each pointer is a 4-float quaternion (128-bit loads); `out` rows are
+        // 8 floats (256-bit stores).
+        unsafe {
+            let ld = |i: usize| _mm_loadu_ps(q[i].as_ptr());
+            let v04 = _mm256_set_m128(ld(4), ld(0));
+            let v15 = _mm256_set_m128(ld(5), ld(1));
+            let v26 = _mm256_set_m128(ld(6), ld(2));
+            let v37 = _mm256_set_m128(ld(7), ld(3));
+            let t0 = _mm256_unpacklo_ps(v04, v15); // x0 x1 y0 y1 | x4 x5 y4 y5
+            let t1 = _mm256_unpackhi_ps(v04, v15); // z0 z1 w0 w1 | z4 z5 w4 w5
+            let t2 = _mm256_unpacklo_ps(v26, v37);
+            let t3 = _mm256_unpackhi_ps(v26, v37);
+            let pd = _mm256_castps_pd;
+            let ps = _mm256_castpd_ps;
+            let x = ps(_mm256_unpacklo_pd(pd(t0), pd(t2)));
+            let y = ps(_mm256_unpackhi_pd(pd(t0), pd(t2)));
+            let z = ps(_mm256_unpacklo_pd(pd(t1), pd(t3)));
+            let w = ps(_mm256_unpackhi_pd(pd(t1), pd(t3)));
+            let (x2, y2, z2) = (
+                _mm256_add_ps(x, x),
+                _mm256_add_ps(y, y),
+                _mm256_add_ps(z, z),
+            );
+            let (xx, yy, zz) = (
+                _mm256_mul_ps(x, x2),
+                _mm256_mul_ps(y, y2),
+                _mm256_mul_ps(z, z2),
+            );
+            let (xy, xz, yz) = (
+                _mm256_mul_ps(x, y2),
+                _mm256_mul_ps(x, z2),
+                _mm256_mul_ps(y, z2),
+            );
+            let (wx, wy, wz) = (
+                _mm256_mul_ps(w, x2),
+                _mm256_mul_ps(w, y2),
+                _mm256_mul_ps(w, z2),
+            );
+            let one = _mm256_set1_ps(1.0);
+            let r = [
+                _mm256_sub_ps(_mm256_sub_ps(one, yy), zz), // (0, 0)
+                _mm256_add_ps(xy, wz),                     // (1, 0)
+                _mm256_sub_ps(xz, wy),                     // (2, 0)
+                _mm256_sub_ps(xy, wz),                     // (0, 1)
+                _mm256_sub_ps(_mm256_sub_ps(one, xx), zz), // (1, 1)
+                _mm256_add_ps(yz, wx),                     // (2, 1)
+                _mm256_add_ps(xz, wy),                     // (0, 2)
+                _mm256_sub_ps(yz, wx),                     // (1, 2)
+                _mm256_sub_ps(_mm256_sub_ps(one, xx), yy), // (2, 2)
+            ];
+            for (row, v) in out.0.iter_mut().zip(r) {
+                _mm256_store_ps(row.as_mut_ptr(), v);
+            }
+        }
+    }
+
+    /// `parent · T · R · S` for lane `l` of `r`, into `out`. The rotation entries,
+    /// scales and translations are read as broadcasts from memory (load ports), the
+    /// parent's columns as plain loads; 12 multiply-adds in all.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    fn compose_lane(parent: &[f32; 16], r: &Rotations, l: usize, local: &Transform) -> Mat4 {
         let t: &[f32; 3] = local.translation.as_ref();
         let s: &[f32; 3] = local.scale.as_ref();
+        let e = |i: usize| &r.0[i][l];
         // SAFETY: every pointer comes from a reference to an array long enough for the
-        // access (4 floats for each 128-bit load/store, 1 for each broadcast).
+        // access (4 floats for each 128-bit load, 1 for each broadcast).
         unsafe {
-            let q = _mm_loadu_ps(q.as_ptr());
-            let q2 = _mm_add_ps(q, q);
-            let sq = _mm_mul_ps(q, q2); // (2xx, 2yy, 2zz, 2ww)
-            let a = _mm_permute_ps::<0b11_00_00_01>(sq); // (2yy, 2xx, 2xx, ·)
-            let b = _mm_permute_ps::<0b11_01_10_10>(sq); // (2zz, 2zz, 2yy, ·)
-            let r0 = _mm_sub_ps(_mm_sub_ps(_mm_set1_ps(1.0), a), b);
-            let xxy = _mm_permute_ps::<0b11_01_00_00>(q); // (x, x, y, ·)
-            let zyz = _mm_permute_ps::<0b11_10_01_10>(q2); // (2z, 2y, 2z, ·)
-            let w2 = _mm_permute_ps::<0b11_11_11_11>(q2); // 2w
-            let yzx = _mm_permute_ps::<0b11_00_10_01>(q); // (y, z, x, ·)
-            let prod = _mm_mul_ps(xxy, zyz); // (2xz, 2xy, 2yz, ·)
-            let r1 = _mm_fmadd_ps(w2, yzx, prod);
-            let r2 = _mm_fnmadd_ps(w2, yzx, prod);
-            let mut r = [0.0f32; 12];
-            _mm_storeu_ps(r.as_mut_ptr(), r0);
-            _mm_storeu_ps(r.as_mut_ptr().add(4), r1);
-            _mm_storeu_ps(r.as_mut_ptr().add(8), r2);
             let p = parent.as_ptr();
             let p0 = _mm_loadu_ps(p);
             let p1 = _mm_loadu_ps(p.add(4));
             let p2 = _mm_loadu_ps(p.add(8));
             let p3 = _mm_loadu_ps(p.add(12));
-            let rp = r.as_ptr();
-            let column = |i0: usize, i1: usize, i2: usize, scale: f32| {
-                let c = _mm_mul_ps(p0, _mm_broadcast_ss(&*rp.add(i0)));
-                let c = _mm_fmadd_ps(p1, _mm_broadcast_ss(&*rp.add(i1)), c);
-                let c = _mm_fmadd_ps(p2, _mm_broadcast_ss(&*rp.add(i2)), c);
-                _mm_mul_ps(c, _mm_set1_ps(scale))
+            let column = |c: usize| {
+                let v = _mm_mul_ps(p0, _mm_broadcast_ss(e(3 * c)));
+                let v = _mm_fmadd_ps(p1, _mm_broadcast_ss(e(3 * c + 1)), v);
+                let v = _mm_fmadd_ps(p2, _mm_broadcast_ss(e(3 * c + 2)), v);
+                _mm_mul_ps(v, _mm_broadcast_ss(&s[c]))
             };
-            // Column k of R is (r0/r1/r2 entries) as in the module doc.
-            let c0 = column(0, 5, 8, s[0]);
-            let c1 = column(9, 1, 6, s[1]);
-            let c2 = column(4, 10, 2, s[2]);
-            let c3 = _mm_fmadd_ps(p0, _mm_set1_ps(t[0]), p3);
-            let c3 = _mm_fmadd_ps(p1, _mm_set1_ps(t[1]), c3);
-            let c3 = _mm_fmadd_ps(p2, _mm_set1_ps(t[2]), c3);
-            let o = out.as_mut_ptr();
-            _mm_storeu_ps(o, c0);
-            _mm_storeu_ps(o.add(4), c1);
-            _mm_storeu_ps(o.add(8), c2);
-            _mm_storeu_ps(o.add(12), c3);
+            let c3 = _mm_fmadd_ps(p0, _mm_broadcast_ss(&t[0]), p3);
+            let c3 = _mm_fmadd_ps(p1, _mm_broadcast_ss(&t[1]), c3);
+            let c3 = _mm_fmadd_ps(p2, _mm_broadcast_ss(&t[2]), c3);
+            Mat4::from_cols(
+                column(0).into(),
+                column(1).into(),
+                column(2).into(),
+                c3.into(),
+            )
         }
     }
 
+    /// Chunks of 8 joints: the 8 rotation matrices together ([`rotations`]), then each
+    /// joint's product with its parent in order (a parent inside the chunk is done
+    /// before its children: parents come first).
     #[target_feature(enable = "avx2,fma")]
     pub(super) fn forward_pass_avx2(
         parents: &[Option<JointIndex>],
@@ -402,13 +450,29 @@ mod fast {
         local: &[Transform],
         model: &mut [Mat4],
     ) {
-        for j in range {
-            let mut out = [0.0f32; 16];
-            match parents[j] {
-                Some(p) => compose(model[p.get()].as_ref(), &local[j], &mut out),
-                None => compose(&IDENTITY, &local[j], &mut out),
+        let (parents, local) = (&parents[..range.end], &local[..range.end]);
+        let mut r = Rotations([[0.0; 8]; 9]);
+        let identity: [f32; 16] = IDENTITY;
+        let mut first = range.start;
+        while first < range.end {
+            let count = 8.min(range.end - first);
+            let q: [&[f32; 4]; 8] = std::array::from_fn(|l| {
+                // Lanes past the end repeat the last joint (computed, not stored).
+                local[first + l.min(count - 1)].rotation.as_ref()
+            });
+            rotations(&q, &mut r);
+            // The entries must be read back from memory as broadcasts; without this
+            // the compiler turns them into register shuffles, which are slower.
+            std::hint::black_box(&mut r);
+            for l in 0..count {
+                let j = first + l;
+                let m = match parents[j] {
+                    Some(p) => compose_lane(model[p.get()].as_ref(), &r, l, &local[j]),
+                    None => compose_lane(&identity, &r, l, &local[j]),
+                };
+                model[j] = m;
             }
-            model[j] = Mat4::from_cols_array(&out);
+            first += count;
         }
     }
 }
@@ -510,6 +574,16 @@ mod tests {
             // SAFETY: the features were just detected.
             unsafe { fast::forward_pass_avx2(&skeleton.parents, 0..200, &pose, &mut got) };
             check(&got);
+            // Ranges that start and end inside a chunk of 8; earlier joints as given.
+            for (start, end) in [(0, 1), (0, 13), (5, 19), (7, 8), (9, 200), (190, 197)] {
+                let mut got = want.clone();
+                got[start..end].fill(Mat4::ZERO);
+                // SAFETY: as above.
+                unsafe {
+                    fast::forward_pass_avx2(&skeleton.parents, start..end, &pose, &mut got);
+                };
+                check(&got);
+            }
         }
     }
 
