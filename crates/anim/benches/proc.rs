@@ -4,8 +4,8 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use puppetry_anim::{
-    Animation, BlendLayer, BlendingJob, Clip, DEFAULT_THRESHOLD, Interpolation, SamplingContext,
-    Track, Wrap,
+    Animation, BlendLayer, BlendingJob, Clip, DEFAULT_THRESHOLD, Interpolation, SampleBlendJob,
+    SampledLayer, SamplingContext, Track, Wrap,
 };
 use puppetry_rig::glam::{Mat4, Quat, Vec3};
 use puppetry_rig::{JointIndex, RawJoint, RawSkeleton, Skeleton, Transform, local_to_model};
@@ -71,6 +71,7 @@ struct Character {
     pose_a: Vec<Transform>,
     pose_b: Vec<Transform>,
     pose: Vec<Transform>,
+    scratch: Vec<Transform>,
     model: Vec<Mat4>,
     time: f32,
 }
@@ -83,6 +84,7 @@ impl Character {
             ctx_b: SamplingContext::for_animation(b),
             pose_a: rest.clone(),
             pose_b: rest.clone(),
+            scratch: vec![Transform::IDENTITY; 2 * rest.len()],
             pose: rest,
             model: vec![Mat4::IDENTITY; skeleton.len()],
             time: 0.0,
@@ -124,6 +126,40 @@ impl Character {
         .expect("valid blending inputs");
         local_to_model(skeleton, &self.pose, &mut self.model);
     }
+
+    /// `sample2` through the one-pass [`SampleBlendJob`].
+    fn sample2_fused(&mut self, skeleton: &Skeleton, a: &Animation, b: &Animation) {
+        self.time += 1.0 / 60.0;
+        self.sample_blend(skeleton, a, b);
+        local_to_model(skeleton, &self.pose, &mut self.model);
+    }
+
+    fn sample_blend(&mut self, skeleton: &Skeleton, a: &Animation, b: &Animation) {
+        SampleBlendJob {
+            layers: [
+                SampledLayer {
+                    animation: a,
+                    context: &mut self.ctx_a,
+                    time: self.time,
+                    wrap: Wrap::Loop,
+                    weight: 0.5,
+                },
+                SampledLayer {
+                    animation: b,
+                    context: &mut self.ctx_b,
+                    time: self.time,
+                    wrap: Wrap::Loop,
+                    weight: 0.5,
+                },
+            ],
+            rest: skeleton.rest_pose(),
+            threshold: DEFAULT_THRESHOLD,
+            scratch: &mut self.scratch,
+            output: &mut self.pose,
+        }
+        .run()
+        .expect("valid inputs");
+    }
 }
 
 fn bench(c: &mut Criterion) {
@@ -147,6 +183,12 @@ fn bench(c: &mut Criterion) {
                 black_box(&one.model);
             });
         });
+        group.bench_function("sample2+blend+L2M fused", |bench| {
+            bench.iter(|| {
+                one.sample2_fused(&skeleton, &a, &b);
+                black_box(&one.model);
+            });
+        });
         group.throughput(Throughput::Elements(100 * n as u64));
         let mut crowd: Vec<Character> = (0..100)
             .map(|k| {
@@ -167,6 +209,14 @@ fn bench(c: &mut Criterion) {
             bench.iter(|| {
                 for ch in &mut crowd {
                     ch.sample2(&skeleton, &a, &b);
+                }
+                black_box(&crowd[0].model);
+            });
+        });
+        group.bench_function("sample2+blend+L2M fused x100", |bench| {
+            bench.iter(|| {
+                for ch in &mut crowd {
+                    ch.sample2_fused(&skeleton, &a, &b);
                 }
                 black_box(&crowd[0].model);
             });
@@ -207,6 +257,13 @@ fn bench(c: &mut Criterion) {
                 }
                 .run()
                 .expect("valid blending inputs");
+                black_box(&ch.pose);
+            });
+        });
+        group.bench_function("sample2+blend fused", |bench| {
+            bench.iter(|| {
+                ch.time += 1.0 / 60.0;
+                ch.sample_blend(&skeleton, &a, &b);
                 black_box(&ch.pose);
             });
         });

@@ -245,6 +245,9 @@ pub struct Animation {
     joint_count: usize,
     pub(crate) groups: Vec<KeyGroup>,
     pub(crate) bundles: Vec<Bundle>,
+    /// The bundle that animates translation, rotation and scale of every joint (then
+    /// the only key groups), if there is one: the fused [`crate::SampleBlendJob`] path.
+    pub(crate) covering: Option<Bundle>,
     pub(crate) weights: Vec<WeightsChannel>,
     animated: Vec<bool>,
 }
@@ -521,6 +524,15 @@ impl Animation {
         }
 
         let bundles = bundle(&mut groups);
+        let covering = bundles.first().copied().filter(|b| {
+            let r = &groups[b.rotation];
+            groups.len() == 3
+                && b.translation.is_some()
+                && b.scale.is_some()
+                && r.dense
+                && r.joints.first() == Some(&0)
+                && r.joints.len() == joint_count
+        });
         let weights = Self::weights_channels(&clip.weights, joint_count, &mut duration)?;
         Ok(Self {
             id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
@@ -529,6 +541,7 @@ impl Animation {
             joint_count,
             groups,
             bundles,
+            covering,
             weights,
             animated,
         })

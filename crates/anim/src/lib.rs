@@ -6,6 +6,9 @@
 //!  time, SamplingContext (per character) ──┴─SamplingJob──▶ local pose + morph weights
 //!                                                              │
 //!  several poses, masks, deltas ──BlendingJob──▶ local pose ──▶ puppetry_rig::local_to_model
+//!
+//!  two animations + weights ──SampleBlendJob──▶ local pose   (sample both, blend; one
+//!                                                            SIMD pass for baked clips)
 //! ```
 //!
 //! Every per-frame step validates its inputs up front, returns a `thiserror` error for
@@ -41,6 +44,7 @@ mod animation;
 mod blend;
 mod clip;
 mod quat;
+mod sample_blend;
 mod sampling;
 #[cfg(target_arch = "x86_64")]
 mod simd;
@@ -52,4 +56,5 @@ pub use blend::{
 };
 pub use clip::{Clip, Interpolation, Track, WeightsTrack};
 pub use quat::{normalize_or, slerp};
+pub use sample_blend::{SampleBlendError, SampleBlendJob, SampledLayer};
 pub use sampling::{SamplingContext, SamplingError, SamplingJob, Wrap};

@@ -56,8 +56,8 @@ impl Wrap {
 /// automatically (cursors reset) when used with a different [`Animation`].
 #[derive(Clone, Debug, Default)]
 pub struct SamplingContext {
-    cursors: Vec<u32>,
-    bound: u64,
+    pub(crate) cursors: Vec<u32>,
+    pub(crate) bound: u64,
 }
 
 impl SamplingContext {
@@ -85,6 +85,14 @@ impl SamplingContext {
     /// Forgets the cursors; the next sample searches from the start.
     pub fn invalidate(&mut self) {
         self.bound = 0;
+    }
+
+    /// Resets the cursors when they belong to another animation.
+    pub(crate) fn bind(&mut self, animation: &Animation) {
+        if self.bound != animation.id {
+            self.cursors.fill(0);
+            self.bound = animation.id;
+        }
     }
 }
 
@@ -209,10 +217,7 @@ impl SamplingJob<'_> {
         self.validate()?;
         let animation = self.animation;
         let context = self.context;
-        if context.bound != animation.id {
-            context.cursors.fill(0);
-            context.bound = animation.id;
-        }
+        context.bind(animation);
         let t = self.wrap.apply(self.time, animation.duration());
         let (group_cursors, weight_cursors) = context.cursors.split_at_mut(animation.groups.len());
         sample_groups(animation, group_cursors, t, self.local);
@@ -327,7 +332,7 @@ fn sample_groups(animation: &Animation, cursors: &mut [u32], t: f32, out: &mut [
 /// (alpha 0) to hold it.
 #[cfg(target_arch = "x86_64")]
 #[inline]
-fn span<'a>(group: &'a KeyGroup, cursor: &mut u32, t: f32) -> crate::simd::Span<'a> {
+pub(crate) fn span<'a>(group: &'a KeyGroup, cursor: &mut u32, t: f32) -> crate::simd::Span<'a> {
     let (k0, k1, alpha) = locate(&group.times, cursor, t);
     if k0 == k1 || group.interpolation == Interpolation::Step || alpha == 0.0 {
         let a = group.block(k0, 0);

@@ -393,6 +393,122 @@ fn bundle_with<const T: bool, const S: bool>(
     }
 }
 
+/// Where one animation of a [`sample_blend2`] is: the spans of its covering bundle.
+#[derive(Clone, Copy)]
+pub(crate) struct Spans<'a> {
+    /// Translation keys.
+    pub t: Span<'a>,
+    /// Rotation keys.
+    pub r: Span<'a>,
+    /// Scale keys.
+    pub s: Span<'a>,
+}
+
+/// `(m0 + m1) + (m2 + m3)` for `m = a ⊙ b` over four component rows — the sum order
+/// of [`dot4`], so results match the per-joint blend bit for bit.
+///
+/// # Safety
+/// The CPU must support AVX.
+#[inline(always)]
+unsafe fn dot_rows(a: &[__m256; 4], b: &[__m256; 4]) -> __m256 {
+    // SAFETY: AVX per the contract.
+    unsafe {
+        let m01 = _mm256_add_ps(_mm256_mul_ps(a[0], b[0]), _mm256_mul_ps(a[1], b[1]));
+        let m23 = _mm256_add_ps(_mm256_mul_ps(a[2], b[2]), _mm256_mul_ps(a[3], b[3]));
+        _mm256_add_ps(m01, m23)
+    }
+}
+
+/// Samples two animations that each cover joints `0..n` with one full bundle and
+/// blends them with weights `wa`, `wb` (`wa + wb = total ≥` the threshold), 8 joints at
+/// a time in registers: the same sums as [`sample_bundle`] twice followed by
+/// [`blend_layers`], without the two intermediate poses.
+#[target_feature(enable = "avx2,fma")]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn sample_blend2(
+    a: Spans<'_>,
+    b: Spans<'_>,
+    wa: f32,
+    wb: f32,
+    total: f32,
+    lanes: usize,
+    rest: &[Transform],
+    out: &mut [Transform],
+) {
+    let n = rest.len();
+    let out = &mut out[..n];
+    let ka = SlerpCoeffs {
+        pt: series_poly(a.r.alpha),
+        pd: series_poly(1.0 - a.r.alpha),
+        alpha: a.r.alpha,
+    };
+    let kb = SlerpCoeffs {
+        pt: series_poly(b.r.alpha),
+        pd: series_poly(1.0 - b.r.alpha),
+        alpha: b.r.alpha,
+    };
+    let (vwa, vwb) = (_mm256_set1_ps(wa), _mm256_set1_ps(wb));
+    let inv = _mm256_set1_ps(1.0 / total);
+    let sign_mask = _mm256_set1_ps(-0.0);
+    let zero = _mm256_setzero_ps();
+    for first in (0..lanes.min(n.div_ceil(LANES) * LANES)).step_by(LANES) {
+        // SAFETY: AVX2 + FMA are enabled for this function.
+        let v = unsafe {
+            let qa = slerp_rows(a.r, &ka, lanes, first);
+            let qb = slerp_rows(b.r, &kb, lanes, first);
+            let ta = lerp_rows(a.t, lanes, first);
+            let tb = lerp_rows(b.t, lanes, first);
+            let sa = lerp_rows(a.s, lanes, first);
+            let sb = lerp_rows(b.s, lanes, first);
+            let wbq = _mm256_xor_ps(vwb, _mm256_and_ps(dot_rows(&qa, &qb), sign_mask));
+            let mut q = [zero; 4];
+            for c in 0..4 {
+                q[c] = _mm256_fmadd_ps(qb[c], wbq, _mm256_mul_ps(qa[c], vwa));
+            }
+            let len2 = dot_rows(&q, &q);
+            let root = _mm256_sqrt_ps(len2);
+            for qc in &mut q {
+                *qc = _mm256_div_ps(*qc, root);
+            }
+            let ok = _mm256_and_ps(
+                _mm256_cmp_ps::<_CMP_GT_OQ>(len2, _mm256_set1_ps(1e-30)),
+                _mm256_cmp_ps::<_CMP_LT_OQ>(len2, _mm256_set1_ps(f32::INFINITY)),
+            );
+            let mut t = [zero; 3];
+            let mut s = [zero; 3];
+            for c in 0..3 {
+                t[c] = _mm256_mul_ps(_mm256_fmadd_ps(tb[c], vwb, _mm256_mul_ps(ta[c], vwa)), inv);
+                s[c] = _mm256_mul_ps(_mm256_fmadd_ps(sb[c], vwb, _mm256_mul_ps(sa[c], vwa)), inv);
+            }
+            (
+                transpose(q[0], q[1], q[2], q[3]),
+                transpose(t[0], t[1], t[2], zero),
+                transpose(s[0], s[1], s[2], zero),
+                _mm256_movemask_ps(ok),
+            )
+        };
+        let (q, t, s, ok) = v;
+        let count = LANES.min(n - first);
+        for (l, (o, r)) in out[first..first + count]
+            .iter_mut()
+            .zip(&rest[first..first + count])
+            .enumerate()
+        {
+            // A vanishing (or non-finite) sum falls back to the rest rotation.
+            let rotation = if ok & (1 << l) != 0 {
+                Quat::from_vec4(Vec4::from(q[l]))
+            } else {
+                r.rotation
+            };
+            *o = Transform {
+                translation: Vec3::from(Vec3A::from(t[l])),
+                rotation,
+                scale: Vec3::from(Vec3A::from(s[l])),
+            };
+        }
+    }
+}
+
 /// Sum of the four lanes of `a · b`, in every lane.
 #[inline]
 #[target_feature(enable = "avx2,fma")]
