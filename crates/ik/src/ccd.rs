@@ -9,18 +9,44 @@
 //! joint two such hinge steps; a prismatic joint the slide that projects `T − E` onto its
 //! axis.
 
+use crate::constraints::positive_w;
 use crate::group::{Group, NONE, arc};
 use glam::{Quat, Vec3};
-use puppetry_rig::JointKind;
+use puppetry_rig::{JointKind, Transform};
+
+/// Scratch buffers, kept in the context between solves.
+#[derive(Default)]
+pub(crate) struct Scratch {
+    /// Local transforms after the previous sweep.
+    previous: Vec<Transform>,
+    /// Local transforms after this sweep, before the extrapolation.
+    current: Vec<Transform>,
+}
+
+/// Extrapolation factor a sweep starts with, and its bounds.
+const BETA_START: f32 = 2.0;
+const BETA_MIN: f32 = 0.5;
+const BETA_MAX: f32 = 8.0;
 
 /// Runs CCD on a group; returns the iterations used.
-pub(crate) fn solve(g: &mut Group, max_iterations: u32) -> u32 {
+///
+/// Plain CCD creeps where the chain must straighten (targets near full reach): every sweep
+/// removes only a fraction of the remaining bend. So after each sweep the change the sweep
+/// made is extrapolated, each joint's local rotation taken `β` times further along the
+/// step it just took (`q · (q_prev⁻¹ q)^β`, and the slide of a prismatic joint likewise);
+/// the extrapolated pose, clamped into the limits, is kept only when it lowers the error,
+/// and `β` doubles after a kept one and halves after a rejected one. The sweeps themselves
+/// are unchanged CCD.
+pub(crate) fn solve(g: &mut Group, s: &mut Scratch, max_iterations: u32) -> u32 {
     if g.all_reached() {
         return 0;
     }
-    let mut prev = g.cost();
+    let mut prev = objective(g);
     let mut stalled = 0;
     let mut iterations = 0;
+    let mut beta = BETA_START;
+    s.previous.clear();
+    s.previous.extend_from_slice(&g.local);
     for it in 0..max_iterations {
         iterations = it + 1;
         for c in 0..g.effs.len() {
@@ -34,7 +60,26 @@ pub(crate) fn solve(g: &mut Group, max_iterations: u32) -> u32 {
         if g.all_reached() {
             break;
         }
-        let cost = g.cost();
+        let mut cost = objective(g);
+        if it > 0 {
+            s.current.clear();
+            s.current.extend_from_slice(&g.local);
+            extrapolate(g, &s.previous, &s.current, beta);
+            let extrapolated = objective(g);
+            if extrapolated < cost {
+                cost = extrapolated;
+                beta = (beta * 2.0).min(BETA_MAX);
+            } else {
+                g.local.copy_from_slice(&s.current);
+                g.fk();
+                beta = (beta * 0.5).max(BETA_MIN);
+            }
+        }
+        s.previous.clear();
+        s.previous.extend_from_slice(&g.local);
+        if g.all_reached() {
+            break;
+        }
         if prev - cost <= 1e-9 * prev.max(1e-12) + 1e-14 * g.length * g.length {
             stalled += 1;
             if stalled >= 3 {
@@ -46,6 +91,54 @@ pub(crate) fn solve(g: &mut Group, max_iterations: u32) -> u32 {
         prev = cost;
     }
     iterations
+}
+
+/// Weight of the orientation pairs per effector weight, in units of `L²` (see [`pairs`]).
+const ORIENTATION_LEVER: f32 = 0.1;
+
+/// The error CCD descends: for each effector, `w · |weighted position error|²` plus, with
+/// an orientation target, the weighted squared distances of the effector's axes from the
+/// target's, `w_o · (8/3) sin²(θ/2)` (θ the orientation error), as [`pairs`] weighs them.
+/// Every joint step lowers it (for one effector), unlike [`Group::cost`], whose balance of
+/// metres and radians differs; so the extrapolation is judged, and a stall detected, on it.
+fn objective(g: &Group) -> f32 {
+    let mut sum = 0.0;
+    for c in 0..g.effs.len() {
+        let e = &g.effs[c];
+        sum += e.weight * g.position_error(c).length_squared();
+        if let Some(q) = e.orientation
+            && e.orientation_weight > 0.0
+        {
+            let d = q * g.rot[e.joint as usize].inverse();
+            let sin2 = (d.x * d.x + d.y * d.y + d.z * d.z) / d.length_squared().max(1e-30);
+            let w = e.weight * e.orientation_weight * ORIENTATION_LEVER * g.length * g.length;
+            sum += w * (8.0 / 3.0) * sin2;
+        }
+    }
+    sum
+}
+
+/// Sets every movable joint `β` further along its last step, `previous` → `current`,
+/// clamps it and redoes FK. The power of the step rotation is taken on its vector part
+/// (`(β v, w)`, normalised: the same axis, an angle that grows with `β`, no trigonometry);
+/// it need not be exact, since the caller keeps the result only when it helps.
+fn extrapolate(g: &mut Group, previous: &[Transform], current: &[Transform], beta: f32) {
+    for k in 0..g.len() {
+        match g.kinds[k] {
+            JointKind::Fixed => continue,
+            JointKind::Prismatic { .. } => {
+                let step = current[k].translation - previous[k].translation;
+                g.local[k].translation = current[k].translation + step * beta;
+            }
+            _ => {
+                let step = positive_w(previous[k].rotation.inverse() * current[k].rotation);
+                let far = Quat::from_xyzw(step.x * beta, step.y * beta, step.z * beta, step.w);
+                g.local[k].rotation = (current[k].rotation * far).normalize();
+            }
+        }
+        g.clamp(k);
+    }
+    g.fk();
 }
 
 /// The vector pairs a joint at `p` tries to align for effector `c`: `(from, to, weight)`.
@@ -62,7 +155,7 @@ pub(crate) fn pairs(g: &Group, p: Vec3, c: usize, out: &mut [(Vec3, Vec3, f32); 
         let r = g.rot[e.joint as usize];
         // Orientation pairs weigh like a lever of 0.3 L (measured best on 6-joint arms:
         // heavier orientation terms slow the position down, lighter ones the orientation).
-        let w = e.weight * e.orientation_weight * 0.1 * g.length * g.length;
+        let w = e.weight * e.orientation_weight * ORIENTATION_LEVER * g.length * g.length;
         for axis in [Vec3::X, Vec3::Y, Vec3::Z] {
             out[n] = (r * axis, q * axis, w / 3.0);
             n += 1;

@@ -46,6 +46,7 @@ pub struct IkContext {
     joint_weight: Vec<f32>,
     group_of: Vec<u32>,
     done: Vec<bool>,
+    ccd: ccd::Scratch,
     fabrik: fabrik::Scratch,
     jacobian: jacobian::Scratch,
     bone_axes: Vec<Vec3>,
@@ -278,7 +279,7 @@ impl IkContext {
 
         let iterations = match solver {
             Solver::TwoBone => two_bone::solve(g, settings.soft_reach),
-            Solver::Ccd => ccd::solve(g, max_iterations),
+            Solver::Ccd => ccd::solve(g, &mut self.ccd, max_iterations),
             Solver::Fabrik => fabrik::solve(g, &mut self.fabrik, max_iterations),
             _ => jacobian::solve(g, &mut self.jacobian, solver, settings, max_iterations),
         };

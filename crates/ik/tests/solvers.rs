@@ -282,13 +282,12 @@ fn chain7_rate(
 #[test]
 fn chain7_random_reachable_targets() {
     let free = vec![JointKind::Free; 8];
-    // DLS and SDLS within 100 iterations; FABRIK too; CCD, which creeps near full
-    // extension, gets 300 (at 100 it reaches about 94 % of these targets).
+    // Every solver within 100 iterations, as the issue asks.
     for (solver, need, budget) in [
         (Solver::DampedLeastSquares, 0.99, 100),
         (Solver::SelectivelyDamped, 0.99, 100),
         (Solver::Fabrik, 0.95, 100),
-        (Solver::Ccd, 0.95, 300),
+        (Solver::Ccd, 0.95, 100),
     ] {
         let (rate, _) = chain7_rate(solver, &free, 300, 7, budget);
         eprintln!("chain7 {solver}: {:.1} %", rate * 100.0);
