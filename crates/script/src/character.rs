@@ -118,6 +118,9 @@ pub struct ScriptedCharacter {
     constraints: Vec<JointKind>,
     solver: ChainSolver,
     pose: Pose,
+    /// Targets the host has pinned by chain name (a viewer's dragged gizmo), replacing the
+    /// script's own target for that chain.
+    target_overrides: Vec<(String, Vec3)>,
 }
 
 impl ScriptedCharacter {
@@ -155,6 +158,7 @@ impl ScriptedCharacter {
             pose: Pose::rest(skeleton),
             skeleton: skeleton.clone(),
             script,
+            target_overrides: Vec::new(),
         };
         character.script.run_setup()?;
         Ok(character)
@@ -171,6 +175,35 @@ impl ScriptedCharacter {
         script: Script,
     ) -> Result<Self, ScriptError> {
         Self::new(&asset.skeleton, &asset.clips, constraints, script)
+    }
+
+    /// Pins the position target of the chain called `chain` to `target` (world space,
+    /// metres) from the next evaluation on, whatever the script sets — or, with `None`,
+    /// hands it back to the script. The chain's weight and orientation target stay the
+    /// script's. Returns false, changing nothing, when `target` is not finite.
+    pub fn set_target_override(&mut self, chain: &str, target: Option<Vec3>) -> bool {
+        if target.is_some_and(|t| !t.is_finite()) {
+            return false;
+        }
+        self.target_overrides.retain(|(name, _)| name != chain);
+        if let Some(t) = target {
+            self.target_overrides.push((chain.to_owned(), t));
+        }
+        true
+    }
+
+    /// The pinned target of `chain`, if the host pinned one.
+    #[must_use]
+    pub fn target_override(&self, chain: &str) -> Option<Vec3> {
+        self.target_overrides
+            .iter()
+            .find(|(name, _)| name == chain)
+            .map(|&(_, t)| t)
+    }
+
+    /// Hands every pinned target back to the script.
+    pub fn clear_target_overrides(&mut self) {
+        self.target_overrides.clear();
     }
 
     /// Plays clip `clip` (an index into the clips given to [`ScriptedCharacter::new`]) at
@@ -254,7 +287,7 @@ impl ScriptedCharacter {
         }
         self.script.run_frame(t)?;
 
-        let (chains, look_ats) = {
+        let (mut chains, look_ats) = {
             let mut host = lock(&self.script.host);
             let pose = host
                 .fk_pose()
@@ -268,6 +301,11 @@ impl ScriptedCharacter {
             }
             (host.controls.chains.clone(), host.controls.look_ats.clone())
         };
+        for c in &mut chains {
+            if let Some(t) = self.target_override(&c.name) {
+                c.target = Some(t);
+            }
+        }
         frame.time = t;
         frame.fk_world.clone_from(&self.pose.world);
 

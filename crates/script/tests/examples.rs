@@ -111,6 +111,29 @@ fn hand_traces_a_circle_while_walking() {
 }
 
 #[test]
+fn a_pinned_target_replaces_the_scripts_until_released() {
+    let mut c = demo_with("hand-circle.rhai");
+    let hand = joint(&c, "LeftHand");
+    let scripted = c.evaluate(1.5).unwrap();
+    let circle = scripted.chain("left_arm").unwrap().target.unwrap();
+    // A reachable point off the circle: the hand goes there instead.
+    let pin = circle + Vec3::new(0.0, 0.08, -0.05);
+    assert!(c.set_target_override("left_arm", Some(pin)));
+    assert_eq!(c.target_override("left_arm"), Some(pin));
+    let f = c.evaluate(1.5).unwrap();
+    let chain = f.chain("left_arm").unwrap();
+    assert_eq!(chain.target, Some(pin));
+    assert!(f.joint_position(hand).distance(pin) < 1e-3, "{chain:?}");
+    // NaN is refused and leaves the pin alone; None hands the chain back to the script.
+    assert!(!c.set_target_override("left_arm", Some(Vec3::NAN)));
+    assert_eq!(c.target_override("left_arm"), Some(pin));
+    c.clear_target_overrides();
+    let back = c.evaluate(1.5).unwrap();
+    assert_eq!(back.chain("left_arm").unwrap().target, Some(circle));
+    assert_eq!(back.world, scripted.world);
+}
+
+#[test]
 fn head_follows_the_gaze_target() {
     let mut c = demo_with("head-look-at.rhai");
     for t in times(4.0, 0.2) {

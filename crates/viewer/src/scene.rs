@@ -133,8 +133,11 @@ pub struct ViewerChain {
 pub struct ChainState {
     /// `ROOT..EFFECTOR` or the script's name.
     pub name: String,
-    /// True for a chain the viewer owns (its target can be dragged).
+    /// True for a chain the viewer owns; false for one the script declared. Both targets
+    /// can be dragged: a script chain's drag pins its target (see `pinned`).
     pub draggable: bool,
+    /// For a script chain: its target is pinned by a drag, not the script's.
+    pub pinned: bool,
     /// Index into [`Scene::chains`] for a viewer chain.
     #[serde(skip)]
     pub viewer_index: Option<usize>,
@@ -623,6 +626,7 @@ impl Scene {
             frame.chains.push(ChainState {
                 name: c.chain.name.clone(),
                 draggable: true,
+                pinned: false,
                 viewer_index: Some(i),
                 joints: skel
                     .path(c.chain.root, c.chain.effector)
@@ -637,7 +641,13 @@ impl Scene {
             });
         }
         for c in script_chains {
+            let pinned = self
+                .script
+                .as_ref()
+                .and_then(|s| s.character.target_override(&c.name))
+                .is_some();
             frame.chains.push(ChainState {
+                pinned,
                 joints: skel.path(c.root, c.effector).unwrap_or_default(),
                 effector: pos(&frame.world, c.effector),
                 name: c.name,
@@ -652,6 +662,22 @@ impl Scene {
             });
         }
         Ok(frame)
+    }
+
+    /// Pins the target of the script chain `name` to `target` (a dragged gizmo) until
+    /// [`Scene::release_script_targets`]; ignored without a script or for a non-finite
+    /// point.
+    pub fn pin_script_target(&mut self, name: &str, target: Vec3) {
+        if let Some(s) = &mut self.script {
+            s.character.set_target_override(name, Some(target));
+        }
+    }
+
+    /// Hands every pinned script target back to the script.
+    pub fn release_script_targets(&mut self) {
+        if let Some(s) = &mut self.script {
+            s.character.clear_target_overrides();
+        }
     }
 
     /// Key times of a clip (every track's), sorted, deduplicated, seconds.

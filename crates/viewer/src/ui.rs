@@ -50,10 +50,19 @@ enum Drag {
     Orbit,
     Pan,
     Target {
-        chain: usize,
+        chain: DragChain,
         grab_offset: Vec2,
         anchor: Vec3,
     },
+}
+
+/// Whose target a drag moves.
+enum DragChain {
+    /// A chain the viewer owns, by index into `Scene::chains`.
+    Viewer(usize),
+    /// A chain the script declared, by name: the drag pins its target (see
+    /// `ScriptedCharacter::set_target_override`) until released from the IK panel.
+    Script(String),
 }
 
 pub struct Viewer {
@@ -465,6 +474,29 @@ impl Viewer {
         self.rewatch();
     }
 
+    /// Asks for a file with the desktop's file dialog and opens it as if dropped. Blocks
+    /// the UI while the dialog is up, as native dialogs do.
+    fn browse(&mut self) {
+        let mut dialog = rfd::FileDialog::new()
+            .set_title("Open a model, rig file or script")
+            .add_filter("puppetry files", &["glb", "gltf", "toml", "rhai"])
+            .add_filter("glTF models", &["glb", "gltf"])
+            .add_filter("rig files", &["toml"])
+            .add_filter("scripts", &["rhai"]);
+        if let ModelSource::File(current) = &self.scene.source
+            && let Some(dir) = current.parent()
+        {
+            dialog = dialog.set_directory(dir);
+        }
+        match dialog.pick_file() {
+            Some(path) => {
+                self.path_text = path.display().to_string();
+                self.open_dropped(&path);
+            }
+            None => self.message("no file chosen".to_string()),
+        }
+    }
+
     /// A file dropped on the window (or typed in the path field): script, rig or model.
     pub fn open_dropped(&mut self, path: &Path) {
         match crate::app::dropped_kind(path) {
@@ -555,6 +587,13 @@ impl Viewer {
             if ui.button("Open").clicked() || enter {
                 let p = PathBuf::from(self.path_text.trim());
                 self.open_dropped(&p);
+            }
+            if ui
+                .button("Browse…")
+                .on_hover_text("a native file dialog (XDG portal, else zenity)")
+                .clicked()
+            {
+                self.browse();
             }
             if ui.button("Demo").clicked() && self.open_model(ModelSource::Demo, None) {
                 self.camera_auto = true;
@@ -804,13 +843,21 @@ impl Viewer {
         if let Some(i) = remove {
             self.scene.chains.remove(i);
         }
+        let mut release = false;
         for c in &self.frame.chains {
             ui.separator();
             ui.label(format!(
                 "{}{}",
                 c.name,
-                if c.draggable { "" } else { " (script)" }
+                match (c.viewer_index, c.pinned) {
+                    (Some(_), _) => "",
+                    (None, false) => " (script; drag its target to pin it)",
+                    (None, true) => " (script, target pinned by a drag)",
+                }
             ));
+            if c.pinned && ui.button("Give the target back to the script").clicked() {
+                release = true;
+            }
             match (c.reached, c.position_error, c.iterations) {
                 (Some(r), Some(e), Some(it)) => {
                     ui.monospace(format!(
@@ -824,6 +871,9 @@ impl Viewer {
                     ui.label("not solved this frame");
                 }
             }
+        }
+        if release {
+            self.scene.release_script_targets();
         }
     }
 
@@ -1054,9 +1104,15 @@ impl Viewer {
                             s,
                             glam::Vec2::new(px.x, px.y),
                             *anchor,
-                        ) && let Some(c) = self.scene.chains.get_mut(*chain)
-                        {
-                            c.target = t;
+                        ) {
+                            match chain {
+                                DragChain::Viewer(i) => {
+                                    if let Some(c) = self.scene.chains.get_mut(*i) {
+                                        c.target = t;
+                                    }
+                                }
+                                DragChain::Script(name) => self.scene.pin_script_target(name, t),
+                            }
                         }
                     }
                 }
@@ -1081,8 +1137,10 @@ impl Viewer {
         }
         let mut best: Option<(f32, Drag)> = None;
         for c in &self.frame.chains {
-            let (Some(i), Some(t)) = (c.viewer_index, c.target) else {
-                continue;
+            let Some(t) = c.target else { continue };
+            let chain = match c.viewer_index {
+                Some(i) => DragChain::Viewer(i),
+                None => DragChain::Script(c.name.clone()),
             };
             let t = Vec3::from_array(t);
             let Some(p) = self.project(t) else { continue };
@@ -1091,7 +1149,7 @@ impl Viewer {
                 best = Some((
                     d,
                     Drag::Target {
-                        chain: i,
+                        chain,
                         grab_offset: p - at,
                         anchor: t,
                     },

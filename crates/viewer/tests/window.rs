@@ -91,6 +91,16 @@ fn run_child(args: &[String]) -> std::process::ExitCode {
             o.chains = vec![get(3)];
             o.solver = get(4).parse().unwrap_or(puppetry_ik::Solver::Fabrik);
         }
+        // replay-script REPLAY REPORT  (demo model, hand-circle.rhai, paused at 1.5 s)
+        "replay-script" => {
+            o.size = (320, 320);
+            o.replay = Some(PathBuf::from(get(1)));
+            o.report = Some(PathBuf::from(get(2)));
+            o.script = Some(
+                Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/scripts/hand-circle.rhai"),
+            );
+            o.time = 1.5;
+        }
         // offscreen MODEL CLIP TIME OUT: the reference render alone (no window), for debugging
         "offscreen" => {
             let img = reference(
@@ -352,6 +362,67 @@ fn replay_drags_an_ik_target() {
     assert_eq!(r["frames"].as_u64(), Some(21));
 }
 
+fn replay_drags_a_script_target() {
+    // The script's left_arm chain follows a circle; dragging its gizmo pins the target.
+    let dir = out_dir();
+    let replay = dir.join("drag-script.jsonl");
+    let report = dir.join("drag-script-report.json");
+    let _ = std::fs::remove_file(&report);
+    let mut lines = vec![
+        r#"{"frame": 2, "event": "move", "at": "target:left_arm"}"#.to_owned(),
+        r#"{"frame": 3, "event": "press", "button": "left"}"#.to_owned(),
+    ];
+    for k in 1..=10 {
+        lines.push(format!(
+            r#"{{"frame": {}, "event": "move", "dx": 2, "dy": -2}}"#,
+            3 + k
+        ));
+    }
+    lines.push(r#"{"frame": 15, "event": "release", "button": "left"}"#.to_owned());
+    lines.push(r#"{"frame": 20, "event": "quit"}"#.to_owned());
+    std::fs::write(&replay, lines.join("\n")).unwrap();
+    let o = child(&[
+        "replay-script",
+        replay.to_str().unwrap(),
+        report.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "viewer failed");
+    let r: Value = serde_json::from_str(&std::fs::read_to_string(&report).expect("report written"))
+        .expect("report JSON");
+    let v = |x: &Value| -> glam::Vec3 {
+        glam::Vec3::new(
+            x[0].as_f64().unwrap() as f32,
+            x[1].as_f64().unwrap() as f32,
+            x[2].as_f64().unwrap() as f32,
+        )
+    };
+    let find = |list: &Value| -> Value {
+        list.as_array()
+            .and_then(|a| a.iter().find(|c| c["name"] == "left_arm"))
+            .cloned()
+            .expect("left_arm chain in the report")
+    };
+    let (first, last) = (find(&r["initial_chains"]), find(&r["chains"]));
+    assert_eq!(first["pinned"], false);
+    assert_eq!(last["pinned"], true);
+    let (t0, t1) = (v(&first["target"]), v(&last["target"]));
+    let (e0, e1) = (v(&first["effector"]), v(&last["effector"]));
+    assert!(
+        (t1 - t0).length() > 0.05,
+        "pinned target moved only {} m",
+        (t1 - t0).length()
+    );
+    assert!(
+        (e1 - e0).length() > 0.05,
+        "hand moved only {} m",
+        (e1 - e0).length()
+    );
+    assert!(
+        (e1 - t1).length() < 0.01,
+        "hand {e1} far from the pinned target {t1}"
+    );
+}
+
 fn bad_model_is_bad_input() {
     let o = child(&[
         "screenshot",
@@ -376,13 +447,14 @@ fn main() -> std::process::ExitCode {
         .skip(1)
         .filter(|a| !a.starts_with('-'))
         .collect();
-    let tests: [(&str, fn()); 4] = [
+    let tests: [(&str, fn()); 5] = [
         (
             "screenshot_matches_the_renderer",
             screenshot_matches_the_renderer,
         ),
         ("window_shows_the_3d_view", window_shows_the_3d_view),
         ("replay_drags_an_ik_target", replay_drags_an_ik_target),
+        ("replay_drags_a_script_target", replay_drags_a_script_target),
         ("bad_model_is_bad_input", bad_model_is_bad_input),
     ];
     let mut failed = Vec::new();
