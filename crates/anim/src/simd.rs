@@ -71,6 +71,95 @@ fn put<const P: u8>(o: &mut Transform, v: __m128) {
     }
 }
 
+/// Where rustc puts a [`Transform`]'s fields today: rotation in bytes 0..16,
+/// translation 16..28, scale 28..40, padding 40..48. When this holds (checked at compile
+/// time) a joint's translation and scale are read as two overlapping 16-byte loads at 16
+/// and 24 (initialised bytes only) and written as 16-byte stores (the scale's reaching
+/// into the padding), with no shuffles; otherwise the field-by-field code runs.
+const FLAT: bool = std::mem::offset_of!(Transform, rotation) == 0
+    && std::mem::offset_of!(Transform, translation) == 16
+    && std::mem::offset_of!(Transform, scale) == 28
+    && std::mem::size_of::<Transform>() == 48;
+
+/// `(tx, ty, tz, sx)` and `(tz, sx, sy, sz)` of a transform laid out [`FLAT`].
+///
+/// # Safety
+/// `FLAT` must hold.
+#[inline(always)]
+unsafe fn load_ts(t: &Transform) -> (__m128, __m128) {
+    let p = std::ptr::from_ref(t).cast::<u8>();
+    // SAFETY: with the FLAT layout bytes 16..40 are the translation and scale fields,
+    // all initialised; 128-bit loads need SSE, part of x86_64.
+    unsafe {
+        (
+            _mm_loadu_ps(p.add(16).cast::<f32>()),
+            _mm_loadu_ps(p.add(24).cast::<f32>()),
+        )
+    }
+}
+
+/// Writes `lo = (tx, ty, tz, sx)`, `hi = (tz, sx, sy, sz)` (as from [`load_ts`]; the
+/// lanes they share must agree) to a transform laid out [`FLAT`].
+///
+/// # Safety
+/// `FLAT` must hold.
+#[inline(always)]
+unsafe fn store_ts(o: &mut Transform, lo: __m128, hi: __m128) {
+    let p = std::ptr::from_mut(o).cast::<u8>();
+    // SAFETY: bytes 16..40 are the translation and scale fields (FLAT layout); any
+    // float bits are valid values for them.
+    unsafe {
+        _mm_storeu_ps(p.add(16).cast::<f32>(), lo);
+        _mm_storeu_ps(p.add(24).cast::<f32>(), hi);
+    }
+}
+
+/// Writes a whole transform laid out [`FLAT`]: `q`, then `t = (tx, ty, tz, ·)` at 16
+/// and `s = (sx, sy, sz, ·)` at 28 (its 4th lane lands in the padding).
+///
+/// # Safety
+/// `FLAT` must hold.
+#[inline(always)]
+unsafe fn store_trs(o: &mut Transform, t: __m128, q: __m128, s: __m128) {
+    let p = std::ptr::from_mut(o).cast::<u8>();
+    // SAFETY: bytes 0..40 are the fields and 40..44 padding (FLAT layout), all inside
+    // `*o`; the translation's 4th lane is overwritten by the scale's store right after.
+    unsafe {
+        _mm_storeu_ps(p.cast::<f32>(), q);
+        _mm_storeu_ps(p.add(16).cast::<f32>(), t);
+        _mm_storeu_ps(p.add(28).cast::<f32>(), s);
+    }
+}
+
+/// Writes 8 whole transforms (see [`store_trs`]) to the targets of a chunk.
+///
+/// # Safety
+/// `FLAT` must hold.
+#[inline(always)]
+unsafe fn store_all(
+    targets: Targets<'_>,
+    first: usize,
+    t: &[__m128; 8],
+    q: &[__m128; 8],
+    s: &[__m128; 8],
+    out: &mut [Transform],
+) {
+    let joints = targets.joints;
+    let count = LANES.min(joints.len() - first);
+    if targets.dense && count == LANES {
+        let base = joints[0] as usize + first;
+        for (l, o) in out[base..base + LANES].iter_mut().enumerate() {
+            // SAFETY: FLAT per the contract.
+            unsafe { store_trs(o, t[l], q[l], s[l]) };
+        }
+    } else {
+        for (l, &joint) in joints[first..first + count].iter().enumerate() {
+            // SAFETY: FLAT per the contract.
+            unsafe { store_trs(&mut out[joint as usize], t[l], q[l], s[l]) };
+        }
+    }
+}
+
 /// Where a group's results go: slot `s` to joint `joints[s]`, or (dense groups, joints
 /// consecutive) to `first_joint + s` without the per-slot index.
 #[derive(Clone, Copy)]
@@ -375,6 +464,17 @@ fn bundle_with<const T: bool, const S: bool>(
         let q = unsafe { slerp_rows(r, &coeffs, lanes, first) };
         // SAFETY: as above.
         let q = unsafe { transpose(q[0], q[1], q[2], q[3]) };
+        if FLAT && T && S {
+            // SAFETY: as above.
+            let (vt, vs) = unsafe { (lerp_rows(t, lanes, first), lerp_rows(s, lanes, first)) };
+            // SAFETY: as above; FLAT holds.
+            unsafe {
+                let vt = transpose(vt[0], vt[1], vt[2], zero);
+                let vs = transpose(vs[0], vs[1], vs[2], zero);
+                store_all(targets, first, &vt, &q, &vs, out);
+            }
+            continue;
+        }
         store::<ROTATION>(targets, first, &q, out);
         if T {
             // SAFETY: as above.
@@ -448,7 +548,7 @@ pub(crate) fn sample_blend2(
         alpha: b.r.alpha,
     };
     let (vwa, vwb) = (_mm256_set1_ps(wa), _mm256_set1_ps(wb));
-    let inv = _mm256_set1_ps(1.0 / total);
+    let inv_total = _mm256_set1_ps(1.0 / total);
     let sign_mask = _mm256_set1_ps(-0.0);
     let zero = _mm256_setzero_ps();
     for first in (0..lanes.min(n.div_ceil(LANES) * LANES)).step_by(LANES) {
@@ -466,9 +566,9 @@ pub(crate) fn sample_blend2(
                 q[c] = _mm256_fmadd_ps(qb[c], wbq, _mm256_mul_ps(qa[c], vwa));
             }
             let len2 = dot_rows(&q, &q);
-            let root = _mm256_sqrt_ps(len2);
+            let inv = _mm256_div_ps(_mm256_set1_ps(1.0), _mm256_sqrt_ps(len2));
             for qc in &mut q {
-                *qc = _mm256_div_ps(*qc, root);
+                *qc = _mm256_mul_ps(*qc, inv);
             }
             let ok = _mm256_and_ps(
                 _mm256_cmp_ps::<_CMP_GT_OQ>(len2, _mm256_set1_ps(1e-30)),
@@ -477,8 +577,10 @@ pub(crate) fn sample_blend2(
             let mut t = [zero; 3];
             let mut s = [zero; 3];
             for c in 0..3 {
-                t[c] = _mm256_mul_ps(_mm256_fmadd_ps(tb[c], vwb, _mm256_mul_ps(ta[c], vwa)), inv);
-                s[c] = _mm256_mul_ps(_mm256_fmadd_ps(sb[c], vwb, _mm256_mul_ps(sa[c], vwa)), inv);
+                let tc = _mm256_fmadd_ps(tb[c], vwb, _mm256_mul_ps(ta[c], vwa));
+                let sc = _mm256_fmadd_ps(sb[c], vwb, _mm256_mul_ps(sa[c], vwa));
+                t[c] = _mm256_mul_ps(tc, inv_total);
+                s[c] = _mm256_mul_ps(sc, inv_total);
             }
             (
                 transpose(q[0], q[1], q[2], q[3]),
@@ -500,6 +602,11 @@ pub(crate) fn sample_blend2(
             } else {
                 r.rotation
             };
+            if FLAT {
+                // SAFETY: FLAT holds.
+                unsafe { store_trs(o, t[l], rotation.into(), s[l]) };
+                continue;
+            }
             *o = Transform {
                 translation: Vec3::from(Vec3A::from(t[l])),
                 rotation,
@@ -593,7 +700,8 @@ fn finish(sums: &Sums, total: f32, rest: &Transform, out: &mut Transform) {
     out.translation = Vec3::from(Vec3A::from(_mm_mul_ps(sums.t, inv)));
     out.scale = Vec3::from(Vec3A::from(_mm_mul_ps(sums.s, inv)));
     let len2 = dot4(sums.q, sums.q);
-    let q = _mm_div_ps(sums.q, _mm_sqrt_ps(len2));
+    // q · (1 / |q|), as the portable `normalize_or`.
+    let q = _mm_mul_ps(sums.q, _mm_div_ps(_mm_set1_ps(1.0), _mm_sqrt_ps(len2)));
     // A vanishing (or non-finite) sum falls back to the rest rotation.
     let ok = _mm_and_ps(
         _mm_cmp_ps::<_CMP_GT_OQ>(len2, _mm_set1_ps(1e-30)),
@@ -604,7 +712,8 @@ fn finish(sums: &Sums, total: f32, rest: &Transform, out: &mut Transform) {
 }
 
 /// Two full-weight layers without masks (a cross-fade): every joint has the same
-/// total, the rest pose never fills in.
+/// total, the rest pose never fills in. Sums per joint, then the rotations of 8 joints
+/// normalised together (one 256-bit square root and division instead of 8).
 #[target_feature(enable = "avx2,fma")]
 fn blend_two(
     rest: &[Transform],
@@ -614,23 +723,75 @@ fn blend_two(
     output: &mut [Transform],
 ) {
     let n = rest.len();
+    let (pa, pb, output) = (&a.pose[..n], &b.pose[..n], &mut output[..n]);
     let wa = _mm_set1_ps(a.weight);
     let wb = _mm_set1_ps(b.weight);
+    let inv_total = _mm_set1_ps(1.0 / total);
     let sign_mask = _mm_set1_ps(-0.0);
-    for (((out, pa), pb), rest) in output
-        .iter_mut()
-        .zip(&a.pose[..n])
-        .zip(&b.pose[..n])
-        .zip(rest)
-    {
-        let (ta, qa, sa) = load_transform(pa);
-        let (tb, qb, sb) = load_transform(pb);
-        let sign = _mm_and_ps(dot4(qa, qb), sign_mask);
-        let sums = Sums {
-            t: _mm_fmadd_ps(tb, wb, _mm_mul_ps(ta, wa)),
-            q: _mm_fmadd_ps(qb, _mm_xor_ps(wb, sign), _mm_mul_ps(qa, wa)),
-            s: _mm_fmadd_ps(sb, wb, _mm_mul_ps(sa, wa)),
-        };
-        finish(&sums, total, rest, out);
+    for first in (0..n).step_by(LANES) {
+        let count = LANES.min(n - first);
+        let range = first..first + count;
+        let mut q = [_mm_setzero_ps(); LANES];
+        let mut len2 = Lanes([1.0; LANES]);
+        for (l, ((out, pa), pb)) in output[range.clone()]
+            .iter_mut()
+            .zip(&pa[range.clone()])
+            .zip(&pb[range.clone()])
+            .enumerate()
+        {
+            let (qa, qb) = (
+                Vec4::from(pa.rotation).into(),
+                Vec4::from(pb.rotation).into(),
+            );
+            if FLAT {
+                // Translation and scale lane by lane, as two overlapping vectors.
+                // SAFETY: FLAT holds.
+                unsafe {
+                    let ((la, ha), (lb, hb)) = (load_ts(pa), load_ts(pb));
+                    let lo = _mm_fmadd_ps(lb, wb, _mm_mul_ps(la, wa));
+                    let hi = _mm_fmadd_ps(hb, wb, _mm_mul_ps(ha, wa));
+                    store_ts(out, _mm_mul_ps(lo, inv_total), _mm_mul_ps(hi, inv_total));
+                }
+            } else {
+                let (ta, _, sa) = load_transform(pa);
+                let (tb, _, sb) = load_transform(pb);
+                let t = _mm_fmadd_ps(tb, wb, _mm_mul_ps(ta, wa));
+                let s = _mm_fmadd_ps(sb, wb, _mm_mul_ps(sa, wa));
+                out.translation = Vec3::from(Vec3A::from(_mm_mul_ps(t, inv_total)));
+                out.scale = Vec3::from(Vec3A::from(_mm_mul_ps(s, inv_total)));
+            }
+            let sign = _mm_and_ps(dot4(qa, qb), sign_mask);
+            q[l] = _mm_fmadd_ps(qb, _mm_xor_ps(wb, sign), _mm_mul_ps(qa, wa));
+            len2.0[l] = _mm_cvtss_f32(dot4(q[l], q[l]));
+        }
+        // SAFETY: AVX is enabled; `len2` holds 8 floats.
+        let l2 = unsafe { load8(&len2.0) };
+        let ok = _mm256_movemask_ps(_mm256_and_ps(
+            _mm256_cmp_ps::<_CMP_GT_OQ>(l2, _mm256_set1_ps(1e-30)),
+            _mm256_cmp_ps::<_CMP_LT_OQ>(l2, _mm256_set1_ps(f32::INFINITY)),
+        ));
+        let mut inv = Lanes([0.0; LANES]);
+        // SAFETY: AVX is enabled; `inv` holds 8 floats.
+        unsafe {
+            let r = _mm256_div_ps(_mm256_set1_ps(1.0), _mm256_sqrt_ps(l2));
+            _mm256_storeu_ps(inv.0.as_mut_ptr(), r);
+        }
+        for (l, (out, rest)) in output[range.clone()]
+            .iter_mut()
+            .zip(&rest[range.clone()])
+            .enumerate()
+        {
+            // A vanishing (or non-finite) sum falls back to the rest rotation.
+            out.rotation = if ok & (1 << l) != 0 {
+                let v = _mm_mul_ps(q[l], _mm_set1_ps(inv.0[l]));
+                Quat::from_vec4(Vec4::from(v))
+            } else {
+                rest.rotation
+            };
+        }
     }
 }
+
+/// Eight floats on a 32-byte boundary.
+#[repr(C, align(32))]
+struct Lanes([f32; LANES]);
