@@ -26,7 +26,12 @@
 //!   there; far from one it shrinks towards plain Gauss–Newton.
 //! - `sdls`: Buss & Kim 2005: each singular direction `i` gets its own clamp
 //!   `γᵢ = γ_max · min(1, Nᵢ / Mᵢ)`, `Nᵢ = Σ_l ‖uᵢ,l‖`, `Mᵢ = σᵢ⁻¹ Σⱼ |vⱼᵢ| Σ_l ‖J_lj‖`
-//!   (`l` over the 3-row blocks), and the sum is clamped to `γ_max` again.
+//!   (`l` over the 3-row blocks), and the sum is clamped to `γ_max` again
+//!   (`SolveSettings::sdls_gamma_max`, default 2π: see there why not Buss and Kim's π/4).
+//!
+//! `pinv` and `sdls` take the thin SVD from the eigen-decomposition of the smaller Gram
+//! matrix (nalgebra's `SymmetricEigen`, on the stack up to 6 × 6), which for the usual
+//! 6 × n or 3 × n Jacobian costs a fraction of a full SVD of the dynamic matrix.
 //!
 //! Every step is clamped into the joint limits before the next Jacobian; the best pose seen
 //! is the one kept, so an unreachable target never ends on an oscillation.
@@ -37,6 +42,10 @@ use glam::{Quat, Vec3};
 use nalgebra::{DMatrix, DVector};
 use puppetry_rig::{JointKind, Transform};
 
+/// `jt` and `pinv`: the largest joint change one step may try, radians (before the line
+/// search halves it).
+const LINE_SEARCH_MAX_STEP: f64 = std::f32::consts::FRAC_PI_4 as f64;
+
 /// Scratch buffers, kept in the context between solves.
 #[derive(Default)]
 pub(crate) struct Scratch {
@@ -45,6 +54,16 @@ pub(crate) struct Scratch {
     step: DVector<f64>,
     tmp: DVector<f64>,
     normal: DMatrix<f64>,
+    /// Thin SVD of `jac`: `u` (m × k), `sigma` (k), `v` (n × k), and the Gram matrix's
+    /// eigenvectors it came from.
+    u: DMatrix<f64>,
+    sigma: DVector<f64>,
+    v: DMatrix<f64>,
+    gram_vectors: DMatrix<f64>,
+    /// `jac` transposed, for `J Jᵀ`.
+    jac_t: DMatrix<f64>,
+    /// One singular direction's SDLS step.
+    phi: DVector<f64>,
     saved: Vec<Transform>,
     best: Vec<Transform>,
     run_best: Vec<Transform>,
@@ -292,82 +311,165 @@ fn jt_step(s: &mut Scratch) {
     s.step *= alpha;
 }
 
-/// Pseudo-inverse or SDLS step from the SVD.
+/// Eigen-decomposition of the symmetric `k × k` matrix `g` into `values` and the columns
+/// of `vectors` (nalgebra's `SymmetricEigen`; on the stack for `k ≤ 6`, the size of one
+/// 6-D effector's Gram matrix). False when it does not converge.
+fn symmetric_eigen(
+    g: &DMatrix<f64>,
+    values: &mut DVector<f64>,
+    vectors: &mut DMatrix<f64>,
+) -> bool {
+    macro_rules! fixed {
+        ($k:literal) => {{
+            let m = nalgebra::SMatrix::<f64, $k, $k>::from_fn(|r, c| g[(r, c)]);
+            let Some(e) = m.try_symmetric_eigen(f64::EPSILON, 1000) else {
+                return false;
+            };
+            for i in 0..$k {
+                values[i] = e.eigenvalues[i];
+                for r in 0..$k {
+                    vectors[(r, i)] = e.eigenvectors[(r, i)];
+                }
+            }
+            true
+        }};
+    }
+    match g.nrows() {
+        1 => fixed!(1),
+        2 => fixed!(2),
+        3 => fixed!(3),
+        4 => fixed!(4),
+        5 => fixed!(5),
+        6 => fixed!(6),
+        _ => match nalgebra::SymmetricEigen::try_new(g.clone(), f64::EPSILON, 1000) {
+            Some(e) => {
+                values.copy_from(&e.eigenvalues);
+                vectors.copy_from(&e.eigenvectors);
+                true
+            }
+            None => false,
+        },
+    }
+}
+
+/// Thin SVD of the Jacobian, `J = Σᵢ σᵢ uᵢ vᵢᵀ` over `k = min(m, n)` terms, into `s.u`
+/// (`m × k`), `s.sigma` and `s.v` (`n × k`): the eigen-decomposition of the smaller Gram
+/// matrix (`JJᵀ` or `JᵀJ`, `k × k`) gives the singular values as square roots of its
+/// eigenvalues and one side's singular vectors; the other side's are `Jᵀuᵢ / σᵢ` (or
+/// `J vᵢ / σᵢ`). The Gram matrix squares the condition number, so singular values below
+/// `1e-7 σ_max` are returned as 0 (with zero vectors on the derived side); both steps skip
+/// those anyway. Returns `σ_max`, or 0 when the decomposition fails.
+fn thin_svd(s: &mut Scratch) -> f64 {
+    let (m, n) = (s.rows, s.cols);
+    let k = m.min(n);
+    let wide = m <= n;
+    if s.normal.nrows() != k {
+        s.normal = DMatrix::zeros(k, k);
+    }
+    if s.gram_vectors.nrows() != k {
+        s.gram_vectors = DMatrix::zeros(k, k);
+        s.sigma = DVector::zeros(k);
+    }
+    if s.u.shape() != (m, k) {
+        s.u = DMatrix::zeros(m, k);
+    }
+    if s.v.shape() != (n, k) {
+        s.v = DMatrix::zeros(n, k);
+    }
+    if wide {
+        if s.jac_t.shape() != (n, m) {
+            s.jac_t = DMatrix::zeros(n, m);
+        }
+        s.jac.transpose_to(&mut s.jac_t);
+        s.normal.gemm_tr(1.0, &s.jac_t, &s.jac_t, 0.0);
+    } else {
+        s.normal.gemm_tr(1.0, &s.jac, &s.jac, 0.0);
+    }
+    if !symmetric_eigen(&s.normal, &mut s.sigma, &mut s.gram_vectors) {
+        return 0.0;
+    }
+    let lmax = s.sigma.iter().copied().fold(0.0f64, f64::max);
+    if lmax.is_nan() || lmax <= 0.0 {
+        return 0.0;
+    }
+    if wide {
+        s.u.copy_from(&s.gram_vectors);
+        s.v.gemm_tr(1.0, &s.jac, &s.gram_vectors, 0.0);
+    } else {
+        s.v.copy_from(&s.gram_vectors);
+        s.u.gemm(1.0, &s.jac, &s.gram_vectors, 0.0);
+    }
+    let derived = if wide { &mut s.v } else { &mut s.u };
+    for i in 0..k {
+        let lambda = s.sigma[i];
+        let sigma = if lambda > 1e-14 * lmax {
+            lambda.sqrt()
+        } else {
+            0.0
+        };
+        s.sigma[i] = sigma;
+        let inv = if sigma > 0.0 { 1.0 / sigma } else { 0.0 };
+        derived.column_mut(i).scale_mut(inv);
+    }
+    lmax.sqrt()
+}
+
+/// Pseudo-inverse or SDLS step from the thin SVD.
 fn svd_step(s: &mut Scratch, selective: bool, cutoff: f64, gamma_max: f64) {
     let (m, n) = (s.rows, s.cols);
     s.step.fill(0.0);
     if m == 0 || n == 0 {
         return;
     }
-    let Some(svd) = nalgebra::SVD::try_new(s.jac.clone(), true, true, 1e-12, 200) else {
-        return;
-    };
-    let (Some(u), Some(vt)) = (svd.u.as_ref(), svd.v_t.as_ref()) else {
-        return;
-    };
-    let sv = &svd.singular_values;
-    let smax = sv.iter().copied().fold(0.0f64, f64::max);
+    let smax = thin_svd(s);
     if smax <= 0.0 {
         return;
     }
+    let k = m.min(n);
     if !selective {
-        for i in 0..sv.len() {
-            let sigma = sv[i];
-            if sigma <= cutoff * smax {
+        for i in 0..k {
+            let sigma = s.sigma[i];
+            if sigma <= cutoff * smax || sigma == 0.0 {
                 continue;
             }
-            let alpha = u.column(i).dot(&s.err) / sigma;
+            let alpha = s.u.column(i).dot(&s.err) / sigma;
             for c in 0..n {
-                s.step[c] += alpha * vt[(i, c)];
+                s.step[c] += alpha * s.v[(c, i)];
             }
         }
         return;
     }
-    // Buss & Kim: ρ_lj = ‖J_lj‖ over 3-row blocks.
+    // Buss & Kim: ρ_j = Σ_l ‖J_lj‖ over 3-row blocks.
     let blocks = m / 3;
-    if s.tmp.len() < n {
+    if s.tmp.len() != n {
         s.tmp = DVector::zeros(n);
     }
-    for c in 0..n {
-        let mut sum = 0.0;
-        for l in 0..blocks {
-            let (a, b, d) = (
-                s.jac[(3 * l, c)],
-                s.jac[(3 * l + 1, c)],
-                s.jac[(3 * l + 2, c)],
-            );
-            sum += (a * a + b * b + d * d).sqrt();
-        }
-        s.tmp[c] = sum;
+    if s.phi.len() != n {
+        s.phi = DVector::zeros(n);
     }
-    let mut phi_i = DVector::<f64>::zeros(n);
-    for i in 0..sv.len() {
-        let sigma = sv[i];
-        if sigma <= 1e-9 * smax {
+    for c in 0..n {
+        let col = s.jac.column(c);
+        s.tmp[c] = (0..blocks).map(|l| col.fixed_rows::<3>(3 * l).norm()).sum();
+    }
+    for i in 0..k {
+        let sigma = s.sigma[i];
+        if sigma <= 1e-7 * smax {
             continue;
         }
-        let ui = u.column(i);
+        let ui = s.u.column(i);
+        let vi = s.v.column(i);
         let alpha = ui.dot(&s.err);
-        let mut big_n = 0.0;
-        for l in 0..blocks {
-            let (a, b, d) = (ui[3 * l], ui[3 * l + 1], ui[3 * l + 2]);
-            big_n += (a * a + b * b + d * d).sqrt();
-        }
-        let mut big_m = 0.0;
-        for c in 0..n {
-            big_m += vt[(i, c)].abs() * s.tmp[c];
-        }
-        big_m /= sigma;
+        let big_n: f64 = (0..blocks).map(|l| ui.fixed_rows::<3>(3 * l).norm()).sum();
+        let big_m = vi.abs().dot(&s.tmp) / sigma;
         let gamma = if big_m > 0.0 {
             gamma_max * (big_n / big_m).min(1.0)
         } else {
             gamma_max
         };
-        for c in 0..n {
-            phi_i[c] = alpha / sigma * vt[(i, c)];
-        }
-        clamp_max_abs(&mut phi_i, gamma);
-        s.step += &phi_i;
+        s.phi.copy_from(&vi);
+        s.phi *= alpha / sigma;
+        clamp_max_abs(&mut s.phi, gamma);
+        s.step += &s.phi;
     }
     clamp_max_abs(&mut s.step, gamma_max);
 }
@@ -529,13 +631,13 @@ fn run(
                 } else {
                     jt_step(s);
                 }
-                clamp_max_abs(&mut s.step, f64::from(settings.sdls_gamma_max));
+                clamp_max_abs(&mut s.step, LINE_SEARCH_MAX_STEP);
                 let mut accepted = line_search(g, s, &mut cost);
                 if !accepted && solver == Solver::PseudoInverse {
                     // Near a singularity the pseudo-inverse step can point nowhere useful:
                     // fall back to the transpose direction for this iteration.
                     jt_step(s);
-                    clamp_max_abs(&mut s.step, f64::from(settings.sdls_gamma_max));
+                    clamp_max_abs(&mut s.step, LINE_SEARCH_MAX_STEP);
                     accepted = line_search(g, s, &mut cost);
                 }
                 if !accepted {

@@ -376,7 +376,11 @@ pub struct SolveSettings {
     /// Pseudo-inverse: singular values below `pinv_cutoff · σ_max` are dropped
     /// (default 1e-3).
     pub pinv_cutoff: f32,
-    /// SDLS: the largest joint change per iteration, radians (γ_max, default π/4).
+    /// SDLS: the largest joint change per iteration, radians (γ_max, default 2π). It also
+    /// scales each singular direction's own clamp, `γᵢ = γ_max · min(1, Nᵢ / Mᵢ)`. Buss and
+    /// Kim's π/4 suits tracking a moving target; from a cold start those per-direction
+    /// clamps creep (arm7-6d: 47 iterations on average, 97 % reached in 200, against 10
+    /// iterations and 100 % at 2π; chain7, chain30 and fullbody4 also converge faster).
     pub sdls_gamma_max: f32,
     /// Jacobian family: the position error fed to one step is clamped to this share of the
     /// chain length (Buss's D_max, default 0.4).
@@ -393,7 +397,7 @@ impl Default for SolveSettings {
             soft_reach: None,
             dls_damping: 0.05,
             pinv_cutoff: 1e-3,
-            sdls_gamma_max: std::f32::consts::FRAC_PI_4,
+            sdls_gamma_max: std::f32::consts::TAU,
             max_error_step: 0.4,
             restarts: 0,
         }
