@@ -24,9 +24,9 @@ pub(crate) struct Scratch {
 }
 
 /// Extrapolation factor a sweep starts with, and its bounds.
-const BETA_START: f32 = 2.0;
-const BETA_MIN: f32 = 0.5;
-const BETA_MAX: f32 = 8.0;
+pub(crate) const BETA_START: f32 = 2.0;
+pub(crate) const BETA_MIN: f32 = 0.5;
+pub(crate) const BETA_MAX: f32 = 8.0;
 
 /// Runs CCD on a group; returns the iterations used.
 ///
@@ -122,7 +122,7 @@ fn objective(g: &Group) -> f32 {
 /// clamps it and redoes FK. The power of the step rotation is taken on its vector part
 /// (`(β v, w)`, normalised: the same axis, an angle that grows with `β`, no trigonometry);
 /// it need not be exact, since the caller keeps the result only when it helps.
-fn extrapolate(g: &mut Group, previous: &[Transform], current: &[Transform], beta: f32) {
+pub(crate) fn extrapolate(g: &mut Group, previous: &[Transform], current: &[Transform], beta: f32) {
     for k in 0..g.len() {
         match g.kinds[k] {
             JointKind::Fixed => continue,

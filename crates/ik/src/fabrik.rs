@@ -18,13 +18,18 @@
 //!    ranges. The next joints are then placed from the constrained frame, so the output
 //!    never leaves the limits. An effector joint with an orientation target is turned to it.
 //!
+//! After each iteration the change it made to the joints is extrapolated, kept only when
+//! it lowers the error (the accelerator `ccd` also uses): with several effectors on a shared
+//! sub-base the centroid averaging otherwise creeps (fullbody4: 36 iterations on average,
+//! 98 % reached in 100, against 12 and 99.8 %).
+//!
 //! Prismatic joints keep their length (FABRIK moves bones of fixed length); fixed joints are
 //! not turned.
 
-use crate::ccd::best_rotation;
+use crate::ccd::{self, best_rotation};
 use crate::group::{Group, NONE, arc};
 use glam::{Quat, Vec3};
-use puppetry_rig::JointKind;
+use puppetry_rig::{JointKind, Transform};
 
 /// Scratch buffers, kept in the context between solves.
 #[derive(Default)]
@@ -37,6 +42,10 @@ pub(crate) struct Scratch {
     children: Vec<u32>,
     cursor: Vec<u32>,
     pairs: Vec<(Vec3, Vec3, f32)>,
+    /// Local transforms after the previous iteration, and after this one before the
+    /// extrapolation.
+    previous: Vec<Transform>,
+    current: Vec<Transform>,
 }
 
 /// Runs FABRIK on a group; returns the iterations used.
@@ -85,6 +94,9 @@ pub(crate) fn solve(g: &mut Group, s: &mut Scratch, max_iterations: u32) -> u32 
     let mut prev = g.cost();
     let mut stalled = 0;
     let mut iterations = 0;
+    let mut beta = ccd::BETA_START;
+    s.previous.clear();
+    s.previous.extend_from_slice(&g.local);
     for it in 0..max_iterations {
         iterations = it + 1;
         forward(g, s);
@@ -92,7 +104,28 @@ pub(crate) fn solve(g: &mut Group, s: &mut Scratch, max_iterations: u32) -> u32 
         if g.all_reached() {
             break;
         }
-        let cost = g.cost();
+        let mut cost = g.cost();
+        // Several effectors pulling on a shared sub-base (the spine under both arms) make
+        // the centroid averaging creep; the same accepted-only extrapolation as CCD's.
+        if it > 0 {
+            s.current.clear();
+            s.current.extend_from_slice(&g.local);
+            ccd::extrapolate(g, &s.previous, &s.current, beta);
+            let extrapolated = g.cost();
+            if extrapolated < cost {
+                cost = extrapolated;
+                beta = (beta * 2.0).min(ccd::BETA_MAX);
+            } else {
+                g.local.copy_from_slice(&s.current);
+                g.fk();
+                beta = (beta * 0.5).max(ccd::BETA_MIN);
+            }
+        }
+        s.previous.clear();
+        s.previous.extend_from_slice(&g.local);
+        if g.all_reached() {
+            break;
+        }
         if prev - cost <= 1e-9 * prev.max(1e-12) + 1e-14 * g.length * g.length {
             stalled += 1;
             if stalled >= 3 {
