@@ -372,6 +372,219 @@ mod fast {
         _mm_and_ps(r, ok)
     }
 
+    /// Transposes 8 rows of 8: element `i` of row `l` becomes element `l` of row `i`.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    fn transpose8(r: &[__m256; 8]) -> [__m256; 8] {
+        let t0 = _mm256_unpacklo_ps(r[0], r[1]);
+        let t1 = _mm256_unpackhi_ps(r[0], r[1]);
+        let t2 = _mm256_unpacklo_ps(r[2], r[3]);
+        let t3 = _mm256_unpackhi_ps(r[2], r[3]);
+        let t4 = _mm256_unpacklo_ps(r[4], r[5]);
+        let t5 = _mm256_unpackhi_ps(r[4], r[5]);
+        let t6 = _mm256_unpacklo_ps(r[6], r[7]);
+        let t7 = _mm256_unpackhi_ps(r[6], r[7]);
+        let s0 = _mm256_shuffle_ps::<0x44>(t0, t2);
+        let s1 = _mm256_shuffle_ps::<0xEE>(t0, t2);
+        let s2 = _mm256_shuffle_ps::<0x44>(t1, t3);
+        let s3 = _mm256_shuffle_ps::<0xEE>(t1, t3);
+        let s4 = _mm256_shuffle_ps::<0x44>(t4, t6);
+        let s5 = _mm256_shuffle_ps::<0xEE>(t4, t6);
+        let s6 = _mm256_shuffle_ps::<0x44>(t5, t7);
+        let s7 = _mm256_shuffle_ps::<0xEE>(t5, t7);
+        [
+            _mm256_permute2f128_ps::<0x20>(s0, s4),
+            _mm256_permute2f128_ps::<0x20>(s1, s5),
+            _mm256_permute2f128_ps::<0x20>(s2, s6),
+            _mm256_permute2f128_ps::<0x20>(s3, s7),
+            _mm256_permute2f128_ps::<0x31>(s0, s4),
+            _mm256_permute2f128_ps::<0x31>(s1, s5),
+            _mm256_permute2f128_ps::<0x31>(s2, s6),
+            _mm256_permute2f128_ps::<0x31>(s3, s7),
+        ]
+    }
+
+    /// Three 8-lane rows `(x, y, z)` to 8 vectors `(x, y, z, 0)`, one per lane.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    fn to_lanes(v: [__m256; 3]) -> [__m128; 8] {
+        let w = _mm256_setzero_ps();
+        let t0 = _mm256_unpacklo_ps(v[0], v[1]);
+        let t1 = _mm256_unpackhi_ps(v[0], v[1]);
+        let t2 = _mm256_unpacklo_ps(v[2], w);
+        let t3 = _mm256_unpackhi_ps(v[2], w);
+        let v04 = _mm256_shuffle_ps::<0x44>(t0, t2);
+        let v15 = _mm256_shuffle_ps::<0xEE>(t0, t2);
+        let v26 = _mm256_shuffle_ps::<0x44>(t1, t3);
+        let v37 = _mm256_shuffle_ps::<0xEE>(t1, t3);
+        [
+            _mm256_castps256_ps128(v04),
+            _mm256_castps256_ps128(v15),
+            _mm256_castps256_ps128(v26),
+            _mm256_castps256_ps128(v37),
+            _mm256_extractf128_ps::<1>(v04),
+            _mm256_extractf128_ps::<1>(v15),
+            _mm256_extractf128_ps::<1>(v26),
+            _mm256_extractf128_ps::<1>(v37),
+        ]
+    }
+
+    /// Components `0..3` of 8 consecutive `N`-float records starting at `base`, as
+    /// three 8-lane rows.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    fn gather3<const N: i32>(records: &[f32], base: usize) -> [__m256; 3] {
+        let n = N as usize;
+        let block = &records[base * n..(base + 8) * n];
+        let idx = _mm256_mullo_epi32(
+            _mm256_set_epi32(7, 6, 5, 4, 3, 2, 1, 0),
+            _mm256_set1_epi32(N),
+        );
+        let p = block.as_ptr();
+        // SAFETY: the largest index is 7 · N + 2 < 8 · N = block.len() (N ≥ 3).
+        unsafe {
+            [
+                _mm256_i32gather_ps::<4>(p, idx),
+                _mm256_i32gather_ps::<4>(p.add(1), idx),
+                _mm256_i32gather_ps::<4>(p.add(2), idx),
+            ]
+        }
+    }
+
+    /// `v · (1 / |v|)` of 8-lane rows (as glam's `normalize_or_zero`), zero where
+    /// `|v|²` is 0 or not finite.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    fn normalize8(v: [__m256; 3]) -> [__m256; 3] {
+        let len2 = _mm256_fmadd_ps(
+            v[2],
+            v[2],
+            _mm256_fmadd_ps(v[1], v[1], _mm256_mul_ps(v[0], v[0])),
+        );
+        let inv = _mm256_div_ps(_mm256_set1_ps(1.0), _mm256_sqrt_ps(len2));
+        let ok = _mm256_and_ps(
+            _mm256_cmp_ps::<_CMP_GT_OQ>(len2, _mm256_setzero_ps()),
+            _mm256_cmp_ps::<_CMP_LT_OQ>(len2, _mm256_set1_ps(f32::INFINITY)),
+        );
+        v.map(|c| _mm256_and_ps(_mm256_mul_ps(c, inv), ok))
+    }
+
+    /// Skins vertices `base..base + 8` with their blended matrices transposed to one
+    /// vertex per 256-bit lane: the cofactor normals, tangents and positions are then
+    /// plain lane-wise arithmetic, with no horizontal operations.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    #[allow(clippy::too_many_arguments)]
+    fn block8<const K: usize>(
+        base: usize,
+        matrices: &[Mat4],
+        joints: &[[u16; K]],
+        weights: &[[f32; K]],
+        positions: &[Vec3],
+        normals: Option<&[Vec3]>,
+        tangents: Option<&[Vec4]>,
+        out_positions: &mut [Vec3],
+        out_normals: Option<&mut [Vec3]>,
+        out_tangents: Option<&mut [Vec4]>,
+    ) {
+        let zero = _mm256_setzero_ps();
+        let (mut lo, mut hi) = ([zero; 8], [zero; 8]);
+        for l in 0..8 {
+            let v = base + l;
+            let (mut a01, mut a23) = (zero, zero);
+            for k in 0..K {
+                // SAFETY: AVX2 + FMA are enabled for this function.
+                let (c01, c23) = unsafe { halves(&matrices[joints[v][k] as usize]) };
+                let w = _mm256_set1_ps(weights[v][k]);
+                a01 = _mm256_fmadd_ps(c01, w, a01);
+                a23 = _mm256_fmadd_ps(c23, w, a23);
+            }
+            (lo[l], hi[l]) = (a01, a23);
+        }
+        // Rows: c0 xyzw, c1 xyzw (lo); c2 xyzw, c3 xyzw (hi); one vertex per lane.
+        let lo = transpose8(&lo);
+        let hi = transpose8(&hi);
+        let c0 = [lo[0], lo[1], lo[2]];
+        let c1 = [lo[4], lo[5], lo[6]];
+        let c2 = [hi[0], hi[1], hi[2]];
+        let c3 = [hi[4], hi[5], hi[6]];
+        // M₃ₓ₃ · v (+ c3 for points).
+        let apply = |v: &[__m256; 3], c3: [__m256; 3]| -> [__m256; 3] {
+            std::array::from_fn(|i| {
+                let r = _mm256_fmadd_ps(c2[i], v[2], c3[i]);
+                let r = _mm256_fmadd_ps(c1[i], v[1], r);
+                _mm256_fmadd_ps(c0[i], v[0], r)
+            })
+        };
+        let p = gather3::<3>(floats3(positions), base);
+        store3(out_positions, base, to_lanes(apply(&p, c3)));
+        if let (Some(i), Some(out)) = (normals, out_normals) {
+            let n = gather3::<3>(floats3(i), base);
+            let cross = |a: &[__m256; 3], b: &[__m256; 3]| -> [__m256; 3] {
+                std::array::from_fn(|c| {
+                    let (j, k) = ((c + 1) % 3, (c + 2) % 3);
+                    _mm256_fmsub_ps(a[j], b[k], _mm256_mul_ps(a[k], b[j]))
+                })
+            };
+            // cof(M) = (c1 × c2 | c2 × c0 | c0 × c1), det = c0 · (c1 × c2).
+            let (k0, k1, k2) = (cross(&c1, &c2), cross(&c2, &c0), cross(&c0, &c1));
+            let det = _mm256_fmadd_ps(
+                c0[2],
+                k0[2],
+                _mm256_fmadd_ps(c0[1], k0[1], _mm256_mul_ps(c0[0], k0[0])),
+            );
+            let sign = _mm256_and_ps(det, _mm256_set1_ps(-0.0));
+            let m: [__m256; 3] = std::array::from_fn(|c| {
+                let r = _mm256_mul_ps(k0[c], n[0]);
+                let r = _mm256_fmadd_ps(k1[c], n[1], r);
+                _mm256_xor_ps(_mm256_fmadd_ps(k2[c], n[2], r), sign)
+            });
+            store3(out, base, to_lanes(normalize8(m)));
+        }
+        if let (Some(i), Some(out)) = (tangents, out_tangents) {
+            let t = gather3::<4>(floats4(i), base);
+            let o = to_lanes(normalize8(apply(&t, [zero; 3])));
+            for ((out, o), t) in out[base..base + 8]
+                .iter_mut()
+                .zip(o)
+                .zip(&i[base..base + 8])
+            {
+                *out = Vec3::from(Vec3A::from(o)).extend(t.w);
+            }
+        }
+    }
+
+    /// Stores 8 results as vertices `base..base + 8` of `out`: the first 7 as 16
+    /// bytes each (the 4th float lands on the next vertex's `x`, stored right after),
+    /// the last as 12.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    fn store3(out: &mut [Vec3], base: usize, v: [__m128; 8]) {
+        let out = &mut out[base..base + 8];
+        for (l, v) in v.into_iter().enumerate() {
+            if l < 7 {
+                // SAFETY: vertices l and l + 1 are in `out`, so the 16 bytes from vertex
+                // l are too; vertex l + 1 is stored after this one.
+                unsafe { _mm_storeu_ps(out.as_mut_ptr().add(l).cast::<f32>(), v) };
+            } else {
+                out[l] = Vec3::from(Vec3A::from(v));
+            }
+        }
+    }
+
+    /// The floats of a `Vec3` slice.
+    fn floats3(v: &[Vec3]) -> &[f32] {
+        // SAFETY: `Vec3` is `#[repr(C)]` of three `f32`s with no padding.
+        unsafe { std::slice::from_raw_parts(v.as_ptr().cast::<f32>(), v.len() * 3) }
+    }
+
+    /// The floats of a `Vec4` slice.
+    fn floats4(v: &[Vec4]) -> &[f32] {
+        // SAFETY: `Vec4` is four `f32`s (16 bytes, no padding).
+        unsafe { std::slice::from_raw_parts(v.as_ptr().cast::<f32>(), v.len() * 4) }
+    }
+
+    /// Blocks of 8 vertices ([`block8`]), then the rest one by one ([`each`]).
     #[target_feature(enable = "avx2,fma")]
     #[allow(clippy::too_many_arguments)]
     pub(super) fn full<const K: usize>(
@@ -385,7 +598,52 @@ mod fast {
         mut out_normals: Option<&mut [Vec3]>,
         mut out_tangents: Option<&mut [Vec4]>,
     ) {
-        for v in 0..positions.len() {
+        let n = positions.len();
+        let blocks = n / 8 * 8;
+        for base in (0..blocks).step_by(8) {
+            block8::<K>(
+                base,
+                matrices,
+                joints,
+                weights,
+                positions,
+                normals,
+                tangents,
+                out_positions,
+                out_normals.as_deref_mut(),
+                out_tangents.as_deref_mut(),
+            );
+        }
+        each::<K>(
+            blocks..n,
+            matrices,
+            joints,
+            weights,
+            positions,
+            normals,
+            tangents,
+            out_positions,
+            out_normals,
+            out_tangents,
+        );
+    }
+
+    /// One vertex at a time, for `range`.
+    #[target_feature(enable = "avx2,fma")]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn each<const K: usize>(
+        range: std::ops::Range<usize>,
+        matrices: &[Mat4],
+        joints: &[[u16; K]],
+        weights: &[[f32; K]],
+        positions: &[Vec3],
+        normals: Option<&[Vec3]>,
+        tangents: Option<&[Vec4]>,
+        out_positions: &mut [Vec3],
+        mut out_normals: Option<&mut [Vec3]>,
+        mut out_tangents: Option<&mut [Vec4]>,
+    ) {
+        for v in range {
             let mut a01 = _mm256_setzero_ps();
             let mut a23 = _mm256_setzero_ps();
             for k in 0..K {
@@ -594,6 +852,93 @@ mod tests {
         for v in 0..n {
             assert!(close(fp[v], p[v], 1e-5));
         }
+    }
+
+    #[test]
+    fn two_influences_with_normals_and_tangents_match_the_reference() {
+        // 509 vertices: blocks of 8 and a tail; outputs longer than the inputs keep
+        // what lies past the last vertex.
+        let mut s = 17u64;
+        let mats = matrices(&mut s);
+        let n = 509;
+        let joints: Vec<[u16; 2]> = (0..n)
+            .map(|_| [0; 2].map(|_| (rng(&mut s) * 15.99) as u16))
+            .collect();
+        let weights: Vec<[f32; 2]> = (0..n)
+            .map(|_| {
+                let a = 0.05 + 0.9 * rng(&mut s);
+                [a, 1.0 - a]
+            })
+            .collect();
+        let positions: Vec<Vec3> = (0..n)
+            .map(|_| Vec3::new(rng(&mut s), rng(&mut s), rng(&mut s)) * 2.0 - 1.0)
+            .collect();
+        let normals: Vec<Vec3> = (0..n)
+            .map(|_| Vec3::new(rng(&mut s) - 0.5, rng(&mut s) - 0.5, rng(&mut s) - 0.5).normalize())
+            .collect();
+        let tangents: Vec<Vec4> = normals
+            .iter()
+            .map(|n| n.any_orthonormal_vector().extend(1.0))
+            .collect();
+        let influences = Influences {
+            per_vertex: 2,
+            joints: joints.iter().flatten().copied().collect(),
+            weights: weights.iter().flatten().copied().collect(),
+        };
+        let (mut rp, mut rn, mut rt) = (
+            vec![Vec3::ZERO; n],
+            vec![Vec3::ZERO; n],
+            vec![Vec4::ZERO; n],
+        );
+        skin(
+            &mats,
+            &influences,
+            &positions,
+            Some(&normals),
+            Some(&tangents),
+            &mut rp,
+            Some(&mut rn),
+            Some(&mut rt),
+        );
+        let sentinel = Vec3::splat(9.0);
+        let (mut p, mut nn, mut t) = (
+            vec![sentinel; n + 1],
+            vec![sentinel; n + 1],
+            vec![Vec4::splat(9.0); n + 1],
+        );
+        skin_fixed::<2>(
+            &mats,
+            &joints,
+            &weights,
+            &positions,
+            Some(&normals),
+            Some(&tangents),
+            &mut p,
+            Some(&mut nn),
+            Some(&mut t),
+        );
+        for v in 0..n {
+            assert!(
+                close(p[v], rp[v], 2e-5),
+                "position {v}: {} vs {}",
+                p[v],
+                rp[v]
+            );
+            if rn[v].length() > 0.5 {
+                assert!(
+                    close(nn[v], rn[v], 1e-3),
+                    "normal {v}: {} vs {}",
+                    nn[v],
+                    rn[v]
+                );
+            }
+            assert!(
+                close(t[v].truncate(), rt[v].truncate(), 1e-4),
+                "tangent {v}"
+            );
+            assert_eq!(t[v].w, 1.0);
+        }
+        assert_eq!((p[n], nn[n], t[n]), (sentinel, sentinel, Vec4::splat(9.0)));
     }
 
     #[test]
