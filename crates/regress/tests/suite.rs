@@ -393,7 +393,8 @@ fn render_options_deserialize_on_their_own() {
             height: 16
         })
     );
-    assert_eq!(o.overlay.unwrap().0.len(), 6);
+    // "all": the six rig layers and the two mesh-line layers.
+    assert_eq!(o.overlay.unwrap().0.len(), 8);
     assert_eq!((o.msaa, o.floor, o.camera), (Some(1), Some(true), None));
     let err = toml::from_str::<puppetry_regress::RenderOptions>("\nsize = \"1x1\"\nname = \"x\"\n")
         .unwrap_err();
