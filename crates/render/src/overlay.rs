@@ -212,6 +212,19 @@ pub fn push_label(
     }
 }
 
+/// Longest label drawn, in characters; longer names end in `~`.
+const LABEL_MAX_CHARS: usize = 40;
+
+/// A joint name as labelled: at most [`LABEL_MAX_CHARS`] characters.
+fn label_text(name: &str) -> std::borrow::Cow<'_, str> {
+    if name.chars().count() <= LABEL_MAX_CHARS {
+        return name.into();
+    }
+    let mut s: String = name.chars().take(LABEL_MAX_CHARS - 1).collect();
+    s.push('~');
+    s.into()
+}
+
 /// Width and height in pixels of the label box for `chars` characters: the glyphs and one
 /// font pixel of padding all round.
 fn label_size(chars: usize, scale: f32) -> (f32, f32) {
@@ -410,10 +423,10 @@ pub fn build_segments(
             }
             // The anchor pixel exactly as overlay.wgsl computes it.
             let at = (clip.truncate().truncate() / clip.w * half).floor();
-            let name = &skeleton.names()[j];
+            let name = label_text(&skeleton.names()[j]);
             let dims = label_size(name.chars().count(), scale);
             let spot = placer.place(at, dims, 3.0 * scale);
-            push_label(pos(j), name, scale, spot, out);
+            push_label(pos(j), &name, scale, spot, out);
         }
     }
 }
@@ -505,6 +518,15 @@ mod tests {
         let mut other = Vec::new();
         push_label(Vec3::ZERO, "é", 1.0, (0.0, 0.0), &mut other);
         assert_eq!(other[0].b[2], 10.0);
+    }
+
+    #[test]
+    fn long_names_are_cut() {
+        assert_eq!(label_text("Hips"), "Hips");
+        let long = "x".repeat(1000);
+        let cut = label_text(&long);
+        assert_eq!(cut.chars().count(), LABEL_MAX_CHARS);
+        assert!(cut.ends_with('~'));
     }
 
     #[test]
