@@ -60,7 +60,7 @@ pub struct ViewArgs {
     /// First camera: front, back, left, right, top, three-quarter (as `render --camera`).
     #[arg(long, default_value = "three-quarter")]
     pub camera: CameraPreset,
-    /// Overlay layers: skeleton,joints,axes,targets,bounds, all or none (as `render`).
+    /// Overlay layers: skeleton,joints,axes,names,targets,bounds,wireframe,normals, all or none (as `render`).
     #[arg(long, default_value = "none")]
     pub overlay: OverlayLayers,
     /// Floor: on or off.
