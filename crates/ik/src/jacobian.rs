@@ -460,7 +460,13 @@ fn svd_step(s: &mut Scratch, selective: bool, cutoff: f64, gamma_max: f64) {
         let vi = s.v.column(i);
         let alpha = ui.dot(&s.err);
         let big_n: f64 = (0..blocks).map(|l| ui.fixed_rows::<3>(3 * l).norm()).sum();
-        let big_m = vi.abs().dot(&s.tmp) / sigma;
+        // Σ_j |v_ij| ρ_j, without the temporary `vi.abs()` would allocate.
+        let big_m = vi
+            .iter()
+            .zip(s.tmp.iter())
+            .map(|(v, r)| v.abs() * r)
+            .sum::<f64>()
+            / sigma;
         let gamma = if big_m > 0.0 {
             gamma_max * (big_n / big_m).min(1.0)
         } else {
