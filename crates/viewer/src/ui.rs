@@ -945,9 +945,14 @@ impl Viewer {
             {
                 self.scene.playing = !self.scene.playing;
             }
-            ui.monospace(format!("{:7.3} / {:.3} s", self.scene.time, d));
-            if let Some(c) = self.scene.current_clip {
-                ui.label(&self.scene.asset.clips[c].name);
+            if self.scene.script.is_some() {
+                // A script's time runs on past its clips' ends (it loops them itself).
+                ui.monospace(format!("{:7.3} s script time", self.scene.time));
+            } else {
+                ui.monospace(format!("{:7.3} / {:.3} s", self.scene.time, d));
+                if let Some(c) = self.scene.current_clip {
+                    ui.label(&self.scene.asset.clips[c].name);
+                }
             }
         });
         let width = ui.available_width();
