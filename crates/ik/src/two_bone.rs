@@ -71,32 +71,32 @@ pub struct TwoBoneSolution {
     pub reached: bool,
 }
 
-/// Rotation about the unit `axis` by the angle whose cosine and sine are `c` and `s`
+/// Cosine and sine of half the angle whose cosine and sine are `c` and `s`
 /// (`c² + s² = 1`), by the half-angle formulas: no trigonometric call.
 #[inline]
-fn axis_cos_sin(axis: Vec3, c: f32, s: f32) -> Quat {
+fn half_angle(c: f32, s: f32) -> (f32, f32) {
     // sin δ = 2 sin(δ/2) cos(δ/2): take the better-conditioned half from its square root
     // and the other from the sine, so small angles keep their precision.
-    let (ch, sh) = if c >= 0.0 {
+    if c >= 0.0 {
         let ch = (0.5 * (1.0 + c)).sqrt();
         (ch, 0.5 * s / ch)
     } else {
         let sh = (0.5 * (1.0 - c)).sqrt().copysign(s);
         (0.5 * s / sh, sh)
-    };
+    }
+}
+
+/// Rotation about the unit `axis` by the angle whose cosine and sine are `c` and `s`.
+#[inline]
+fn axis_cos_sin(axis: Vec3, c: f32, s: f32) -> Quat {
+    let (ch, sh) = half_angle(c, s);
     Quat::from_xyzw(axis.x * sh, axis.y * sh, axis.z * sh, ch)
 }
 
 /// [`axis_cos_sin`] on SIMD vectors.
 #[inline]
 fn axis_cos_sin_a(axis: Vec3A, c: f32, s: f32) -> Quat {
-    let (ch, sh) = if c >= 0.0 {
-        let ch = (0.5 * (1.0 + c)).sqrt();
-        (ch, 0.5 * s / ch)
-    } else {
-        let sh = (0.5 * (1.0 - c)).sqrt().copysign(s);
-        (0.5 * s / sh, sh)
-    };
+    let (ch, sh) = half_angle(c, s);
     Quat::from_vec4((axis * sh).extend(ch))
 }
 

@@ -116,12 +116,9 @@ impl MeshLines {
         }
     }
 
-    /// The wireframe and normals pipelines, compiled the first time they are asked for.
-    pub fn pipelines(
-        &mut self,
-        device: &wgpu::Device,
-        cache: Option<&wgpu::PipelineCache>,
-    ) -> &[wgpu::RenderPipeline; 2] {
+    /// Compiles the wireframe and normals pipelines, the first time it is called; after it
+    /// [`Self::built`] has them.
+    pub fn ensure_pipelines(&mut self, device: &wgpu::Device, cache: Option<&wgpu::PipelineCache>) {
         let Self {
             layout,
             format,
@@ -130,7 +127,10 @@ impl MeshLines {
             pipelines,
             ..
         } = self;
-        pipelines.get_or_insert_with(|| {
+        if pipelines.is_some() {
+            return;
+        }
+        *pipelines = Some({
             let module = shaders::module(device, "mesh_lines");
             let pipeline = |normals: bool| {
                 let constants = [("NORMALS", if normals { 1.0 } else { 0.0 })];
@@ -175,10 +175,10 @@ impl MeshLines {
                 })
             };
             [pipeline(false), pipeline(true)]
-        })
+        });
     }
 
-    /// The pipelines when [`Self::pipelines`] has built them.
+    /// The pipelines (wireframe, normals) once [`Self::ensure_pipelines`] has built them.
     pub fn built(&self) -> Option<&[wgpu::RenderPipeline; 2]> {
         self.pipelines.as_ref()
     }

@@ -922,7 +922,7 @@ impl Renderer {
             };
             self.queue
                 .write_buffer(&lines.params, 0, bytemuck::bytes_of(&params));
-            lines.pipelines(&self.device, self.cache.as_ref());
+            lines.ensure_pipelines(&self.device, self.cache.as_ref());
             self.mesh_lines.as_ref()
         } else {
             None

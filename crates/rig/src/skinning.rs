@@ -731,6 +731,51 @@ mod tests {
         (a - b).abs().max_element() <= tol
     }
 
+    /// Unit normals and tangents (bitangent sign `w`) for `n` vertices.
+    fn frames(s: &mut u64, n: usize, w: f32) -> (Vec<Vec3>, Vec<Vec4>) {
+        let normals: Vec<Vec3> = (0..n)
+            .map(|_| Vec3::new(rng(s) - 0.5, rng(s) - 0.5, rng(s) - 0.5).normalize())
+            .collect();
+        let tangents = normals
+            .iter()
+            .map(|n| n.any_orthonormal_vector().extend(w))
+            .collect();
+        (normals, tangents)
+    }
+
+    /// The reference [`skin`] of `K`-influence vertices: positions, normals, tangents.
+    fn reference<const K: usize>(
+        mats: &[Mat4],
+        joints: &[[u16; K]],
+        weights: &[[f32; K]],
+        positions: &[Vec3],
+        normals: &[Vec3],
+        tangents: &[Vec4],
+    ) -> (Vec<Vec3>, Vec<Vec3>, Vec<Vec4>) {
+        let n = positions.len();
+        let influences = Influences {
+            per_vertex: K,
+            joints: joints.iter().flatten().copied().collect(),
+            weights: weights.iter().flatten().copied().collect(),
+        };
+        let (mut rp, mut rn, mut rt) = (
+            vec![Vec3::ZERO; n],
+            vec![Vec3::ZERO; n],
+            vec![Vec4::ZERO; n],
+        );
+        skin(
+            mats,
+            &influences,
+            positions,
+            Some(normals),
+            Some(tangents),
+            &mut rp,
+            Some(&mut rn),
+            Some(&mut rt),
+        );
+        (rp, rn, rt)
+    }
+
     #[test]
     fn fixed_paths_match_the_reference_skin() {
         let mut s = 3u64;
@@ -748,33 +793,8 @@ mod tests {
         let positions: Vec<Vec3> = (0..n)
             .map(|_| Vec3::new(rng(&mut s), rng(&mut s), rng(&mut s)))
             .collect();
-        let normals: Vec<Vec3> = (0..n)
-            .map(|_| Vec3::new(rng(&mut s) - 0.5, rng(&mut s) - 0.5, rng(&mut s) - 0.5).normalize())
-            .collect();
-        let tangents: Vec<Vec4> = normals
-            .iter()
-            .map(|n| n.any_orthonormal_vector().extend(-1.0))
-            .collect();
-        let influences = Influences {
-            per_vertex: 4,
-            joints: joints.iter().flatten().copied().collect(),
-            weights: weights.iter().flatten().copied().collect(),
-        };
-        let (mut rp, mut rn, mut rt) = (
-            vec![Vec3::ZERO; n],
-            vec![Vec3::ZERO; n],
-            vec![Vec4::ZERO; n],
-        );
-        skin(
-            &mats,
-            &influences,
-            &positions,
-            Some(&normals),
-            Some(&tangents),
-            &mut rp,
-            Some(&mut rn),
-            Some(&mut rt),
-        );
+        let (normals, tangents) = frames(&mut s, n, -1.0);
+        let (rp, rn, rt) = reference(&mats, &joints, &weights, &positions, &normals, &tangents);
 
         let mut p = vec![Vec3::ZERO; n];
         skin_positions_fixed::<4>(&mats, &joints, &weights, &positions, &mut p);
@@ -873,33 +893,8 @@ mod tests {
         let positions: Vec<Vec3> = (0..n)
             .map(|_| Vec3::new(rng(&mut s), rng(&mut s), rng(&mut s)) * 2.0 - 1.0)
             .collect();
-        let normals: Vec<Vec3> = (0..n)
-            .map(|_| Vec3::new(rng(&mut s) - 0.5, rng(&mut s) - 0.5, rng(&mut s) - 0.5).normalize())
-            .collect();
-        let tangents: Vec<Vec4> = normals
-            .iter()
-            .map(|n| n.any_orthonormal_vector().extend(1.0))
-            .collect();
-        let influences = Influences {
-            per_vertex: 2,
-            joints: joints.iter().flatten().copied().collect(),
-            weights: weights.iter().flatten().copied().collect(),
-        };
-        let (mut rp, mut rn, mut rt) = (
-            vec![Vec3::ZERO; n],
-            vec![Vec3::ZERO; n],
-            vec![Vec4::ZERO; n],
-        );
-        skin(
-            &mats,
-            &influences,
-            &positions,
-            Some(&normals),
-            Some(&tangents),
-            &mut rp,
-            Some(&mut rn),
-            Some(&mut rt),
-        );
+        let (normals, tangents) = frames(&mut s, n, 1.0);
+        let (rp, rn, rt) = reference(&mats, &joints, &weights, &positions, &normals, &tangents);
         let sentinel = Vec3::splat(9.0);
         let (mut p, mut nn, mut t) = (
             vec![sentinel; n + 1],

@@ -291,26 +291,42 @@ fn window_shows_the_3d_view() {
     );
 }
 
+/// Writes a replay to `path` that grabs the gizmo of `chain`'s target (pointer there at
+/// frame 2, press at 3), moves it `(dx, dy)` pixels a frame for 10 frames, releases at
+/// 15 and quits at 20.
+fn write_drag_replay(path: &Path, chain: &str, dx: i32, dy: i32) {
+    let mut lines = vec![
+        format!(r#"{{"frame": 2, "event": "move", "at": "target:{chain}"}}"#),
+        r#"{"frame": 3, "event": "press", "button": "left"}"#.to_owned(),
+    ];
+    for k in 1..=10 {
+        lines.push(format!(
+            r#"{{"frame": {}, "event": "move", "dx": {dx}, "dy": {dy}}}"#,
+            3 + k
+        ));
+    }
+    lines.push(r#"{"frame": 15, "event": "release", "button": "left"}"#.to_owned());
+    lines.push(r#"{"frame": 20, "event": "quit"}"#.to_owned());
+    std::fs::write(path, lines.join("\n")).unwrap();
+}
+
+/// A report's `[x, y, z]`.
+fn vec3(x: &Value) -> glam::Vec3 {
+    glam::Vec3::new(
+        x[0].as_f64().unwrap() as f32,
+        x[1].as_f64().unwrap() as f32,
+        x[2].as_f64().unwrap() as f32,
+    )
+}
+
 fn replay_drags_an_ik_target() {
     let dir = out_dir();
     let replay = dir.join("drag.jsonl");
     let report = dir.join("drag-report.json");
     let _ = std::fs::remove_file(&report);
     let chain = "LeftUpperArm..LeftHand";
-    let mut lines = vec![
-        format!(r#"{{"frame": 2, "event": "move", "at": "target:{chain}"}}"#),
-        r#"{"frame": 3, "event": "press", "button": "left"}"#.to_owned(),
-    ];
     // 30 px up over 10 frames, 3 px a frame from the press point.
-    for k in 1..=10 {
-        lines.push(format!(
-            r#"{{"frame": {}, "event": "move", "dy": -3}}"#,
-            3 + k
-        ));
-    }
-    lines.push(r#"{"frame": 15, "event": "release", "button": "left"}"#.to_owned());
-    lines.push(r#"{"frame": 20, "event": "quit"}"#.to_owned());
-    std::fs::write(&replay, lines.join("\n")).unwrap();
+    write_drag_replay(&replay, chain, 0, -3);
     let o = child(&[
         "replay",
         replay.to_str().unwrap(),
@@ -321,18 +337,11 @@ fn replay_drags_an_ik_target() {
     assert!(o.status.success(), "viewer failed");
     let r: Value = serde_json::from_str(&std::fs::read_to_string(&report).expect("report written"))
         .expect("report JSON");
-    let v = |x: &Value| -> glam::Vec3 {
-        glam::Vec3::new(
-            x[0].as_f64().unwrap() as f32,
-            x[1].as_f64().unwrap() as f32,
-            x[2].as_f64().unwrap() as f32,
-        )
-    };
     let first = &r["initial_chains"][0];
     let last = &r["chains"][0];
     assert_eq!(last["name"], chain);
-    let (t0, t1) = (v(&first["target"]), v(&last["target"]));
-    let (e0, e1) = (v(&first["effector"]), v(&last["effector"]));
+    let (t0, t1) = (vec3(&first["target"]), vec3(&last["target"]));
+    let (e0, e1) = (vec3(&first["effector"]), vec3(&last["effector"]));
     // The target starts on the effector, moves with the drag (up on screen: +Y here)…
     assert!(
         (t0 - e0).length() < 1e-4,
@@ -368,19 +377,7 @@ fn replay_drags_a_script_target() {
     let replay = dir.join("drag-script.jsonl");
     let report = dir.join("drag-script-report.json");
     let _ = std::fs::remove_file(&report);
-    let mut lines = vec![
-        r#"{"frame": 2, "event": "move", "at": "target:left_arm"}"#.to_owned(),
-        r#"{"frame": 3, "event": "press", "button": "left"}"#.to_owned(),
-    ];
-    for k in 1..=10 {
-        lines.push(format!(
-            r#"{{"frame": {}, "event": "move", "dx": 2, "dy": -2}}"#,
-            3 + k
-        ));
-    }
-    lines.push(r#"{"frame": 15, "event": "release", "button": "left"}"#.to_owned());
-    lines.push(r#"{"frame": 20, "event": "quit"}"#.to_owned());
-    std::fs::write(&replay, lines.join("\n")).unwrap();
+    write_drag_replay(&replay, "left_arm", 2, -2);
     let o = child(&[
         "replay-script",
         replay.to_str().unwrap(),
@@ -389,13 +386,6 @@ fn replay_drags_a_script_target() {
     assert!(o.status.success(), "viewer failed");
     let r: Value = serde_json::from_str(&std::fs::read_to_string(&report).expect("report written"))
         .expect("report JSON");
-    let v = |x: &Value| -> glam::Vec3 {
-        glam::Vec3::new(
-            x[0].as_f64().unwrap() as f32,
-            x[1].as_f64().unwrap() as f32,
-            x[2].as_f64().unwrap() as f32,
-        )
-    };
     let find = |list: &Value| -> Value {
         list.as_array()
             .and_then(|a| a.iter().find(|c| c["name"] == "left_arm"))
@@ -405,8 +395,8 @@ fn replay_drags_a_script_target() {
     let (first, last) = (find(&r["initial_chains"]), find(&r["chains"]));
     assert_eq!(first["pinned"], false);
     assert_eq!(last["pinned"], true);
-    let (t0, t1) = (v(&first["target"]), v(&last["target"]));
-    let (e0, e1) = (v(&first["effector"]), v(&last["effector"]));
+    let (t0, t1) = (vec3(&first["target"]), vec3(&last["target"]));
+    let (e0, e1) = (vec3(&first["effector"]), vec3(&last["effector"]));
     assert!(
         (t1 - t0).length() > 0.05,
         "pinned target moved only {} m",
