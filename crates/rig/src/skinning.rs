@@ -129,8 +129,9 @@ pub fn skin(
 }
 
 /// Positions-only skinning with exactly `K` influences per vertex — the hot path the
-/// benchmarks measure. Weights are used as given (assumed to sum to 1). Uses an AVX2 +
-/// FMA kernel when the CPU has one (same sums, fused multiply-adds).
+/// benchmarks measure. Weights are used as given (assumed to sum to 1). Uses an AVX-512
+/// (up to 8 influences) or AVX2 + FMA kernel when the CPU has one (the same sums, with
+/// fused multiply-adds and four influences summed pairwise).
 ///
 /// # Panics
 /// When the slices are too short or a joint index is outside `matrices`.
@@ -145,14 +146,21 @@ pub fn skin_positions_fixed<const K: usize>(
     assert!(joints.len() >= n && weights.len() >= n && out.len() >= n);
     #[cfg(target_arch = "x86_64")]
     {
-        if std::is_x86_feature_detected!("avx512f") {
+        if K <= 8
+            && std::is_x86_feature_detected!("avx512f")
+            && std::is_x86_feature_detected!("avx512bw")
+        {
             // SAFETY: the CPU supports the features the function is compiled for.
-            unsafe { fast::positions_avx512::<K>(matrices, joints, weights, positions, out) };
+            fast::with_aligned_palette(matrices, |m| unsafe {
+                fast::positions_avx512::<K>(m, joints, weights, positions, out);
+            });
             return;
         }
         if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
             // SAFETY: the CPU supports the features the function is compiled for.
-            unsafe { fast::positions::<K>(matrices, joints, weights, positions, out) };
+            fast::with_aligned_palette(matrices, |m| unsafe {
+                fast::positions::<K>(m, joints, weights, positions, out);
+            });
             return;
         }
     }
@@ -211,7 +219,7 @@ pub fn skin_fixed<const K: usize>(
     {
         if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
             // SAFETY: the CPU supports the features the function is compiled for.
-            unsafe {
+            fast::with_aligned_palette(matrices, |matrices| unsafe {
                 fast::full::<K>(
                     matrices,
                     joints,
@@ -223,7 +231,7 @@ pub fn skin_fixed<const K: usize>(
                     out_normals,
                     out_tangents,
                 );
-            }
+            });
             return;
         }
     }
@@ -260,6 +268,34 @@ mod fast {
     //! `(c2 | c3)`, so `M · p = lo + hi` of `(c0 | c1) ⊙ (px | py) + (c2 | c3) ⊙ (pz | 1)`.
     use glam::{Mat4, Vec3, Vec3A, Vec4};
     use std::arch::x86_64::*;
+
+    /// A matrix on a cache line of its own, so that loading it never splits a line.
+    #[derive(Clone, Copy)]
+    #[repr(C, align(64))]
+    struct Line(Mat4);
+
+    /// Palettes up to this many matrices are copied to cache-line-aligned storage.
+    const ALIGNED_PALETTE: usize = 256;
+
+    /// Runs `f` on `matrices` copied to 64-byte-aligned storage on the stack (unless
+    /// they are aligned already or too many): `glam::Mat4` is only 16-byte aligned, and
+    /// a kernel that loads a matrix per influence runs about a fifth slower when every
+    /// load straddles two cache lines.
+    pub(super) fn with_aligned_palette<R>(matrices: &[Mat4], f: impl FnOnce(&[Mat4]) -> R) -> R {
+        if matrices.as_ptr().align_offset(64) == 0 || matrices.len() > ALIGNED_PALETTE {
+            return f(matrices);
+        }
+        let mut palette = [Line(Mat4::ZERO); ALIGNED_PALETTE];
+        for (p, m) in palette.iter_mut().zip(matrices) {
+            p.0 = *m;
+        }
+        const { assert!(size_of::<Line>() == size_of::<Mat4>()) };
+        // SAFETY: `Line` is `repr(C)` around one `Mat4` and has its size (checked
+        // above), so the first `matrices.len()` lines are that many `Mat4`s.
+        let aligned =
+            unsafe { std::slice::from_raw_parts(palette.as_ptr().cast::<Mat4>(), matrices.len()) };
+        f(aligned)
+    }
 
     /// The two halves of a matrix.
     ///
@@ -306,10 +342,49 @@ mod fast {
         }
     }
 
-    /// AVX-512: a whole matrix is one register, so blending `K` matrices is `K` FMAs;
-    /// `M · p` is one multiply by `(px×4 | py×4 | pz×4 | 1×4)` and a sum of the four
-    /// column quarters.
-    #[target_feature(enable = "avx512f")]
+    /// `Σ_k w_k · matrices[j_k]`, one matrix per 512-bit register; four influences are
+    /// summed as a tree, `(w₀M₀ + w₁M₁) + (w₂M₂ + w₃M₃)`, for a shorter dependency chain.
+    ///
+    /// # Safety
+    /// AVX-512F must be available, and every `j[k]` below `matrices.len()`.
+    #[inline(always)]
+    unsafe fn blend512<const K: usize>(matrices: &[Mat4], j: &[u16; K], w: &[f32; K]) -> __m512 {
+        // SAFETY: AVX-512F and the joint indices per the contract.
+        unsafe {
+            let term = |k: usize| {
+                let m: &[f32; 16] = matrices.get_unchecked(usize::from(j[k])).as_ref();
+                (_mm512_loadu_ps(m.as_ptr()), _mm512_set1_ps(w[k]))
+            };
+            if K == 4 {
+                let ((m0, w0), (m1, w1)) = (term(0), term(1));
+                let ((m2, w2), (m3, w3)) = (term(2), term(3));
+                let a = _mm512_fmadd_ps(m1, w1, _mm512_mul_ps(m0, w0));
+                let b = _mm512_fmadd_ps(m3, w3, _mm512_mul_ps(m2, w2));
+                return _mm512_add_ps(a, b);
+            }
+            let mut acc = _mm512_setzero_ps();
+            for k in 0..K {
+                let (m, w) = term(k);
+                acc = _mm512_fmadd_ps(m, w, acc);
+            }
+            acc
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn joint_out_of_range(count: usize) -> ! {
+        panic!("a joint index is out of range of the {count} skinning matrices")
+    }
+
+    /// AVX-512 (F and BW; `K` ≤ 8): a whole matrix is one register, so blending `K`
+    /// matrices is `K` FMAs; `M · p` is one multiply by `(px×4 | py×4 | pz×4 | 1×4)` and
+    /// a sum of the four column quarters. Vertices go four at a time: one masked load
+    /// brings their 12 position floats, one compare checks their `4·K` joint indices
+    /// (instead of a branch per influence), the four sums are reduced together (two
+    /// shuffle-and-add levels instead of four horizontal sums) and one masked store
+    /// writes 12 floats.
+    #[target_feature(enable = "avx512f,avx512bw")]
     pub(super) fn positions_avx512<const K: usize>(
         matrices: &[Mat4],
         joints: &[[u16; K]],
@@ -318,27 +393,85 @@ mod fast {
         out: &mut [Vec3],
     ) {
         let n = positions.len();
-        let spread = _mm512_set_epi32(3, 3, 3, 3, 2, 2, 2, 2, 1, 1, 1, 1, 0, 0, 0, 0);
-        for (((o, p), j), w) in out[..n]
-            .iter_mut()
-            .zip(positions)
-            .zip(&joints[..n])
-            .zip(&weights[..n])
+        let blocks = n / 4 * 4;
+        // Lanes of the loaded block (12 position floats, then 1.0s) that vertex `l`
+        // multiplies its blended matrix by: x×4, y×4, z×4, 1×4.
+        let spread: [__m512i; 4] = std::array::from_fn(|l| {
+            let (x, y, z) = (3 * l as i32, 3 * l as i32 + 1, 3 * l as i32 + 2);
+            _mm512_set_epi32(15, 15, 15, 15, z, z, z, z, y, y, y, y, x, x, x, x)
+        });
+        let pack = _mm512_set_epi32(15, 15, 15, 15, 14, 13, 12, 10, 9, 8, 6, 5, 4, 2, 1, 0);
+        let ones = _mm512_set1_ps(1.0);
+        assert!(K <= 8, "4·K joint indices must fit one 512-bit register");
+        let block_joints: __mmask32 = if K >= 8 { u32::MAX } else { (1 << (4 * K)) - 1 };
+        // Indices at or above `limit` are out of range; with 65 536 matrices or more,
+        // none is.
+        let count = matrices.len();
+        let check = count <= usize::from(u16::MAX);
+        let limit = _mm512_set1_epi16(count as u16 as i16);
+        for (((o, p), j), w) in out[..blocks]
+            .chunks_exact_mut(4)
+            .zip(positions[..blocks].chunks_exact(4))
+            .zip(joints[..blocks].chunks_exact(4))
+            .zip(weights[..blocks].chunks_exact(4))
         {
-            let mut acc = _mm512_setzero_ps();
-            for k in 0..K {
-                let m: &[f32; 16] = matrices[j[k] as usize].as_ref();
-                // SAFETY: `m` holds 16 floats.
-                let m = unsafe { _mm512_loadu_ps(m.as_ptr()) };
-                acc = _mm512_fmadd_ps(m, _mm512_set1_ps(w[k]), acc);
+            // SAFETY: the 12 floats of the 4 vertices in `p`; the masked lanes are
+            // not read.
+            let p = unsafe { _mm512_mask_loadu_ps(ones, 0x0FFF, p.as_ptr().cast::<f32>()) };
+            // SAFETY: the 4·K indices of the 4 vertices in `j`; masked lanes not read.
+            let idx = unsafe { _mm512_maskz_loadu_epi16(block_joints, j.as_ptr().cast::<i16>()) };
+            if check && _mm512_mask_cmpge_epu16_mask(block_joints, idx, limit) != 0 {
+                joint_out_of_range(count);
             }
+            // SAFETY: AVX-512F is enabled for this function; the indices were checked.
+            let prod = unsafe {
+                [
+                    blend512(matrices, &j[0], &w[0]),
+                    blend512(matrices, &j[1], &w[1]),
+                    blend512(matrices, &j[2], &w[2]),
+                    blend512(matrices, &j[3], &w[3]),
+                ]
+            };
+            let prod = [
+                _mm512_mul_ps(prod[0], _mm512_permutexvar_ps(spread[0], p)),
+                _mm512_mul_ps(prod[1], _mm512_permutexvar_ps(spread[1], p)),
+                _mm512_mul_ps(prod[2], _mm512_permutexvar_ps(spread[2], p)),
+                _mm512_mul_ps(prod[3], _mm512_permutexvar_ps(spread[3], p)),
+            ];
+            // Quarters q0..q3 of each product: (q0 + q2) + (q1 + q3), as one vertex at
+            // a time would sum them.
+            let ab = _mm512_add_ps(
+                _mm512_shuffle_f32x4::<0b01_00_01_00>(prod[0], prod[1]),
+                _mm512_shuffle_f32x4::<0b11_10_11_10>(prod[0], prod[1]),
+            );
+            let cd = _mm512_add_ps(
+                _mm512_shuffle_f32x4::<0b01_00_01_00>(prod[2], prod[3]),
+                _mm512_shuffle_f32x4::<0b11_10_11_10>(prod[2], prod[3]),
+            );
+            let r = _mm512_add_ps(
+                _mm512_shuffle_f32x4::<0b10_00_10_00>(ab, cd),
+                _mm512_shuffle_f32x4::<0b11_01_11_01>(ab, cd),
+            );
+            let r = _mm512_permutexvar_ps(pack, r);
+            // SAFETY: the 12 floats of the 4 vertices in `o`; the masked lanes are not
+            // written.
+            unsafe { _mm512_mask_storeu_ps(o.as_mut_ptr().cast::<f32>(), 0x0FFF, r) };
+        }
+        let spread1 = _mm512_set_epi32(3, 3, 3, 3, 2, 2, 2, 2, 1, 1, 1, 1, 0, 0, 0, 0);
+        for v in blocks..n {
+            let p = positions[v];
             let p4 = _mm512_castps128_ps512(_mm_set_ps(1.0, p.z, p.y, p.x));
-            let prod = _mm512_mul_ps(acc, _mm512_permutexvar_ps(spread, p4));
+            if joints[v].iter().any(|&j| usize::from(j) >= count) {
+                joint_out_of_range(count);
+            }
+            // SAFETY: AVX-512F is enabled for this function; the indices were checked.
+            let m = unsafe { blend512(matrices, &joints[v], &weights[v]) };
+            let prod = _mm512_mul_ps(m, _mm512_permutexvar_ps(spread1, p4));
             let lo = _mm512_castps512_ps256(prod);
             let hi = _mm256_castpd_ps(_mm512_extractf64x4_pd::<1>(_mm512_castps_pd(prod)));
             let s = _mm256_add_ps(lo, hi);
             let r = _mm_add_ps(_mm256_castps256_ps128(s), _mm256_extractf128_ps::<1>(s));
-            *o = Vec3::from(Vec3A::from(r));
+            out[v] = Vec3::from(Vec3A::from(r));
         }
     }
 
@@ -774,6 +907,110 @@ mod tests {
             Some(&mut rt),
         );
         (rp, rn, rt)
+    }
+
+    /// `n` random vertices with `K` influences over 16 matrices.
+    fn vertices<const K: usize>(
+        s: &mut u64,
+        n: usize,
+    ) -> (Vec<[u16; K]>, Vec<[f32; K]>, Vec<Vec3>) {
+        let joints = (0..n)
+            .map(|_| [0; K].map(|_| (rng(s) * 15.99) as u16))
+            .collect();
+        let weights = (0..n)
+            .map(|_| {
+                let w = [0.0; K].map(|_| 0.05 + rng(s));
+                let sum: f32 = w.iter().sum();
+                w.map(|x| x / sum)
+            })
+            .collect();
+        let positions = (0..n)
+            .map(|_| Vec3::new(rng(s), rng(s), rng(s)) * 2.0 - 1.0)
+            .collect();
+        (joints, weights, positions)
+    }
+
+    /// Positions-only skinning against the reference for every vertex count from 0 to
+    /// 13 and a longer run, so that blocks of four and every tail length are covered.
+    fn positions_match_for<const K: usize>() {
+        let mut s = 17u64 + K as u64;
+        let mats = matrices(&mut s);
+        for n in (0..14).chain([203]) {
+            let (joints, weights, positions) = vertices::<K>(&mut s, n);
+            let (normals, tangents) = frames(&mut s, n, 1.0);
+            let (rp, _, _) = reference(&mats, &joints, &weights, &positions, &normals, &tangents);
+            // A trailing vertex the kernel must not touch.
+            let mut p = vec![Vec3::splat(7.0); n + 1];
+            skin_positions_fixed::<K>(&mats, &joints, &weights, &positions, &mut p[..n]);
+            for v in 0..n {
+                assert!(
+                    close(p[v], rp[v], 2e-5),
+                    "K={K} n={n} vertex {v}: {} vs {}",
+                    p[v],
+                    rp[v]
+                );
+            }
+            assert_eq!(p[n], Vec3::splat(7.0), "K={K} n={n}: wrote past the output");
+        }
+    }
+
+    #[test]
+    fn positions_match_the_reference_for_every_tail() {
+        positions_match_for::<1>();
+        positions_match_for::<2>();
+        positions_match_for::<3>();
+        positions_match_for::<4>();
+        positions_match_for::<8>();
+        positions_match_for::<9>();
+    }
+
+    #[test]
+    fn a_joint_index_out_of_range_panics_in_a_block_and_in_the_tail() {
+        let mut s = 5u64;
+        let mats = matrices(&mut s);
+        for bad in [2, 9] {
+            let (mut joints, weights, positions) = vertices::<4>(&mut s, 10);
+            joints[bad][3] = 16;
+            let mut p = vec![Vec3::ZERO; 10];
+            let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                skin_positions_fixed::<4>(&mats, &joints, &weights, &positions, &mut p);
+            }));
+            assert!(
+                r.is_err(),
+                "index 16 of 16 matrices at vertex {bad} was accepted"
+            );
+        }
+    }
+
+    #[test]
+    fn misaligned_palettes_give_the_same_positions() {
+        let mut s = 9u64;
+        let mats = matrices(&mut s);
+        let (joints, weights, positions) = vertices::<4>(&mut s, 64);
+        let mut aligned = vec![Vec3::ZERO; 64];
+        skin_positions_fixed::<4>(&mats, &joints, &weights, &positions, &mut aligned);
+        // The same palette at every 16-byte offset of a cache line: columns in a
+        // `Vec4` buffer (16-byte aligned, like `Mat4`), viewed as matrices from column
+        // `start`.
+        for shift in 0..4 {
+            let mut storage = vec![Vec4::ZERO; 4 * (mats.len() + 1)];
+            let start = (0..4)
+                .find(|&i| (storage[i..].as_ptr() as usize / 16) % 4 == shift)
+                .expect("one of four consecutive columns starts at each offset");
+            for (i, m) in mats.iter().enumerate() {
+                storage[start + 4 * i..start + 4 * i + 4]
+                    .copy_from_slice(&[m.x_axis, m.y_axis, m.z_axis, m.w_axis]);
+            }
+            // SAFETY: `Mat4` is four `Vec4` columns with `Vec4`'s alignment; the view
+            // covers `4 · mats.len()` columns inside `storage`.
+            let view: &[Mat4] = unsafe {
+                std::slice::from_raw_parts(storage[start..].as_ptr().cast::<Mat4>(), mats.len())
+            };
+            assert_eq!(view, &mats[..]);
+            let mut p = vec![Vec3::ZERO; 64];
+            skin_positions_fixed::<4>(view, &joints, &weights, &positions, &mut p);
+            assert_eq!(p, aligned, "palette at 16-byte offset {shift}");
+        }
     }
 
     #[test]
