@@ -20,6 +20,18 @@ unsafe fn load8(chunk: &[f32]) -> __m256 {
     unsafe { _mm256_loadu_ps(chunk.as_ptr()) }
 }
 
+/// Loads the 8 floats of `block` from offset `o`, unchecked.
+///
+/// # Safety
+/// The CPU must support AVX, and `o + 8 <= block.len()` (the callers check their spans
+/// once with [`Span::check`] instead of at every load).
+#[inline(always)]
+unsafe fn load8_at(block: &[f32], o: usize) -> __m256 {
+    debug_assert!(o + LANES <= block.len());
+    // SAFETY: per the contract.
+    unsafe { _mm256_loadu_ps(block.as_ptr().add(o)) }
+}
+
 /// Row `c` of a structure-of-arrays block, split into 8-lane chunks.
 #[inline(always)]
 fn rows(block: &[f32], lanes: usize, c: usize) -> std::slice::ChunksExact<'_, f32> {
@@ -333,6 +345,19 @@ pub(crate) struct Span<'a> {
     pub alpha: f32,
 }
 
+impl Span<'_> {
+    /// Panics unless both blocks hold `components` rows of `lanes` floats, `lanes` a
+    /// multiple of 8: what lets [`lerp_rows`] and [`slerp_rows`] load unchecked.
+    fn check(&self, components: usize, lanes: usize) {
+        assert!(
+            lanes.is_multiple_of(LANES)
+                && self.a.len() >= components * lanes
+                && self.b.len() >= components * lanes,
+            "key blocks shorter than {components} rows of {lanes} lanes"
+        );
+    }
+}
+
 /// Translation, rotation and scale groups over the same joints (a
 /// [`crate::animation::Bundle`]), sampled in one pass: each joint's transform is
 /// written once, from registers, instead of once per property.
@@ -356,10 +381,11 @@ pub(crate) fn sample_bundle(
 /// Lerp of 3-component rows at chunk offset `first`.
 ///
 /// # Safety
-/// The CPU must support AVX2 + FMA (callers are AVX2 + FMA functions).
+/// The CPU must support AVX2 + FMA (callers are AVX2 + FMA functions); `span` must
+/// pass [`Span::check`] for 3 components and `lanes`, and `first + 8 <= lanes`.
 #[inline(always)]
 unsafe fn lerp_rows(span: Span<'_>, lanes: usize, first: usize) -> [__m256; 3] {
-    // SAFETY: AVX2 + FMA per the contract; `load8` checks the length.
+    // SAFETY: AVX2 + FMA and the block lengths per the contract.
     unsafe {
         let wa = _mm256_set1_ps(1.0 - span.alpha);
         let wb = _mm256_set1_ps(span.alpha);
@@ -367,7 +393,7 @@ unsafe fn lerp_rows(span: Span<'_>, lanes: usize, first: usize) -> [__m256; 3] {
         let mut r = [_mm256_setzero_ps(); 3];
         for (c, r) in r.iter_mut().enumerate() {
             let o = c * lanes + first;
-            let (a, b) = (load8(&span.a[o..]), load8(&span.b[o..]));
+            let (a, b) = (load8_at(span.a, o), load8_at(span.b, o));
             *r = _mm256_fmadd_ps(b, wb, _mm256_mul_ps(a, wa));
         }
         r
@@ -386,18 +412,19 @@ struct SlerpCoeffs {
 /// 90° apart is done lane by lane with the scalar slerp (arc halving).
 ///
 /// # Safety
-/// The CPU must support AVX2 + FMA (callers are AVX2 + FMA functions).
+/// The CPU must support AVX2 + FMA (callers are AVX2 + FMA functions); `span` must
+/// pass [`Span::check`] for 4 components and `lanes`, and `first + 8 <= lanes`.
 #[inline(always)]
 unsafe fn slerp_rows(span: Span<'_>, k: &SlerpCoeffs, lanes: usize, first: usize) -> [__m256; 4] {
     let (a, b) = (span.a, span.b);
-    // SAFETY: AVX2 + FMA per the contract; `load8` checks the length.
+    // SAFETY: AVX2 + FMA and the block lengths per the contract.
     unsafe {
         // No closures here: they would not inherit the caller's target features.
         let mut qa = [_mm256_setzero_ps(); 4];
         let mut qb = [_mm256_setzero_ps(); 4];
         for c in 0..4 {
-            qa[c] = load8(&a[c * lanes + first..]);
-            qb[c] = load8(&b[c * lanes + first..]);
+            qa[c] = load8_at(a, c * lanes + first);
+            qb[c] = load8_at(b, c * lanes + first);
         }
         let mut x = _mm256_mul_ps(qa[0], qb[0]);
         x = _mm256_fmadd_ps(qa[1], qb[1], x);
@@ -458,6 +485,13 @@ fn bundle_with<const T: bool, const S: bool>(
         pd: series_poly(1.0 - r.alpha),
         alpha: r.alpha,
     };
+    r.check(4, lanes);
+    if T {
+        t.check(3, lanes);
+    }
+    if S {
+        s.check(3, lanes);
+    }
     let zero = _mm256_setzero_ps();
     for first in (0..lanes).step_by(LANES) {
         // SAFETY: AVX2 + FMA are enabled for this function.
@@ -537,6 +571,11 @@ pub(crate) fn sample_blend2(
 ) {
     let n = rest.len();
     let out = &mut out[..n];
+    for x in [a, b] {
+        x.r.check(4, lanes);
+        x.t.check(3, lanes);
+        x.s.check(3, lanes);
+    }
     let ka = SlerpCoeffs {
         pt: series_poly(a.r.alpha),
         pd: series_poly(1.0 - a.r.alpha),
