@@ -450,9 +450,13 @@ mod fast {
         local: &[Transform],
         model: &mut [Mat4],
     ) {
-        let (parents, local) = (&parents[..range.end], &local[..range.end]);
+        assert!(
+            parents.len() >= range.end && local.len() >= range.end && model.len() >= range.end,
+            "pose buffers too short"
+        );
         let mut r = Rotations([[0.0; 8]; 9]);
         let identity: [f32; 16] = IDENTITY;
+        let out = model.as_mut_ptr();
         let mut first = range.start;
         while first < range.end {
             let count = 8.min(range.end - first);
@@ -466,11 +470,21 @@ mod fast {
             std::hint::black_box(&mut r);
             for l in 0..count {
                 let j = first + l;
-                let m = match parents[j] {
-                    Some(p) => compose_lane(model[p.get()].as_ref(), &r, l, &local[j]),
-                    None => compose_lane(&identity, &r, l, &local[j]),
-                };
-                model[j] = m;
+                // SAFETY: `j < range.end`, within all three buffers (asserted above).
+                // `parents` is a skeleton's: a parent comes before its child, so
+                // `p < j` and `model[p]` is done and inside `model`; it is read
+                // through `out`, as `model[j]` is written, before that write.
+                unsafe {
+                    let parent: &[f32; 16] = match *parents.get_unchecked(j) {
+                        Some(p) => {
+                            debug_assert!(p.get() < j, "parents come before children");
+                            (*out.add(p.get())).as_ref()
+                        }
+                        None => &identity,
+                    };
+                    let m = compose_lane(parent, &r, l % 8, local.get_unchecked(j));
+                    out.add(j).write(m);
+                }
             }
             first += count;
         }

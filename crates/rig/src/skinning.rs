@@ -423,6 +423,12 @@ mod fast {
             if check && _mm512_mask_cmpge_epu16_mask(block_joints, idx, limit) != 0 {
                 joint_out_of_range(count);
             }
+            // The weights are read through a pointer the optimiser cannot tie to the
+            // loop counter, so it addresses them base + displacement: an indexed
+            // memory operand would split each broadcast-FMA into two micro-ops (about
+            // a tenth of the kernel's time).
+            // SAFETY: `w` is a chunk of exactly 4 weight records.
+            let w = unsafe { &*std::hint::black_box(w.as_ptr().cast::<[[f32; K]; 4]>()) };
             // SAFETY: AVX-512F is enabled for this function; the indices were checked.
             let prod = unsafe {
                 [
