@@ -163,17 +163,22 @@ fn check(a: &Animation, b: &Animation, n: usize, weights: [f32; 2], tol: f32) {
 
 #[test]
 fn fused_path_matches_sampling_then_blending() {
-    // 21 joints: two full chunks of 8 and a partial one.
-    for (amplitude, mode) in [
-        (0.5, Interpolation::Linear),
-        (3.0, Interpolation::Linear),
-        (0.8, Interpolation::Step),
-    ] {
-        let a = Animation::new(&clip(21, 0.0, amplitude, 0.25, mode), 21).unwrap();
-        let b = Animation::new(&clip(21, 1.0, 0.3, 0.4, Interpolation::Linear), 21).unwrap();
-        for weights in [[0.5, 0.5], [0.2, 1.3], [1.0, 0.05]] {
-            // Same kernels, same sums: bit for bit with AVX2, and the fallback elsewhere.
-            check(&a, &b, 21, weights, 0.0);
+    // 21 joints: a block of 16 (AVX-512) or two chunks of 8, then a partial chunk; 28:
+    // a partial block of 16; 40: two blocks of 16 and a full chunk of 8.
+    for n in [21, 28, 40] {
+        for (amplitude, mode) in [
+            (0.5, Interpolation::Linear),
+            (3.0, Interpolation::Linear),
+            (0.8, Interpolation::Step),
+        ] {
+            let a = Animation::new(&clip(n, 0.0, amplitude, 0.25, mode), n as usize).unwrap();
+            let b =
+                Animation::new(&clip(n, 1.0, 0.3, 0.4, Interpolation::Linear), n as usize).unwrap();
+            for weights in [[0.5, 0.5], [0.2, 1.3], [1.0, 0.05]] {
+                // Same kernels, same sums: bit for bit with AVX2 or AVX-512, and the
+                // fallback elsewhere.
+                check(&a, &b, n as usize, weights, 0.0);
+            }
         }
     }
 }
