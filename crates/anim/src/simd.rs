@@ -1,5 +1,5 @@
 //! AVX2 + FMA kernels for the hot sampling cases (LINEAR and held keys), eight joints
-//! per step. Key blocks are structure-of-arrays (`component × lanes`, see
+//! per step (sixteen for the fused sample + blend where the CPU has AVX-512). Key blocks are structure-of-arrays (`component × lanes`, see
 //! [`crate::animation::KeyGroup`]); results are transposed back to one value per joint
 //! and stored into the joint-local pose. Only called after runtime feature detection.
 
