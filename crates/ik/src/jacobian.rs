@@ -27,7 +27,10 @@
 //! - `sdls`: Buss & Kim 2005: each singular direction `i` gets its own clamp
 //!   `γᵢ = γ_max · min(1, Nᵢ / Mᵢ)`, `Nᵢ = Σ_l ‖uᵢ,l‖`, `Mᵢ = σᵢ⁻¹ Σⱼ |vⱼᵢ| Σ_l ‖J_lj‖`
 //!   (`l` over the 3-row blocks), and the sum is clamped to `γ_max` again
-//!   (`SolveSettings::sdls_gamma_max`, default 2π: see there why not Buss and Kim's π/4).
+//!   (`SolveSettings::sdls_gamma_max`, default 5π: see there why not Buss and Kim's π/4).
+//!   Unlike Buss and Kim, a step that does not lower the error is halved (backtracking),
+//!   and the solve ends when none helps, so an unreachable target leaves the chain
+//!   stretched and still instead of oscillating.
 //!
 //! `pinv` and `sdls` take the thin SVD from the eigen-decomposition of the smaller Gram
 //! matrix (nalgebra's `SymmetricEigen`, on the stack up to 6 × 6), which for the usual
@@ -60,13 +63,8 @@ pub(crate) struct Scratch {
     sigma: DVector<f64>,
     v: DMatrix<f64>,
     gram_vectors: DMatrix<f64>,
-    /// `jac` transposed, for `J Jᵀ`.
-    jac_t: DMatrix<f64>,
-    /// One singular direction's SDLS step.
-    phi: DVector<f64>,
     saved: Vec<Transform>,
     best: Vec<Transform>,
-    run_best: Vec<Transform>,
     start: Vec<Transform>,
     rows: usize,
     cols: usize,
@@ -376,14 +374,35 @@ fn thin_svd(s: &mut Scratch) -> f64 {
     if s.v.shape() != (n, k) {
         s.v = DMatrix::zeros(n, k);
     }
-    if wide {
-        if s.jac_t.shape() != (n, m) {
-            s.jac_t = DMatrix::zeros(n, m);
+    // The Gram matrix, `J Jᵀ` (wide) or `Jᵀ J`, straight from `jac`'s column-major
+    // storage: for these sizes (k ≤ a dozen) plain loops beat the general product.
+    {
+        let jac = s.jac.as_slice();
+        let gram = s.normal.as_mut_slice();
+        gram.fill(0.0);
+        if wide {
+            // Σ over the columns of J of col colᵀ, upper triangle.
+            for col in jac.chunks_exact(m) {
+                for a in 0..k {
+                    let x = col[a];
+                    for (b, y) in col.iter().enumerate().take(k).skip(a) {
+                        gram[b * k + a] += x * y;
+                    }
+                }
+            }
+        } else {
+            for a in 0..k {
+                for b in a..k {
+                    let (ca, cb) = (&jac[a * m..(a + 1) * m], &jac[b * m..(b + 1) * m]);
+                    gram[b * k + a] = ca.iter().zip(cb).map(|(x, y)| x * y).sum::<f64>();
+                }
+            }
         }
-        s.jac.transpose_to(&mut s.jac_t);
-        s.normal.gemm_tr(1.0, &s.jac_t, &s.jac_t, 0.0);
-    } else {
-        s.normal.gemm_tr(1.0, &s.jac, &s.jac, 0.0);
+        for a in 0..k {
+            for b in a + 1..k {
+                gram[a * k + b] = gram[b * k + a];
+            }
+        }
     }
     if !symmetric_eigen(&s.normal, &mut s.sigma, &mut s.gram_vectors) {
         return 0.0;
@@ -392,12 +411,30 @@ fn thin_svd(s: &mut Scratch) -> f64 {
     if lmax.is_nan() || lmax <= 0.0 {
         return 0.0;
     }
-    if wide {
-        s.u.copy_from(&s.gram_vectors);
-        s.v.gemm_tr(1.0, &s.jac, &s.gram_vectors, 0.0);
-    } else {
-        s.v.copy_from(&s.gram_vectors);
-        s.u.gemm(1.0, &s.jac, &s.gram_vectors, 0.0);
+    // The other side's vectors: `vᵢ = Jᵀ uᵢ` (wide) or `uᵢ = J vᵢ`, before scaling.
+    {
+        let jac = s.jac.as_slice();
+        let e = s.gram_vectors.as_slice();
+        if wide {
+            s.u.copy_from(&s.gram_vectors);
+            let v = s.v.as_mut_slice();
+            for i in 0..k {
+                let ui = &e[i * k..(i + 1) * k];
+                for j in 0..n {
+                    let col = &jac[j * m..(j + 1) * m];
+                    v[i * n + j] = col.iter().zip(ui).map(|(x, y)| x * y).sum::<f64>();
+                }
+            }
+        } else {
+            s.v.copy_from(&s.gram_vectors);
+            let u = s.u.as_mut_slice();
+            for i in 0..k {
+                let vi = &e[i * k..(i + 1) * k];
+                for r in 0..m {
+                    u[i * m + r] = (0..n).map(|j| jac[j * m + r] * vi[j]).sum::<f64>();
+                }
+            }
+        }
     }
     let derived = if wide { &mut s.v } else { &mut s.u };
     for i in 0..k {
@@ -439,31 +476,36 @@ fn svd_step(s: &mut Scratch, selective: bool, cutoff: f64, gamma_max: f64) {
         }
         return;
     }
-    // Buss & Kim: ρ_j = Σ_l ‖J_lj‖ over 3-row blocks.
+    // Buss & Kim: ρ_j = Σ_l ‖J_lj‖ over 3-row blocks. Plain slices (column-major).
     let blocks = m / 3;
     if s.tmp.len() != n {
         s.tmp = DVector::zeros(n);
     }
-    if s.phi.len() != n {
-        s.phi = DVector::zeros(n);
+    let norm3 = |x: &[f64]| (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
+    let (jac, u, v, err) = (
+        s.jac.as_slice(),
+        s.u.as_slice(),
+        s.v.as_slice(),
+        s.err.as_slice(),
+    );
+    let rho = s.tmp.as_mut_slice();
+    for (c, rho) in rho.iter_mut().enumerate() {
+        let col = &jac[c * m..(c + 1) * m];
+        *rho = (0..blocks).map(|l| norm3(&col[3 * l..3 * l + 3])).sum();
     }
-    for c in 0..n {
-        let col = s.jac.column(c);
-        s.tmp[c] = (0..blocks).map(|l| col.fixed_rows::<3>(3 * l).norm()).sum();
-    }
+    let step = s.step.as_mut_slice();
     for i in 0..k {
         let sigma = s.sigma[i];
         if sigma <= 1e-7 * smax {
             continue;
         }
-        let ui = s.u.column(i);
-        let vi = s.v.column(i);
-        let alpha = ui.dot(&s.err);
-        let big_n: f64 = (0..blocks).map(|l| ui.fixed_rows::<3>(3 * l).norm()).sum();
-        // Σ_j |v_ij| ρ_j, without the temporary `vi.abs()` would allocate.
+        let ui = &u[i * m..(i + 1) * m];
+        let vi = &v[i * n..(i + 1) * n];
+        let alpha: f64 = ui.iter().zip(err).map(|(a, b)| a * b).sum();
+        let big_n: f64 = (0..blocks).map(|l| norm3(&ui[3 * l..3 * l + 3])).sum();
         let big_m = vi
             .iter()
-            .zip(s.tmp.iter())
+            .zip(rho.iter())
             .map(|(v, r)| v.abs() * r)
             .sum::<f64>()
             / sigma;
@@ -472,10 +514,17 @@ fn svd_step(s: &mut Scratch, selective: bool, cutoff: f64, gamma_max: f64) {
         } else {
             gamma_max
         };
-        s.phi.copy_from(&vi);
-        s.phi *= alpha / sigma;
-        clamp_max_abs(&mut s.phi, gamma);
-        s.step += &s.phi;
+        // φᵢ = (α / σ) vᵢ, scaled down so that its largest entry is at most γᵢ.
+        let scale = alpha / sigma;
+        let amax = vi.iter().fold(0.0f64, |a, x| a.max((x * scale).abs()));
+        let scale = if amax > gamma && amax > 0.0 {
+            scale * (gamma / amax)
+        } else {
+            scale
+        };
+        for (st, x) in step.iter_mut().zip(vi) {
+            *st += x * scale;
+        }
     }
     clamp_max_abs(&mut s.step, gamma_max);
 }
@@ -592,9 +641,6 @@ fn run(
     let mut iterations = 0;
     s.saved.clear();
     s.saved.extend_from_slice(&g.local);
-    let mut run_best = cost;
-    s.run_best.clear();
-    s.run_best.extend_from_slice(&g.local);
     while iterations < budget {
         if g.all_reached() {
             break;
@@ -623,12 +669,13 @@ fn run(
             }
             Solver::SelectivelyDamped => {
                 svd_step(s, true, 0.0, f64::from(settings.sdls_gamma_max));
-                apply(g, s, 1.0);
-                // SDLS is not a descent method: every step is taken, the best pose kept.
-                cost = g.cost();
-                if cost < run_best {
-                    run_best = cost;
-                    s.run_best.copy_from_slice(&g.local);
+                // Buss and Kim take every SDLS step; a step that does not lower the cost
+                // is halved here instead (at most 10 times), and none helping ends the
+                // solve: on a reachable target the full step nearly always helps, and an
+                // unreachable one no longer makes the stretched chain oscillate.
+                if !line_search(g, s, &mut cost) {
+                    g.fk();
+                    break;
                 }
             }
             Solver::PseudoInverse | Solver::JacobianTranspose => {
@@ -660,11 +707,6 @@ fn run(
         } else {
             stalled = 0;
         }
-    }
-    if solver == Solver::SelectivelyDamped && cost > run_best {
-        g.local.copy_from_slice(&s.run_best);
-        g.fk();
-        cost = run_best;
     }
     (iterations, cost)
 }

@@ -376,14 +376,20 @@ pub struct SolveSettings {
     /// Pseudo-inverse: singular values below `pinv_cutoff · σ_max` are dropped
     /// (default 1e-3).
     pub pinv_cutoff: f32,
-    /// SDLS: the largest joint change per iteration, radians (γ_max, default 2π). It also
+    /// SDLS: the largest joint change per iteration, radians (γ_max, default 5π). It also
     /// scales each singular direction's own clamp, `γᵢ = γ_max · min(1, Nᵢ / Mᵢ)`. Buss and
     /// Kim's π/4 suits tracking a moving target; from a cold start those per-direction
-    /// clamps creep (arm7-6d: 47 iterations on average, 97 % reached in 200, against 10
-    /// iterations and 100 % at 2π; chain7, chain30 and fullbody4 also converge faster).
+    /// clamps creep (arm7-6d: 47 iterations on average, 97 % reached in 200). A sweep on
+    /// the benchmark workloads (cold starts, 1000 targets each, defaults otherwise) chose
+    /// 5π: arm7-6d 7.2 iterations, 100 % reached (2π: 10.5, 99.7 %; 4π: 7.4, 100 %; 8π:
+    /// 7.0, 99.8 %); chain30 6.5 iterations (2π: 6.0; 8π: 7.2); chain7 and fullbody4
+    /// 100 % at every value tried.
     pub sdls_gamma_max: f32,
     /// Jacobian family: the position error fed to one step is clamped to this share of the
-    /// chain length (Buss's D_max, default 0.4).
+    /// chain length (Buss's D_max, default 0.8; the orientation error, in radians times the
+    /// chain length, too). From 0.4 to 0.8 every Jacobian solver needed fewer iterations
+    /// on the benchmark workloads at the same reached share (arm7-6d SDLS 8.6 → 7.2, DLS
+    /// 9.3 → 8.9, pinv 10.2 → 8.6; chain30 DLS 10.5 → 9.4).
     pub max_error_step: f32,
     /// Jacobian family: extra attempts from deterministic perturbed starts when a solve
     /// ends unreached with iterations left (default 0). Iterations of every attempt count
@@ -397,8 +403,8 @@ impl Default for SolveSettings {
             soft_reach: None,
             dls_damping: 0.05,
             pinv_cutoff: 1e-3,
-            sdls_gamma_max: std::f32::consts::TAU,
-            max_error_step: 0.4,
+            sdls_gamma_max: 5.0 * std::f32::consts::PI,
+            max_error_step: 0.8,
             restarts: 0,
         }
     }
