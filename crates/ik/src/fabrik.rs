@@ -23,6 +23,13 @@
 //! sub-base the centroid averaging otherwise creeps (fullbody4: 36 iterations on average,
 //! 98 % reached in 100, against 12 and 99.8 %).
 //!
+//! With limits the two passes can pin the chain at a pose that is not a minimum of the
+//! error (the forward pass proposes positions the limited joints cannot take; the backward
+//! pass clamps back to the same pose). When an iteration gains less than 1 % on a group
+//! with constrained joints, one CCD sweep follows (each joint turned within its limits
+//! towards its effector's target), kept when it helps: chain7 with limits on every joint
+//! goes from 79 % to 99.7 % reached in 100 iterations.
+//!
 //! Prismatic joints keep their length (FABRIK moves bones of fixed length); fixed joints are
 //! not turned.
 
@@ -91,6 +98,7 @@ pub(crate) fn solve(g: &mut Group, s: &mut Scratch, max_iterations: u32) -> u32 
         }
     }
 
+    let constrained = g.kinds.iter().any(|k| !matches!(k, JointKind::Free));
     let mut prev = g.cost();
     let mut stalled = 0;
     let mut iterations = 0;
@@ -126,7 +134,39 @@ pub(crate) fn solve(g: &mut Group, s: &mut Scratch, max_iterations: u32) -> u32 
         if g.all_reached() {
             break;
         }
-        if prev - cost <= 1e-9 * prev.max(1e-12) + 1e-14 * g.length * g.length {
+        let stall = prev - cost <= 1e-9 * prev.max(1e-12) + 1e-14 * g.length * g.length;
+        // Limits can pin the passes at, or crawl near, a pose that is not a minimum of the
+        // error: the forward pass proposes positions the limited joints cannot take, and
+        // the backward pass clamps back to (nearly) the same pose. When the passes gain
+        // less than 1 %, one CCD sweep (each joint turned within its limits towards the
+        // effector's target, effector to root) moves the chain on; the passes go on from
+        // there. chain7 with limits on every joint: 79 % reached in 100 iterations without
+        // the sweep, 99.7 % with it.
+        if constrained && prev - cost <= 1e-2 * prev {
+            for c in 0..g.effs.len() {
+                let mut k = g.effs[c].joint;
+                while k != NONE {
+                    ccd::step_joint(g, k as usize, c);
+                    g.fk_from(k as usize);
+                    k = g.parent[k as usize];
+                }
+            }
+            if g.all_reached() {
+                break;
+            }
+            let swept = g.cost();
+            if swept < cost - 1e-9 * cost.max(1e-12) {
+                s.previous.clear();
+                s.previous.extend_from_slice(&g.local);
+                prev = swept;
+                stalled = 0;
+                continue;
+            }
+            // No gain (several effectors pulling apart): back to the passes' pose.
+            g.local.copy_from_slice(&s.previous);
+            g.fk();
+        }
+        if stall {
             stalled += 1;
             if stalled >= 3 {
                 break;

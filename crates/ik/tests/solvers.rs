@@ -300,10 +300,8 @@ fn chain7_random_reachable_targets() {
     }
 }
 
-#[test]
-fn chain7_with_limits_never_violates_them() {
-    let skeleton = unit_chain(7);
-    let axes = bone_axes(&skeleton);
+/// chain7's joint limits: balls, hinges and universal joints, all of them limited.
+fn chain7_limits() -> Vec<JointKind> {
     let ball = JointKind::Ball {
         swing: 0.7,
         twist_min: -0.4,
@@ -318,7 +316,7 @@ fn chain7_with_limits_never_violates_them() {
         axes: [Vec3::X, Vec3::Z],
         limits: [[-0.5, 0.5], [-0.3, 0.6]],
     };
-    let kinds = vec![
+    vec![
         ball,
         hinge,
         universal,
@@ -327,7 +325,37 @@ fn chain7_with_limits_never_violates_them() {
         ball,
         universal,
         JointKind::Free,
-    ];
+    ]
+}
+
+#[test]
+fn chain7_with_limits_reaches_targets_made_inside_them() {
+    // Targets by FK of random angles clamped into the limits, so each is reachable with
+    // the limits on. The transpose (85 %) crawls here as it does without limits.
+    let kinds = chain7_limits();
+    for (solver, need) in [
+        (Solver::Fabrik, 0.97),
+        (Solver::Ccd, 0.97),
+        (Solver::PseudoInverse, 0.97),
+        (Solver::DampedLeastSquares, 0.97),
+        (Solver::SelectivelyDamped, 0.97),
+    ] {
+        let (rate, _) = chain7_rate(solver, &kinds, 300, 11, 100);
+        eprintln!("chain7 with limits {solver}: {:.1} %", rate * 100.0);
+        assert!(
+            rate >= need,
+            "{solver}: {:.1} % reached with limits, need {:.0} %",
+            rate * 100.0,
+            need * 100.0
+        );
+    }
+}
+
+#[test]
+fn chain7_with_limits_never_violates_them() {
+    let skeleton = unit_chain(7);
+    let axes = bone_axes(&skeleton);
+    let kinds = chain7_limits();
     for solver in ITERATIVE {
         let (_, outputs) = chain7_rate(solver, &kinds, 60, 11, 100);
         for local in outputs {
