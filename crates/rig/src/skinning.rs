@@ -217,6 +217,23 @@ pub fn skin_fixed<const K: usize>(
     }
     #[cfg(target_arch = "x86_64")]
     {
+        if std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("avx512dq") {
+            // SAFETY: the CPU supports the features the function is compiled for.
+            fast::with_aligned_palette(matrices, |matrices| unsafe {
+                fast::full512::<K>(
+                    matrices,
+                    joints,
+                    weights,
+                    positions,
+                    normals,
+                    tangents,
+                    out_positions,
+                    out_normals,
+                    out_tangents,
+                );
+            });
+            return;
+        }
         if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
             // SAFETY: the CPU supports the features the function is compiled for.
             fast::with_aligned_palette(matrices, |matrices| unsafe {
@@ -717,10 +734,368 @@ mod fast {
         unsafe { std::slice::from_raw_parts(v.as_ptr().cast::<f32>(), v.len() * 3) }
     }
 
+    /// The floats of a mutable `Vec3` slice.
+    fn floats3_mut(v: &mut [Vec3]) -> &mut [f32] {
+        // SAFETY: `Vec3` is `#[repr(C)]` of three `f32`s with no padding.
+        unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr().cast::<f32>(), v.len() * 3) }
+    }
+
+    /// The floats of a mutable `Vec4` slice.
+    fn floats4_mut(v: &mut [Vec4]) -> &mut [f32] {
+        // SAFETY: `Vec4` is four `f32`s (16 bytes, no padding).
+        unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr().cast::<f32>(), v.len() * 4) }
+    }
+
     /// The floats of a `Vec4` slice.
     fn floats4(v: &[Vec4]) -> &[f32] {
         // SAFETY: `Vec4` is four `f32`s (16 bytes, no padding).
         unsafe { std::slice::from_raw_parts(v.as_ptr().cast::<f32>(), v.len() * 4) }
+    }
+
+    /// Permute tables for the 16-vertex AoS ↔ SoA conversions (`_mm512_permutex2var_ps`
+    /// indices: 0..16 pick from the first register, 16..32 from the second).
+    struct Tables {
+        /// `deinterleave3`: component k from (a, b), then (that, c).
+        d3a: [[i32; 16]; 3],
+        d3b: [[i32; 16]; 3],
+        /// `interleave3`: output register k from (x, y), then (that, z).
+        i3a: [[i32; 16]; 3],
+        i3b: [[i32; 16]; 3],
+        /// `deinterleave4`: component k of vertices 0..8 from (r0, r1), 8..16 from (r2, r3).
+        d4: [[i32; 16]; 4],
+        /// `interleave4`: output register q from (x, y) and from (z, w).
+        i4: [[i32; 16]; 4],
+    }
+
+    const fn tables() -> Tables {
+        let mut t = Tables {
+            d3a: [[0; 16]; 3],
+            d3b: [[0; 16]; 3],
+            i3a: [[0; 16]; 3],
+            i3b: [[0; 16]; 3],
+            d4: [[0; 16]; 4],
+            i4: [[0; 16]; 4],
+        };
+        let mut k = 0;
+        while k < 4 {
+            let mut i = 0;
+            while i < 16 {
+                if k < 3 {
+                    // Component k of vertex i is float 3i + k of the 48 (a: 0..16, b, c).
+                    let s = (3 * i + k) as i32;
+                    t.d3a[k][i] = if s < 32 { s } else { 0 };
+                    t.d3b[k][i] = if s < 32 { i as i32 } else { 16 + s - 32 };
+                    // Output register k, lane i: float 16k + i, vertex g / 3, component g % 3.
+                    let g = 16 * k + i;
+                    let v = (g / 3) as i32;
+                    t.i3a[k][i] = match g % 3 {
+                        0 => v,
+                        1 => 16 + v,
+                        _ => 0,
+                    };
+                    t.i3b[k][i] = if g % 3 < 2 { i as i32 } else { 16 + v };
+                }
+                // Component k of vertex i is float 4i + k of the 64.
+                t.d4[k][i] = (4 * (i % 8) + k) as i32;
+                // Output register k (four vertices), lane i: vertex 4k + i / 4, component
+                // i % 4, taken from the first (components 0 and 2) or second (1 and 3) row.
+                t.i4[k][i] = ((4 * k + i / 4) + 16 * ((i % 4) % 2)) as i32;
+                i += 1;
+            }
+            k += 1;
+        }
+        t
+    }
+
+    const TABLES: Tables = tables();
+
+    /// An index table as a register.
+    ///
+    /// # Safety
+    /// AVX-512F.
+    #[inline(always)]
+    unsafe fn idx(t: &[i32; 16]) -> __m512i {
+        // SAFETY: 16 i32s; AVX-512F per the contract.
+        unsafe { _mm512_loadu_si512(t.as_ptr().cast()) }
+    }
+
+    /// 16 `Vec3`s (48 floats from `p`) as three 16-lane rows `x, y, z`.
+    ///
+    /// # Safety
+    /// AVX-512F; `p` points at 48 readable floats.
+    #[inline(always)]
+    unsafe fn deinterleave3(p: *const f32) -> [__m512; 3] {
+        // SAFETY: per the contract.
+        unsafe {
+            let (a, b, c) = (
+                _mm512_loadu_ps(p),
+                _mm512_loadu_ps(p.add(16)),
+                _mm512_loadu_ps(p.add(32)),
+            );
+            let mut r = [_mm512_setzero_ps(); 3];
+            for ((r, first), second) in r.iter_mut().zip(&TABLES.d3a).zip(&TABLES.d3b) {
+                let t = _mm512_permutex2var_ps(a, idx(first), b);
+                *r = _mm512_permutex2var_ps(t, idx(second), c);
+            }
+            r
+        }
+    }
+
+    /// Three 16-lane rows `x, y, z` stored as 16 `Vec3`s (48 floats at `p`).
+    ///
+    /// # Safety
+    /// AVX-512F; `p` points at 48 writable floats.
+    #[inline(always)]
+    unsafe fn interleave3(v: &[__m512; 3], p: *mut f32) {
+        // SAFETY: per the contract.
+        unsafe {
+            for k in 0..3 {
+                let t = _mm512_permutex2var_ps(v[0], idx(&TABLES.i3a[k]), v[1]);
+                let o = _mm512_permutex2var_ps(t, idx(&TABLES.i3b[k]), v[2]);
+                _mm512_storeu_ps(p.add(16 * k), o);
+            }
+        }
+    }
+
+    /// 16 `Vec4`s (64 floats from `p`) as four 16-lane rows.
+    ///
+    /// # Safety
+    /// AVX-512F; `p` points at 64 readable floats.
+    #[inline(always)]
+    unsafe fn deinterleave4(p: *const f32) -> [__m512; 4] {
+        // SAFETY: per the contract.
+        unsafe {
+            let r = [
+                _mm512_loadu_ps(p),
+                _mm512_loadu_ps(p.add(16)),
+                _mm512_loadu_ps(p.add(32)),
+                _mm512_loadu_ps(p.add(48)),
+            ];
+            let mut o = [_mm512_setzero_ps(); 4];
+            for (o, t) in o.iter_mut().zip(&TABLES.d4) {
+                let lo = _mm512_permutex2var_ps(r[0], idx(t), r[1]);
+                let hi = _mm512_permutex2var_ps(r[2], idx(t), r[3]);
+                *o = _mm512_mask_blend_ps(0xFF00, lo, hi);
+            }
+            o
+        }
+    }
+
+    /// Four 16-lane rows stored as 16 `Vec4`s (64 floats at `p`).
+    ///
+    /// # Safety
+    /// AVX-512F; `p` points at 64 writable floats.
+    #[inline(always)]
+    unsafe fn interleave4(v: &[__m512; 4], p: *mut f32) {
+        // SAFETY: per the contract.
+        unsafe {
+            for q in 0..4 {
+                let xz = _mm512_permutex2var_ps(v[0], idx(&TABLES.i4[q]), v[1]);
+                let zw = _mm512_permutex2var_ps(v[2], idx(&TABLES.i4[q]), v[3]);
+                // Components 0, 1 of each vertex from the first, 2, 3 from the second.
+                _mm512_storeu_ps(p.add(16 * q), _mm512_mask_blend_ps(0xCCCC, xz, zw));
+            }
+        }
+    }
+
+    /// The x, y, z rows of the 16 blended matrices' columns, one vertex per lane:
+    /// `c[column][row]`, from `m` (one column-major matrix per register).
+    ///
+    /// # Safety
+    /// AVX-512F.
+    #[inline(always)]
+    unsafe fn transpose_columns(m: &[__m512; 16]) -> [[__m512; 3]; 4] {
+        // SAFETY: AVX-512F per the contract.
+        unsafe {
+            let zero = _mm512_setzero_ps();
+            let mut t = [zero; 16];
+            for j in 0..8 {
+                t[2 * j] = _mm512_unpacklo_ps(m[2 * j], m[2 * j + 1]);
+                t[2 * j + 1] = _mm512_unpackhi_ps(m[2 * j], m[2 * j + 1]);
+            }
+            // u[4g + i], 128-bit lane L: element 4L + i of matrices 4g..4g + 4 (i < 3).
+            let mut u = [zero; 16];
+            for g in 0..4 {
+                let pd = |x: __m512| _mm512_castps_pd(x);
+                let (t0, t1, t2, t3) = (t[4 * g], t[4 * g + 1], t[4 * g + 2], t[4 * g + 3]);
+                u[4 * g] = _mm512_castpd_ps(_mm512_unpacklo_pd(pd(t0), pd(t2)));
+                u[4 * g + 1] = _mm512_castpd_ps(_mm512_unpackhi_pd(pd(t0), pd(t2)));
+                u[4 * g + 2] = _mm512_castpd_ps(_mm512_unpacklo_pd(pd(t1), pd(t3)));
+            }
+            let mut c = [[zero; 3]; 4];
+            for i in 0..3 {
+                let p = _mm512_shuffle_f32x4::<0x44>(u[i], u[4 + i]);
+                let q = _mm512_shuffle_f32x4::<0xEE>(u[i], u[4 + i]);
+                let p2 = _mm512_shuffle_f32x4::<0x44>(u[8 + i], u[12 + i]);
+                let q2 = _mm512_shuffle_f32x4::<0xEE>(u[8 + i], u[12 + i]);
+                c[0][i] = _mm512_shuffle_f32x4::<0x88>(p, p2);
+                c[1][i] = _mm512_shuffle_f32x4::<0xDD>(p, p2);
+                c[2][i] = _mm512_shuffle_f32x4::<0x88>(q, q2);
+                c[3][i] = _mm512_shuffle_f32x4::<0xDD>(q, q2);
+            }
+            c
+        }
+    }
+
+    /// `v · (1 / |v|)` of 16-lane rows, zero where `|v|²` is 0 or not finite (as
+    /// [`normalize8`], to about 1e-7 relative).
+    ///
+    /// # Safety
+    /// AVX-512F and DQ.
+    #[inline(always)]
+    unsafe fn normalize16(v: [__m512; 3]) -> [__m512; 3] {
+        // SAFETY: per the contract.
+        unsafe {
+            let len2 = _mm512_fmadd_ps(
+                v[2],
+                v[2],
+                _mm512_fmadd_ps(v[1], v[1], _mm512_mul_ps(v[0], v[0])),
+            );
+            // 1/√x from the 14-bit estimate and one Newton step (relative error ≈ 1e-7):
+            // the divider's 512-bit square root and division took a sixth of the time.
+            let y = _mm512_rsqrt14_ps(len2);
+            let hx = _mm512_mul_ps(len2, _mm512_set1_ps(0.5));
+            let inv = _mm512_mul_ps(
+                y,
+                _mm512_fnmadd_ps(_mm512_mul_ps(hx, y), y, _mm512_set1_ps(1.5)),
+            );
+            let ok = _mm512_cmp_ps_mask::<_CMP_GT_OQ>(len2, _mm512_setzero_ps())
+                & _mm512_cmp_ps_mask::<_CMP_LT_OQ>(len2, _mm512_set1_ps(f32::INFINITY));
+            [
+                _mm512_maskz_mul_ps(ok, v[0], inv),
+                _mm512_maskz_mul_ps(ok, v[1], inv),
+                _mm512_maskz_mul_ps(ok, v[2], inv),
+            ]
+        }
+    }
+
+    /// [`block8`] for 16 vertices in 512-bit registers: each blended matrix is one
+    /// register (one FMA per influence), the 16 are transposed to one vertex per lane,
+    /// and inputs and outputs convert between 16 records and rows with two-source
+    /// permutes instead of gathers.
+    ///
+    /// # Safety
+    /// AVX-512F and DQ; `base + 16` vertices in every given slice.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn block16<const K: usize>(
+        base: usize,
+        matrices: &[Mat4],
+        joints: &[[u16; K]],
+        weights: &[[f32; K]],
+        positions: &[Vec3],
+        normals: Option<&[Vec3]>,
+        tangents: Option<&[Vec4]>,
+        out_positions: &mut [Vec3],
+        out_normals: Option<&mut [Vec3]>,
+        out_tangents: Option<&mut [Vec4]>,
+    ) {
+        // SAFETY: per the contract; every slice access below is checked.
+        unsafe {
+            let zero = _mm512_setzero_ps();
+            let mut m = [zero; 16];
+            for (l, m) in m.iter_mut().enumerate() {
+                let v = base + l;
+                let j = &joints[v];
+                if j.iter().any(|&x| usize::from(x) >= matrices.len()) {
+                    joint_out_of_range(matrices.len());
+                }
+                *m = blend512(matrices, j, &weights[v]);
+            }
+            let [c0, c1, c2, c3] = transpose_columns(&m);
+            let apply = |v: &[__m512; 3], add: [__m512; 3]| -> [__m512; 3] {
+                let mut r = [zero; 3];
+                for i in 0..3 {
+                    let x = _mm512_fmadd_ps(c2[i], v[2], add[i]);
+                    let x = _mm512_fmadd_ps(c1[i], v[1], x);
+                    r[i] = _mm512_fmadd_ps(c0[i], v[0], x);
+                }
+                r
+            };
+            let p = deinterleave3(floats3(&positions[base..base + 16]).as_ptr());
+            let out = floats3_mut(&mut out_positions[base..base + 16]).as_mut_ptr();
+            interleave3(&apply(&p, c3), out);
+            if let (Some(i), Some(o)) = (normals, out_normals) {
+                let n = deinterleave3(floats3(&i[base..base + 16]).as_ptr());
+                let cross = |a: &[__m512; 3], b: &[__m512; 3]| -> [__m512; 3] {
+                    let mut r = [zero; 3];
+                    for (c, r) in r.iter_mut().enumerate() {
+                        let (j, k) = ((c + 1) % 3, (c + 2) % 3);
+                        *r = _mm512_fmsub_ps(a[j], b[k], _mm512_mul_ps(a[k], b[j]));
+                    }
+                    r
+                };
+                // cof(M) = (c1 × c2 | c2 × c0 | c0 × c1), det = c0 · (c1 × c2).
+                let (k0, k1, k2) = (cross(&c1, &c2), cross(&c2, &c0), cross(&c0, &c1));
+                let det = _mm512_fmadd_ps(
+                    c0[2],
+                    k0[2],
+                    _mm512_fmadd_ps(c0[1], k0[1], _mm512_mul_ps(c0[0], k0[0])),
+                );
+                let sign = _mm512_and_ps(det, _mm512_set1_ps(-0.0));
+                let mut v = [zero; 3];
+                for c in 0..3 {
+                    let r = _mm512_mul_ps(k0[c], n[0]);
+                    let r = _mm512_fmadd_ps(k1[c], n[1], r);
+                    v[c] = _mm512_xor_ps(_mm512_fmadd_ps(k2[c], n[2], r), sign);
+                }
+                let out = floats3_mut(&mut o[base..base + 16]).as_mut_ptr();
+                interleave3(&normalize16(v), out);
+            }
+            if let (Some(i), Some(o)) = (tangents, out_tangents) {
+                let t = deinterleave4(floats4(&i[base..base + 16]).as_ptr());
+                let [x, y, z] = normalize16(apply(&[t[0], t[1], t[2]], [zero; 3]));
+                let out = floats4_mut(&mut o[base..base + 16]).as_mut_ptr();
+                interleave4(&[x, y, z, t[3]], out);
+            }
+        }
+    }
+
+    /// Blocks of 16 vertices ([`block16`]), then the rest by [`full`].
+    #[target_feature(enable = "avx512f,avx512dq,avx2,fma")]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn full512<const K: usize>(
+        matrices: &[Mat4],
+        joints: &[[u16; K]],
+        weights: &[[f32; K]],
+        positions: &[Vec3],
+        normals: Option<&[Vec3]>,
+        tangents: Option<&[Vec4]>,
+        out_positions: &mut [Vec3],
+        mut out_normals: Option<&mut [Vec3]>,
+        mut out_tangents: Option<&mut [Vec4]>,
+    ) {
+        let n = positions.len();
+        let blocks = n / 16 * 16;
+        for base in (0..blocks).step_by(16) {
+            // SAFETY: AVX-512F and DQ are enabled; `base + 16 <= n`, within every slice
+            // (the caller checked their lengths).
+            unsafe {
+                block16::<K>(
+                    base,
+                    matrices,
+                    joints,
+                    weights,
+                    positions,
+                    normals,
+                    tangents,
+                    out_positions,
+                    out_normals.as_deref_mut(),
+                    out_tangents.as_deref_mut(),
+                );
+            }
+        }
+        full::<K>(
+            matrices,
+            &joints[blocks..],
+            &weights[blocks..],
+            &positions[blocks..],
+            normals.map(|x| &x[blocks..]),
+            tangents.map(|x| &x[blocks..]),
+            &mut out_positions[blocks..],
+            out_normals.map(|x| &mut x[blocks..]),
+            out_tangents.map(|x| &mut x[blocks..]),
+        );
     }
 
     /// Blocks of 8 vertices ([`block8`]), then the rest one by one ([`each`]).
@@ -968,6 +1343,90 @@ mod tests {
         positions_match_for::<4>();
         positions_match_for::<8>();
         positions_match_for::<9>();
+    }
+
+    /// Positions, normals and tangents against the reference for every vertex count up to
+    /// 40 (blocks of 16, of 8 and single vertices in every mix) and K = 1, 2, 4.
+    fn frames_match_for<const K: usize>() {
+        let mut s = 29u64 + K as u64;
+        let mats = matrices(&mut s);
+        for n in 0..41 {
+            let (joints, weights, positions) = vertices::<K>(&mut s, n);
+            let (normals, tangents) = frames(&mut s, n, -1.0);
+            let (rp, rn, rt) = reference(&mats, &joints, &weights, &positions, &normals, &tangents);
+            let (mut p, mut nn, mut t) = (
+                vec![Vec3::ZERO; n],
+                vec![Vec3::ZERO; n],
+                vec![Vec4::ZERO; n],
+            );
+            skin_fixed::<K>(
+                &mats,
+                &joints,
+                &weights,
+                &positions,
+                Some(&normals),
+                Some(&tangents),
+                &mut p,
+                Some(&mut nn),
+                Some(&mut t),
+            );
+            for v in 0..n {
+                assert!(close(p[v], rp[v], 2e-5), "K={K} n={n} position {v}");
+                if rn[v].length() > 0.5 {
+                    assert!(
+                        close(nn[v], rn[v], 1e-3),
+                        "K={K} n={n} normal {v}: {} vs {}",
+                        nn[v],
+                        rn[v]
+                    );
+                }
+                assert!(
+                    close(t[v].truncate(), rt[v].truncate(), 1e-4),
+                    "K={K} n={n} tangent {v}"
+                );
+                assert_eq!(t[v].w, -1.0, "K={K} n={n} tangent sign {v}");
+            }
+        }
+    }
+
+    #[test]
+    fn vanishing_normals_and_tangents_come_out_zero() {
+        let mut s = 41u64;
+        let mats = matrices(&mut s);
+        // 19 vertices: a block of 16 and a tail, every normal and tangent zero or NaN.
+        let (joints, weights, positions) = vertices::<4>(&mut s, 19);
+        let normals: Vec<Vec3> = (0..19)
+            .map(|v| if v % 2 == 0 { Vec3::ZERO } else { Vec3::NAN })
+            .collect();
+        let tangents = vec![Vec4::new(0.0, 0.0, 0.0, 1.0); 19];
+        let (mut p, mut n, mut t) = (
+            vec![Vec3::ONE; 19],
+            vec![Vec3::ONE; 19],
+            vec![Vec4::ONE; 19],
+        );
+        skin_fixed::<4>(
+            &mats,
+            &joints,
+            &weights,
+            &positions,
+            Some(&normals),
+            Some(&tangents),
+            &mut p,
+            Some(&mut n),
+            Some(&mut t),
+        );
+        assert!(n.iter().all(|&x| x == Vec3::ZERO), "{n:?}");
+        assert!(
+            t.iter().all(|&x| x == Vec4::new(0.0, 0.0, 0.0, 1.0)),
+            "{t:?}"
+        );
+    }
+
+    #[test]
+    fn frames_match_the_reference_for_every_tail() {
+        frames_match_for::<1>();
+        frames_match_for::<2>();
+        frames_match_for::<4>();
     }
 
     #[test]
