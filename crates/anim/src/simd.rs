@@ -678,12 +678,22 @@ unsafe fn blend2_chunk8(
     };
     let (q, t, s, ok) = v;
     let count = LANES.min(n - first);
-    for (l, (o, r)) in out[first..first + count]
-        .iter_mut()
-        .zip(&rest[first..first + count])
-        .enumerate()
-    {
-        // A vanishing (or non-finite) sum falls back to the rest rotation.
+    let range = first..first + count;
+    store_blended(&mut out[range.clone()], &rest[range], &q, &t, &s, ok as u32);
+}
+
+/// Writes blended joints `out[l]` from lane `l` of `q`, `t`, `s`; a joint whose bit in
+/// `ok` is clear (its rotation sum vanished or is not finite) takes `rest`'s rotation.
+#[inline(always)]
+fn store_blended(
+    out: &mut [Transform],
+    rest: &[Transform],
+    q: &[__m128],
+    t: &[__m128],
+    s: &[__m128],
+    ok: u32,
+) {
+    for (l, (o, r)) in out.iter_mut().zip(rest).enumerate() {
         let rotation = if ok & (1 << l) != 0 {
             Quat::from_vec4(Vec4::from(q[l]))
         } else {
@@ -760,28 +770,15 @@ unsafe fn sample_blend2_x16(
                     let t = transpose16(t[0], t[1], t[2], zero);
                     let sc = transpose16(sc[0], sc[1], sc[2], zero);
                     let count = 16.min(n - first);
-                    for (l, (o, r)) in out[first..first + count]
-                        .iter_mut()
-                        .zip(&rest[first..first + count])
-                        .enumerate()
-                    {
-                        // A vanishing (or non-finite) sum falls back to the rest rotation.
-                        let rotation = if ok & (1 << l) != 0 {
-                            Quat::from_vec4(Vec4::from(q[l]))
-                        } else {
-                            r.rotation
-                        };
-                        if FLAT {
-                            // SAFETY: FLAT holds.
-                            store_trs(o, t[l], rotation.into(), sc[l]);
-                            continue;
-                        }
-                        *o = Transform {
-                            translation: Vec3::from(Vec3A::from(t[l])),
-                            rotation,
-                            scale: Vec3::from(Vec3A::from(sc[l])),
-                        };
-                    }
+                    let range = first..first + count;
+                    store_blended(
+                        &mut out[range.clone()],
+                        &rest[range],
+                        &q,
+                        &t,
+                        &sc,
+                        u32::from(ok),
+                    );
                     true
                 }
                 _ => false,

@@ -146,20 +146,22 @@ pub fn skin_positions_fixed<const K: usize>(
     assert!(joints.len() >= n && weights.len() >= n && out.len() >= n);
     #[cfg(target_arch = "x86_64")]
     {
-        if K <= 8
+        type Kernel<const K: usize> =
+            unsafe fn(&[Mat4], &[[u16; K]], &[[f32; K]], &[Vec3], &mut [Vec3]);
+        let kernel: Option<Kernel<K>> = if K <= 8
             && std::is_x86_feature_detected!("avx512f")
             && std::is_x86_feature_detected!("avx512bw")
         {
-            // SAFETY: the CPU supports the features the function is compiled for.
+            Some(fast::positions_avx512::<K>)
+        } else if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            Some(fast::positions::<K>)
+        } else {
+            None
+        };
+        if let Some(kernel) = kernel {
+            // SAFETY: the CPU supports the features the kernel is compiled for.
             fast::with_aligned_palette(matrices, |m| unsafe {
-                fast::positions_avx512::<K>(m, joints, weights, positions, out);
-            });
-            return;
-        }
-        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
-            // SAFETY: the CPU supports the features the function is compiled for.
-            fast::with_aligned_palette(matrices, |m| unsafe {
-                fast::positions::<K>(m, joints, weights, positions, out);
+                kernel(m, joints, weights, positions, out);
             });
             return;
         }
@@ -217,27 +219,30 @@ pub fn skin_fixed<const K: usize>(
     }
     #[cfg(target_arch = "x86_64")]
     {
-        if std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("avx512dq") {
-            // SAFETY: the CPU supports the features the function is compiled for.
+        type Kernel<const K: usize> = unsafe fn(
+            &[Mat4],
+            &[[u16; K]],
+            &[[f32; K]],
+            &[Vec3],
+            Option<&[Vec3]>,
+            Option<&[Vec4]>,
+            &mut [Vec3],
+            Option<&mut [Vec3]>,
+            Option<&mut [Vec4]>,
+        );
+        let kernel: Option<Kernel<K>> = if std::is_x86_feature_detected!("avx512f")
+            && std::is_x86_feature_detected!("avx512dq")
+        {
+            Some(fast::full512::<K>)
+        } else if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            Some(fast::full::<K>)
+        } else {
+            None
+        };
+        if let Some(kernel) = kernel {
+            // SAFETY: the CPU supports the features the kernel is compiled for.
             fast::with_aligned_palette(matrices, |matrices| unsafe {
-                fast::full512::<K>(
-                    matrices,
-                    joints,
-                    weights,
-                    positions,
-                    normals,
-                    tangents,
-                    out_positions,
-                    out_normals,
-                    out_tangents,
-                );
-            });
-            return;
-        }
-        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
-            // SAFETY: the CPU supports the features the function is compiled for.
-            fast::with_aligned_palette(matrices, |matrices| unsafe {
-                fast::full::<K>(
+                kernel(
                     matrices,
                     joints,
                     weights,
@@ -1257,6 +1262,33 @@ mod tests {
         (normals, tangents)
     }
 
+    /// Skinned positions, normals and tangents against the reference's: positions to
+    /// 2e-5, normals to 1e-3 where the reference normal is well conditioned (blends of
+    /// mirrored and plain matrices can be near-singular), tangents to 1e-4 with sign `w`.
+    fn assert_frames(
+        label: &str,
+        got: (&[Vec3], &[Vec3], &[Vec4]),
+        want: (&[Vec3], &[Vec3], &[Vec4]),
+        w: f32,
+    ) {
+        for v in 0..want.0.len() {
+            assert!(close(got.0[v], want.0[v], 2e-5), "{label} position {v}");
+            if want.1[v].length() > 0.5 {
+                assert!(
+                    close(got.1[v], want.1[v], 1e-3),
+                    "{label} normal {v}: {} vs {}",
+                    got.1[v],
+                    want.1[v]
+                );
+            }
+            assert!(
+                close(got.2[v].truncate(), want.2[v].truncate(), 1e-4),
+                "{label} tangent {v}"
+            );
+            assert_eq!(got.2[v].w, w, "{label} tangent sign {v}");
+        }
+    }
+
     /// The reference [`skin`] of `K`-influence vertices: positions, normals, tangents.
     fn reference<const K: usize>(
         mats: &[Mat4],
@@ -1370,22 +1402,12 @@ mod tests {
                 Some(&mut nn),
                 Some(&mut t),
             );
-            for v in 0..n {
-                assert!(close(p[v], rp[v], 2e-5), "K={K} n={n} position {v}");
-                if rn[v].length() > 0.5 {
-                    assert!(
-                        close(nn[v], rn[v], 1e-3),
-                        "K={K} n={n} normal {v}: {} vs {}",
-                        nn[v],
-                        rn[v]
-                    );
-                }
-                assert!(
-                    close(t[v].truncate(), rt[v].truncate(), 1e-4),
-                    "K={K} n={n} tangent {v}"
-                );
-                assert_eq!(t[v].w, -1.0, "K={K} n={n} tangent sign {v}");
-            }
+            assert_frames(
+                &format!("K={K} n={n}"),
+                (&p, &nn, &t),
+                (&rp, &rn, &rt),
+                -1.0,
+            );
         }
     }
 
@@ -1523,23 +1545,8 @@ mod tests {
                 p[v],
                 rp[v]
             );
-            assert!(close(fp[v], rp[v], 2e-5), "position {v}");
-            // Blends of mirrored and plain matrices can be near-singular; compare where
-            // the reference normal is well conditioned.
-            if rn[v].length() > 0.5 {
-                assert!(
-                    close(fn_[v], rn[v], 1e-3),
-                    "normal {v}: {} vs {}",
-                    fn_[v],
-                    rn[v]
-                );
-            }
-            assert!(
-                close(ft[v].truncate(), rt[v].truncate(), 1e-4),
-                "tangent {v}"
-            );
-            assert_eq!(ft[v].w, -1.0);
         }
+        assert_frames("K=4", (&fp, &fn_, &ft), (&rp, &rn, &rt), -1.0);
         // Each kernel on its own (the dispatcher picks only one of them).
         #[cfg(target_arch = "x86_64")]
         if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
@@ -1549,6 +1556,26 @@ mod tests {
             for v in 0..n {
                 assert!(close(q[v], rp[v], 2e-5), "AVX2 position {v}");
             }
+            let (mut p2, mut n2, mut t2) = (
+                vec![Vec3::ZERO; n],
+                vec![Vec3::ZERO; n],
+                vec![Vec4::ZERO; n],
+            );
+            // SAFETY: as above.
+            unsafe {
+                fast::full::<4>(
+                    &mats,
+                    &joints,
+                    &weights,
+                    &positions,
+                    Some(&normals),
+                    Some(&tangents),
+                    &mut p2,
+                    Some(&mut n2),
+                    Some(&mut t2),
+                );
+            }
+            assert_frames("AVX2", (&p2, &n2, &t2), (&rp, &rn, &rt), -1.0);
         }
         let mut q = vec![Vec3::ZERO; n];
         for v in 0..n {
