@@ -980,7 +980,7 @@ mod fast {
     /// permutes instead of gathers.
     ///
     /// # Safety
-    /// AVX-512F and DQ; `base + 16` vertices in every given slice.
+    /// AVX-512F, BW and DQ; `base + 16` vertices in every given slice.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     unsafe fn block16<const K: usize>(
@@ -998,14 +998,35 @@ mod fast {
         // SAFETY: per the contract; every slice access below is checked.
         unsafe {
             let zero = _mm512_setzero_ps();
-            let mut m = [zero; 16];
-            for (l, m) in m.iter_mut().enumerate() {
-                let v = base + l;
-                let j = &joints[v];
-                if j.iter().any(|&x| usize::from(x) >= matrices.len()) {
-                    joint_out_of_range(matrices.len());
+            // The block's 16·K joint indices checked 32 at a time (instead of a branch
+            // per influence); with 65 536 matrices or more every index is in range.
+            let joints = &joints[base..base + 16];
+            let count = matrices.len();
+            if count <= usize::from(u16::MAX) {
+                let limit = _mm512_set1_epi16(count as u16 as i16);
+                let p = joints.as_ptr().cast::<i16>();
+                let mut bad = 0;
+                for i in (0..16 * K).step_by(32) {
+                    let left = 16 * K - i;
+                    let mask: __mmask32 = if left >= 32 {
+                        u32::MAX
+                    } else {
+                        (1 << left) - 1
+                    };
+                    let v = _mm512_maskz_loadu_epi16(mask, p.add(i));
+                    bad |= _mm512_mask_cmpge_epu16_mask(mask, v, limit);
                 }
-                *m = blend512(matrices, j, &weights[v]);
+                if bad != 0 {
+                    joint_out_of_range(count);
+                }
+            }
+            // Weights through an opaque pointer, addressed base + displacement (see
+            // `positions_avx512`).
+            let w =
+                &*std::hint::black_box(weights[base..base + 16].as_ptr().cast::<[[f32; K]; 16]>());
+            let mut m = [zero; 16];
+            for ((m, j), w) in m.iter_mut().zip(joints).zip(w) {
+                *m = blend512(matrices, j, w);
             }
             let [c0, c1, c2, c3] = transpose_columns(&m);
             let apply = |v: &[__m512; 3], add: [__m512; 3]| -> [__m512; 3] {
@@ -1057,7 +1078,7 @@ mod fast {
     }
 
     /// Blocks of 16 vertices ([`block16`]), then the rest by [`full`].
-    #[target_feature(enable = "avx512f,avx512dq,avx2,fma")]
+    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx2,fma")]
     #[allow(clippy::too_many_arguments)]
     pub(super) fn full512<const K: usize>(
         matrices: &[Mat4],
@@ -1073,7 +1094,7 @@ mod fast {
         let n = positions.len();
         let blocks = n / 16 * 16;
         for base in (0..blocks).step_by(16) {
-            // SAFETY: AVX-512F and DQ are enabled; `base + 16 <= n`, within every slice
+            // SAFETY: AVX-512F, BW and DQ are enabled; `base + 16 <= n`, within every slice
             // (the caller checked their lengths).
             unsafe {
                 block16::<K>(
@@ -1465,6 +1486,34 @@ mod tests {
             assert!(
                 r.is_err(),
                 "index 16 of 16 matrices at vertex {bad} was accepted"
+            );
+        }
+        // The frames kernels: in a block of 16, a block of 8 and the single tail.
+        for bad in [5, 20, 38] {
+            let (mut joints, weights, positions) = vertices::<4>(&mut s, 40);
+            let (normals, tangents) = frames(&mut s, 40, 1.0);
+            joints[bad][1] = 16;
+            let (mut p, mut n, mut t) = (
+                vec![Vec3::ZERO; 40],
+                vec![Vec3::ZERO; 40],
+                vec![Vec4::ZERO; 40],
+            );
+            let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                skin_fixed::<4>(
+                    &mats,
+                    &joints,
+                    &weights,
+                    &positions,
+                    Some(&normals),
+                    Some(&tangents),
+                    &mut p,
+                    Some(&mut n),
+                    Some(&mut t),
+                );
+            }));
+            assert!(
+                r.is_err(),
+                "frames: index 16 of 16 matrices at vertex {bad} was accepted"
             );
         }
     }
