@@ -245,7 +245,10 @@ pub fn clamp_local(
         }
         JointKind::Hinge { axis, min, max } => {
             let axis = unit(axis);
-            let delta = rest_offset(rest, local);
+            // `rest⁻¹ · local`, not normalised: the twist angle and the twist's direction
+            // do not depend on its length, and the result is normalised once at the end
+            // (this runs for every joint of every iteration of every solver).
+            let delta = positive_w(rest.rotation.inverse() * local.rotation);
             // The twist part of Δ about the axis, found without trigonometry; only an angle
             // outside the range needs the angle itself.
             let s = Vec3::new(delta.x, delta.y, delta.z).dot(axis);
@@ -264,9 +267,8 @@ pub fn clamp_local(
                 }
             };
             if inside {
-                let len = twist.length();
-                local.rotation = if len > 1e-12 {
-                    (rest.rotation * (twist * (1.0 / len))).normalize()
+                local.rotation = if twist.length_squared() > 1e-24 {
+                    (rest.rotation * twist).normalize()
                 } else {
                     // A half turn about a perpendicular axis: no twist at all.
                     rest.rotation
