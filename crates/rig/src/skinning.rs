@@ -219,30 +219,21 @@ pub fn skin_fixed<const K: usize>(
     }
     #[cfg(target_arch = "x86_64")]
     {
-        type Kernel<const K: usize> = unsafe fn(
-            &[Mat4],
-            &[[u16; K]],
-            &[[f32; K]],
-            &[Vec3],
-            Option<&[Vec3]>,
-            Option<&[Vec4]>,
-            &mut [Vec3],
-            Option<&mut [Vec3]>,
-            Option<&mut [Vec4]>,
-        );
-        let kernel: Option<Kernel<K>> = if std::is_x86_feature_detected!("avx512f")
-            && std::is_x86_feature_detected!("avx512dq")
-        {
-            Some(fast::full512::<K>)
-        } else if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
-            Some(fast::full::<K>)
-        } else {
-            None
-        };
+        let kernel: Option<unsafe fn(&mut fast::Skin<'_, K>)> =
+            if std::is_x86_feature_detected!("avx512f")
+                && std::is_x86_feature_detected!("avx512bw")
+                && std::is_x86_feature_detected!("avx512dq")
+            {
+                Some(fast::full512::<K>)
+            } else if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")
+            {
+                Some(fast::full::<K>)
+            } else {
+                None
+            };
         if let Some(kernel) = kernel {
-            // SAFETY: the CPU supports the features the kernel is compiled for.
-            fast::with_aligned_palette(matrices, |matrices| unsafe {
-                kernel(
+            fast::with_aligned_palette(matrices, |matrices| {
+                let mut job = fast::Skin {
                     matrices,
                     joints,
                     weights,
@@ -252,7 +243,9 @@ pub fn skin_fixed<const K: usize>(
                     out_positions,
                     out_normals,
                     out_tangents,
-                );
+                };
+                // SAFETY: the CPU supports the features the kernel is compiled for.
+                unsafe { kernel(&mut job) };
             });
             return;
         }
@@ -393,13 +386,49 @@ mod fast {
         }
     }
 
+    /// `count` in every 16-bit lane: joint indices at or above it are out of range. `None`
+    /// with 65 536 matrices or more, when every index is in range.
+    ///
+    /// # Safety
+    /// AVX-512F must be available.
+    #[inline(always)]
+    unsafe fn index_limit(count: usize) -> Option<__m512i> {
+        // SAFETY: AVX-512F per the contract.
+        (count <= usize::from(u16::MAX)).then(|| unsafe { _mm512_set1_epi16(count as u16 as i16) })
+    }
+
+    /// Whether any of the `len` joint indices at `p` is at or above `limit`'s lanes,
+    /// checked 32 at a time (one compare for a block's indices instead of a branch per
+    /// influence).
+    ///
+    /// # Safety
+    /// AVX-512F and BW must be available, and `p` point at `len` readable indices.
+    #[inline(always)]
+    unsafe fn any_at_or_above(p: *const i16, len: usize, limit: __m512i) -> bool {
+        // SAFETY: per the contract; masked lanes are not read.
+        unsafe {
+            let mut bad = 0;
+            for i in (0..len).step_by(32) {
+                let left = len - i;
+                let mask: __mmask32 = if left >= 32 {
+                    u32::MAX
+                } else {
+                    (1 << left) - 1
+                };
+                let v = _mm512_maskz_loadu_epi16(mask, p.add(i));
+                bad |= _mm512_mask_cmpge_epu16_mask(mask, v, limit);
+            }
+            bad != 0
+        }
+    }
+
     #[cold]
     #[inline(never)]
     fn joint_out_of_range(count: usize) -> ! {
         panic!("a joint index is out of range of the {count} skinning matrices")
     }
 
-    /// AVX-512 (F and BW; `K` ≤ 8): a whole matrix is one register, so blending `K`
+    /// AVX-512 (F and BW): a whole matrix is one register, so blending `K`
     /// matrices is `K` FMAs; `M · p` is one multiply by `(px×4 | py×4 | pz×4 | 1×4)` and
     /// a sum of the four column quarters. Vertices go four at a time: one masked load
     /// brings their 12 position floats, one compare checks their `4·K` joint indices
@@ -424,13 +453,9 @@ mod fast {
         });
         let pack = _mm512_set_epi32(15, 15, 15, 15, 14, 13, 12, 10, 9, 8, 6, 5, 4, 2, 1, 0);
         let ones = _mm512_set1_ps(1.0);
-        assert!(K <= 8, "4·K joint indices must fit one 512-bit register");
-        let block_joints: __mmask32 = if K >= 8 { u32::MAX } else { (1 << (4 * K)) - 1 };
-        // Indices at or above `limit` are out of range; with 65 536 matrices or more,
-        // none is.
         let count = matrices.len();
-        let check = count <= usize::from(u16::MAX);
-        let limit = _mm512_set1_epi16(count as u16 as i16);
+        // SAFETY: AVX-512F is enabled for this function.
+        let limit = unsafe { index_limit(count) };
         for (((o, p), j), w) in out[..blocks]
             .chunks_exact_mut(4)
             .zip(positions[..blocks].chunks_exact(4))
@@ -440,9 +465,10 @@ mod fast {
             // SAFETY: the 12 floats of the 4 vertices in `p`; the masked lanes are
             // not read.
             let p = unsafe { _mm512_mask_loadu_ps(ones, 0x0FFF, p.as_ptr().cast::<f32>()) };
-            // SAFETY: the 4·K indices of the 4 vertices in `j`; masked lanes not read.
-            let idx = unsafe { _mm512_maskz_loadu_epi16(block_joints, j.as_ptr().cast::<i16>()) };
-            if check && _mm512_mask_cmpge_epu16_mask(block_joints, idx, limit) != 0 {
+            // SAFETY: the 4·K indices of the 4 vertices in `j`.
+            if let Some(limit) = limit
+                && unsafe { any_at_or_above(j.as_ptr().cast(), 4 * K, limit) }
+            {
                 joint_out_of_range(count);
             }
             // The weights are read through a pointer the optimiser cannot tie to the
@@ -630,24 +656,51 @@ mod fast {
         v.map(|c| _mm256_and_ps(_mm256_mul_ps(c, inv), ok))
     }
 
+    /// One frames skinning job: the palette, the influences, the inputs and their outputs
+    /// (normals and tangents each optional, with their output). Lengths are checked by
+    /// [`super::skin_fixed`].
+    pub(super) struct Skin<'a, const K: usize> {
+        pub matrices: &'a [Mat4],
+        pub joints: &'a [[u16; K]],
+        pub weights: &'a [[f32; K]],
+        pub positions: &'a [Vec3],
+        pub normals: Option<&'a [Vec3]>,
+        pub tangents: Option<&'a [Vec4]>,
+        pub out_positions: &'a mut [Vec3],
+        pub out_normals: Option<&'a mut [Vec3]>,
+        pub out_tangents: Option<&'a mut [Vec4]>,
+    }
+
+    impl<const K: usize> Skin<'_, K> {
+        /// The same job for vertices `from..` (reborrowed).
+        fn tail(&mut self, from: usize) -> Skin<'_, K> {
+            Skin {
+                matrices: self.matrices,
+                joints: &self.joints[from..],
+                weights: &self.weights[from..],
+                positions: &self.positions[from..],
+                normals: self.normals.map(|x| &x[from..]),
+                tangents: self.tangents.map(|x| &x[from..]),
+                out_positions: &mut self.out_positions[from..],
+                out_normals: self.out_normals.as_deref_mut().map(|x| &mut x[from..]),
+                out_tangents: self.out_tangents.as_deref_mut().map(|x| &mut x[from..]),
+            }
+        }
+    }
+
     /// Skins vertices `base..base + 8` with their blended matrices transposed to one
     /// vertex per 256-bit lane: the cofactor normals, tangents and positions are then
     /// plain lane-wise arithmetic, with no horizontal operations.
     #[inline]
     #[target_feature(enable = "avx2,fma")]
-    #[allow(clippy::too_many_arguments)]
-    fn block8<const K: usize>(
-        base: usize,
-        matrices: &[Mat4],
-        joints: &[[u16; K]],
-        weights: &[[f32; K]],
-        positions: &[Vec3],
-        normals: Option<&[Vec3]>,
-        tangents: Option<&[Vec4]>,
-        out_positions: &mut [Vec3],
-        out_normals: Option<&mut [Vec3]>,
-        out_tangents: Option<&mut [Vec4]>,
-    ) {
+    fn block8<const K: usize>(base: usize, job: &mut Skin<'_, K>) {
+        let (matrices, joints, weights) = (job.matrices, job.joints, job.weights);
+        let (positions, normals, tangents) = (job.positions, job.normals, job.tangents);
+        let out_positions = &mut *job.out_positions;
+        let (out_normals, out_tangents) = (
+            job.out_normals.as_deref_mut(),
+            job.out_tangents.as_deref_mut(),
+        );
         let zero = _mm256_setzero_ps();
         let (mut lo, mut hi) = ([zero; 8], [zero; 8]);
         for l in 0..8 {
@@ -982,19 +1035,14 @@ mod fast {
     /// # Safety
     /// AVX-512F, BW and DQ; `base + 16` vertices in every given slice.
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    unsafe fn block16<const K: usize>(
-        base: usize,
-        matrices: &[Mat4],
-        joints: &[[u16; K]],
-        weights: &[[f32; K]],
-        positions: &[Vec3],
-        normals: Option<&[Vec3]>,
-        tangents: Option<&[Vec4]>,
-        out_positions: &mut [Vec3],
-        out_normals: Option<&mut [Vec3]>,
-        out_tangents: Option<&mut [Vec4]>,
-    ) {
+    unsafe fn block16<const K: usize>(base: usize, job: &mut Skin<'_, K>) {
+        let (matrices, joints, weights) = (job.matrices, job.joints, job.weights);
+        let (positions, normals, tangents) = (job.positions, job.normals, job.tangents);
+        let out_positions = &mut *job.out_positions;
+        let (out_normals, out_tangents) = (
+            job.out_normals.as_deref_mut(),
+            job.out_tangents.as_deref_mut(),
+        );
         // SAFETY: per the contract; every slice access below is checked.
         unsafe {
             let zero = _mm512_setzero_ps();
@@ -1002,23 +1050,10 @@ mod fast {
             // per influence); with 65 536 matrices or more every index is in range.
             let joints = &joints[base..base + 16];
             let count = matrices.len();
-            if count <= usize::from(u16::MAX) {
-                let limit = _mm512_set1_epi16(count as u16 as i16);
-                let p = joints.as_ptr().cast::<i16>();
-                let mut bad = 0;
-                for i in (0..16 * K).step_by(32) {
-                    let left = 16 * K - i;
-                    let mask: __mmask32 = if left >= 32 {
-                        u32::MAX
-                    } else {
-                        (1 << left) - 1
-                    };
-                    let v = _mm512_maskz_loadu_epi16(mask, p.add(i));
-                    bad |= _mm512_mask_cmpge_epu16_mask(mask, v, limit);
-                }
-                if bad != 0 {
-                    joint_out_of_range(count);
-                }
+            if let Some(limit) = index_limit(count)
+                && any_at_or_above(joints.as_ptr().cast(), 16 * K, limit)
+            {
+                joint_out_of_range(count);
             }
             // Weights through an opaque pointer, addressed base + displacement (see
             // `positions_avx512`).
@@ -1079,110 +1114,38 @@ mod fast {
 
     /// Blocks of 16 vertices ([`block16`]), then the rest by [`full`].
     #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx2,fma")]
-    #[allow(clippy::too_many_arguments)]
-    pub(super) fn full512<const K: usize>(
-        matrices: &[Mat4],
-        joints: &[[u16; K]],
-        weights: &[[f32; K]],
-        positions: &[Vec3],
-        normals: Option<&[Vec3]>,
-        tangents: Option<&[Vec4]>,
-        out_positions: &mut [Vec3],
-        mut out_normals: Option<&mut [Vec3]>,
-        mut out_tangents: Option<&mut [Vec4]>,
-    ) {
-        let n = positions.len();
+    pub(super) fn full512<const K: usize>(job: &mut Skin<'_, K>) {
+        let n = job.positions.len();
         let blocks = n / 16 * 16;
         for base in (0..blocks).step_by(16) {
             // SAFETY: AVX-512F, BW and DQ are enabled; `base + 16 <= n`, within every slice
             // (the caller checked their lengths).
-            unsafe {
-                block16::<K>(
-                    base,
-                    matrices,
-                    joints,
-                    weights,
-                    positions,
-                    normals,
-                    tangents,
-                    out_positions,
-                    out_normals.as_deref_mut(),
-                    out_tangents.as_deref_mut(),
-                );
-            }
+            unsafe { block16::<K>(base, job) };
         }
-        full::<K>(
-            matrices,
-            &joints[blocks..],
-            &weights[blocks..],
-            &positions[blocks..],
-            normals.map(|x| &x[blocks..]),
-            tangents.map(|x| &x[blocks..]),
-            &mut out_positions[blocks..],
-            out_normals.map(|x| &mut x[blocks..]),
-            out_tangents.map(|x| &mut x[blocks..]),
-        );
+        full::<K>(&mut job.tail(blocks));
     }
 
     /// Blocks of 8 vertices ([`block8`]), then the rest one by one ([`each`]).
     #[target_feature(enable = "avx2,fma")]
-    #[allow(clippy::too_many_arguments)]
-    pub(super) fn full<const K: usize>(
-        matrices: &[Mat4],
-        joints: &[[u16; K]],
-        weights: &[[f32; K]],
-        positions: &[Vec3],
-        normals: Option<&[Vec3]>,
-        tangents: Option<&[Vec4]>,
-        out_positions: &mut [Vec3],
-        mut out_normals: Option<&mut [Vec3]>,
-        mut out_tangents: Option<&mut [Vec4]>,
-    ) {
-        let n = positions.len();
+    pub(super) fn full<const K: usize>(job: &mut Skin<'_, K>) {
+        let n = job.positions.len();
         let blocks = n / 8 * 8;
         for base in (0..blocks).step_by(8) {
-            block8::<K>(
-                base,
-                matrices,
-                joints,
-                weights,
-                positions,
-                normals,
-                tangents,
-                out_positions,
-                out_normals.as_deref_mut(),
-                out_tangents.as_deref_mut(),
-            );
+            block8::<K>(base, job);
         }
-        each::<K>(
-            blocks..n,
-            matrices,
-            joints,
-            weights,
-            positions,
-            normals,
-            tangents,
-            out_positions,
-            out_normals,
-            out_tangents,
-        );
+        each::<K>(blocks..n, job);
     }
 
     /// One vertex at a time, for `range`.
     #[target_feature(enable = "avx2,fma")]
-    #[allow(clippy::too_many_arguments)]
-    pub(super) fn each<const K: usize>(
-        range: std::ops::Range<usize>,
-        matrices: &[Mat4],
-        joints: &[[u16; K]],
-        weights: &[[f32; K]],
-        positions: &[Vec3],
-        normals: Option<&[Vec3]>,
-        tangents: Option<&[Vec4]>,
-        out_positions: &mut [Vec3],
-        mut out_normals: Option<&mut [Vec3]>,
-        mut out_tangents: Option<&mut [Vec4]>,
-    ) {
+    pub(super) fn each<const K: usize>(range: std::ops::Range<usize>, job: &mut Skin<'_, K>) {
+        let (matrices, joints, weights) = (job.matrices, job.joints, job.weights);
+        let (positions, normals, tangents) = (job.positions, job.normals, job.tangents);
+        let out_positions = &mut *job.out_positions;
+        let (mut out_normals, mut out_tangents) = (
+            job.out_normals.as_deref_mut(),
+            job.out_tangents.as_deref_mut(),
+        );
         for v in range {
             let mut a01 = _mm256_setzero_ps();
             let mut a23 = _mm256_setzero_ps();
@@ -1612,17 +1575,17 @@ mod tests {
             );
             // SAFETY: as above.
             unsafe {
-                fast::full::<4>(
-                    &mats,
-                    &joints,
-                    &weights,
-                    &positions,
-                    Some(&normals),
-                    Some(&tangents),
-                    &mut p2,
-                    Some(&mut n2),
-                    Some(&mut t2),
-                );
+                fast::full::<4>(&mut fast::Skin {
+                    matrices: &mats,
+                    joints: &joints,
+                    weights: &weights,
+                    positions: &positions,
+                    normals: Some(&normals),
+                    tangents: Some(&tangents),
+                    out_positions: &mut p2,
+                    out_normals: Some(&mut n2),
+                    out_tangents: Some(&mut t2),
+                });
             }
             assert_frames("AVX2", (&p2, &n2, &t2), (&rp, &rn, &rt), -1.0);
         }
