@@ -49,14 +49,7 @@ pub(crate) fn solve(g: &mut Group, s: &mut Scratch, max_iterations: u32) -> u32 
     s.previous.extend_from_slice(&g.local);
     for it in 0..max_iterations {
         iterations = it + 1;
-        for c in 0..g.effs.len() {
-            let mut k = g.effs[c].joint;
-            while k != NONE {
-                step_joint(g, k as usize, c);
-                g.fk_from(k as usize);
-                k = g.parent[k as usize];
-            }
-        }
+        sweep(g);
         if g.all_reached() {
             break;
         }
@@ -213,6 +206,19 @@ pub(crate) fn best_rotation(pairs: &[(Vec3, Vec3, f32)]) -> Quat {
         q.normalize()
     } else {
         Quat::IDENTITY
+    }
+}
+
+/// One CCD sweep: for each effector in turn, every joint from it to the root turned
+/// towards its target ([`step_joint`]), FK redone below each joint as it goes.
+pub(crate) fn sweep(g: &mut Group) {
+    for c in 0..g.effs.len() {
+        let mut k = g.effs[c].joint;
+        while k != NONE {
+            step_joint(g, k as usize, c);
+            g.fk_from(k as usize);
+            k = g.parent[k as usize];
+        }
     }
 }
 

@@ -143,14 +143,7 @@ pub(crate) fn solve(g: &mut Group, s: &mut Scratch, max_iterations: u32) -> u32 
         // there. chain7 with limits on every joint: 79 % reached in 100 iterations without
         // the sweep, 99.7 % with it.
         if constrained && prev - cost <= 1e-2 * prev {
-            for c in 0..g.effs.len() {
-                let mut k = g.effs[c].joint;
-                while k != NONE {
-                    ccd::step_joint(g, k as usize, c);
-                    g.fk_from(k as usize);
-                    k = g.parent[k as usize];
-                }
-            }
+            ccd::sweep(g);
             if g.all_reached() {
                 break;
             }
