@@ -144,6 +144,45 @@ pub fn clamp_angle(angle: f32, min: f32, max: f32) -> f32 {
     if past_max <= before_min { max } else { min }
 }
 
+/// The angle about its axis that [`clamp_local`] leaves a hinge at: the twist of
+/// `rest⁻¹ · local` about the axis, clamped into `[min, max]` (a non-finite or zero
+/// rotation counts as the rest rotation). With [`hinge_rotation`] this is the hinge as
+/// one parameter, as the Jacobian solvers step it.
+pub(crate) fn hinge_angle(
+    rest: &Transform,
+    local: &Transform,
+    axis: Vec3,
+    min: f32,
+    max: f32,
+) -> f32 {
+    let q = local.rotation;
+    let theta = if q.is_finite() && q.length_squared() >= 1e-12 {
+        twist_angle(rest.rotation.inverse() * q, unit(axis))
+    } else {
+        0.0
+    };
+    clamp_angle(theta, min, max)
+}
+
+/// `angle` moved by `delta` and kept in `[min, max]` as [`clamp_angle`] does (and within
+/// a turn of zero for ranges of a whole turn or more); the sum itself when it is inside.
+#[inline]
+pub(crate) fn step_hinge_angle(angle: f32, delta: f32, min: f32, max: f32) -> f32 {
+    let t = angle + delta;
+    if t >= min && t <= max && t.abs() <= TAU {
+        t
+    } else {
+        let t = clamp_angle(t, min, max);
+        if t.abs() > TAU { wrap_angle(t) } else { t }
+    }
+}
+
+/// The local rotation of a hinge at `angle`: `rest · R(axis, angle)`.
+#[inline]
+pub(crate) fn hinge_rotation(rest: &Transform, axis: Vec3, angle: f32) -> Quat {
+    (rest.rotation * Quat::from_axis_angle(unit(axis), angle)).normalize()
+}
+
 /// Measures a joint's angles (see the module doc), given its rest local transform and its
 /// joint-local bone axis (used by `Ball` only; see [`bone_axis`]).
 #[must_use]

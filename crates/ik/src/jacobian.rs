@@ -39,10 +39,12 @@
 //! Every step is clamped into the joint limits before the next Jacobian; the best pose seen
 //! is the one kept, so an unreachable target never ends on an oscillation.
 
+use crate::constraints;
 use crate::group::{Group, from_rotation_vector};
 use crate::problem::{SolveSettings, Solver};
 use glam::{Quat, Vec3};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::allocator::Allocator;
+use nalgebra::{Const, DMatrix, DVector, DefaultAllocator, DimDiff, DimSub, U1};
 use puppetry_rig::{JointKind, Transform};
 
 /// `jt` and `pinv`: the largest joint change one step may try, radians (before the line
@@ -57,13 +59,18 @@ pub(crate) struct Scratch {
     step: DVector<f64>,
     tmp: DVector<f64>,
     normal: DMatrix<f64>,
-    /// Thin SVD of `jac`: `u` (m × k), `sigma` (k), `v` (n × k), and the Gram matrix's
-    /// eigenvectors it came from.
+    /// Thin SVD of `jac`: `u` (m × k), `sigma` (k), `v` (n × k).
     u: DMatrix<f64>,
     sigma: DVector<f64>,
     v: DMatrix<f64>,
-    gram_vectors: DMatrix<f64>,
+    /// The pose each step starts from (restored when a step is rejected), and the
+    /// angles of its hinges (0 for other joints): the Jacobian solvers step a hinge's
+    /// angle and set its rotation from it, instead of composing rotations and
+    /// projecting the result back onto the axis and into the limits.
     saved: Vec<Transform>,
+    saved_angles: Vec<f32>,
+    /// The hinge angles of the pose the last `apply` made.
+    angles: Vec<f32>,
     best: Vec<Transform>,
     start: Vec<Transform>,
     rows: usize,
@@ -175,10 +182,12 @@ fn build(g: &Group, s: &mut Scratch, dmax: f32) {
     }
 }
 
-/// Applies `scale · s.step` to the group's joints, clamps them and redoes FK.
-fn apply(g: &mut Group, s: &Scratch, scale: f64) {
+/// Applies `scale · s.step` to the pose `s.saved` (which `g.local` holds on entry),
+/// clamped into the limits, and redoes FK.
+fn apply(g: &mut Group, s: &mut Scratch, scale: f64) {
     let mut i = 0;
-    let d = |i: usize| (s.step[i] * scale) as f32;
+    let step = &s.step;
+    let d = |i: usize| (step[i] * scale) as f32;
     for k in 0..g.len() {
         match g.kinds[k] {
             JointKind::Fixed => continue,
@@ -187,11 +196,13 @@ fn apply(g: &mut Group, s: &Scratch, scale: f64) {
                 i += 3;
                 g.rotate_world(k, from_rotation_vector(v));
             }
-            JointKind::Hinge { axis, .. } => {
-                let a = axis.normalize_or(Vec3::X);
-                g.local[k].rotation =
-                    (g.local[k].rotation * Quat::from_axis_angle(a, d(i))).normalize();
+            JointKind::Hinge { axis, min, max } => {
+                // Within the limits by construction: no clamp to run.
+                let angle = constraints::step_hinge_angle(s.saved_angles[k], d(i), min, max);
+                s.angles[k] = angle;
+                g.local[k].rotation = constraints::hinge_rotation(&g.rest[k], axis, angle);
                 i += 1;
+                continue;
             }
             JointKind::Universal { axes, .. } => {
                 g.add_universal(k, axes, d(i), d(i + 1));
@@ -206,6 +217,12 @@ fn apply(g: &mut Group, s: &Scratch, scale: f64) {
         g.clamp(k);
     }
     g.fk();
+}
+
+/// Puts the group back at `s.saved` (no FK).
+fn restore(g: &mut Group, s: &mut Scratch) {
+    g.local.copy_from_slice(&s.saved);
+    s.angles.copy_from_slice(&s.saved_angles);
 }
 
 fn clamp_max_abs(v: &mut DVector<f64>, max: f64) {
@@ -309,45 +326,134 @@ fn jt_step(s: &mut Scratch) {
     s.step *= alpha;
 }
 
-/// Eigen-decomposition of the symmetric `k × k` matrix `g` into `values` and the columns
-/// of `vectors` (nalgebra's `SymmetricEigen`; on the stack for `k ≤ 6`, the size of one
-/// 6-D effector's Gram matrix). False when it does not converge.
-fn symmetric_eigen(
-    g: &DMatrix<f64>,
-    values: &mut DVector<f64>,
-    vectors: &mut DMatrix<f64>,
-) -> bool {
-    macro_rules! fixed {
-        ($k:literal) => {{
-            let m = nalgebra::SMatrix::<f64, $k, $k>::from_fn(|r, c| g[(r, c)]);
-            let Some(e) = m.try_symmetric_eigen(f64::EPSILON, 1000) else {
-                return false;
-            };
-            for i in 0..$k {
-                values[i] = e.eigenvalues[i];
-                for r in 0..$k {
-                    vectors[(r, i)] = e.eigenvectors[(r, i)];
+/// The Gram matrix of the column-major `m × n` Jacobian `jac`, `J Jᵀ` (`wide`, `K = m`)
+/// or `Jᵀ J` (`K = n`). Fixed sizes, so the products unroll into registers.
+fn gram<const K: usize>(jac: &[f64], m: usize, wide: bool) -> [[f64; K]; K] {
+    let mut g = [[0.0; K]; K];
+    if wide {
+        // Σ over the columns of J of col colᵀ.
+        for col in jac.as_chunks::<K>().0 {
+            for (row, &x) in g.iter_mut().zip(col) {
+                for (e, &y) in row.iter_mut().zip(col) {
+                    *e += x * y;
                 }
             }
-            true
-        }};
-    }
-    match g.nrows() {
-        1 => fixed!(1),
-        2 => fixed!(2),
-        3 => fixed!(3),
-        4 => fixed!(4),
-        5 => fixed!(5),
-        6 => fixed!(6),
-        _ => match nalgebra::SymmetricEigen::try_new(g.clone(), f64::EPSILON, 1000) {
-            Some(e) => {
-                values.copy_from(&e.eigenvalues);
-                vectors.copy_from(&e.eigenvectors);
-                true
+        }
+    } else {
+        for a in 0..K {
+            for b in a..K {
+                let (ca, cb) = (&jac[a * m..(a + 1) * m], &jac[b * m..(b + 1) * m]);
+                g[a][b] = ca.iter().zip(cb).map(|(x, y)| x * y).sum::<f64>();
+                g[b][a] = g[a][b];
             }
-            None => false,
-        },
+        }
     }
+    g
+}
+
+/// The eigen-decomposition of the `K × K` Gram matrix of the column-major `m × n`
+/// Jacobian `jac` (see [`gram`]; nalgebra's `SymmetricEigen` on the stack): its
+/// eigenvalues into `values`, its eigenvectors into the columns of `u` (wide) or `v`,
+/// and the other side's vectors before scaling, `vᵢ = Jᵀ uᵢ` (wide) or `uᵢ = J vᵢ`, into
+/// the columns of the other. False when the decomposition does not converge.
+fn gram_eigen<const K: usize>(
+    jac: &[f64],
+    (m, n): (usize, usize),
+    wide: bool,
+    values: &mut [f64],
+    u: &mut [f64],
+    v: &mut [f64],
+) -> bool
+where
+    Const<K>: DimSub<U1>,
+    DefaultAllocator: Allocator<DimDiff<Const<K>, U1>>,
+{
+    let g = gram::<K>(jac, m, wide);
+    // Symmetric, so row- and column-major storage agree.
+    let g = nalgebra::SMatrix::<f64, K, K>::from_array_storage(nalgebra::ArrayStorage(g));
+    let Some(e) = g.try_symmetric_eigen(f64::EPSILON, 1000) else {
+        return false;
+    };
+    values[..K].copy_from_slice(e.eigenvalues.as_slice());
+    let vectors: &[[f64; K]] = e.eigenvectors.as_slice().as_chunks::<K>().0;
+    if wide {
+        u[..K * K].copy_from_slice(e.eigenvectors.as_slice());
+        let cols: &[[f64; K]] = &jac.as_chunks::<K>().0[..n];
+        for (ui, vi) in vectors.iter().zip(v.chunks_exact_mut(n)) {
+            for (o, col) in vi.iter_mut().zip(cols) {
+                *o = col.iter().zip(ui).map(|(x, y)| x * y).sum();
+            }
+        }
+    } else {
+        v[..K * K].copy_from_slice(e.eigenvectors.as_slice());
+        for (vi, ui) in vectors.iter().zip(u.chunks_exact_mut(m)) {
+            ui.fill(0.0);
+            for (&c, col) in vi.iter().zip(jac.chunks_exact(m)) {
+                for (o, x) in ui.iter_mut().zip(col) {
+                    *o += c * x;
+                }
+            }
+        }
+    }
+    true
+}
+
+/// [`gram_eigen`] for any `k`, on the heap (more than two 6-D effectors).
+fn gram_eigen_dynamic(s: &mut Scratch, k: usize, wide: bool) -> bool {
+    let (m, n) = (s.rows, s.cols);
+    let jac = s.jac.as_slice();
+    if s.normal.nrows() != k {
+        s.normal = DMatrix::zeros(k, k);
+    }
+    let gram = s.normal.as_mut_slice();
+    gram.fill(0.0);
+    if wide {
+        for col in jac.chunks_exact(m) {
+            for a in 0..k {
+                for b in a..k {
+                    gram[b * k + a] += col[a] * col[b];
+                }
+            }
+        }
+    } else {
+        for a in 0..k {
+            for b in a..k {
+                let (ca, cb) = (&jac[a * m..(a + 1) * m], &jac[b * m..(b + 1) * m]);
+                gram[b * k + a] = ca.iter().zip(cb).map(|(x, y)| x * y).sum::<f64>();
+            }
+        }
+    }
+    for a in 0..k {
+        for b in a + 1..k {
+            gram[a * k + b] = gram[b * k + a];
+        }
+    }
+    let Some(e) = nalgebra::SymmetricEigen::try_new(s.normal.clone(), f64::EPSILON, 1000) else {
+        return false;
+    };
+    s.sigma.copy_from(&e.eigenvalues);
+    let vectors = e.eigenvectors.as_slice();
+    if wide {
+        s.u.copy_from(&e.eigenvectors);
+        let v = s.v.as_mut_slice();
+        for i in 0..k {
+            let ui = &vectors[i * k..(i + 1) * k];
+            for j in 0..n {
+                let col = &jac[j * m..(j + 1) * m];
+                v[i * n + j] = col.iter().zip(ui).map(|(x, y)| x * y).sum::<f64>();
+            }
+        }
+    } else {
+        s.v.copy_from(&e.eigenvectors);
+        let u = s.u.as_mut_slice();
+        for i in 0..k {
+            let vi = &vectors[i * k..(i + 1) * k];
+            for r in 0..m {
+                u[i * m + r] = (0..n).map(|j| jac[j * m + r] * vi[j]).sum::<f64>();
+            }
+        }
+    }
+    true
 }
 
 /// Thin SVD of the Jacobian, `J = Σᵢ σᵢ uᵢ vᵢᵀ` over `k = min(m, n)` terms, into `s.u`
@@ -361,11 +467,7 @@ fn thin_svd(s: &mut Scratch) -> f64 {
     let (m, n) = (s.rows, s.cols);
     let k = m.min(n);
     let wide = m <= n;
-    if s.normal.nrows() != k {
-        s.normal = DMatrix::zeros(k, k);
-    }
-    if s.gram_vectors.nrows() != k {
-        s.gram_vectors = DMatrix::zeros(k, k);
+    if s.sigma.len() != k {
         s.sigma = DVector::zeros(k);
     }
     if s.u.shape() != (m, k) {
@@ -374,67 +476,28 @@ fn thin_svd(s: &mut Scratch) -> f64 {
     if s.v.shape() != (n, k) {
         s.v = DMatrix::zeros(n, k);
     }
-    // The Gram matrix, `J Jᵀ` (wide) or `Jᵀ J`, straight from `jac`'s column-major
-    // storage: for these sizes (k ≤ a dozen) plain loops beat the general product.
-    {
-        let jac = s.jac.as_slice();
-        let gram = s.normal.as_mut_slice();
-        gram.fill(0.0);
-        if wide {
-            // Σ over the columns of J of col colᵀ, upper triangle.
-            for col in jac.chunks_exact(m) {
-                for a in 0..k {
-                    let x = col[a];
-                    for (b, y) in col.iter().enumerate().take(k).skip(a) {
-                        gram[b * k + a] += x * y;
-                    }
-                }
-            }
-        } else {
-            for a in 0..k {
-                for b in a..k {
-                    let (ca, cb) = (&jac[a * m..(a + 1) * m], &jac[b * m..(b + 1) * m]);
-                    gram[b * k + a] = ca.iter().zip(cb).map(|(x, y)| x * y).sum::<f64>();
-                }
-            }
-        }
-        for a in 0..k {
-            for b in a + 1..k {
-                gram[a * k + b] = gram[b * k + a];
-            }
-        }
-    }
-    if !symmetric_eigen(&s.normal, &mut s.sigma, &mut s.gram_vectors) {
+    let shape = (m, n);
+    let (jac, sigma, u, v) = (
+        s.jac.as_slice(),
+        s.sigma.as_mut_slice(),
+        s.u.as_mut_slice(),
+        s.v.as_mut_slice(),
+    );
+    let converged = match k {
+        1 => gram_eigen::<1>(jac, shape, wide, sigma, u, v),
+        2 => gram_eigen::<2>(jac, shape, wide, sigma, u, v),
+        3 => gram_eigen::<3>(jac, shape, wide, sigma, u, v),
+        4 => gram_eigen::<4>(jac, shape, wide, sigma, u, v),
+        5 => gram_eigen::<5>(jac, shape, wide, sigma, u, v),
+        6 => gram_eigen::<6>(jac, shape, wide, sigma, u, v),
+        _ => gram_eigen_dynamic(s, k, wide),
+    };
+    if !converged {
         return 0.0;
     }
     let lmax = s.sigma.iter().copied().fold(0.0f64, f64::max);
     if lmax.is_nan() || lmax <= 0.0 {
         return 0.0;
-    }
-    // The other side's vectors: `vᵢ = Jᵀ uᵢ` (wide) or `uᵢ = J vᵢ`, before scaling.
-    {
-        let jac = s.jac.as_slice();
-        let e = s.gram_vectors.as_slice();
-        if wide {
-            s.u.copy_from(&s.gram_vectors);
-            let v = s.v.as_mut_slice();
-            for i in 0..k {
-                let ui = &e[i * k..(i + 1) * k];
-                for j in 0..n {
-                    let col = &jac[j * m..(j + 1) * m];
-                    v[i * n + j] = col.iter().zip(ui).map(|(x, y)| x * y).sum::<f64>();
-                }
-            }
-        } else {
-            s.v.copy_from(&s.gram_vectors);
-            let u = s.u.as_mut_slice();
-            for i in 0..k {
-                let vi = &e[i * k..(i + 1) * k];
-                for r in 0..m {
-                    u[i * m + r] = (0..n).map(|j| jac[j * m + r] * vi[j]).sum::<f64>();
-                }
-            }
-        }
     }
     let derived = if wide { &mut s.v } else { &mut s.u };
     for i in 0..k {
@@ -531,7 +594,7 @@ fn svd_step(s: &mut Scratch, selective: bool, cutoff: f64, gamma_max: f64) {
 
 /// Tries `s.step`, halving it until the cost drops (at most 10 times); restores the pose
 /// from `s.saved` when nothing helps.
-fn line_search(g: &mut Group, s: &Scratch, cost: &mut f32) -> bool {
+fn line_search(g: &mut Group, s: &mut Scratch, cost: &mut f32) -> bool {
     let mut scale = 1.0;
     for _ in 0..10 {
         apply(g, s, scale);
@@ -540,7 +603,7 @@ fn line_search(g: &mut Group, s: &Scratch, cost: &mut f32) -> bool {
             *cost = new;
             return true;
         }
-        g.local.copy_from_slice(&s.saved);
+        restore(g, s);
         scale *= 0.5;
     }
     false
@@ -641,6 +704,14 @@ fn run(
     let mut iterations = 0;
     s.saved.clear();
     s.saved.extend_from_slice(&g.local);
+    s.angles.clear();
+    s.angles.extend((0..g.len()).map(|k| match g.kinds[k] {
+        JointKind::Hinge { axis, min, max } => {
+            constraints::hinge_angle(&g.rest[k], &g.local[k], axis, min, max)
+        }
+        _ => 0.0,
+    }));
+    s.saved_angles.clone_from(&s.angles);
     while iterations < budget {
         if g.all_reached() {
             break;
@@ -648,6 +719,7 @@ fn run(
         iterations += 1;
         build(g, s, dmax);
         s.saved.copy_from_slice(&g.local);
+        s.saved_angles.copy_from_slice(&s.angles);
         let before = cost;
         match solver {
             Solver::TwoBone | Solver::Ccd | Solver::Fabrik | Solver::DampedLeastSquares => {
@@ -658,7 +730,7 @@ fn run(
                     cost = new;
                     lambda = (lambda * 0.5).max(lambda_min);
                 } else {
-                    g.local.copy_from_slice(&s.saved);
+                    restore(g, s);
                     g.fk();
                     lambda *= 4.0;
                     if lambda > lambda_max {
