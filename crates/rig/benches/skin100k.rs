@@ -1,11 +1,17 @@
 //! The `skin100k` workload of `../shared/BENCHMARKS.md`: 100 000 vertices, 64 random
 //! rigid joint matrices, k = 1, 2, 4 influences with random weights summing to 1;
 //! outputs P, PN and PNT. Reported in vertices per second.
+//!
+//! `skin100k/k4/P-cold` is the same job with every input and output flushed from the
+//! caches before each call (`clflush`), so that it reads and writes DRAM: the worst case,
+//! and what a VM whose neighbours have taken the shared L3 sees.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::{Mat4, Quat, Vec3, Vec4};
 use puppetry_rig::skinning::{skin_fixed, skin_positions_fixed};
 use std::hint::black_box;
+#[cfg(target_arch = "x86_64")]
+use std::time::{Duration, Instant};
 
 const VERTICES: usize = 100_000;
 const JOINTS: usize = 64;
@@ -120,10 +126,55 @@ fn bench_k<const K: usize>(c: &mut Criterion) {
     group.finish();
 }
 
+/// Writes back and evicts every cache line of `bytes` from every cache level.
+#[cfg(target_arch = "x86_64")]
+fn flush(bytes: &[u8]) {
+    use std::arch::x86_64::{_mm_clflush, _mm_mfence};
+    for line in bytes.chunks(64) {
+        // SAFETY: `line` is readable memory; clflush only evicts it.
+        unsafe { _mm_clflush(line.as_ptr()) };
+    }
+    // SAFETY: a fence.
+    unsafe { _mm_mfence() };
+}
+
+/// The raw bytes of a slice of plain numbers.
+fn bytes<T: Copy>(v: &[T]) -> &[u8] {
+    // SAFETY: glam vectors and arrays of u16/f32 have no padding or invalid bit patterns.
+    unsafe { std::slice::from_raw_parts(v.as_ptr().cast(), std::mem::size_of_val(v)) }
+}
+
+#[cfg(target_arch = "x86_64")]
+fn bench_cold(c: &mut Criterion) {
+    let m = mesh::<4>();
+    let mut group = c.benchmark_group("skin100k/k4");
+    group.throughput(Throughput::Elements(VERTICES as u64));
+    let mut p = vec![Vec3::ZERO; VERTICES];
+    group.bench_function("P-cold", |b| {
+        b.iter_custom(|iters| {
+            let mut total = Duration::ZERO;
+            for _ in 0..iters {
+                flush(bytes(&m.joints));
+                flush(bytes(&m.weights));
+                flush(bytes(&m.positions));
+                flush(bytes(&p));
+                let start = Instant::now();
+                skin_positions_fixed::<4>(&m.matrices, &m.joints, &m.weights, &m.positions, &mut p);
+                total += start.elapsed();
+                black_box(&p);
+            }
+            total
+        });
+    });
+    group.finish();
+}
+
 fn bench(c: &mut Criterion) {
     bench_k::<1>(c);
     bench_k::<2>(c);
     bench_k::<4>(c);
+    #[cfg(target_arch = "x86_64")]
+    bench_cold(c);
 }
 
 criterion_group!(benches, bench);
