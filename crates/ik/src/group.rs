@@ -282,34 +282,39 @@ impl Group {
         }
     }
 
-    /// True when every effector is within its tolerances. Checks against 0.9 of each
-    /// tolerance, so the errors measured afterwards on the real model matrices (rounded
-    /// differently) are within the full tolerance.
-    pub fn all_reached(&self) -> bool {
-        (0..self.effs.len()).all(|c| {
-            let e = &self.effs[c];
-            self.position_error(c).length() <= 0.9 * e.tolerance
-                && (e.orientation.is_none()
-                    || e.orientation_weight <= 0.0
-                    || self.orientation_error(c).length() <= 0.9 * e.orientation_tolerance)
-        })
-    }
-
-    /// Weighted squared error over all effectors (orientation scaled by the chain length).
-    pub fn cost(&self) -> f32 {
+    /// The weighted squared error over all effectors (orientation scaled by the chain
+    /// length), and whether every effector is within its tolerances — checked against 0.9
+    /// of each tolerance, so that the errors measured afterwards on the real model
+    /// matrices (rounded differently) are within the full tolerance. One pass: each
+    /// effector's errors are computed once.
+    pub fn evaluate(&self) -> (f32, bool) {
         let l = self.length;
         let mut sum = 0.0;
+        let mut reached = true;
         for c in 0..self.effs.len() {
             let e = &self.effs[c];
             let w2 = e.weight * e.weight;
-            sum += w2 * self.position_error(c).length_squared();
+            let p = self.position_error(c);
+            sum += w2 * p.length_squared();
+            reached &= p.length() <= 0.9 * e.tolerance;
             if e.orientation.is_some() {
-                sum += w2
-                    * (e.orientation_weight * l).powi(2)
-                    * self.orientation_error(c).length_squared();
+                let o = self.orientation_error(c);
+                sum += w2 * (e.orientation_weight * l).powi(2) * o.length_squared();
+                reached &=
+                    e.orientation_weight <= 0.0 || o.length() <= 0.9 * e.orientation_tolerance;
             }
         }
-        sum
+        (sum, reached)
+    }
+
+    /// True when every effector is within its tolerances (see [`Self::evaluate`]).
+    pub fn all_reached(&self) -> bool {
+        self.evaluate().1
+    }
+
+    /// Weighted squared error over all effectors (see [`Self::evaluate`]).
+    pub fn cost(&self) -> f32 {
+        self.evaluate().0
     }
 
     /// Clamps joint `k` into its limits.

@@ -232,11 +232,64 @@ fn clamp_max_abs(v: &mut DVector<f64>, max: f64) {
     }
 }
 
+/// [`dls_step`] for a `K × K` normal matrix (`K = min(m, n) ≤ 6`), on the stack: the
+/// Gram matrix by [`gram`] and nalgebra's fixed-size Cholesky. `Some(false)` when the
+/// damped matrix is not positive definite.
+fn dls_fixed<const K: usize>(s: &mut Scratch, l2: f64) -> Option<bool> {
+    let (m, n) = (s.rows, s.cols);
+    let wide = m <= n;
+    let jac = s.jac.as_slice();
+    let mut g = gram::<K>(jac, m, wide);
+    for (i, row) in g.iter_mut().enumerate() {
+        row[i] += l2;
+    }
+    // Symmetric, so row- and column-major storage agree.
+    let g = nalgebra::SMatrix::<f64, K, K>::from_array_storage(nalgebra::ArrayStorage(g));
+    let Some(ch) = nalgebra::Cholesky::new(g) else {
+        return Some(false);
+    };
+    let err = s.err.as_slice();
+    let step = s.step.as_mut_slice();
+    if wide {
+        // (J Jᵀ + λ²I) y = e, Δθ = Jᵀ y.
+        let y = ch.solve(&nalgebra::SVector::<f64, K>::from_column_slice(&err[..K]));
+        for (st, col) in step.iter_mut().zip(jac.as_chunks::<K>().0) {
+            *st = col.iter().zip(y.iter()).map(|(a, b)| a * b).sum();
+        }
+    } else {
+        // (JᵀJ + λ²I) Δθ = Jᵀe.
+        let rhs = nalgebra::SVector::<f64, K>::from_fn(|c, _| {
+            jac[c * m..(c + 1) * m]
+                .iter()
+                .zip(err)
+                .map(|(a, b)| a * b)
+                .sum()
+        });
+        step[..K].copy_from_slice(ch.solve(&rhs).as_slice());
+    }
+    Some(true)
+}
+
 /// Damped least squares step with damping `lambda` into `s.step`.
 fn dls_step(s: &mut Scratch, lambda: f64) {
     let (m, n) = (s.rows, s.cols);
     let l2 = lambda * lambda;
     let small = m.min(n);
+    let fixed = match small {
+        1 => dls_fixed::<1>(s, l2),
+        2 => dls_fixed::<2>(s, l2),
+        3 => dls_fixed::<3>(s, l2),
+        4 => dls_fixed::<4>(s, l2),
+        5 => dls_fixed::<5>(s, l2),
+        6 => dls_fixed::<6>(s, l2),
+        _ => None,
+    };
+    if let Some(solved) = fixed {
+        if !solved {
+            s.step.fill(0.0);
+        }
+        return;
+    }
     if s.normal.nrows() != small {
         s.normal = DMatrix::zeros(small, small);
     }
@@ -592,15 +645,16 @@ fn svd_step(s: &mut Scratch, selective: bool, cutoff: f64, gamma_max: f64) {
     clamp_max_abs(&mut s.step, gamma_max);
 }
 
-/// Tries `s.step`, halving it until the cost drops (at most 10 times); restores the pose
-/// from `s.saved` when nothing helps.
-fn line_search(g: &mut Group, s: &mut Scratch, cost: &mut f32) -> bool {
+/// Tries `s.step`, halving it until the cost drops (at most 10 times), and updates
+/// `(cost, reached)` to the new pose's; restores the pose from `s.saved` when nothing helps.
+fn line_search(g: &mut Group, s: &mut Scratch, (cost, reached): (&mut f32, &mut bool)) -> bool {
     let mut scale = 1.0;
     for _ in 0..10 {
         apply(g, s, scale);
-        let new = g.cost();
+        let (new, new_reached) = g.evaluate();
         if new < *cost {
             *cost = new;
+            *reached = new_reached;
             return true;
         }
         restore(g, s);
@@ -696,7 +750,7 @@ fn run(
     budget: u32,
 ) -> (u32, f32) {
     let dmax = settings.max_error_step.max(1e-3) * g.length;
-    let mut cost = g.cost();
+    let (mut cost, mut reached) = g.evaluate();
     let mut lambda = f64::from(settings.dls_damping.max(1e-6) * g.length);
     let lambda_min = 1e-7 * f64::from(g.length);
     let lambda_max = 1e4 * f64::from(g.length);
@@ -713,7 +767,7 @@ fn run(
     }));
     s.saved_angles.clone_from(&s.angles);
     while iterations < budget {
-        if g.all_reached() {
+        if reached {
             break;
         }
         iterations += 1;
@@ -725,9 +779,10 @@ fn run(
             Solver::TwoBone | Solver::Ccd | Solver::Fabrik | Solver::DampedLeastSquares => {
                 dls_step(s, lambda);
                 apply(g, s, 1.0);
-                let new = g.cost();
+                let (new, new_reached) = g.evaluate();
                 if new < cost {
                     cost = new;
+                    reached = new_reached;
                     lambda = (lambda * 0.5).max(lambda_min);
                 } else {
                     restore(g, s);
@@ -745,7 +800,7 @@ fn run(
                 // is halved here instead (at most 10 times), and none helping ends the
                 // solve: on a reachable target the full step nearly always helps, and an
                 // unreachable one no longer makes the stretched chain oscillate.
-                if !line_search(g, s, &mut cost) {
+                if !line_search(g, s, (&mut cost, &mut reached)) {
                     g.fk();
                     break;
                 }
@@ -757,13 +812,13 @@ fn run(
                     jt_step(s);
                 }
                 clamp_max_abs(&mut s.step, LINE_SEARCH_MAX_STEP);
-                let mut accepted = line_search(g, s, &mut cost);
+                let mut accepted = line_search(g, s, (&mut cost, &mut reached));
                 if !accepted && solver == Solver::PseudoInverse {
                     // Near a singularity the pseudo-inverse step can point nowhere useful:
                     // fall back to the transpose direction for this iteration.
                     jt_step(s);
                     clamp_max_abs(&mut s.step, LINE_SEARCH_MAX_STEP);
-                    accepted = line_search(g, s, &mut cost);
+                    accepted = line_search(g, s, (&mut cost, &mut reached));
                 }
                 if !accepted {
                     g.fk();
