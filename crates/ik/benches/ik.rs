@@ -69,7 +69,7 @@ fn twobone(c: &mut Criterion) {
             black_box(
                 TwoBoneJob {
                     target: t,
-                    ..black_box(job)
+                    ..*black_box(&job)
                 }
                 .run(),
             )

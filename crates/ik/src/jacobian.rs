@@ -42,7 +42,7 @@
 use crate::constraints;
 use crate::group::{Group, from_rotation_vector};
 use crate::problem::{SolveSettings, Solver};
-use glam::{Quat, Vec3};
+use glam::{Quat, Vec3, Vec3A};
 use nalgebra::allocator::Allocator;
 use nalgebra::{Const, DMatrix, DVector, DefaultAllocator, DimDiff, DimSub, U1};
 use puppetry_rig::{JointKind, Transform};
@@ -125,30 +125,32 @@ fn build(g: &Group, s: &mut Scratch, dmax: f32) {
     // Columns.
     let mut col = 0;
     for k in 0..g.len() {
-        let mut axes = [Vec3::ZERO; 3];
+        // 16-byte vectors: stored and reloaded whole (a Vec3 is written as 8 + 4 bytes
+        // and read back by loads that straddle the two, which defeats store forwarding).
+        let mut axes = [Vec3A::ZERO; 3];
         let (count, slide) = match g.kinds[k] {
             JointKind::Fixed => (0, false),
             JointKind::Free | JointKind::Ball { .. } => {
-                axes = [Vec3::X, Vec3::Y, Vec3::Z];
+                axes = [Vec3A::X, Vec3A::Y, Vec3A::Z];
                 (3, false)
             }
             JointKind::Hinge { axis, .. } => {
-                axes[0] = g.hinge_axis_world(k, axis);
+                axes[0] = g.hinge_axis_world(k, axis).into();
                 (1, false)
             }
             JointKind::Universal { axes: a, .. } => {
                 let [n0, n1] = g.universal_axes_world(k, a);
-                axes[0] = n0;
-                axes[1] = n1;
+                axes[0] = n0.into();
+                axes[1] = n1.into();
                 (2, false)
             }
             JointKind::Prismatic { axis, .. } => {
-                axes[0] = g.prismatic_dir_world(k, axis);
+                axes[0] = g.prismatic_dir_world(k, axis).into();
                 (1, true)
             }
         };
         let p = g.pos[k];
-        for &n in &axes[..count] {
+        for n in axes[..count].iter().map(|&n| Vec3::from(n)) {
             let mut r = 0;
             for c in 0..g.effs.len() {
                 let e = &g.effs[c];
