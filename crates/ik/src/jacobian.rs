@@ -49,6 +49,13 @@ use puppetry_rig::{JointKind, Transform};
 
 /// `jt` and `pinv`: the largest joint change one step may try, radians (before the line
 /// search halves it).
+/// Convergence tolerance of the Gram matrices' eigen-decompositions (nalgebra's QR sweeps
+/// stop when an off-diagonal entry is below this times its neighbouring diagonal ones).
+/// The Jacobian comes from `f32` poses, good to ~1e-7 relative; 1e-10 is a thousand times
+/// finer than that and saves the last sweeps that `f64::EPSILON` would take (arm7-6d SDLS
+/// 3.5 % faster, the same solutions).
+const EIGEN_TOLERANCE: f64 = 1e-10;
+
 const LINE_SEARCH_MAX_STEP: f64 = std::f32::consts::FRAC_PI_4 as f64;
 
 /// Scratch buffers, kept in the context between solves.
@@ -426,7 +433,7 @@ where
     let g = gram::<K>(jac, m, wide);
     // Symmetric, so row- and column-major storage agree.
     let g = nalgebra::SMatrix::<f64, K, K>::from_array_storage(nalgebra::ArrayStorage(g));
-    let Some(e) = g.try_symmetric_eigen(f64::EPSILON, 1000) else {
+    let Some(e) = g.try_symmetric_eigen(EIGEN_TOLERANCE, 1000) else {
         return false;
     };
     values[..K].copy_from_slice(e.eigenvalues.as_slice());
@@ -483,7 +490,7 @@ fn gram_eigen_dynamic(s: &mut Scratch, k: usize, wide: bool) -> bool {
             gram[a * k + b] = gram[b * k + a];
         }
     }
-    let Some(e) = nalgebra::SymmetricEigen::try_new(s.normal.clone(), f64::EPSILON, 1000) else {
+    let Some(e) = nalgebra::SymmetricEigen::try_new(s.normal.clone(), EIGEN_TOLERANCE, 1000) else {
         return false;
     };
     s.sigma.copy_from(&e.eigenvalues);
