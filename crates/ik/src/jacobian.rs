@@ -34,10 +34,15 @@
 //!
 //! `pinv` and `sdls` take the thin SVD from the eigen-decomposition of the smaller Gram
 //! matrix (nalgebra's `SymmetricEigen`, on the stack up to 6 × 6), which for the usual
-//! 6 × n or 3 × n Jacobian costs a fraction of a full SVD of the dynamic matrix.
+//! 6 × n or 3 × n Jacobian costs a fraction of a full SVD of the dynamic matrix; `dls`
+//! solves with nalgebra's Cholesky, also on the stack up to 6 × 6. That decomposition is
+//! most of an SDLS iteration on a 6-D target (about 55 % of arm7-6d's time).
 //!
 //! Every step is clamped into the joint limits before the next Jacobian; the best pose seen
-//! is the one kept, so an unreachable target never ends on an oscillation.
+//! is the one kept, so an unreachable target never ends on an oscillation. A hinge is
+//! stepped as its one parameter: its angle (measured once per solve, then carried) moves by
+//! the step and is clamped as a number, and its rotation is set from it, so no rotation is
+//! composed and projected back onto the axis.
 
 use crate::constraints;
 use crate::group::{Group, from_rotation_vector};

@@ -166,7 +166,25 @@ fn bench_cold(c: &mut Criterion) {
             total
         });
     });
+    group.bench_function("stream", |b| {
+        b.iter(|| {
+            black_box(stream(&m.joints, &m.weights, &m.positions, &mut p));
+        });
+    });
     group.finish();
+}
+
+/// Reads every byte of the positions job's inputs and writes every byte of its output,
+/// with no arithmetic between (the bytes OR-ed together, the positions copied).
+fn stream(joints: &[[u16; 4]], weights: &[[f32; 4]], positions: &[Vec3], out: &mut [Vec3]) -> u64 {
+    let mut acc = 0u64;
+    for bytes in [bytes(joints), bytes(weights)] {
+        let (words, rest) = bytes.as_chunks::<8>();
+        acc |= words.iter().fold(0u64, |a, w| a | u64::from_ne_bytes(*w));
+        acc |= rest.iter().fold(0u64, |a, &b| a | u64::from(b));
+    }
+    out.copy_from_slice(positions);
+    acc
 }
 
 fn bench(c: &mut Criterion) {
