@@ -144,24 +144,18 @@ pub fn clamp_angle(angle: f32, min: f32, max: f32) -> f32 {
     if past_max <= before_min { max } else { min }
 }
 
-/// The angle about its axis that [`clamp_local`] leaves a hinge at: the twist of
-/// `rest⁻¹ · local` about the axis, clamped into `[min, max]` (a non-finite or zero
-/// rotation counts as the rest rotation). With [`hinge_rotation`] this is the hinge as
-/// one parameter, as the Jacobian solvers step it.
-pub(crate) fn hinge_angle(
-    rest: &Transform,
-    local: &Transform,
-    axis: Vec3,
-    min: f32,
-    max: f32,
-) -> f32 {
+/// A hinge's angle: the twist of `rest⁻¹ · local` about its axis, in `(−π, π]`, not yet
+/// clamped (a non-finite or zero rotation counts as the rest rotation). With
+/// [`step_hinge_angle`] and [`hinge_rotation`] this is the hinge as one parameter, as the
+/// Jacobian solvers step it: `hinge_rotation(step_hinge_angle(hinge_angle(l), δ))` is what
+/// composing `l · R(axis, δ)` and [`clamp_local`] give.
+pub(crate) fn hinge_angle(rest: &Transform, local: &Transform, axis: Vec3) -> f32 {
     let q = local.rotation;
-    let theta = if q.is_finite() && q.length_squared() >= 1e-12 {
+    if q.is_finite() && q.length_squared() >= 1e-12 {
         twist_angle(rest.rotation.inverse() * q, unit(axis))
     } else {
         0.0
-    };
-    clamp_angle(theta, min, max)
+    }
 }
 
 /// `angle` moved by `delta` and kept in `[min, max]` as [`clamp_angle`] does (and within
@@ -390,6 +384,53 @@ mod tests {
             Quat::from_rotation_x(0.3),
             Vec3::ONE,
         )
+    }
+
+    #[test]
+    fn stepping_a_hinge_angle_matches_composing_and_clamping() {
+        let r = rest();
+        let axis = Vec3::new(0.2, 1.0, -0.3);
+        let limits = [(-1.0, 0.5), (0.2, 2.9), (-2.5, 3.6), (-4.0, 4.0), (-PI, PI)];
+        let mut seed = 7u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
+        };
+        let mut checked = 0;
+        for &(min, max) in &limits {
+            let kind = JointKind::Hinge { axis, min, max };
+            for _ in 0..200 {
+                // Any start, swing and out-of-range twists included, and any step.
+                let start = r.rotation
+                    * Quat::from_axis_angle(
+                        Vec3::new(next(), next(), next()).normalize(),
+                        0.3 * next(),
+                    )
+                    * Quat::from_axis_angle(axis.normalize(), 4.0 * next());
+                let local = Transform {
+                    rotation: start,
+                    ..r
+                };
+                let delta = 2.5 * next();
+                let mut composed = Transform {
+                    rotation: (start * Quat::from_axis_angle(axis.normalize(), delta)).normalize(),
+                    ..r
+                };
+                clamp_local(&kind, &r, Vec3::Y, &mut composed);
+                let angle = step_hinge_angle(hinge_angle(&r, &local, axis), delta, min, max);
+                let stepped = hinge_rotation(&r, axis, angle);
+                assert!(
+                    stepped.dot(composed.rotation).abs() > 1.0 - 1e-5,
+                    "limits {min}..{max}, delta {delta}: {stepped} vs {}",
+                    composed.rotation
+                );
+                assert!(max - min >= TAU || (min - 1e-6..=max + 1e-6).contains(&angle));
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 1000);
     }
 
     #[test]

@@ -821,9 +821,7 @@ fn run(
     s.saved.extend_from_slice(&g.local);
     s.angles.clear();
     s.angles.extend((0..g.len()).map(|k| match g.kinds[k] {
-        JointKind::Hinge { axis, min, max } => {
-            constraints::hinge_angle(&g.rest[k], &g.local[k], axis, min, max)
-        }
+        JointKind::Hinge { axis, .. } => constraints::hinge_angle(&g.rest[k], &g.local[k], axis),
         _ => 0.0,
     }));
     s.saved_angles.clone_from(&s.angles);
