@@ -317,45 +317,20 @@ fn dls_step(s: &mut Scratch, lambda: f64) {
         }
         return;
     }
-    if s.normal.nrows() != small {
-        s.normal = DMatrix::zeros(small, small);
-    }
     if s.tmp.len() != small {
         s.tmp = DVector::zeros(small);
     }
-    let j = &s.jac;
-    if m <= n {
+    let wide = m <= n;
+    gram_into(s.jac.as_slice(), (m, n), wide, &mut s.normal);
+    for a in 0..small {
+        s.normal[(a, a)] += l2;
+    }
+    if wide {
         // (J Jᵀ + λ²I) y = e, Δθ = Jᵀ y.
-        for a in 0..m {
-            for b in a..m {
-                let mut sum = 0.0;
-                for c in 0..n {
-                    sum += j[(a, c)] * j[(b, c)];
-                }
-                s.normal[(a, b)] = sum;
-                s.normal[(b, a)] = sum;
-            }
-            s.normal[(a, a)] += l2;
-            s.tmp[a] = s.err[a];
-        }
+        s.tmp.copy_from(&s.err);
     } else {
         // (JᵀJ + λ²I) Δθ = Jᵀe.
-        for a in 0..n {
-            for b in a..n {
-                let mut sum = 0.0;
-                for r in 0..m {
-                    sum += j[(r, a)] * j[(r, b)];
-                }
-                s.normal[(a, b)] = sum;
-                s.normal[(b, a)] = sum;
-            }
-            s.normal[(a, a)] += l2;
-            let mut sum = 0.0;
-            for r in 0..m {
-                sum += j[(r, a)] * s.err[r];
-            }
-            s.tmp[a] = sum;
-        }
+        s.tmp.gemv_tr(1.0, &s.jac, &s.err, 0.0);
     }
     let a = std::mem::replace(&mut s.normal, DMatrix::zeros(0, 0));
     match nalgebra::Cholesky::new(a) {
@@ -368,7 +343,7 @@ fn dls_step(s: &mut Scratch, lambda: f64) {
             return;
         }
     }
-    if m <= n {
+    if wide {
         for c in 0..n {
             let mut sum = 0.0;
             for r in 0..m {
@@ -486,37 +461,36 @@ where
         }
     }
     values[..K].copy_from_slice(&vals);
-    let vectors: &[[f64; K]] = &vecs;
-    if wide {
-        u[..K * K].copy_from_slice(vecs.as_flattened());
-        let cols: &[[f64; K]] = &jac.as_chunks::<K>().0[..n];
-        for (ui, vi) in vectors.iter().zip(v.chunks_exact_mut(n)) {
-            for (o, col) in vi.iter_mut().zip(cols) {
-                *o = col.iter().zip(ui).map(|(x, y)| x * y).sum();
-            }
-        }
-    } else {
-        v[..K * K].copy_from_slice(vecs.as_flattened());
-        for (vi, ui) in vectors.iter().zip(u.chunks_exact_mut(m)) {
-            ui.fill(0.0);
-            for (&c, col) in vi.iter().zip(jac.chunks_exact(m)) {
-                for (o, x) in ui.iter_mut().zip(col) {
-                    *o += c * x;
-                }
-            }
-        }
-    }
+    other_side(jac, (m, n), vecs.as_flattened(), u, v);
     true
 }
 
 /// [`gram_eigen`] for any `k`, on the heap (more than two 6-D effectors).
-fn gram_eigen_dynamic(s: &mut Scratch, k: usize, wide: bool) -> bool {
-    let (m, n) = (s.rows, s.cols);
-    let jac = s.jac.as_slice();
-    if s.normal.nrows() != k {
-        s.normal = DMatrix::zeros(k, k);
+fn gram_eigen_dynamic(s: &mut Scratch, wide: bool) -> bool {
+    gram_into(s.jac.as_slice(), (s.rows, s.cols), wide, &mut s.normal);
+    let Some(e) = nalgebra::SymmetricEigen::try_new(s.normal.clone(), EIGEN_TOLERANCE, 1000) else {
+        return false;
+    };
+    s.sigma.copy_from(&e.eigenvalues);
+    other_side(
+        s.jac.as_slice(),
+        (s.rows, s.cols),
+        e.eigenvectors.as_slice(),
+        s.u.as_mut_slice(),
+        s.v.as_mut_slice(),
+    );
+    true
+}
+
+/// The Gram matrix of the column-major `m × n` Jacobian `jac` into `out` (resized to
+/// `k × k`): `J Jᵀ` (`wide`, `k = m`) or `Jᵀ J` (`k = n`). The heap counterpart of
+/// [`gram`], for more than six rows and columns.
+fn gram_into(jac: &[f64], (m, n): (usize, usize), wide: bool, out: &mut DMatrix<f64>) {
+    let k = if wide { m } else { n };
+    if out.shape() != (k, k) {
+        *out = DMatrix::zeros(k, k);
     }
-    let gram = s.normal.as_mut_slice();
+    let gram = out.as_mut_slice();
     gram.fill(0.0);
     if wide {
         for col in jac.chunks_exact(m) {
@@ -539,32 +513,32 @@ fn gram_eigen_dynamic(s: &mut Scratch, k: usize, wide: bool) -> bool {
             gram[a * k + b] = gram[b * k + a];
         }
     }
-    let Some(e) = nalgebra::SymmetricEigen::try_new(s.normal.clone(), EIGEN_TOLERANCE, 1000) else {
-        return false;
-    };
-    s.sigma.copy_from(&e.eigenvalues);
-    let vectors = e.eigenvectors.as_slice();
-    if wide {
-        s.u.copy_from(&e.eigenvectors);
-        let v = s.v.as_mut_slice();
-        for i in 0..k {
-            let ui = &vectors[i * k..(i + 1) * k];
-            for j in 0..n {
-                let col = &jac[j * m..(j + 1) * m];
-                v[i * n + j] = col.iter().zip(ui).map(|(x, y)| x * y).sum::<f64>();
+}
+
+/// The thin SVD's vectors before scaling, from the Gram matrix's eigenvectors `vectors`
+/// (`k × k`, column-major, `k = min(m, n)`): for a wide Jacobian they are `u`'s columns and
+/// `vᵢ = Jᵀ uᵢ`, else they are `v`'s and `uᵢ = J vᵢ`.
+#[inline(always)]
+fn other_side(jac: &[f64], (m, n): (usize, usize), vectors: &[f64], u: &mut [f64], v: &mut [f64]) {
+    let k = m.min(n);
+    if m <= n {
+        u[..k * k].copy_from_slice(&vectors[..k * k]);
+        for (ui, vi) in vectors.chunks_exact(k).zip(v.chunks_exact_mut(n)) {
+            for (o, col) in vi.iter_mut().zip(jac.chunks_exact(m)) {
+                *o = col.iter().zip(ui).map(|(x, y)| x * y).sum();
             }
         }
     } else {
-        s.v.copy_from(&e.eigenvectors);
-        let u = s.u.as_mut_slice();
-        for i in 0..k {
-            let vi = &vectors[i * k..(i + 1) * k];
-            for r in 0..m {
-                u[i * m + r] = (0..n).map(|j| jac[j * m + r] * vi[j]).sum::<f64>();
+        v[..k * k].copy_from_slice(&vectors[..k * k]);
+        for (vi, ui) in vectors.chunks_exact(k).zip(u.chunks_exact_mut(m)) {
+            ui.fill(0.0);
+            for (&c, col) in vi.iter().zip(jac.chunks_exact(m)) {
+                for (o, x) in ui.iter_mut().zip(col) {
+                    *o += c * x;
+                }
             }
         }
     }
-    true
 }
 
 /// Thin SVD of the Jacobian, `J = Σᵢ σᵢ uᵢ vᵢᵀ` over `k = min(m, n)` terms, into `s.u`
@@ -602,7 +576,7 @@ fn thin_svd(s: &mut Scratch) -> f64 {
         4 => gram_eigen::<4>(jac, shape, wide, sigma, u, v, single),
         5 => gram_eigen::<5>(jac, shape, wide, sigma, u, v, single),
         6 => gram_eigen::<6>(jac, shape, wide, sigma, u, v, single),
-        _ => gram_eigen_dynamic(s, k, wide),
+        _ => gram_eigen_dynamic(s, wide),
     };
     if !converged {
         return 0.0;
