@@ -283,17 +283,28 @@ fn chain7_rate(
 fn chain7_random_reachable_targets() {
     let free = vec![JointKind::Free; 8];
     // Every solver within 100 iterations, as the issue asks.
-    for (solver, need, budget) in [
-        (Solver::DampedLeastSquares, 0.99, 100),
-        (Solver::SelectivelyDamped, 0.99, 100),
-        (Solver::Fabrik, 0.95, 100),
-        (Solver::Ccd, 0.95, 100),
-    ] {
-        let (rate, _) = chain7_rate(solver, &free, 300, 7, budget);
-        eprintln!("chain7 {solver}: {:.1} %", rate * 100.0);
+    assert_chain7_reach(
+        "",
+        &free,
+        7,
+        &[
+            (Solver::DampedLeastSquares, 0.99),
+            (Solver::SelectivelyDamped, 0.99),
+            (Solver::Fabrik, 0.95),
+            (Solver::Ccd, 0.95),
+        ],
+    );
+}
+
+/// Each solver reaches at least its share of 300 chain7 targets (seed `seed`) within 100
+/// iterations.
+fn assert_chain7_reach(label: &str, kinds: &[JointKind], seed: u64, needs: &[(Solver, f32)]) {
+    for &(solver, need) in needs {
+        let (rate, _) = chain7_rate(solver, kinds, 300, seed, 100);
+        eprintln!("chain7{label} {solver}: {:.1} %", rate * 100.0);
         assert!(
             rate >= need,
-            "{solver}: {:.1} % reached, need {:.0} %",
+            "{solver}: {:.1} % reached{label}, need {:.0} %",
             rate * 100.0,
             need * 100.0
         );
@@ -333,22 +344,18 @@ fn chain7_with_limits_reaches_targets_made_inside_them() {
     // Targets by FK of random angles clamped into the limits, so each is reachable with
     // the limits on. The transpose (85 %) crawls here as it does without limits.
     let kinds = chain7_limits();
-    for (solver, need) in [
-        (Solver::Fabrik, 0.97),
-        (Solver::Ccd, 0.97),
-        (Solver::PseudoInverse, 0.97),
-        (Solver::DampedLeastSquares, 0.97),
-        (Solver::SelectivelyDamped, 0.97),
-    ] {
-        let (rate, _) = chain7_rate(solver, &kinds, 300, 11, 100);
-        eprintln!("chain7 with limits {solver}: {:.1} %", rate * 100.0);
-        assert!(
-            rate >= need,
-            "{solver}: {:.1} % reached with limits, need {:.0} %",
-            rate * 100.0,
-            need * 100.0
-        );
-    }
+    assert_chain7_reach(
+        " with limits",
+        &kinds,
+        11,
+        &[
+            (Solver::Fabrik, 0.97),
+            (Solver::Ccd, 0.97),
+            (Solver::PseudoInverse, 0.97),
+            (Solver::DampedLeastSquares, 0.97),
+            (Solver::SelectivelyDamped, 0.97),
+        ],
+    );
 }
 
 #[test]

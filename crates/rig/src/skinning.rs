@@ -1289,6 +1289,28 @@ mod tests {
         (normals, tangents)
     }
 
+    /// Matrices, joints, weights and positions: what every skinning call reads.
+    type Inputs<'a, const K: usize> = (&'a [Mat4], &'a [[u16; K]], &'a [[f32; K]], &'a [Vec3]);
+
+    /// `skin_fixed` with normals and tangents, its inputs and outputs grouped.
+    fn skin_pnt<const K: usize>(
+        (mats, joints, weights, positions): Inputs<'_, K>,
+        (normals, tangents): (&[Vec3], &[Vec4]),
+        (p, n, t): (&mut [Vec3], &mut [Vec3], &mut [Vec4]),
+    ) {
+        skin_fixed::<K>(
+            mats,
+            joints,
+            weights,
+            positions,
+            Some(normals),
+            Some(tangents),
+            p,
+            Some(n),
+            Some(t),
+        );
+    }
+
     /// Skinned positions, normals and tangents against the reference's: positions to
     /// 2e-5, normals to 1e-3 where the reference normal is well conditioned (blends of
     /// mirrored and plain matrices can be near-singular), tangents to 1e-4 with sign `w`.
@@ -1418,16 +1440,10 @@ mod tests {
                 vec![Vec3::ZERO; n],
                 vec![Vec4::ZERO; n],
             );
-            skin_fixed::<K>(
-                &mats,
-                &joints,
-                &weights,
-                &positions,
-                Some(&normals),
-                Some(&tangents),
-                &mut p,
-                Some(&mut nn),
-                Some(&mut t),
+            skin_pnt::<K>(
+                (&mats, &joints, &weights, &positions),
+                (&normals, &tangents),
+                (&mut p, &mut nn, &mut t),
             );
             assert_frames(
                 &format!("K={K} n={n}"),
@@ -1453,16 +1469,10 @@ mod tests {
             vec![Vec3::ONE; 19],
             vec![Vec4::ONE; 19],
         );
-        skin_fixed::<4>(
-            &mats,
-            &joints,
-            &weights,
-            &positions,
-            Some(&normals),
-            Some(&tangents),
-            &mut p,
-            Some(&mut n),
-            Some(&mut t),
+        skin_pnt::<4>(
+            (&mats, &joints, &weights, &positions),
+            (&normals, &tangents),
+            (&mut p, &mut n, &mut t),
         );
         assert!(n.iter().all(|&x| x == Vec3::ZERO), "{n:?}");
         assert!(
@@ -1505,16 +1515,10 @@ mod tests {
                 vec![Vec4::ZERO; 40],
             );
             let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                skin_fixed::<4>(
-                    &mats,
-                    &joints,
-                    &weights,
-                    &positions,
-                    Some(&normals),
-                    Some(&tangents),
-                    &mut p,
-                    Some(&mut n),
-                    Some(&mut t),
+                skin_pnt::<4>(
+                    (&mats, &joints, &weights, &positions),
+                    (&normals, &tangents),
+                    (&mut p, &mut n, &mut t),
                 );
             }));
             assert!(
@@ -1582,16 +1586,10 @@ mod tests {
             vec![Vec3::ZERO; n],
             vec![Vec4::ZERO; n],
         );
-        skin_fixed::<4>(
-            &mats,
-            &joints,
-            &weights,
-            &positions,
-            Some(&normals),
-            Some(&tangents),
-            &mut fp,
-            Some(&mut fn_),
-            Some(&mut ft),
+        skin_pnt::<4>(
+            (&mats, &joints, &weights, &positions),
+            (&normals, &tangents),
+            (&mut fp, &mut fn_, &mut ft),
         );
         for v in 0..n {
             assert!(
@@ -1685,16 +1683,10 @@ mod tests {
             vec![sentinel; n + 1],
             vec![Vec4::splat(9.0); n + 1],
         );
-        skin_fixed::<2>(
-            &mats,
-            &joints,
-            &weights,
-            &positions,
-            Some(&normals),
-            Some(&tangents),
-            &mut p,
-            Some(&mut nn),
-            Some(&mut t),
+        skin_pnt::<2>(
+            (&mats, &joints, &weights, &positions),
+            (&normals, &tangents),
+            (&mut p, &mut nn, &mut t),
         );
         for v in 0..n {
             assert!(
