@@ -1,0 +1,320 @@
+//! glTF 2.0 import: bytes → [`Asset`].
+//!
+//! ```text
+//!  bytes ─▶ GLB split / JSON ─▶ schema (serde) ─▶ buffers (URIs checked, sizes checked)
+//!        ─▶ hierarchy (forest check) ─▶ Skeleton ─▶ meshes, skins, materials, images, clips
+//! ```
+//!
+//! Every size from the file is compared with the bytes really present before anything is
+//! allocated, and all decoded data counts against [`ImportOptions::max_decoded_bytes`].
+//! Nothing here panics on file data.
+//!
+//! One module per part of the document, in the order [`run`] visits them: `buffers`
+//! (buffers, views), `accessors` (typed decoding), `scene` (hierarchy, skeleton,
+//! instances), `meshes`, `skins`, `images`, `materials` (with textures and samplers),
+//! `animations`.
+
+mod accessors;
+mod animations;
+mod buffers;
+mod images;
+mod materials;
+mod meshes;
+mod scene;
+mod skins;
+
+use crate::asset::{Asset, SceneInfo};
+use crate::error::{ImportError, ImportErrorKind as K};
+use crate::{glb, json};
+use materials::{material, texture};
+use meshes::check_skinned_influences;
+use scene::{SceneGraph, instances, scene_graph};
+use std::borrow::Cow;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+/// Extensions whose presence in `extensionsRequired` is accepted.
+pub const SUPPORTED_EXTENSIONS: [&str; 3] = [
+    "KHR_mesh_quantization",
+    "KHR_texture_transform",
+    "KHR_materials_emissive_strength",
+];
+
+/// How to import.
+#[derive(Clone, Debug)]
+pub struct ImportOptions {
+    /// Scene to import; `None`: the file's default `scene`, else scene 0, else (a file
+    /// without scenes) every node that has no parent.
+    pub scene: Option<usize>,
+    /// Upper bound on all bytes read from external files and decoded (buffers, vertex
+    /// data, images, keys), in bytes. Default 1 GiB.
+    pub max_decoded_bytes: u64,
+}
+
+impl Default for ImportOptions {
+    fn default() -> Self {
+        Self {
+            scene: None,
+            max_decoded_bytes: 1 << 30,
+        }
+    }
+}
+
+/// Imports a `.gltf` or `.glb` file (told apart by the GLB magic, not the extension).
+/// External URIs resolve inside the file's folder only.
+///
+/// # Errors
+/// Any I/O failure or invalid content, as an [`ImportError`] naming the file, the JSON
+/// pointer and the problem.
+pub fn import(path: &Path, options: &ImportOptions) -> Result<Asset, ImportError> {
+    let err = |kind| ImportError {
+        file: path.to_path_buf(),
+        pointer: String::new(),
+        kind,
+    };
+    let io = |source| {
+        err(K::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+    };
+    let file = std::fs::File::open(path).map_err(io)?;
+    let len = file.metadata().map_err(io)?.len();
+    if len > options.max_decoded_bytes {
+        return Err(err(K::TooLarge {
+            requested: len,
+            limit: options.max_decoded_bytes,
+        }));
+    }
+    let mut bytes = Vec::with_capacity(len as usize);
+    file.take(len).read_to_end(&mut bytes).map_err(io)?;
+    let base = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    import_slice(&bytes, Some(&base), path, options)
+}
+
+/// Imports glTF JSON or GLB bytes. `base_dir` is the folder external URIs resolve in
+/// (`None`: only embedded and `data:` buffers are allowed); `source_name` names the file
+/// in errors and in [`Asset::source`].
+///
+/// # Errors
+/// Invalid content, as an [`ImportError`] naming `source_name`, the JSON pointer and the
+/// problem.
+pub fn import_slice(
+    bytes: &[u8],
+    base_dir: Option<&Path>,
+    source_name: &Path,
+    options: &ImportOptions,
+) -> Result<Asset, ImportError> {
+    let mut budget = Budget {
+        used: 0,
+        limit: options.max_decoded_bytes,
+    };
+    run(bytes, base_dir, source_name, options, &mut budget).map_err(|f| ImportError {
+        file: source_name.to_path_buf(),
+        pointer: f.pointer,
+        kind: f.kind,
+    })
+}
+
+/// An error before the file name is attached.
+struct Fail {
+    pointer: String,
+    kind: K,
+}
+
+type R<T> = Result<T, Fail>;
+
+fn fail(pointer: impl Into<String>, kind: K) -> Fail {
+    Fail {
+        pointer: pointer.into(),
+        kind,
+    }
+}
+
+fn invalid(pointer: impl Into<String>, msg: impl Into<String>) -> Fail {
+    fail(pointer, K::Invalid(msg.into()))
+}
+
+fn bounds(pointer: impl Into<String>, msg: impl Into<String>) -> Fail {
+    fail(pointer, K::Bounds(msg.into()))
+}
+
+fn check_index(
+    pointer: impl Into<String>,
+    what: &'static str,
+    index: usize,
+    count: usize,
+) -> R<usize> {
+    if index < count {
+        Ok(index)
+    } else {
+        Err(fail(pointer, K::Index { what, index, count }))
+    }
+}
+
+fn finite(pointer: &str, what: &str, values: &[f32]) -> R<()> {
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(fail(
+            pointer,
+            K::NotFinite(format!(
+                "{what}: value {i} ({})",
+                values.get(i).copied().unwrap_or(0.0)
+            )),
+        )),
+    }
+}
+
+struct Budget {
+    used: u64,
+    limit: u64,
+}
+
+impl Budget {
+    fn take(&mut self, bytes: u64, pointer: &str) -> R<()> {
+        let requested = self.used.saturating_add(bytes);
+        if requested > self.limit {
+            return Err(fail(
+                pointer,
+                K::TooLarge {
+                    requested,
+                    limit: self.limit,
+                },
+            ));
+        }
+        self.used = requested;
+        Ok(())
+    }
+
+    fn remaining(&self) -> u64 {
+        self.limit.saturating_sub(self.used)
+    }
+}
+
+struct Ctx<'a> {
+    doc: &'a json::Root,
+    buffers: Vec<Cow<'a, [u8]>>,
+    budget: &'a mut Budget,
+    base_dir: Option<&'a Path>,
+}
+
+fn run(
+    bytes: &[u8],
+    base_dir: Option<&Path>,
+    source_name: &Path,
+    options: &ImportOptions,
+    budget: &mut Budget,
+) -> R<Asset> {
+    let (json_bytes, bin) = if glb::is_glb(bytes) {
+        glb::split(bytes).map_err(|(p, m)| fail(p, K::Glb(m)))?
+    } else {
+        let first = bytes
+            .strip_prefix(b"\xEF\xBB\xBF")
+            .unwrap_or(bytes)
+            .iter()
+            .find(|b| !b.is_ascii_whitespace());
+        if first != Some(&b'{') {
+            return Err(fail(
+                "",
+                K::NotGltf {
+                    start: bytes.iter().take(4).copied().collect(),
+                },
+            ));
+        }
+        (bytes, None)
+    };
+    let doc = json::parse(json_bytes).map_err(|(p, m)| fail(p, K::Json(m)))?;
+    if !doc.asset.version.starts_with("2.") {
+        return Err(fail(
+            "/asset/version",
+            K::Version {
+                version: doc.asset.version.clone(),
+            },
+        ));
+    }
+    for (i, ext) in doc.extensions_required.iter().enumerate() {
+        if !SUPPORTED_EXTENSIONS.contains(&ext.as_str()) {
+            return Err(fail(
+                format!("/extensionsRequired/{i}"),
+                K::UnsupportedExtension { name: ext.clone() },
+            ));
+        }
+    }
+    let mut ctx = Ctx {
+        doc: &doc,
+        buffers: Vec::new(),
+        budget,
+        base_dir,
+    };
+    ctx.load_buffers(bin)?;
+    ctx.check_views()?;
+
+    let graph = scene_graph(&doc, options)?;
+    let SceneGraph {
+        index: scene_index,
+        skeleton,
+        node_of_joint,
+        joint_of_node,
+        ..
+    } = graph;
+    let mut meshes = Vec::with_capacity(doc.meshes.len());
+    for i in 0..doc.meshes.len() {
+        meshes.push(ctx.mesh(i)?);
+    }
+
+    let (instances, skin_used) = instances(&doc, &node_of_joint, &meshes)?;
+    let mut skins = Vec::with_capacity(doc.skins.len());
+    for s in 0..doc.skins.len() {
+        let used = skin_used.get(s).copied().unwrap_or(false);
+        skins.push(ctx.skin(s, used, &joint_of_node, scene_index)?);
+    }
+    check_skinned_influences(&instances, &meshes, &skins)?;
+    let images = (0..doc.images.len())
+        .map(|i| ctx.image(i))
+        .collect::<R<Vec<_>>>()?;
+    let textures = doc
+        .textures
+        .iter()
+        .enumerate()
+        .map(|(i, t)| texture(&doc, i, t, images.len()))
+        .collect::<R<Vec<_>>>()?;
+    let materials = doc
+        .materials
+        .iter()
+        .enumerate()
+        .map(|(i, m)| material(i, m, textures.len()))
+        .collect::<R<Vec<_>>>()?;
+    let mut clips = Vec::with_capacity(doc.animations.len());
+    for a in 0..doc.animations.len() {
+        clips.push(ctx.animation(a, &joint_of_node, &meshes)?);
+    }
+
+    Ok(Asset {
+        source: source_name.to_path_buf(),
+        scene: scene_index.unwrap_or(0),
+        scenes: doc
+            .scenes
+            .iter()
+            .map(|s| SceneInfo {
+                name: s.name.clone(),
+                roots: s.nodes.clone(),
+            })
+            .collect(),
+        skeleton,
+        node_of_joint,
+        joint_of_node,
+        node_names: doc.nodes.iter().map(|n| n.name.clone()).collect(),
+        skins,
+        meshes,
+        instances,
+        materials,
+        textures,
+        images,
+        clips,
+        extensions_used: doc.extensions_used.clone(),
+        extensions_required: doc.extensions_required.clone(),
+    })
+}
