@@ -1,14 +1,16 @@
 //! The `skin100k` workload of `../shared/BENCHMARKS.md`: 100 000 vertices, 64 random
 //! rigid joint matrices, k = 1, 2, 4 influences with random weights summing to 1;
-//! outputs P, PN and PNT. Reported in vertices per second.
+//! outputs P, PN and PNT. Reported in vertices per second, one row per kernel family the
+//! CPU has (`skin100k/k4/PN/avx2`, `.../PN/scalar`; see `KernelFamily`).
 //!
 //! `skin100k/k4/P-cold` is the same job with every input and output flushed from the
 //! caches before each call (`clflush`), so that it reads and writes DRAM: the worst case,
-//! and what a VM whose neighbours have taken the shared L3 sees.
+//! and what a VM whose neighbours have taken the shared L3 sees. It and `stream` run the
+//! family `KernelFamily::active()` picks (`PUPPETRY_SIMD` to choose).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::{Mat4, Quat, Vec3, Vec4};
-use puppetry_rig::skinning::{skin_fixed, skin_positions_fixed};
+use puppetry_rig::skinning::{KernelFamily, skin_fixed, skin_positions_fixed};
 use std::hint::black_box;
 #[cfg(target_arch = "x86_64")]
 use std::time::{Duration, Instant};
@@ -85,45 +87,78 @@ fn bench_k<const K: usize>(c: &mut Criterion) {
     let mut p = vec![Vec3::ZERO; VERTICES];
     let mut n = vec![Vec3::ZERO; VERTICES];
     let mut t = vec![Vec4::ZERO; VERTICES];
-    group.bench_function("P", |b| {
-        b.iter(|| {
-            skin_positions_fixed::<K>(&m.matrices, &m.joints, &m.weights, &m.positions, &mut p);
-            black_box(&p);
+    for family in families() {
+        // Each row runs inside `force_on_this_thread`, so it measures that family
+        // whatever PUPPETRY_SIMD says.
+        let forced = |f: &mut dyn FnMut()| {
+            family
+                .force_on_this_thread(f)
+                .expect("families() lists supported families only");
+        };
+        group.bench_function(format!("P/{family}"), |b| {
+            b.iter(|| {
+                forced(&mut || {
+                    skin_positions_fixed::<K>(
+                        &m.matrices,
+                        &m.joints,
+                        &m.weights,
+                        &m.positions,
+                        &mut p,
+                    );
+                });
+                black_box(&p);
+            });
         });
-    });
-    group.bench_function("PN", |b| {
-        b.iter(|| {
-            skin_fixed::<K>(
-                &m.matrices,
-                &m.joints,
-                &m.weights,
-                &m.positions,
-                Some(&m.normals),
-                None,
-                &mut p,
-                Some(&mut n),
-                None,
-            );
-            black_box((&p, &n));
+        group.bench_function(format!("PN/{family}"), |b| {
+            b.iter(|| {
+                forced(&mut || {
+                    skin_fixed::<K>(
+                        &m.matrices,
+                        &m.joints,
+                        &m.weights,
+                        &m.positions,
+                        Some(&m.normals),
+                        None,
+                        &mut p,
+                        Some(&mut n),
+                        None,
+                    );
+                });
+                black_box((&p, &n));
+            });
         });
-    });
-    group.bench_function("PNT", |b| {
-        b.iter(|| {
-            skin_fixed::<K>(
-                &m.matrices,
-                &m.joints,
-                &m.weights,
-                &m.positions,
-                Some(&m.normals),
-                Some(&m.tangents),
-                &mut p,
-                Some(&mut n),
-                Some(&mut t),
-            );
-            black_box((&p, &n, &t));
+        group.bench_function(format!("PNT/{family}"), |b| {
+            b.iter(|| {
+                forced(&mut || {
+                    skin_fixed::<K>(
+                        &m.matrices,
+                        &m.joints,
+                        &m.weights,
+                        &m.positions,
+                        Some(&m.normals),
+                        Some(&m.tangents),
+                        &mut p,
+                        Some(&mut n),
+                        Some(&mut t),
+                    );
+                });
+                black_box((&p, &n, &t));
+            });
         });
-    });
+    }
     group.finish();
+}
+
+/// The kernel families this CPU has, highest first; the ones it lacks are named on
+/// stderr once, so that a missing row is never a silent one.
+fn families() -> Vec<KernelFamily> {
+    static NOTED: std::sync::Once = std::sync::Once::new();
+    NOTED.call_once(|| {
+        for f in KernelFamily::ALL.iter().filter(|f| !f.is_supported()) {
+            eprintln!("skin100k: no {f} rows: this CPU lacks {}", f.features());
+        }
+    });
+    KernelFamily::supported().rev().collect()
 }
 
 /// Writes back and evicts every cache line of `bytes` from every cache level.
