@@ -16,8 +16,10 @@ use std::path::Path;
 
 fn options() -> ImportOptions {
     ImportOptions {
-        scene: None,
         max_decoded_bytes: 32 << 20,
+        // Small, so that the downscaling path runs on small seeds too.
+        max_texture_dimension: 64,
+        ..ImportOptions::default()
     }
 }
 

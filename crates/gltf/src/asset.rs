@@ -1,6 +1,7 @@
 //! The imported model as plain data: what every later stage (FK, IK, skinning, rendering,
 //! baking) reads. Nothing here refers back to the glTF JSON.
 
+use crate::warning::ImportWarning;
 use glam::{Mat4, Vec2, Vec3, Vec4};
 use puppetry_anim::Clip;
 use puppetry_rig::{JointIndex, Skeleton, skinning::Influences};
@@ -45,6 +46,9 @@ pub struct Asset {
     pub extensions_used: Vec<String>,
     /// `extensionsRequired` of the file (all supported, or import fails).
     pub extensions_required: Vec<String>,
+    /// What the importer tolerated or changed, in the order found (see
+    /// [`crate::WarningCode`]); empty for a clean file and for hand-built assets.
+    pub warnings: Vec<ImportWarning>,
 }
 
 /// A scene of the file.

@@ -53,6 +53,16 @@ pub enum ImportErrorKind {
         /// The operating system's reason.
         source: std::io::Error,
     },
+    /// A file (the model, an external buffer or image) is not a regular file: a named pipe,
+    /// a device such as `/dev/zero`, a socket or a directory. It is refused before it is
+    /// opened, so it cannot block or fill memory. Point the URI at a regular file.
+    #[error("{} is not a regular file ({kind})", path.display())]
+    NotRegularFile {
+        /// The file.
+        path: PathBuf,
+        /// What it is instead (`a named pipe`, `a character device`, ...).
+        kind: &'static str,
+    },
     /// The bytes are neither GLB (magic `glTF`) nor JSON.
     #[error(
         "not a glTF file: starts with bytes {start:02x?}, which is neither GLB magic \"glTF\" nor JSON"
@@ -97,6 +107,22 @@ pub enum ImportErrorKind {
     /// A NaN or infinite value where a finite one is required.
     #[error("{0} is not finite")]
     NotFinite(String),
+    /// A finite value so large that the matrices composed from it (world, joint, skinning)
+    /// would overflow `f32`. Transforms, inverse bind matrices and translation/scale keys
+    /// must stay within [`crate::MAX_TRANSFORM_MAGNITUDE`].
+    #[error(
+        "{what}: value {index} ({value:e}) is larger in magnitude than {limit:e}; matrices composed from it would overflow"
+    )]
+    Magnitude {
+        /// What holds the value (`inverseBindMatrices`, `translation`, ...).
+        what: String,
+        /// Index of the value in the accessor or property (components counted).
+        index: usize,
+        /// The value.
+        value: f32,
+        /// [`crate::MAX_TRANSFORM_MAGNITUDE`].
+        limit: f32,
+    },
     /// An external or data URI is rejected.
     #[error("URI {uri:?} rejected: {reason}")]
     Uri {

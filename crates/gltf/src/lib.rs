@@ -9,6 +9,8 @@
 //! Import treats every file as hostile: URIs resolve only inside the model's folder, every
 //! count and offset is checked against the bytes really present before allocating, and
 //! every failure is an [`ImportError`] naming the file, the JSON pointer and the problem.
+//! What the spec forbids but the importer tolerates becomes an [`ImportWarning`] in
+//! [`Asset::warnings`].
 #![warn(missing_docs)]
 
 mod accessor;
@@ -19,8 +21,13 @@ mod glb;
 mod import;
 mod json;
 mod uri;
+mod warning;
 
 pub use asset::*;
 pub use error::{ExportError, ImportError, ImportErrorKind};
 pub use export::export_glb;
-pub use import::{ImportOptions, SUPPORTED_EXTENSIONS, import, import_slice};
+pub use import::{
+    DEFAULT_MAX_TEXTURE_DIMENSION, ImportOptions, MAX_TRANSFORM_MAGNITUDE, SUPPORTED_EXTENSIONS,
+    import, import_slice,
+};
+pub use warning::{ImportWarning, WarningCode};

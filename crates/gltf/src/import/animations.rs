@@ -3,8 +3,9 @@
 
 use super::accessors::{ANY_NORM_COMPS, Allowed, FLOAT, POSITION_COMPS, vec3s};
 use super::scene::unit_quat;
-use super::{Ctx, R, check_index, invalid};
+use super::{Ctx, R, bounded, check_index, invalid};
 use crate::asset::Mesh;
+use crate::warning::WarningCode as W;
 use glam::Quat;
 use puppetry_anim::{Clip, Interpolation, Track, WeightsTrack};
 use puppetry_rig::JointIndex;
@@ -25,6 +26,20 @@ impl<'a> Ctx<'a> {
             name: anim.name.clone(),
             ..Clip::default()
         };
+        let label = if anim.name.is_empty() {
+            format!("animation {a}")
+        } else {
+            format!("animation {a} ({:?})", anim.name)
+        };
+        if anim.channels.is_empty() {
+            self.warnings.push(
+                W::AnimationWithoutChannels,
+                format!("/animations/{a}/channels"),
+                format!(
+                    "{label} has no channels (at least one is required); it becomes an empty clip"
+                ),
+            );
+        }
         let mut duration = 0.0f32;
         for (c, ch) in anim.channels.iter().enumerate() {
             let cptr = format!("/animations/{a}/channels/{c}");
@@ -34,19 +49,37 @@ impl<'a> Ctx<'a> {
                 ch.sampler,
                 anim.samplers.len(),
             )?;
+            if let Some(node) = ch.target.node {
+                check_index(format!("{cptr}/target/node"), "node", node, doc.nodes.len())?;
+            }
+            let path = ch.target.path.as_str();
+            if !matches!(path, "translation" | "rotation" | "scale" | "weights") {
+                self.warnings.push(
+                    W::UnknownChannelPath,
+                    format!("{cptr}/target/path"),
+                    format!(
+                        "{label} channel {c}: target path {path:?} is not translation, rotation, scale or weights (an extension's?); the channel is skipped"
+                    ),
+                );
+                continue;
+            }
+            // No node: an extension targets something else; the spec says to ignore it.
             let Some(node) = ch.target.node else { continue };
-            check_index(format!("{cptr}/target/node"), "node", node, doc.nodes.len())?;
+            if path != "weights" && doc.nodes.get(node).is_some_and(|n| n.matrix.is_some()) {
+                self.warnings.push(
+                    W::AnimatedNodeHasMatrix,
+                    format!("/nodes/{node}/matrix"),
+                    format!(
+                        "node {node} has a matrix but {label} channel {c} animates its {path} (animated nodes must use TRS); the matrix is decomposed to TRS"
+                    ),
+                );
+            }
             let Some(joint) = joint_of_node.get(node).copied().flatten() else {
                 log::debug!(
                     "animation {a} channel {c} targets node {node}, outside the scene: dropped"
                 );
                 continue;
             };
-            let path = ch.target.path.as_str();
-            if !matches!(path, "translation" | "rotation" | "scale" | "weights") {
-                log::debug!("animation {a} channel {c}: path {path:?} is not supported: dropped");
-                continue;
-            }
             let sampler = anim
                 .samplers
                 .get(s)
@@ -85,6 +118,25 @@ impl<'a> Ctx<'a> {
                     ));
                 }
             }
+            if let Some(&t) = times.first().filter(|t| **t < 0.0) {
+                self.warnings.push(
+                    W::NegativeKeyTime,
+                    format!("/accessors/{}", sampler.input),
+                    format!(
+                        "{label} sampler {s}: key 0 time {t} is negative (times must be ≥ 0); kept"
+                    ),
+                );
+            }
+            if interpolation == Interpolation::CubicSpline && times.len() < 2 {
+                self.warnings.push(
+                    W::CubicSplineOneKey,
+                    sptr.clone(),
+                    format!(
+                        "{label} sampler {s} is CUBICSPLINE with {} key (at least 2 are required); it holds that key",
+                        times.len()
+                    ),
+                );
+            }
             let per_key = if interpolation == Interpolation::CubicSpline {
                 3
             } else {
@@ -116,6 +168,9 @@ impl<'a> Ctx<'a> {
                 _ => (&["VEC3"], POSITION_COMPS),
             };
             let (om, values) = self.floats(sampler.output, &optr, path, kinds, allowed)?;
+            if matches!(path, "translation" | "scale") {
+                bounded(&format!("/accessors/{}", sampler.output), path, &values)?;
+            }
             let expected = times.len() * per_key * width;
             if om.count != expected {
                 return Err(invalid(

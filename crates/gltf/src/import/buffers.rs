@@ -2,9 +2,10 @@
 
 use super::{Ctx, R, bounds, check_index, fail, invalid};
 use crate::error::ImportErrorKind as K;
+use crate::warning::WarningCode as W;
 use crate::{json, uri};
+use puppetry_io::ReadError;
 use std::borrow::Cow;
-use std::io::Read;
 use std::path::Path;
 
 impl<'a> Ctx<'a> {
@@ -43,7 +44,7 @@ impl<'a> Ctx<'a> {
                     .map_err(|(uri, reason)| fail(format!("{ptr}/uri"), K::Uri { uri, reason }))?;
                     let data = match resolved {
                         uri::Resolved::Data(d) => d,
-                        uri::Resolved::File(path) => read_at_most(&path, len, &ptr)?,
+                        uri::Resolved::File(path) => self.read_buffer_file(&path, len, &ptr)?,
                     };
                     if (data.len() as u64) < len {
                         return Err(bounds(
@@ -95,11 +96,6 @@ impl<'a> Ctx<'a> {
         }
         Ok(())
     }
-
-    /// The bytes of a buffer view and its stride.
-    pub(super) fn view(&self, index: usize, pointer: &str) -> R<(&[u8], Option<usize>)> {
-        view_of(self.doc, &self.buffers, index, pointer)
-    }
 }
 
 /// The bytes of a buffer view (checked by `check_views`) and its stride.
@@ -128,29 +124,57 @@ pub(super) fn view_of<'b>(
     Ok((data, v.byte_stride.map(|s| s as usize)))
 }
 
-/// Reads up to `len` bytes of a file (an external buffer or image).
-pub(super) fn read_at_most(path: &Path, len: u64, ptr: &str) -> R<Vec<u8>> {
-    let io = |source| {
-        fail(
-            format!("{ptr}/uri"),
-            K::Io {
-                path: path.to_path_buf(),
-                source,
-            },
-        )
-    };
-    let file = std::fs::File::open(path).map_err(io)?;
-    let have = file.metadata().map_err(io)?.len();
-    if have < len {
-        return Err(bounds(
-            format!("{ptr}/byteLength"),
-            format!(
-                "byteLength {len} but {} has only {have} bytes",
-                path.display()
-            ),
-        ));
+/// The importer's error for a failed bounded read. `spent` is what the budget held before
+/// this file, so a too-large file reports the total it would have made.
+pub(super) fn read_error(e: ReadError, spent: u64) -> K {
+    match e {
+        ReadError::NotRegular { path, kind } => K::NotRegularFile { path, kind },
+        ReadError::TooLarge { size, limit, .. } => K::TooLarge {
+            requested: spent.saturating_add(size),
+            limit: spent.saturating_add(limit),
+        },
+        ReadError::Io { path, source } => K::Io { path, source },
+        e @ ReadError::NotUtf8 { .. } => K::Io {
+            path: e.path().to_path_buf(),
+            source: std::io::Error::other(e.to_string()),
+        },
     }
-    let mut out = Vec::with_capacity(len as usize);
-    file.take(len).read_to_end(&mut out).map_err(io)?;
-    Ok(out)
+}
+
+impl Ctx<'_> {
+    /// The first `len` bytes of an external buffer file (`len` already taken from the
+    /// budget). A pipe or device is refused before it is opened; a file shorter than `len`
+    /// is an error, a longer one a warning (and no more than the budget is ever read).
+    fn read_buffer_file(&mut self, path: &Path, len: u64, ptr: &str) -> R<Vec<u8>> {
+        let uri_ptr = format!("{ptr}/uri");
+        let spent = self.budget.used.saturating_sub(len);
+        let have = puppetry_io::check_regular(path, u64::MAX)
+            .map_err(|e| fail(&uri_ptr, read_error(e, spent)))?;
+        if have < len {
+            return Err(bounds(
+                format!("{ptr}/byteLength"),
+                format!(
+                    "byteLength {len} but {} has only {have} bytes",
+                    path.display()
+                ),
+            ));
+        }
+        let limit = self.budget.remaining().saturating_add(len);
+        let mut data = puppetry_io::read_limited(path, limit)
+            .map_err(|e| fail(&uri_ptr, read_error(e, spent)))?;
+        if data.len() as u64 > len {
+            self.warnings.push(
+                W::BufferLongerThanByteLength,
+                format!("{ptr}/byteLength"),
+                format!(
+                    "byteLength {len} but {} has {} bytes; the rest is ignored",
+                    path.display(),
+                    data.len()
+                ),
+            );
+            data.truncate(usize::try_from(len).unwrap_or(usize::MAX));
+            data.shrink_to_fit();
+        }
+        Ok(data)
+    }
 }

@@ -1,13 +1,35 @@
-//! Images: bytes from a URI or buffer view, decoded (PNG or JPEG) to RGBA8 within limits.
+//! Images: bytes from a URI or buffer view, decoded (PNG or JPEG) to RGBA8 within limits,
+//! and downscaled when larger than [`ImportOptions::max_texture_dimension`].
+//!
+//! ```text
+//!  uri / bufferView ─▶ bytes ─▶ header: format, size
+//!     fits ──────────────────────────▶ image crate decode (Limits) ─▶ RGBA8
+//!     too large, PNG (not interlaced) ▶ png rows, one at a time ─▶ AreaDownscaler ─▶ RGBA8
+//!     too large, JPEG / interlaced ──▶ image crate decode (Limits) ─▶ AreaDownscaler ─▶ RGBA8
+//! ```
+//!
+//! Peak memory of decoding: an image that fits holds its decoded pixels once; an oversized
+//! PNG a few rows of it plus the output; an oversized JPEG or interlaced PNG its decoded
+//! pixels (at most [`MAX_DECODE_ALLOC`]) plus the output.
 
-use super::buffers::read_at_most;
+use super::buffers::{read_error, view_of};
+use super::downscale::{AreaDownscaler, fitted_size};
 use super::{Ctx, R, fail, invalid};
+#[cfg(doc)]
+use crate::ImportOptions;
 use crate::asset::Image;
 use crate::error::ImportErrorKind as K;
 use crate::uri;
+use crate::warning::WarningCode as W;
 use std::borrow::Cow;
 
-impl<'a> Ctx<'a> {
+/// Largest image side decoded at all, in pixels.
+pub(super) const MAX_IMAGE_SIDE: u32 = 16384;
+
+/// Most bytes one image decoder may allocate (1 GiB: a 16384² RGBA8 image).
+pub(super) const MAX_DECODE_ALLOC: u64 = 1 << 30;
+
+impl Ctx<'_> {
     pub(super) fn image(&mut self, i: usize) -> R<Image> {
         let doc = self.doc;
         let im = doc
@@ -15,26 +37,33 @@ impl<'a> Ctx<'a> {
             .get(i)
             .ok_or_else(|| invalid("/images", "image vanished"))?;
         let ptr = format!("/images/{i}");
+        if im.uri.is_some() && im.buffer_view.is_some() {
+            self.warnings.push(
+                W::ImageUriAndBufferView,
+                &ptr,
+                "image has both uri and bufferView (only one is allowed); the uri is used",
+            );
+        }
+        if im.uri.is_none() && im.buffer_view.is_some() && im.mime_type.is_none() {
+            self.warnings.push(
+                W::ImageBufferViewWithoutMimeType,
+                &ptr,
+                "image in a bufferView has no mimeType (required there); the format is guessed from its bytes",
+            );
+        }
         let (bytes, name): (Cow<'_, [u8]>, String) = match (&im.uri, im.buffer_view) {
             (Some(u), _) => {
+                let uri_ptr = format!("{ptr}/uri");
                 let resolved = uri::resolve(u, self.base_dir, self.budget.remaining())
-                    .map_err(|(uri, reason)| fail(format!("{ptr}/uri"), K::Uri { uri, reason }))?;
+                    .map_err(|(uri, reason)| fail(&uri_ptr, K::Uri { uri, reason }))?;
                 let data = match resolved {
                     uri::Resolved::Data(d) => d,
                     uri::Resolved::File(path) => {
-                        let len = std::fs::metadata(&path)
-                            .map_err(|source| {
-                                fail(
-                                    format!("{ptr}/uri"),
-                                    K::Io {
-                                        path: path.clone(),
-                                        source,
-                                    },
-                                )
-                            })?
-                            .len();
-                        self.budget.take(len, &format!("{ptr}/uri"))?;
-                        read_at_most(&path, len, &ptr)?
+                        let spent = self.budget.used;
+                        let data = puppetry_io::read_limited(&path, self.budget.remaining())
+                            .map_err(|e| fail(&uri_ptr, read_error(e, spent)))?;
+                        self.budget.take(data.len() as u64, &uri_ptr)?;
+                        data
                     }
                 };
                 let name = if im.name.is_empty() && !u.starts_with("data:") {
@@ -45,32 +74,41 @@ impl<'a> Ctx<'a> {
                 (Cow::Owned(data), name)
             }
             (None, Some(bv)) => {
-                let (data, _) = self.view(bv, &format!("{ptr}/bufferView"))?;
-                (Cow::Owned(data.to_vec()), im.name.clone())
+                let (data, _) = view_of(doc, &self.buffers, bv, &format!("{ptr}/bufferView"))?;
+                (Cow::Borrowed(data), im.name.clone())
             }
             (None, None) => return Err(invalid(ptr, "image has neither uri nor bufferView")),
         };
-        let _ = &im.mime_type;
-        let mut reader = image::ImageReader::new(std::io::Cursor::new(&bytes[..]))
-            .with_guessed_format()
-            .map_err(|e| fail(&ptr, K::Image(e.to_string())))?;
-        let format = reader.format();
-        if !matches!(
-            format,
-            Some(image::ImageFormat::Png | image::ImageFormat::Jpeg)
-        ) {
-            return Err(fail(
+        let max = self.options.max_texture_dimension.max(1);
+        let alloc = self.budget.remaining().clamp(1 << 20, MAX_DECODE_ALLOC);
+        let (format, width, height) = header(&bytes, &ptr)?;
+        let (fit_w, fit_h) = fitted_size(width, height, max);
+        let rgba = if (fit_w, fit_h) == (width, height) {
+            // Budget first: the decoder allocates this much.
+            self.budget
+                .take(u64::from(width) * u64::from(height) * 4, &ptr)?;
+            decode_whole(&bytes, alloc, &ptr)?.into_rgba8()
+        } else {
+            self.budget
+                .take(u64::from(fit_w) * u64::from(fit_h) * 4, &ptr)?;
+            let down = AreaDownscaler::new((width, height), (fit_w, fit_h));
+            let (w, h, rgba8) = match format {
+                image::ImageFormat::Png => match png_rows(&bytes, alloc, down, &ptr)? {
+                    Some(done) => done,
+                    None => downscale_whole(&bytes, alloc, (fit_w, fit_h), &ptr)?,
+                },
+                _ => downscale_whole(&bytes, alloc, (fit_w, fit_h), &ptr)?,
+            };
+            self.warnings.push(
+                W::ImageDownscaled,
                 &ptr,
-                K::Image(format!("format {format:?} is not PNG or JPEG")),
-            ));
-        }
-        reader.limits(limits_for(self.budget.remaining()));
-        let decoded = reader
-            .decode()
-            .map_err(|e| fail(&ptr, K::Image(e.to_string())))?;
-        let (w, h) = (decoded.width(), decoded.height());
-        self.budget.take(u64::from(w) * u64::from(h) * 4, &ptr)?;
-        let rgba = decoded.to_rgba8();
+                format!(
+                    "image is {width}×{height}, larger than the maximum texture dimension {max}; downscaled to {w}×{h}"
+                ),
+            );
+            image::RgbaImage::from_raw(w, h, rgba8)
+                .ok_or_else(|| invalid(&ptr, "downscaled image has the wrong size"))?
+        };
         Ok(Image {
             name,
             width: rgba.width(),
@@ -80,10 +118,102 @@ impl<'a> Ctx<'a> {
     }
 }
 
-pub(super) fn limits_for(remaining: u64) -> image::Limits {
+/// Format (PNG or JPEG, else an error) and size, from the header only.
+fn header(bytes: &[u8], ptr: &str) -> R<(image::ImageFormat, u32, u32)> {
+    let reader = image::ImageReader::new(std::io::Cursor::new(bytes))
+        .with_guessed_format()
+        .map_err(|e| fail(ptr, K::Image(e.to_string())))?;
+    let format = match reader.format() {
+        Some(f @ (image::ImageFormat::Png | image::ImageFormat::Jpeg)) => f,
+        other => {
+            return Err(fail(
+                ptr,
+                K::Image(format!("format {other:?} is not PNG or JPEG")),
+            ));
+        }
+    };
+    let (w, h) = reader
+        .into_dimensions()
+        .map_err(|e| fail(ptr, K::Image(e.to_string())))?;
+    if w > MAX_IMAGE_SIDE || h > MAX_IMAGE_SIDE {
+        return Err(fail(
+            ptr,
+            K::Image(format!(
+                "{w}×{h} pixels is over the limit of {MAX_IMAGE_SIDE} on a side"
+            )),
+        ));
+    }
+    Ok((format, w, h))
+}
+
+fn decode_whole(bytes: &[u8], alloc: u64, ptr: &str) -> R<image::DynamicImage> {
+    let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes))
+        .with_guessed_format()
+        .map_err(|e| fail(ptr, K::Image(e.to_string())))?;
+    reader.limits(limits_for(alloc));
+    reader
+        .decode()
+        .map_err(|e| fail(ptr, K::Image(e.to_string())))
+}
+
+/// Decodes the whole image, then downscales it row by row (no RGBA copy of 8-bit images).
+fn downscale_whole(bytes: &[u8], alloc: u64, fit: (u32, u32), ptr: &str) -> R<(u32, u32, Vec<u8>)> {
+    let decoded = decode_whole(bytes, alloc, ptr)?;
+    let (w, h) = (decoded.width(), decoded.height());
+    let channels = match &decoded {
+        image::DynamicImage::ImageLuma8(_) => 1,
+        image::DynamicImage::ImageLumaA8(_) => 2,
+        image::DynamicImage::ImageRgb8(_) => 3,
+        image::DynamicImage::ImageRgba8(_) => 4,
+        _ => 0,
+    };
+    let mut down = AreaDownscaler::new((w, h), fit);
+    let (pixels, channels) = if channels == 0 {
+        (Cow::Owned(decoded.into_rgba8().into_raw()), 4)
+    } else {
+        (Cow::Borrowed(decoded.as_bytes()), channels)
+    };
+    let stride = (w as usize * channels).max(1);
+    for row in pixels.chunks(stride) {
+        down.push_row(row, channels);
+    }
+    Ok(down.finish())
+}
+
+/// Streams a non-interlaced PNG through the downscaler; `None` for an interlaced one (its
+/// rows arrive in passes).
+fn png_rows(
+    bytes: &[u8],
+    alloc: u64,
+    mut down: AreaDownscaler,
+    ptr: &str,
+) -> R<Option<(u32, u32, Vec<u8>)>> {
+    let png_err = |e: png::DecodingError| fail(ptr, K::Image(e.to_string()));
+    let limits = png::Limits {
+        bytes: usize::try_from(alloc).unwrap_or(usize::MAX),
+    };
+    let mut decoder = png::Decoder::new_with_limits(std::io::Cursor::new(bytes), limits);
+    decoder.set_transformations(png::Transformations::normalize_to_color8());
+    let mut reader = decoder.read_info().map_err(png_err)?;
+    if reader.info().interlaced {
+        return Ok(None);
+    }
+    let channels = match reader.output_color_type().0 {
+        png::ColorType::Grayscale => 1,
+        png::ColorType::GrayscaleAlpha => 2,
+        png::ColorType::Rgb | png::ColorType::Indexed => 3,
+        png::ColorType::Rgba => 4,
+    };
+    while let Some(row) = reader.next_row().map_err(png_err)? {
+        down.push_row(row.data(), channels);
+    }
+    Ok(Some(down.finish()))
+}
+
+pub(super) fn limits_for(alloc: u64) -> image::Limits {
     let mut limits = image::Limits::default();
-    limits.max_image_width = Some(16384);
-    limits.max_image_height = Some(16384);
-    limits.max_alloc = Some(remaining.clamp(1 << 20, 1 << 30));
+    limits.max_image_width = Some(MAX_IMAGE_SIDE);
+    limits.max_image_height = Some(MAX_IMAGE_SIDE);
+    limits.max_alloc = Some(alloc);
     limits
 }

@@ -6,6 +6,7 @@ use crate::asset::{
     AlphaMode, Filter, Material, Sampler, Texture, TextureRef, TextureTransform, Wrap,
 };
 use crate::json;
+use crate::warning::{WarningCode as W, Warnings};
 use glam::{Vec2, Vec3, Vec4};
 
 pub(super) fn texture(doc: &json::Root, i: usize, t: &json::Texture, images: usize) -> R<Texture> {
@@ -124,7 +125,23 @@ pub(super) fn texture_ref(
     }))
 }
 
-pub(super) fn material(i: usize, m: &json::Material, textures: usize) -> R<Material> {
+/// Warns about factors outside 0..=1 (`pointer` names the property).
+fn unit_range(warnings: &mut Warnings, pointer: String, what: &str, values: &[f32]) {
+    if let Some(v) = values.iter().find(|v| !(0.0..=1.0).contains(*v)) {
+        warnings.push(
+            W::FactorOutOfRange,
+            pointer,
+            format!("{what} {values:?} has {v}, outside 0..=1; used as given"),
+        );
+    }
+}
+
+pub(super) fn material(
+    i: usize,
+    m: &json::Material,
+    textures: usize,
+    warnings: &mut Warnings,
+) -> R<Material> {
     let ptr = format!("/materials/{i}");
     let pbr = m.pbr_metallic_roughness.as_ref();
     let pptr = format!("{ptr}/pbrMetallicRoughness");
@@ -161,6 +178,48 @@ pub(super) fn material(i: usize, m: &json::Material, textures: usize) -> R<Mater
             format!("emissiveStrength {strength} is negative"),
         ));
     }
+    if let Some(p) = pbr {
+        if let Some(f) = p.base_color_factor {
+            unit_range(
+                warnings,
+                format!("{pptr}/baseColorFactor"),
+                "baseColorFactor",
+                &f,
+            );
+        }
+        if let Some(f) = p.metallic_factor {
+            unit_range(
+                warnings,
+                format!("{pptr}/metallicFactor"),
+                "metallicFactor",
+                &[f],
+            );
+        }
+        if let Some(f) = p.roughness_factor {
+            unit_range(
+                warnings,
+                format!("{pptr}/roughnessFactor"),
+                "roughnessFactor",
+                &[f],
+            );
+        }
+    }
+    if let Some(f) = m.emissive_factor {
+        unit_range(
+            warnings,
+            format!("{ptr}/emissiveFactor"),
+            "emissiveFactor",
+            &f,
+        );
+    }
+    if let Some(f) = m.occlusion_texture.as_ref().and_then(|t| t.strength) {
+        unit_range(
+            warnings,
+            format!("{ptr}/occlusionTexture/strength"),
+            "occlusion strength",
+            &[f],
+        );
+    }
     let alpha_mode = match m.alpha_mode.as_deref().unwrap_or("OPAQUE") {
         "OPAQUE" => AlphaMode::Opaque,
         "BLEND" => AlphaMode::Blend,
@@ -171,6 +230,13 @@ pub(super) fn material(i: usize, m: &json::Material, textures: usize) -> R<Mater
                     format!("{ptr}/alphaCutoff"),
                     format!("alphaCutoff {c} is not a finite value ≥ 0"),
                 ));
+            }
+            if c > 1.0 {
+                warnings.push(
+                    W::FactorOutOfRange,
+                    format!("{ptr}/alphaCutoff"),
+                    format!("alphaCutoff {c} is above 1, so MASK discards every fragment"),
+                );
             }
             AlphaMode::Mask(c)
         }

@@ -8,6 +8,7 @@ use super::{Ctx, R, bounds, check_index, fail, finite, invalid};
 use crate::asset::{Mesh, MeshInstance, MorphTarget, Primitive, Skin, Topology};
 use crate::error::ImportErrorKind as K;
 use crate::json;
+use crate::warning::WarningCode as W;
 use glam::Vec3;
 use puppetry_rig::skinning::Influences;
 
@@ -156,6 +157,24 @@ impl<'a> Ctx<'a> {
                 check_count(&jn, &jm)?;
                 let (_, wv) = get(self, &wn, &["VEC4"], UNORM_COMPS)?
                     .ok_or_else(|| invalid(aptr(&wn), "missing"))?;
+                let negative: Vec<(usize, f32)> = wv
+                    .iter()
+                    .copied()
+                    .enumerate()
+                    .filter(|&(_, w)| w < 0.0)
+                    .collect();
+                if let Some(&(slot, w)) = negative.first() {
+                    self.warnings.push(
+                        W::NegativeWeight,
+                        aptr(&wn),
+                        format!(
+                            "vertex {} has weight {w} in slot {} ({} negative weights in {wn}); weights must be ≥ 0, used as given",
+                            slot / 4,
+                            slot % 4,
+                            negative.len()
+                        ),
+                    );
+                }
                 joint_sets.push(jv);
                 weight_sets.push(wv);
             }
@@ -218,6 +237,38 @@ impl<'a> Ctx<'a> {
             )?),
             None => None,
         };
+        if topology == Topology::Triangles {
+            let (count, what, at) = match &indices {
+                Some(v) => (v.len(), "indices", format!("{ptr}/indices")),
+                None => (n, "vertices", aptr("POSITION")),
+            };
+            if count % 3 != 0 {
+                self.warnings.push(
+                    W::TriangleCountNotMultipleOf3,
+                    at,
+                    format!(
+                        "TRIANGLES primitive has {count} {what}, not a multiple of 3; the last {} are not drawn",
+                        count % 3
+                    ),
+                );
+            }
+        }
+        for (t, target) in p.targets.iter().enumerate() {
+            for (name, code) in [
+                ("NORMAL", W::MorphNormalWithoutBase),
+                ("TANGENT", W::MorphTangentWithoutBase),
+            ] {
+                if target.contains_key(name) && attr(name).is_none() {
+                    self.warnings.push(
+                        code,
+                        format!("{ptr}/targets/{t}/{name}"),
+                        format!(
+                            "morph target {t} has {name} deltas but the primitive has no {name} (a target may only displace attributes the primitive has); kept"
+                        ),
+                    );
+                }
+            }
+        }
         let mut targets = Vec::with_capacity(p.targets.len());
         for (t, target) in p.targets.iter().enumerate() {
             let one = |ctx: &mut Self, name: &str| -> R<Option<Vec<Vec3>>> {

@@ -17,6 +17,7 @@
 mod accessors;
 mod animations;
 mod buffers;
+mod downscale;
 mod images;
 mod materials;
 mod meshes;
@@ -25,12 +26,13 @@ mod skins;
 
 use crate::asset::{Asset, SceneInfo};
 use crate::error::{ImportError, ImportErrorKind as K};
+use crate::warning::Warnings;
 use crate::{glb, json};
 use materials::{material, texture};
 use meshes::check_skinned_influences;
 use scene::{SceneGraph, instances, scene_graph};
+use skins::check_rest_pose;
 use std::borrow::Cow;
-use std::io::Read;
 use std::path::{Path, PathBuf};
 
 /// Extensions whose presence in `extensionsRequired` is accepted.
@@ -47,47 +49,55 @@ pub struct ImportOptions {
     /// without scenes) every node that has no parent.
     pub scene: Option<usize>,
     /// Upper bound on all bytes read from external files and decoded (buffers, vertex
-    /// data, images, keys), in bytes. Default 1 GiB.
+    /// data, images, keys), in bytes. Default 1 GiB. The model file itself must be no
+    /// larger. Images count at the size they are kept at (after downscaling).
     pub max_decoded_bytes: u64,
+    /// Largest width or height of an image, in pixels; a larger one is downscaled at
+    /// import (aspect ratio kept, area-averaged) so that neither side exceeds it, with an
+    /// [`crate::WarningCode::ImageDownscaled`] warning. Default
+    /// [`DEFAULT_MAX_TEXTURE_DIMENSION`] (4096: 64 MiB of RGBA8, 85 MiB with mipmaps, where
+    /// a 16384² texture needs 1 GiB before the GPU copy). Images over 16384 pixels on a
+    /// side are refused whatever this says. `u32::MAX` keeps every image as it is.
+    pub max_texture_dimension: u32,
 }
+
+/// Default of [`ImportOptions::max_texture_dimension`]: 4096 pixels.
+pub const DEFAULT_MAX_TEXTURE_DIMENSION: u32 = 4096;
+
+/// Largest magnitude import accepts in node transforms (translation, scale, matrix
+/// entries), inverse bind matrices and translation/scale keys: 1e12 (a trillion metres,
+/// or a trillion-fold scale). A joint matrix multiplies a world matrix by an inverse bind
+/// matrix, and skinning multiplies that by positions and sums four influences; with both
+/// factors within 1e12 that stays about 1e14 below `f32::MAX` (3.4e38), where a file with
+/// 3e38 in an inverse bind matrix gave infinite joint matrices and NaN vertices. Rest
+/// poses whose composed world or joint matrices still overflow are refused too.
+pub const MAX_TRANSFORM_MAGNITUDE: f32 = 1e12;
 
 impl Default for ImportOptions {
     fn default() -> Self {
         Self {
             scene: None,
             max_decoded_bytes: 1 << 30,
+            max_texture_dimension: DEFAULT_MAX_TEXTURE_DIMENSION,
         }
     }
 }
 
 /// Imports a `.gltf` or `.glb` file (told apart by the GLB magic, not the extension).
-/// External URIs resolve inside the file's folder only.
+/// External URIs resolve inside the file's folder only. The file, its buffers and images
+/// must be regular files (a named pipe or device is an error, never a wait).
 ///
 /// # Errors
 /// Any I/O failure or invalid content, as an [`ImportError`] naming the file, the JSON
 /// pointer and the problem.
 pub fn import(path: &Path, options: &ImportOptions) -> Result<Asset, ImportError> {
-    let err = |kind| ImportError {
-        file: path.to_path_buf(),
-        pointer: String::new(),
-        kind,
-    };
-    let io = |source| {
-        err(K::Io {
-            path: path.to_path_buf(),
-            source,
-        })
-    };
-    let file = std::fs::File::open(path).map_err(io)?;
-    let len = file.metadata().map_err(io)?.len();
-    if len > options.max_decoded_bytes {
-        return Err(err(K::TooLarge {
-            requested: len,
-            limit: options.max_decoded_bytes,
-        }));
-    }
-    let mut bytes = Vec::with_capacity(len as usize);
-    file.take(len).read_to_end(&mut bytes).map_err(io)?;
+    // A FIFO or device is refused before it is opened, the size before it is read.
+    let bytes =
+        puppetry_io::read_limited(path, options.max_decoded_bytes).map_err(|e| ImportError {
+            file: path.to_path_buf(),
+            pointer: String::new(),
+            kind: buffers::read_error(e, 0),
+        })?;
     let base = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
@@ -168,6 +178,27 @@ fn finite(pointer: &str, what: &str, values: &[f32]) -> R<()> {
     }
 }
 
+/// [`finite`], and no value larger in magnitude than [`MAX_TRANSFORM_MAGNITUDE`] (for
+/// transforms, inverse bind matrices and translation/scale keys).
+fn bounded(pointer: &str, what: &str, values: &[f32]) -> R<()> {
+    finite(pointer, what, values)?;
+    match values
+        .iter()
+        .position(|v| v.abs() > MAX_TRANSFORM_MAGNITUDE)
+    {
+        None => Ok(()),
+        Some(index) => Err(fail(
+            pointer,
+            K::Magnitude {
+                what: what.to_owned(),
+                index,
+                value: values.get(index).copied().unwrap_or(0.0),
+                limit: MAX_TRANSFORM_MAGNITUDE,
+            },
+        )),
+    }
+}
+
 struct Budget {
     used: u64,
     limit: u64,
@@ -199,6 +230,8 @@ struct Ctx<'a> {
     buffers: Vec<Cow<'a, [u8]>>,
     budget: &'a mut Budget,
     base_dir: Option<&'a Path>,
+    options: &'a ImportOptions,
+    warnings: Warnings,
 }
 
 fn run(
@@ -248,30 +281,25 @@ fn run(
         buffers: Vec::new(),
         budget,
         base_dir,
+        options,
+        warnings: Warnings::new(source_name),
     };
     ctx.load_buffers(bin)?;
     ctx.check_views()?;
 
-    let graph = scene_graph(&doc, options)?;
-    let SceneGraph {
-        index: scene_index,
-        skeleton,
-        node_of_joint,
-        joint_of_node,
-        ..
-    } = graph;
+    let graph = scene_graph(&doc, options, &mut ctx.warnings)?;
     let mut meshes = Vec::with_capacity(doc.meshes.len());
     for i in 0..doc.meshes.len() {
         meshes.push(ctx.mesh(i)?);
     }
-
-    let (instances, skin_used) = instances(&doc, &node_of_joint, &meshes)?;
+    let (instances, skin_used) = instances(&doc, &graph.node_of_joint, &meshes)?;
     let mut skins = Vec::with_capacity(doc.skins.len());
     for s in 0..doc.skins.len() {
         let used = skin_used.get(s).copied().unwrap_or(false);
-        skins.push(ctx.skin(s, used, &joint_of_node, scene_index)?);
+        skins.push(ctx.skin(s, used, &graph)?);
     }
     check_skinned_influences(&instances, &meshes, &skins)?;
+    check_rest_pose(&graph.skeleton, &graph.node_of_joint, &skins)?;
     let images = (0..doc.images.len())
         .map(|i| ctx.image(i))
         .collect::<R<Vec<_>>>()?;
@@ -285,12 +313,19 @@ fn run(
         .materials
         .iter()
         .enumerate()
-        .map(|(i, m)| material(i, m, textures.len()))
+        .map(|(i, m)| material(i, m, textures.len(), &mut ctx.warnings))
         .collect::<R<Vec<_>>>()?;
     let mut clips = Vec::with_capacity(doc.animations.len());
     for a in 0..doc.animations.len() {
-        clips.push(ctx.animation(a, &joint_of_node, &meshes)?);
+        clips.push(ctx.animation(a, &graph.joint_of_node, &meshes)?);
     }
+    let SceneGraph {
+        index: scene_index,
+        skeleton,
+        node_of_joint,
+        joint_of_node,
+        ..
+    } = graph;
 
     Ok(Asset {
         source: source_name.to_path_buf(),
@@ -316,5 +351,6 @@ fn run(
         clips,
         extensions_used: doc.extensions_used.clone(),
         extensions_required: doc.extensions_required.clone(),
+        warnings: ctx.warnings.into_vec(),
     })
 }

@@ -1,11 +1,12 @@
 //! The node hierarchy: parents (forest check), the scene's roots, and each node's rest
 //! transform.
 
-use super::{R, check_index, fail, finite, invalid};
+use super::{R, bounded, check_index, fail, finite, invalid};
 use crate::asset::{Mesh, MeshInstance};
 use crate::error::ImportErrorKind as K;
 use crate::import::ImportOptions;
 use crate::json;
+use crate::warning::{WarningCode as W, Warnings};
 use glam::{Mat4, Quat, Vec3};
 use puppetry_rig::{JointIndex, RawJoint, RawSkeleton, Skeleton, Transform};
 
@@ -109,7 +110,7 @@ pub(super) fn choose_scene(
 pub(super) fn node_rest(node: &json::Node, n: usize) -> R<Transform> {
     if let Some(m) = &node.matrix {
         let ptr = format!("/nodes/{n}/matrix");
-        finite(&ptr, "matrix", m)?;
+        bounded(&ptr, "matrix", m)?;
         let row3 = [m[3], m[7], m[11], m[15]];
         if row3[0].abs() > 1e-6
             || row3[1].abs() > 1e-6
@@ -140,9 +141,9 @@ pub(super) fn node_rest(node: &json::Node, n: usize) -> R<Transform> {
     let t = node.translation.unwrap_or([0.0; 3]);
     let r = node.rotation.unwrap_or([0.0, 0.0, 0.0, 1.0]);
     let s = node.scale.unwrap_or([1.0; 3]);
-    finite(&format!("/nodes/{n}/translation"), "translation", &t)?;
+    bounded(&format!("/nodes/{n}/translation"), "translation", &t)?;
     finite(&format!("/nodes/{n}/rotation"), "rotation", &r)?;
-    finite(&format!("/nodes/{n}/scale"), "scale", &s)?;
+    bounded(&format!("/nodes/{n}/scale"), "scale", &s)?;
     let q = unit_quat(Quat::from_array(r)).ok_or_else(|| {
         invalid(
             format!("/nodes/{n}/rotation"),
@@ -182,8 +183,14 @@ pub(super) struct SceneGraph {
     pub(super) joint_of_node: Vec<Option<JointIndex>>,
 }
 
-/// Checks the hierarchy, picks the scene and builds its skeleton.
-pub(super) fn scene_graph(doc: &json::Root, options: &ImportOptions) -> R<SceneGraph> {
+/// Checks the hierarchy, picks the scene and builds its skeleton; warns about every node
+/// of the file that breaks a rule the importer tolerates.
+pub(super) fn scene_graph(
+    doc: &json::Root,
+    options: &ImportOptions,
+    warnings: &mut Warnings,
+) -> R<SceneGraph> {
+    node_warnings(doc, warnings);
     let parents = parents(doc)?;
     let (index, roots) = choose_scene(doc, options, &parents)?;
     let mut order = Vec::new();
@@ -289,4 +296,70 @@ pub(super) fn instances(
     }
 
     Ok((instances, skin_used))
+}
+
+/// `skin` or `weights` without `mesh`, `matrix` with TRS, and matrices with shear.
+fn node_warnings(doc: &json::Root, warnings: &mut Warnings) {
+    for (n, node) in doc.nodes.iter().enumerate() {
+        if node.mesh.is_none() {
+            if let Some(s) = node.skin {
+                warnings.push(
+                    W::NodeSkinWithoutMesh,
+                    format!("/nodes/{n}/skin"),
+                    format!(
+                        "node {n} has skin {s} but no mesh (skin requires mesh); it skins nothing"
+                    ),
+                );
+            }
+            if let Some(w) = &node.weights {
+                warnings.push(
+                    W::NodeWeightsWithoutMesh,
+                    format!("/nodes/{n}/weights"),
+                    format!(
+                        "node {n} has {} morph weights but no mesh (weights requires mesh); they are ignored",
+                        w.len()
+                    ),
+                );
+            }
+        }
+        let Some(m) = &node.matrix else { continue };
+        if node.translation.is_some() || node.rotation.is_some() || node.scale.is_some() {
+            warnings.push(
+                W::NodeMatrixAndTrs,
+                format!("/nodes/{n}"),
+                format!(
+                    "node {n} has matrix and translation, rotation or scale (only one form is allowed); the matrix is used"
+                ),
+            );
+        }
+        if let Some(cos) = shear(m) {
+            warnings.push(
+                W::NodeMatrixShear,
+                format!("/nodes/{n}/matrix"),
+                format!(
+                    "matrix has shear (two of its axes meet at cosine {cos:.4}, not 0), so it has no TRS form; the shear is dropped"
+                ),
+            );
+        }
+    }
+}
+
+/// The largest |cosine| between two axes of a matrix's upper 3×3 when above 1e-3 (about
+/// 0.06° off square); `None` for orthogonal axes, zero axes and non-finite matrices.
+fn shear(m: &[f32; 16]) -> Option<f32> {
+    let axes = [
+        Vec3::new(m[0], m[1], m[2]),
+        Vec3::new(m[4], m[5], m[6]),
+        Vec3::new(m[8], m[9], m[10]),
+    ]
+    .map(Vec3::normalize_or_zero);
+    let cos = [
+        axes[0].dot(axes[1]),
+        axes[0].dot(axes[2]),
+        axes[1].dot(axes[2]),
+    ]
+    .into_iter()
+    .map(f32::abs)
+    .fold(0.0, f32::max);
+    (cos > 1e-3).then_some(cos)
 }

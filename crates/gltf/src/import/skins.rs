@@ -1,20 +1,19 @@
 //! Skins: joints (inside the imported scene) and inverse bind matrices.
 
 use super::accessors::FLOAT;
-use super::{Ctx, R, check_index, fail, invalid};
+use super::scene::SceneGraph;
+use super::{Ctx, R, bounded, check_index, fail, invalid};
 use crate::asset::Skin;
 use crate::error::ImportErrorKind as K;
+use crate::warning::WarningCode as W;
 use glam::Mat4;
-use puppetry_rig::JointIndex;
+use puppetry_rig::Skeleton;
+use std::collections::HashMap;
 
-impl<'a> Ctx<'a> {
-    pub(super) fn skin(
-        &mut self,
-        s: usize,
-        used: bool,
-        joint_of_node: &[Option<JointIndex>],
-        scene: Option<usize>,
-    ) -> R<Skin> {
+impl Ctx<'_> {
+    pub(super) fn skin(&mut self, s: usize, used: bool, graph: &SceneGraph) -> R<Skin> {
+        let joint_of_node = &graph.joint_of_node;
+        let scene = graph.index;
         let doc = self.doc;
         let skin = doc
             .skins
@@ -28,6 +27,17 @@ impl<'a> Ctx<'a> {
             || "the imported root nodes".to_owned(),
             |s| format!("scene {s}"),
         );
+        let mut first_slot = HashMap::with_capacity(skin.joints.len());
+        for (k, &n) in skin.joints.iter().enumerate() {
+            if let Some(first) = first_slot.insert(n, k) {
+                first_slot.insert(n, first);
+                self.warnings.push(
+                    W::SkinDuplicateJoint,
+                    format!("{ptr}/joints/{k}"),
+                    format!("node {n} is joint {first} and joint {k} of skin {s} (joints must be unique)"),
+                );
+            }
+        }
         let mut joints = Vec::with_capacity(skin.joints.len());
         for (k, &n) in skin.joints.iter().enumerate() {
             let jptr = format!("{ptr}/joints/{k}");
@@ -41,8 +51,12 @@ impl<'a> Ctx<'a> {
                     ));
                 }
                 None => {
-                    log::warn!(
-                        "skin {s} has joints outside {scene_name} and no node of it uses it; it is left empty"
+                    self.warnings.push(
+                        W::SkinOutsideScene,
+                        jptr,
+                        format!(
+                            "skin {s} has joint node {n} outside {scene_name} and no node of it uses the skin; it is left empty"
+                        ),
                     );
                     return Ok(Skin {
                         name: skin.name.clone(),
@@ -55,6 +69,11 @@ impl<'a> Ctx<'a> {
             Some(a) => {
                 let from = format!("{ptr}/inverseBindMatrices");
                 let (m, v) = self.floats(a, &from, "inverseBindMatrices", &["MAT4"], FLOAT)?;
+                bounded(
+                    &format!("/accessors/{a}"),
+                    &format!("inverseBindMatrices of skin {s}"),
+                    &v,
+                )?;
                 if m.count < joints.len() {
                     return Err(invalid(
                         from,
@@ -65,14 +84,35 @@ impl<'a> Ctx<'a> {
                         ),
                     ));
                 }
-                v.chunks_exact(16)
+                let matrices: Vec<Mat4> = v
+                    .chunks_exact(16)
                     .take(joints.len())
                     .map(|c| {
                         let mut a = [0.0; 16];
                         a.copy_from_slice(c);
                         Mat4::from_cols_array(&a)
                     })
-                    .collect()
+                    .collect();
+                let not_affine: Vec<usize> = matrices
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, m)| !m.row(3).abs_diff_eq(glam::Vec4::W, 1e-5))
+                    .map(|(k, _)| k)
+                    .collect();
+                if let Some(&k) = not_affine.first() {
+                    let row = matrices.get(k).map_or(glam::Vec4::W, |m| m.row(3));
+                    self.warnings.push(
+                        W::InverseBindNotAffine,
+                        &from,
+                        format!(
+                            "inverse bind matrix {k} (accessor {a}; {} of {} are so) has last row {:?}, not [0, 0, 0, 1]; used as given",
+                            not_affine.len(),
+                            matrices.len(),
+                            row.to_array()
+                        ),
+                    );
+                }
+                matrices
             }
             None => vec![Mat4::IDENTITY; joints.len()],
         };
@@ -95,6 +135,21 @@ impl<'a> Ctx<'a> {
             }
             None => None,
         };
+        if let Some(root) = skeleton_root
+            && let Some(k) = joints
+                .iter()
+                .position(|&j| !graph.skeleton.is_ancestor_or_self(root, j))
+        {
+            let root_node = skin.skeleton.unwrap_or_default();
+            let node = skin.joints.get(k).copied().unwrap_or_default();
+            self.warnings.push(
+                W::SkinSkeletonNotCommonRoot,
+                format!("{ptr}/skeleton"),
+                format!(
+                    "skeleton node {root_node} of skin {s} is not an ancestor of joint {k} (node {node}); kept as given"
+                ),
+            );
+        }
         Ok(Skin {
             name: skin.name.clone(),
             joints,
@@ -102,4 +157,61 @@ impl<'a> Ctx<'a> {
             skeleton_root,
         })
     }
+}
+
+/// Refuses a rest pose whose world matrices, or joint matrices (world × inverse bind), are
+/// not finite: finite values within [`super::MAX_TRANSFORM_MAGNITUDE`] can still overflow
+/// when a deep hierarchy multiplies them. Walks the skeleton with a stack of the current
+/// path, so only the skin joints' world matrices are kept.
+pub(super) fn check_rest_pose(
+    skeleton: &Skeleton,
+    node_of_joint: &[usize],
+    skins: &[Skin],
+) -> R<()> {
+    let mut kept: HashMap<usize, Mat4> = skins
+        .iter()
+        .flat_map(|s| s.joints.iter().map(|j| (j.get(), Mat4::IDENTITY)))
+        .collect();
+    let mut path: Vec<(usize, Mat4)> = Vec::new();
+    for (j, (parent, local)) in skeleton
+        .parents()
+        .iter()
+        .zip(skeleton.rest_pose())
+        .enumerate()
+    {
+        let parent = parent.map(|p| p.get());
+        // Depth-first order: the parent is on the path; pop back to it.
+        while path.last().is_some_and(|&(p, _)| Some(p) != parent) {
+            path.pop();
+        }
+        let world = path.last().map_or(Mat4::IDENTITY, |&(_, m)| m) * local.to_mat4();
+        if !world.is_finite() {
+            let node = node_of_joint.get(j).copied().unwrap_or_default();
+            return Err(fail(
+                format!("/nodes/{node}"),
+                K::NotFinite(format!(
+                    "the rest-pose world matrix of node {node} (its transform times its ancestors')"
+                )),
+            ));
+        }
+        if let Some(slot) = kept.get_mut(&j) {
+            *slot = world;
+        }
+        path.push((j, world));
+    }
+    for (s, skin) in skins.iter().enumerate() {
+        for (k, (j, ibm)) in skin.joints.iter().zip(&skin.inverse_bind).enumerate() {
+            let world = kept.get(&j.get()).copied().unwrap_or(Mat4::IDENTITY);
+            if !(world * *ibm).is_finite() {
+                let node = node_of_joint.get(j.get()).copied().unwrap_or_default();
+                return Err(fail(
+                    format!("/skins/{s}/inverseBindMatrices"),
+                    K::NotFinite(format!(
+                        "skin {s} joint {k} (node {node}): the rest-pose joint matrix (world × inverse bind matrix {k})"
+                    )),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
