@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{Doc, base, to_glb, to_gltf, view_offset};
+use common::{Doc, base, poke, push_accessor, save, to_glb, to_gltf};
 use puppetry_gltf::{ImportOptions, import_slice};
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
@@ -45,18 +45,6 @@ fn expect_err(bytes: &[u8], base_dir: Option<&Path>, pointer: &str, needles: &[&
         assert!(msg.contains(n), "{msg:?} does not say {n:?}");
     }
     save("err", bytes);
-}
-
-/// With `PUPPETRY_GLTF_CORPUS_OUT=DIR`, every case is also written there (fuzz seeds).
-fn save(kind: &str, bytes: &[u8]) {
-    if let Some(dir) = std::env::var_os("PUPPETRY_GLTF_CORPUS_OUT") {
-        let dir = PathBuf::from(dir);
-        let _ = std::fs::create_dir_all(&dir);
-        let hash = bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
-            (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3)
-        });
-        let _ = std::fs::write(dir.join(format!("{kind}-{hash:016x}")), bytes);
-    }
 }
 
 #[test]
@@ -554,12 +542,6 @@ fn json_level_breakage_is_reported_with_its_pointer() {
     assert!(failed.is_empty(), "failed cases (see above): {failed:?}");
 }
 
-/// Overwrites a float in the buffer.
-fn poke(d: &mut Doc, view: usize, index: usize, v: f32) {
-    let at = view_offset(d, view) + 4 * index;
-    d.bin[at..at + 4].copy_from_slice(&v.to_le_bytes());
-}
-
 #[test]
 fn non_finite_binary_values_are_rejected() {
     let cases: [(usize, usize, f32, &str, &str); 6] = [
@@ -611,6 +593,106 @@ fn non_finite_binary_values_are_rejected() {
         poke(&mut d, view, index, value);
         expect_err(&to_glb(&d), None, pointer, &[needle]);
     }
+}
+
+/// Finite values so large that the matrices composed from them overflow f32: an inverse
+/// bind matrix scaled by 3e38 gave infinite joint matrices and NaN vertices.
+#[test]
+fn values_whose_composed_matrices_overflow_are_rejected() {
+    let limit = "is larger in magnitude than 1e12; matrices composed from it would overflow";
+    let mut d = base();
+    poke(&mut d, 5, 0, 3e38);
+    expect_err(
+        &to_glb(&d),
+        None,
+        "/accessors/5",
+        &["inverseBindMatrices of skin 0: value 0 (3e38)", limit],
+    );
+    let mut d = base();
+    d.json["nodes"][0]["translation"] = json!([0.0, 1e13, 0.0]);
+    expect_err(
+        &to_glb(&d),
+        None,
+        "/nodes/0/translation",
+        &["translation: value 1 (1e13)", limit],
+    );
+    let mut d = base();
+    d.json["nodes"][1]["scale"] = json!([1.0, 1.0, -2e12]);
+    expect_err(
+        &to_glb(&d),
+        None,
+        "/nodes/1/scale",
+        &["scale: value 2 (-2e12)"],
+    );
+    let mut d = base();
+    d.json["nodes"][2]["matrix"] = json!([3e38, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]);
+    expect_err(
+        &to_glb(&d),
+        None,
+        "/nodes/2/matrix",
+        &["matrix: value 0 (3e38)"],
+    );
+    // A translation track: [1e20, 0, 0] at t = 0 (the morph deltas' view, read as keys).
+    let mut d = base();
+    poke(&mut d, 4, 0, 1e20);
+    let keys = push_accessor(
+        &mut d,
+        json!({"bufferView": 4, "componentType": 5126, "count": 2, "type": "VEC3"}),
+    );
+    let anim = &mut d.json["animations"][0];
+    anim["samplers"]
+        .as_array_mut()
+        .expect("samplers")
+        .push(json!({"input": 6, "output": keys}));
+    anim["channels"]
+        .as_array_mut()
+        .expect("channels")
+        .push(json!({"sampler": 1, "target": {"node": 0, "path": "translation"}}));
+    expect_err(
+        &to_glb(&d),
+        None,
+        &format!("/accessors/{keys}"),
+        &["translation: value 0 (1e20)", limit],
+    );
+}
+
+/// Every value within the limit, but a hierarchy multiplies them past f32.
+#[test]
+fn rest_poses_whose_world_or_joint_matrices_overflow_are_rejected() {
+    // Scales of 1e12 on four nested nodes: 1e48 at the fourth.
+    let mut d = base();
+    let nodes = d.json["nodes"].as_array_mut().expect("nodes");
+    nodes[0]["scale"] = json!([1e12, 1e12, 1e12]);
+    nodes[1]["scale"] = json!([1e12, 1e12, 1e12]);
+    nodes[1]["children"] = json!([3]);
+    nodes.push(json!({"name": "deep", "scale": [1e12, 1e12, 1e12], "children": [4]}));
+    nodes.push(json!({"name": "deeper", "scale": [1e12, 1e12, 1e12]}));
+    expect_err(
+        &to_glb(&d),
+        None,
+        "/nodes/4",
+        &["the rest-pose world matrix of node 4", "is not finite"],
+    );
+    // World 1e36 at joint node 3, times an inverse bind matrix scaled by 1e12.
+    let mut d = base();
+    let nodes = d.json["nodes"].as_array_mut().expect("nodes");
+    nodes[0]["scale"] = json!([1e12, 1e12, 1e12]);
+    nodes[1]["scale"] = json!([1e12, 1e12, 1e12]);
+    nodes[1]["children"] = json!([3]);
+    nodes.push(json!({"name": "deep", "scale": [1e12, 1e12, 1e12]}));
+    d.json["skins"][0]["joints"] = json!([0, 3]);
+    for diagonal in [16, 21, 26] {
+        poke(&mut d, 5, diagonal, 1e12);
+    }
+    expect_err(
+        &to_glb(&d),
+        None,
+        "/skins/0/inverseBindMatrices",
+        &[
+            "skin 0 joint 1 (node 3): the rest-pose joint matrix (world × inverse bind matrix 1)",
+            "is not finite",
+        ],
+    );
 }
 
 #[test]

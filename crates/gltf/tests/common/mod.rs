@@ -162,3 +162,64 @@ pub fn to_gltf(doc: &Doc) -> Vec<u8> {
     }
     serde_json::to_vec_pretty(&json).expect("json")
 }
+
+/// With `PUPPETRY_GLTF_CORPUS_OUT=DIR`, every case is also written there (fuzz seeds).
+pub fn save(kind: &str, bytes: &[u8]) {
+    if let Some(dir) = std::env::var_os("PUPPETRY_GLTF_CORPUS_OUT") {
+        let dir = PathBuf::from(dir);
+        let _ = std::fs::create_dir_all(&dir);
+        let hash = bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
+            (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3)
+        });
+        let _ = std::fs::write(dir.join(format!("{kind}-{hash:016x}")), bytes);
+    }
+}
+
+/// Overwrites a float in the buffer.
+pub fn poke(d: &mut Doc, view: usize, index: usize, v: f32) {
+    let at = view_offset(d, view) + 4 * index;
+    d.bin[at..at + 4].copy_from_slice(&v.to_le_bytes());
+}
+
+/// Appends `bytes` to the buffer as a new buffer view; returns its index.
+pub fn push_view(d: &mut Doc, bytes: &[u8]) -> usize {
+    while !d.bin.len().is_multiple_of(4) {
+        d.bin.push(0);
+    }
+    let views = d.json["bufferViews"].as_array_mut().expect("bufferViews");
+    views.push(json!({"buffer": 0, "byteOffset": d.bin.len(), "byteLength": bytes.len()}));
+    let index = views.len() - 1;
+    d.bin.extend_from_slice(bytes);
+    while !d.bin.len().is_multiple_of(4) {
+        d.bin.push(0);
+    }
+    d.json["buffers"][0]["byteLength"] = json!(d.bin.len());
+    index
+}
+
+/// Appends an accessor; returns its index.
+pub fn push_accessor(d: &mut Doc, accessor: Value) -> usize {
+    let list = d.json["accessors"].as_array_mut().expect("accessors");
+    list.push(accessor);
+    list.len() - 1
+}
+
+/// A `width × height` image encoded as PNG or JPEG, pixels from `f(x, y)`.
+pub fn encode_image(
+    width: u32,
+    height: u32,
+    format: image::ImageFormat,
+    f: impl Fn(u32, u32) -> [u8; 4],
+) -> Vec<u8> {
+    let img = image::RgbaImage::from_fn(width, height, |x, y| image::Rgba(f(x, y)));
+    let mut out = std::io::Cursor::new(Vec::new());
+    if format == image::ImageFormat::Jpeg {
+        image::DynamicImage::ImageRgba8(img)
+            .to_rgb8()
+            .write_to(&mut out, format)
+            .expect("encode");
+    } else {
+        img.write_to(&mut out, format).expect("encode");
+    }
+    out.into_inner()
+}
