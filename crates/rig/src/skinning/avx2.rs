@@ -122,12 +122,11 @@ unsafe fn block8<const K: usize>(base: usize, job: &mut Skin<'_, K>, max: Option
         // SAFETY: AVX2 per the contract.
         unsafe { check_indices(joints, max, matrices.len()) };
     }
-    // The weights are read through a pointer the optimiser cannot tie to the loop
-    // counter, so it addresses them base + displacement: an indexed memory operand
-    // would split each broadcast into a separate address computation.
-    // SAFETY: a chunk of exactly 8 weight records.
-    let w =
-        unsafe { &*std::hint::black_box(weights[base..base + 8].as_ptr().cast::<[[f32; K]; 8]>()) };
+    // Indexed addressing is fine here: unlike the AVX-512 kernel's FMAs with an embedded
+    // broadcast operand (which split in two with an index, hence its base + displacement
+    // weights), a broadcast load is one micro-op either way; reading the weights through
+    // an opaque pointer measured the same.
+    let w = &weights[base..base + 8];
     // SAFETY: AVX2 + FMA per the contract; every index was checked above (or every
     // `u16` is in range), and `matrices` is not empty.
     unsafe {
@@ -222,10 +221,10 @@ unsafe fn cofactor_times(c: &[[__m256; 3]; 3], n: &[__m256; 3]) -> [__m256; 3] {
     }
 }
 
-/// `v · (1 / |v|)` of 8-lane rows, zero where `|v|²` is 0 or not finite. `1 / |v|` is the
-/// 12-bit estimate with one Newton step (relative error about 1e-6 against glam's
-/// `normalize_or_zero`): a 256-bit square root and division cost more than the rest of
-/// the normalisation.
+/// `v · (1 / |v|)` of 8-lane rows, zero where `|v|²` is below `f32::MIN_POSITIVE` (the
+/// estimate below takes subnormals for zero) or not finite. `1 / |v|` is the 12-bit
+/// estimate with one Newton step (relative error about 1e-6 against glam's
+/// `normalize_or_zero`): a 256-bit square root and division measured 1-3 % slower.
 #[inline(always)]
 unsafe fn normalize8(v: [__m256; 3]) -> [__m256; 3] {
     // SAFETY: AVX + FMA per the caller's contract.
@@ -242,7 +241,7 @@ unsafe fn normalize8(v: [__m256; 3]) -> [__m256; 3] {
             _mm256_fnmadd_ps(_mm256_mul_ps(hx, y), y, _mm256_set1_ps(1.5)),
         );
         let ok = _mm256_and_ps(
-            _mm256_cmp_ps::<_CMP_GT_OQ>(len2, _mm256_setzero_ps()),
+            _mm256_cmp_ps::<_CMP_GE_OQ>(len2, _mm256_set1_ps(f32::MIN_POSITIVE)),
             _mm256_cmp_ps::<_CMP_LT_OQ>(len2, _mm256_set1_ps(f32::INFINITY)),
         );
         v.map(|c| _mm256_and_ps(_mm256_mul_ps(c, inv), ok))

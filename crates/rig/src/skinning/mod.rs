@@ -199,7 +199,8 @@ pub fn skin_positions_fixed<const K: usize>(
 /// inverse-transpose rule, with the sign of the determinant applied). A normal or
 /// tangent that vanishes comes out zero. Outputs are in the space of the matrices.
 /// Runs the [`KernelFamily::active`] kernel (the vector ones normalise with a
-/// reciprocal square root estimate and a Newton step, to about 1e-6 relative).
+/// reciprocal square root estimate and a Newton step, to about 1e-6 relative, and give
+/// zero for vectors shorter than about 1e-19 too).
 ///
 /// # Panics
 /// When a slice is too short, a normal (tangent) input is given without its output or
