@@ -1,6 +1,8 @@
 //! The `procN` workloads of `../shared/BENCHMARKS.md`: N joints in a binary tree,
 //! clip A (and B) sampled, optionally blended 50/50, then local→model, one frame per
-//! iteration at 60 Hz looping over the 2 s clip. Reported in joints per second.
+//! iteration at 60 Hz looping over the 2 s clip. Reported in joints per second. The
+//! `proc{N}-parts/sample2+blend fused/{family}` rows force each kernel family the CPU
+//! has (see `KernelFamily`); the others run the family `PUPPETRY_SIMD` or the CPU picks.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use puppetry_anim::{
@@ -8,6 +10,7 @@ use puppetry_anim::{
     SampledLayer, SamplingContext, Track, Wrap,
 };
 use puppetry_rig::glam::{Mat4, Quat, Vec3};
+use puppetry_rig::skinning::KernelFamily;
 use puppetry_rig::{JointIndex, RawJoint, RawSkeleton, Skeleton, Transform, local_to_model};
 use std::f32::consts::PI;
 use std::hint::black_box;
@@ -260,13 +263,18 @@ fn bench(c: &mut Criterion) {
                 black_box(&ch.pose);
             });
         });
-        group.bench_function("sample2+blend fused", |bench| {
-            bench.iter(|| {
-                ch.time += 1.0 / 60.0;
-                ch.sample_blend(&skeleton, &a, &b);
-                black_box(&ch.pose);
+        // One row per kernel family of the fused kernel (`.../avx2`, `.../avx512`).
+        for family in fused_families() {
+            group.bench_function(format!("sample2+blend fused/{family}"), |bench| {
+                bench.iter(|| {
+                    ch.time += 1.0 / 60.0;
+                    family
+                        .force_on_this_thread(|| ch.sample_blend(&skeleton, &a, &b))
+                        .expect("fused_families() lists supported families only");
+                    black_box(&ch.pose);
+                });
             });
-        });
+        }
         group.bench_function("L2M", |bench| {
             bench.iter(|| {
                 local_to_model(&skeleton, &ch.pose_a, &mut ch.model);
@@ -275,6 +283,24 @@ fn bench(c: &mut Criterion) {
         });
         group.finish();
     }
+}
+
+/// The kernel families of the fused sample + blend this CPU has, highest first; the ones
+/// it lacks are named on stderr once (scalar never reaches that kernel: the jobs pick
+/// their AVX2 builds by CPU detection).
+fn fused_families() -> Vec<KernelFamily> {
+    static NOTED: std::sync::Once = std::sync::Once::new();
+    NOTED.call_once(|| {
+        for f in [KernelFamily::Avx2, KernelFamily::Avx512] {
+            if !f.is_supported() {
+                eprintln!("proc: no {f} rows: this CPU lacks {}", f.features());
+            }
+        }
+    });
+    KernelFamily::supported()
+        .rev()
+        .filter(|&f| f >= KernelFamily::Avx2)
+        .collect()
 }
 
 criterion_group!(benches, bench);
