@@ -4,7 +4,8 @@
 //! block's inputs and outputs convert between records and rows with in-lane shuffles
 //! (no gathers); its joint indices are checked with two vector operations instead of a
 //! branch per influence; every stream is prefetched [`PREFETCH_AHEAD`] vertices ahead.
-//! The last `n % 8` vertices go one at a time.
+//! The last `n % 8` vertices go one at a time, and so do positions alone with one or two
+//! influences.
 
 use super::Skin;
 use super::x86::{
@@ -14,7 +15,11 @@ use super::x86::{
 use glam::{Mat4, Vec3, Vec3A};
 use std::arch::x86_64::*;
 
-/// [`super::skin_positions_fixed`]: the frames kernel with neither normals nor tangents.
+/// [`super::skin_positions_fixed`]. With up to two influences one vertex at a time, the
+/// matrix halves times the position summed per influence: a block's transposes would
+/// cost more than they save (one vertex at a time was 10-15 % faster for K = 1, 2 on
+/// Zen 3, and 5-10 % slower for K = 4). With more, the frames kernel with neither normals
+/// nor tangents.
 #[target_feature(enable = "avx2,fma")]
 pub(super) fn positions<const K: usize>(
     matrices: &[Mat4],
@@ -23,17 +28,33 @@ pub(super) fn positions<const K: usize>(
     positions: &[Vec3],
     out: &mut [Vec3],
 ) {
-    frames::<K>(&mut Skin {
-        matrices,
-        joints,
-        weights,
-        positions,
-        normals: None,
-        tangents: None,
-        out_positions: out,
-        out_normals: None,
-        out_tangents: None,
-    });
+    if K > 2 {
+        frames::<K>(&mut Skin {
+            matrices,
+            joints,
+            weights,
+            positions,
+            normals: None,
+            tangents: None,
+            out_positions: out,
+            out_normals: None,
+            out_tangents: None,
+        });
+        return;
+    }
+    for (((o, p), j), w) in out.iter_mut().zip(positions).zip(joints).zip(weights) {
+        let pxy = _mm256_set_m128(_mm_set1_ps(p.y), _mm_set1_ps(p.x));
+        let pz1 = _mm256_set_m128(_mm_set1_ps(1.0), _mm_set1_ps(p.z));
+        let mut acc = _mm256_setzero_ps();
+        for k in 0..K {
+            // SAFETY: AVX2 + FMA are enabled for this function.
+            let (c01, c23) = unsafe { halves(&matrices[usize::from(j[k])]) };
+            let s = _mm256_fmadd_ps(c01, pxy, _mm256_mul_ps(c23, pz1));
+            acc = _mm256_fmadd_ps(s, _mm256_set1_ps(w[k]), acc);
+        }
+        let r = _mm_add_ps(_mm256_castps256_ps128(acc), _mm256_extractf128_ps::<1>(acc));
+        *o = Vec3::from(Vec3A::from(r));
+    }
 }
 
 /// [`super::skin_fixed`]: blocks of 8 vertices ([`block8`]), then the rest one by one.
