@@ -18,7 +18,16 @@
 //!
 //! # Steps
 //! - `jt`: `Δθ = α Jᵀe` with Buss's optimal `α = ⟨e, JJᵀe⟩ / ⟨JJᵀe, JJᵀe⟩`; backtracking.
-//! - `pinv`: `Δθ = Σ_{σᵢ > c·σ_max} vᵢ (uᵢ·e) / σᵢ` from the SVD; backtracking.
+//! - `pinv`: `Δθ = Σ_{σᵢ > c·σ_max} vᵢ (uᵢ·e) / σᵢ` from the SVD, backtracking, with two
+//!   ways out of singular poses. When the step needs halving, the steps truncated further
+//!   (without the smallest singular value, then the next, …) are tried too, and the best
+//!   taken: near a singularity the small singular value's direction asks for a huge step
+//!   that the arm cannot follow (a stretched arm lengthening), and clamping it shrinks the
+//!   useful directions with it, so the truncated step wins. At a stationary point that is
+//!   not the target (a straight arm whose target lies along it, one folded or pointing
+//!   away from it) the first order sees no way on: after the transpose direction, joint
+//!   directions that leave the effector still to first order are tried, then turns of the
+//!   root, and the curvature decides.
 //! - `dls`: `Δθ = Jᵀ (JJᵀ + λ²I)⁻¹ e` (or `(JᵀJ + λ²I)⁻¹ Jᵀe` when there are fewer
 //!   columns than rows), by Cholesky; the damping adapts Levenberg–Marquardt style: a step
 //!   that lowers the error is kept and λ halves; one that does not is undone and λ grows
@@ -52,8 +61,6 @@ use nalgebra::allocator::Allocator;
 use nalgebra::{Const, DMatrix, DVector, DefaultAllocator, DimDiff, DimSub, U1};
 use puppetry_rig::{JointKind, Transform};
 
-/// `jt` and `pinv`: the largest joint change one step may try, radians (before the line
-/// search halves it).
 /// Convergence tolerance of the Gram matrices' eigen-decompositions (nalgebra's QR sweeps
 /// stop when an off-diagonal entry is below this times its neighbouring diagonal ones).
 /// The Jacobian comes from `f32` poses, good to ~1e-7 relative; 1e-10 is a thousand times
@@ -71,7 +78,20 @@ const EIGEN_TOLERANCE: f64 = 1e-10;
 /// SDLS: the same iterations and reach, 9 % faster.
 const SINGLE_PRECISION_CONDITION: f64 = 3e-3;
 
+/// `jt` and `pinv`: the largest joint change one step may try, radians (before the line
+/// search halves it).
 const LINE_SEARCH_MAX_STEP: f64 = std::f32::consts::FRAC_PI_4 as f64;
+
+/// Lengths a line search tries: the step, then halved, at most this many in all.
+const LINE_SEARCH_TRIES: u32 = 10;
+
+/// `pinv`: pseudo-random escape directions tried (each both ways, see [`escape_step`])
+/// when no step lowers the cost at a singular pose.
+const PINV_ESCAPES: u64 = 2;
+
+/// `pinv`: lengths an escape direction is tried at (π/4, π/8, π/16). The derivative is
+/// zero along it, so what decides is the curvature, the same at every small length.
+const PINV_ESCAPE_TRIES: u32 = 3;
 
 /// Scratch buffers, kept in the context between solves.
 #[derive(Default)]
@@ -91,6 +111,12 @@ pub(crate) struct Scratch {
     /// projecting the result back onto the axis and into the limits.
     saved: Vec<Transform>,
     saved_angles: Vec<f32>,
+    /// The model-space positions, rotations and scales of `saved`: a free or ball joint's
+    /// step is a model-space rotation turned into a local one through its parent's model
+    /// rotation, which must be the saved pose's, not that of the last step tried.
+    saved_pos: Vec<Vec3>,
+    saved_rot: Vec<Quat>,
+    saved_scl: Vec<f32>,
     /// The hinge angles of the pose the last `apply` made.
     angles: Vec<f32>,
     best: Vec<Transform>,
@@ -246,10 +272,22 @@ fn apply(g: &mut Group, s: &mut Scratch, scale: f64) {
     g.fk();
 }
 
-/// Puts the group back at `s.saved` (no FK).
+/// Remembers the group's pose, hinge angles and FK as the one each step starts from.
+fn save(g: &Group, s: &mut Scratch) {
+    s.saved.clone_from(&g.local);
+    s.saved_angles.clone_from(&s.angles);
+    s.saved_pos.clone_from(&g.pos);
+    s.saved_rot.clone_from(&g.rot);
+    s.saved_scl.clone_from(&g.scl);
+}
+
+/// Puts the group back at `s.saved`, FK included.
 fn restore(g: &mut Group, s: &mut Scratch) {
     g.local.copy_from_slice(&s.saved);
     s.angles.copy_from_slice(&s.saved_angles);
+    g.pos.copy_from_slice(&s.saved_pos);
+    g.rot.copy_from_slice(&s.saved_rot);
+    g.scl.copy_from_slice(&s.saved_scl);
 }
 
 fn clamp_max_abs(v: &mut DVector<f64>, max: f64) {
@@ -602,8 +640,177 @@ fn thin_svd(s: &mut Scratch) -> f64 {
     lmax.sqrt()
 }
 
-/// Pseudo-inverse or SDLS step from the thin SVD.
-fn svd_step(s: &mut Scratch, selective: bool, cutoff: f64, gamma_max: f64) {
+/// The pseudo-inverse step truncated to the singular directions with `σᵢ > floor`,
+/// `Δθ = β Σᵢ vᵢ (uᵢ·e) / σᵢ`, from the last [`thin_svd`] into `s.step`, with `β ≤ 1` so
+/// that no entry exceeds [`LINE_SEARCH_MAX_STEP`]. False when the step is zero (the error
+/// has no component along the kept directions).
+fn pinv_step(s: &mut Scratch, floor: f64) -> bool {
+    let (m, n) = (s.rows, s.cols);
+    s.step.fill(0.0);
+    for i in 0..m.min(n) {
+        let sigma = s.sigma[i];
+        if sigma <= floor || sigma == 0.0 {
+            continue;
+        }
+        let alpha = s.u.column(i).dot(&s.err);
+        s.step.axpy(alpha / sigma, &s.v.column(i), 1.0);
+    }
+    clamp_max_abs(&mut s.step, LINE_SEARCH_MAX_STEP);
+    s.step.amax() > 0.0
+}
+
+/// A way out of a stationary point at a singular pose (a straight arm whose target lies
+/// along it): a deterministic pseudo-random joint direction with the singular directions
+/// of `σᵢ > floor` projected out, so that the effector does not move to first order and
+/// the second order (the arm bending or unfolding) decides, scaled so that its largest
+/// entry is [`LINE_SEARCH_MAX_STEP`], into `s.step`. False when nothing is left after the
+/// projection (a Jacobian of full column rank has no such direction).
+fn escape_step(s: &mut Scratch, floor: f64, seed: u64) -> bool {
+    let (m, n) = (s.rows, s.cols);
+    for (c, x) in s.step.iter_mut().enumerate() {
+        *x = f64::from(unit_random(
+            seed.wrapping_mul(0x9E37).wrapping_add(c as u64),
+        ));
+    }
+    for i in 0..m.min(n) {
+        if s.sigma[i] > floor {
+            let along = s.v.column(i).dot(&s.step);
+            s.step.axpy(-along, &s.v.column(i), 1.0);
+        }
+    }
+    // The random entries are up to 1 in size: a remainder this small is rounding.
+    let amax = s.step.amax();
+    if amax.is_nan() || amax <= 1e-6 {
+        return false;
+    }
+    s.step *= LINE_SEARCH_MAX_STEP / amax;
+    true
+}
+
+/// One `pinv` iteration, from `s.jac` and `s.err`; updates `(cost, reached)` and returns
+/// false when no step lowers the cost (the group is then back at `s.saved`):
+/// [`truncation_ladder`], else the transpose direction halved until it lowers the cost,
+/// else [`escape`].
+fn pinv_iteration(
+    g: &mut Group,
+    s: &mut Scratch,
+    cutoff: f64,
+    (cost, reached): (&mut f32, &mut bool),
+) -> bool {
+    if s.rows == 0 || s.cols == 0 {
+        return false;
+    }
+    let smax = thin_svd(s);
+    let floor = cutoff * smax;
+    if smax > 0.0 && truncation_ladder(g, s, floor, (&mut *cost, &mut *reached)) {
+        return true;
+    }
+    jt_step(s);
+    clamp_max_abs(&mut s.step, LINE_SEARCH_MAX_STEP);
+    if s.step.amax() > 0.0 && line_search(g, s, LINE_SEARCH_TRIES, (&mut *cost, &mut *reached)) {
+        return true;
+    }
+    escape(g, s, (smax > 0.0).then_some(floor), (cost, reached))
+}
+
+/// The pseudo-inverse step over the singular values above `floor`, then without the
+/// smallest of them, and so on down to `σ_max`'s direction alone, each halved until it
+/// lowers the cost (see [`first_lower`]), from the last [`thin_svd`]. It stops at the
+/// first rung whose full step lowers the cost and takes the rung of lowest cost so far;
+/// false, with the group back at `s.saved`, when none lowers it.
+///
+/// Far from a singularity that is the first rung at full length, as in a plain line
+/// search. Near one the step along the small singular value is huge and aims at a
+/// first-order motion the arm cannot make (a stretched arm lengthening): clamping it
+/// shrinks the useful directions with it and only a sliver of it lowers the cost, so the
+/// rung without it wins.
+fn truncation_ladder(
+    g: &mut Group,
+    s: &mut Scratch,
+    mut floor: f64,
+    (cost, reached): (&mut f32, &mut bool),
+) -> bool {
+    // The rung of lowest cost that needed halving: (cost, reached, floor, scale).
+    let mut best: Option<(f32, bool, f64, f64)> = None;
+    // The smallest kept singular value, dropped by the next rung.
+    while let Some(smallest) = s
+        .sigma
+        .iter()
+        .copied()
+        .filter(|&x| x > floor)
+        .min_by(f64::total_cmp)
+    {
+        if pinv_step(s, floor)
+            && let Some((new, new_reached, scale)) = first_lower(g, s, *cost, LINE_SEARCH_TRIES)
+        {
+            let better = best.is_none_or(|b| new < b.0);
+            if scale == 1.0 && better {
+                (*cost, *reached) = (new, new_reached);
+                return true;
+            }
+            restore(g, s);
+            if better {
+                best = Some((new, new_reached, floor, scale));
+            }
+            if scale == 1.0 {
+                break;
+            }
+        }
+        floor = smallest;
+    }
+    let Some((new, new_reached, floor, scale)) = best else {
+        return false;
+    };
+    // From the saved pose and FK, so the same pose as evaluated.
+    pinv_step(s, floor);
+    apply(g, s, scale);
+    (*cost, *reached) = (new, new_reached);
+    true
+}
+
+/// The way out of a stationary point that is not the target, where the first order sees
+/// none: [`escape_step`]s that leave the effector still to first order (a straight arm
+/// with its target along it bends; `floor` is the thin SVD's cut-off, `None` without
+/// one), then turns of the root joint about each of its axes (an arm folded or pointing
+/// away from its target), each both ways at [`PINV_ESCAPE_TRIES`] lengths; the
+/// curvature decides. False, with the group back at `s.saved`, when none lowers the cost.
+fn escape(
+    g: &mut Group,
+    s: &mut Scratch,
+    floor: Option<f64>,
+    (cost, reached): (&mut f32, &mut bool),
+) -> bool {
+    let mut both_ways = |g: &mut Group, s: &mut Scratch| {
+        for _ in 0..2 {
+            if line_search(g, s, PINV_ESCAPE_TRIES, (&mut *cost, &mut *reached)) {
+                return true;
+            }
+            s.step.neg_mut();
+        }
+        false
+    };
+    if let Some(floor) = floor {
+        for seed in 0..PINV_ESCAPES {
+            if escape_step(s, floor, seed) && both_ways(g, s) {
+                return true;
+            }
+        }
+    }
+    // The root's columns come first (the joints before it, if any, are fixed).
+    let root_columns = (0..g.len()).map(|k| g.dof(k)).find(|&d| d > 0);
+    for c in 0..root_columns.unwrap_or(0) {
+        s.step.fill(0.0);
+        s.step[c] = LINE_SEARCH_MAX_STEP;
+        if both_ways(g, s) {
+            return true;
+        }
+    }
+    false
+}
+
+/// Selectively damped least squares step (Buss & Kim 2005) from a new thin SVD into
+/// `s.step`.
+fn sdls_step(s: &mut Scratch, gamma_max: f64) {
     let (m, n) = (s.rows, s.cols);
     s.step.fill(0.0);
     if m == 0 || n == 0 {
@@ -614,19 +821,6 @@ fn svd_step(s: &mut Scratch, selective: bool, cutoff: f64, gamma_max: f64) {
         return;
     }
     let k = m.min(n);
-    if !selective {
-        for i in 0..k {
-            let sigma = s.sigma[i];
-            if sigma <= cutoff * smax || sigma == 0.0 {
-                continue;
-            }
-            let alpha = s.u.column(i).dot(&s.err) / sigma;
-            for c in 0..n {
-                s.step[c] += alpha * s.v[(c, i)];
-            }
-        }
-        return;
-    }
     // Buss & Kim: ρ_j = Σ_l ‖J_lj‖ over 3-row blocks. Plain slices (column-major).
     let blocks = m / 3;
     if s.tmp.len() != n {
@@ -680,22 +874,38 @@ fn svd_step(s: &mut Scratch, selective: bool, cutoff: f64, gamma_max: f64) {
     clamp_max_abs(&mut s.step, gamma_max);
 }
 
-/// Tries `s.step`, halving it until the cost drops (at most 10 times), and updates
-/// `(cost, reached)` to the new pose's; restores the pose from `s.saved` when nothing helps.
-fn line_search(g: &mut Group, s: &mut Scratch, (cost, reached): (&mut f32, &mut bool)) -> bool {
+/// Tries `s.step` from the pose `s.saved`, halving it until the cost drops below `cost`
+/// (`tries` lengths at most). Returns the new cost, whether it is reached and the scale
+/// of the step, leaving that pose in the group; `None`, with the group back at `s.saved`,
+/// when no length helps.
+fn first_lower(g: &mut Group, s: &mut Scratch, cost: f32, tries: u32) -> Option<(f32, bool, f64)> {
     let mut scale = 1.0;
-    for _ in 0..10 {
+    for _ in 0..tries {
         apply(g, s, scale);
         let (new, new_reached) = g.evaluate();
-        if new < *cost {
-            *cost = new;
-            *reached = new_reached;
-            return true;
+        if new < cost {
+            return Some((new, new_reached, scale));
         }
         restore(g, s);
         scale *= 0.5;
     }
-    false
+    None
+}
+
+/// [`first_lower`], updating `(cost, reached)` to the new pose's; false when nothing helps.
+fn line_search(
+    g: &mut Group,
+    s: &mut Scratch,
+    tries: u32,
+    (cost, reached): (&mut f32, &mut bool),
+) -> bool {
+    match first_lower(g, s, *cost, tries) {
+        Some((new, new_reached, _)) => {
+            (*cost, *reached) = (new, new_reached);
+            true
+        }
+        None => false,
+    }
 }
 
 /// splitmix64, for deterministic restarts.
@@ -791,14 +1001,11 @@ fn run(
     let lambda_max = 1e4 * f64::from(g.length);
     let mut stalled = 0;
     let mut iterations = 0;
-    s.saved.clear();
-    s.saved.extend_from_slice(&g.local);
     s.angles.clear();
     s.angles.extend((0..g.len()).map(|k| match g.kinds[k] {
         JointKind::Hinge { axis, .. } => constraints::hinge_angle(&g.rest[k], &g.local[k], axis),
         _ => 0.0,
     }));
-    s.saved_angles.clone_from(&s.angles);
     s.well_conditioned = false;
     while iterations < budget {
         if reached {
@@ -806,8 +1013,7 @@ fn run(
         }
         iterations += 1;
         build(g, s, dmax);
-        s.saved.copy_from_slice(&g.local);
-        s.saved_angles.copy_from_slice(&s.angles);
+        save(g, s);
         let before = cost;
         match solver {
             Solver::TwoBone | Solver::Ccd | Solver::Fabrik | Solver::DampedLeastSquares => {
@@ -820,7 +1026,6 @@ fn run(
                     lambda = (lambda * 0.5).max(lambda_min);
                 } else {
                     restore(g, s);
-                    g.fk();
                     lambda *= 4.0;
                     if lambda > lambda_max {
                         break;
@@ -829,33 +1034,25 @@ fn run(
                 }
             }
             Solver::SelectivelyDamped => {
-                svd_step(s, true, 0.0, f64::from(settings.sdls_gamma_max));
+                sdls_step(s, f64::from(settings.sdls_gamma_max));
                 // Buss and Kim take every SDLS step; a step that does not lower the cost
                 // is halved here instead (at most 10 times), and none helping ends the
                 // solve: on a reachable target the full step nearly always helps, and an
                 // unreachable one no longer makes the stretched chain oscillate.
-                if !line_search(g, s, (&mut cost, &mut reached)) {
-                    g.fk();
+                if !line_search(g, s, LINE_SEARCH_TRIES, (&mut cost, &mut reached)) {
                     break;
                 }
             }
-            Solver::PseudoInverse | Solver::JacobianTranspose => {
-                if solver == Solver::PseudoInverse {
-                    svd_step(s, false, f64::from(settings.pinv_cutoff), 0.0);
-                } else {
-                    jt_step(s);
+            Solver::PseudoInverse => {
+                let cutoff = f64::from(settings.pinv_cutoff);
+                if !pinv_iteration(g, s, cutoff, (&mut cost, &mut reached)) {
+                    break;
                 }
+            }
+            Solver::JacobianTranspose => {
+                jt_step(s);
                 clamp_max_abs(&mut s.step, LINE_SEARCH_MAX_STEP);
-                let mut accepted = line_search(g, s, (&mut cost, &mut reached));
-                if !accepted && solver == Solver::PseudoInverse {
-                    // Near a singularity the pseudo-inverse step can point nowhere useful:
-                    // fall back to the transpose direction for this iteration.
-                    jt_step(s);
-                    clamp_max_abs(&mut s.step, LINE_SEARCH_MAX_STEP);
-                    accepted = line_search(g, s, (&mut cost, &mut reached));
-                }
-                if !accepted {
-                    g.fk();
+                if !line_search(g, s, LINE_SEARCH_TRIES, (&mut cost, &mut reached)) {
                     break;
                 }
             }
@@ -929,8 +1126,8 @@ mod tests {
             let mut a = scratch(seed, 100.0);
             let mut b = scratch(seed, 100.0);
             b.well_conditioned = true;
-            svd_step(&mut a, true, 0.0, 5.0 * std::f64::consts::PI);
-            svd_step(&mut b, true, 0.0, 5.0 * std::f64::consts::PI);
+            sdls_step(&mut a, 5.0 * std::f64::consts::PI);
+            sdls_step(&mut b, 5.0 * std::f64::consts::PI);
             let scale = a.step.amax();
             assert!(scale > 0.0);
             assert!(

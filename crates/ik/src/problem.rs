@@ -212,7 +212,10 @@ pub enum Solver {
     Fabrik,
     /// Jacobian transpose with Buss's optimal step length.
     JacobianTranspose,
-    /// SVD pseudo-inverse with a singular value cut-off.
+    /// SVD pseudo-inverse with a singular value cut-off and backtracking. Near a
+    /// singularity a step that needs halving is also tried without the smallest singular
+    /// values, and the best taken; at a singular pose where no step helps (a straight arm
+    /// with its target along it) it tries bending the chain and turning its root.
     PseudoInverse,
     /// Damped least squares with adaptive (Levenberg–Marquardt) damping.
     DampedLeastSquares,
@@ -374,7 +377,8 @@ pub struct SolveSettings {
     /// DLS: initial damping λ, relative to the chain length (default 0.05).
     pub dls_damping: f32,
     /// Pseudo-inverse: singular values below `pinv_cutoff · σ_max` are dropped
-    /// (default 1e-3).
+    /// (default 1e-3). Near a singularity a step may drop more of the smallest ones (see
+    /// [`Solver::PseudoInverse`]).
     pub pinv_cutoff: f32,
     /// SDLS: the largest joint change per iteration, radians (γ_max, default 5π). It also
     /// scales each singular direction's own clamp, `γᵢ = γ_max · min(1, Nᵢ / Mᵢ)`. Buss and

@@ -21,21 +21,6 @@ const ITERATIVE: [Solver; 6] = [
     Solver::SelectivelyDamped,
 ];
 
-const L1: f32 = 1.0;
-const L2: f32 = 0.7;
-
-/// The lecture's planar two-link arm in the XY plane: shoulder at the origin, hinges about
-/// +Z, bones along +X; the hand joint is fixed.
-fn planar_arm() -> (Skeleton, Vec<JointKind>) {
-    let skeleton = serial("p", Vec3::ZERO, &[Vec3::X * L1, Vec3::X * L2]);
-    let hinge = JointKind::Hinge {
-        axis: Vec3::Z,
-        min: -PI,
-        max: PI,
-    };
-    (skeleton, vec![hinge, hinge, JointKind::Fixed])
-}
-
 /// Both closed-form solutions `(θ1, θ2)` for target `(x, y)`, with the corrected law of
 /// cosines: cos θ2 = (x² + y² − l1² − l2²) / (2 l1 l2).
 fn closed_form(x: f32, y: f32) -> [(f32, f32); 2] {

@@ -92,6 +92,23 @@ pub fn unit_chain(n: usize) -> Skeleton {
     serial("j", Vec3::ZERO, &vec![Vec3::Y; n - 1])
 }
 
+/// Upper and lower arm lengths of the lecture's planar arm, metres.
+pub const L1: f32 = 1.0;
+pub const L2: f32 = 0.7;
+
+/// The lecture's planar two-link arm in the XY plane: shoulder at the origin, hinges about
+/// +Z (limits ±π), bones along +X (the rest pose is straight along +X); the hand joint is
+/// fixed. The chain is `p0..p2`.
+pub fn planar_arm() -> (Skeleton, Vec<JointKind>) {
+    let skeleton = serial("p", Vec3::ZERO, &[Vec3::X * L1, Vec3::X * L2]);
+    let hinge = JointKind::Hinge {
+        axis: Vec3::Z,
+        min: -std::f32::consts::PI,
+        max: std::f32::consts::PI,
+    };
+    (skeleton, vec![hinge, hinge, JointKind::Fixed])
+}
+
 /// The arm7-6d workload: 7 hinges along +Y links of 0.3 m (first joint at the origin),
 /// axes alternating Y (roll), Z (pitch), Y, Z, …; effector offset (0, 0.3, 0) on joint 6.
 pub fn arm7() -> (Skeleton, Vec<JointKind>) {
