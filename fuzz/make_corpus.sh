@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Seeds fuzz/corpus/import from the shared sample models and the broken-file corpus that
-# crates/gltf/tests/broken.rs builds. Run from the repository root: bash fuzz/make_corpus.sh
+# Seeds fuzz/corpus/import from the shared sample models and the hostile files that
+# crates/gltf/tests/{broken,warnings,images}.rs build (errors, tolerated spec violations,
+# oversized images). Run from the repository root: bash fuzz/make_corpus.sh
 set -euo pipefail
 out=fuzz/corpus/import
 mkdir -p "$out"
@@ -23,5 +24,8 @@ for f in "$models"/*/*.gltf; do
 done
 # Big seeds (textured models) make every run slow; the small ones cover the same paths.
 find "$out" -size +256k -delete
-PUPPETRY_GLTF_CORPUS_OUT="$PWD/$out" cargo test -q -p puppetry-gltf --test broken >/dev/null
+PUPPETRY_GLTF_CORPUS_OUT="$PWD/$out" cargo test -q -p puppetry-gltf \
+    --test broken --test warnings --test images >/dev/null
+# The generated seeds over the size limit too (the 2048² image case).
+find "$out" -size +256k -delete
 ls "$out" | wc -l

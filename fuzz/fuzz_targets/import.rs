@@ -1,6 +1,8 @@
 //! Fuzz target: arbitrary bytes into the glTF importer, then the rest pose through
 //! local→model, CPU skinning and morphing of every instanced primitive, and the result
-//! through the GLB exporter and importer again.
+//! through the GLB exporter and importer again. What import promises is asserted: finite
+//! rest-pose world and joint matrices, images within `max_texture_dimension`, and warnings
+//! with a JSON pointer and a message.
 //!
 //! Each input is tried twice: as given (GLB when it starts with the magic, else JSON), and
 //! split at its first NUL byte into a JSON chunk and a BIN chunk of a well-formed GLB
@@ -14,11 +16,14 @@ use puppetry_rig::local_to_model;
 use puppetry_rig::skinning::{apply_morph, joint_matrices, skin};
 use std::path::Path;
 
+/// Images larger than this are downscaled at import (small, so that seeds reach it).
+const MAX_TEXTURE: u32 = 64;
+
 fn options() -> ImportOptions {
     ImportOptions {
         max_decoded_bytes: 32 << 20,
         // Small, so that the downscaling path runs on small seeds too.
-        max_texture_dimension: 64,
+        max_texture_dimension: MAX_TEXTURE,
         ..ImportOptions::default()
     }
 }
@@ -53,6 +58,14 @@ fn exercise(asset: &Asset) {
     let n = asset.skeleton.len();
     let mut model = vec![Mat4::IDENTITY; n];
     local_to_model(&asset.skeleton, asset.skeleton.rest_pose(), &mut model);
+    assert!(model.iter().all(|m| m.is_finite()), "import let a non-finite rest pose through");
+    for w in &asset.warnings {
+        assert!(w.pointer.starts_with('/') && !w.message.is_empty(), "malformed warning {w:?}");
+    }
+    for i in &asset.images {
+        assert!(i.width <= MAX_TEXTURE && i.height <= MAX_TEXTURE, "image {}×{} kept", i.width, i.height);
+        assert_eq!(i.rgba8.len(), i.width as usize * i.height as usize * 4);
+    }
     for inst in &asset.instances {
         let mesh = &asset.meshes[inst.mesh];
         let weights = inst.weights.as_deref().unwrap_or(&mesh.weights);
@@ -60,6 +73,7 @@ fn exercise(asset: &Asset) {
             let skin = &asset.skins[s];
             let mut m = vec![Mat4::IDENTITY; skin.joints.len()];
             joint_matrices(&model, &skin.joints, &skin.inverse_bind, &mut m);
+            assert!(m.iter().all(|m| m.is_finite()), "import let a non-finite joint matrix through");
             m
         });
         for prim in &mesh.primitives {

@@ -59,7 +59,8 @@ pub struct Node {
     pub name: String,
     #[serde(default)]
     pub children: Vec<usize>,
-    pub matrix: Option<[f32; 16]>,
+    /// Boxed: most nodes have none, and inline it would be 68 of a node's bytes.
+    pub matrix: Option<Box<[f32; 16]>>,
     pub translation: Option<[f32; 3]>,
     pub rotation: Option<[f32; 4]>,
     pub scale: Option<[f32; 3]>,

@@ -102,7 +102,24 @@ pub fn import(path: &Path, options: &ImportOptions) -> Result<Asset, ImportError
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    import_slice(&bytes, Some(&base), path, options)
+    if glb::is_glb(&bytes) {
+        // Buffer 0 borrows the BIN chunk, so the bytes stay.
+        return import_slice(&bytes, Some(&base), path, options);
+    }
+    // A .gltf's bytes are dead once parsed (its buffers are data: URIs or files): free
+    // them before the document is built (99 MB of a 1M-node file).
+    let attach = |f: Fail| ImportError {
+        file: path.to_path_buf(),
+        pointer: f.pointer,
+        kind: f.kind,
+    };
+    let (doc, _) = parse(&bytes).map_err(attach)?;
+    drop(bytes);
+    let mut budget = Budget {
+        used: 0,
+        limit: options.max_decoded_bytes,
+    };
+    build(doc, None, Some(&base), path, options, &mut budget).map_err(attach)
 }
 
 /// Imports glTF JSON or GLB bytes. `base_dir` is the folder external URIs resolve in
@@ -241,6 +258,13 @@ fn run(
     options: &ImportOptions,
     budget: &mut Budget,
 ) -> R<Asset> {
+    let (doc, bin) = parse(bytes)?;
+    build(doc, bin, base_dir, source_name, options, budget)
+}
+
+/// Splits a GLB (or checks JSON), parses the document and checks its version and
+/// required extensions. Returns the GLB BIN chunk, if any.
+fn parse(bytes: &[u8]) -> R<(json::Root, Option<&[u8]>)> {
     let (json_bytes, bin) = if glb::is_glb(bytes) {
         glb::split(bytes).map_err(|(p, m)| fail(p, K::Glb(m)))?
     } else {
@@ -276,6 +300,18 @@ fn run(
             ));
         }
     }
+    Ok((doc, bin))
+}
+
+/// The document to an [`Asset`]: buffers, scene, meshes, skins, images, materials, clips.
+fn build(
+    doc: json::Root,
+    bin: Option<&[u8]>,
+    base_dir: Option<&Path>,
+    source_name: &Path,
+    options: &ImportOptions,
+    budget: &mut Budget,
+) -> R<Asset> {
     let mut ctx = Ctx {
         doc: &doc,
         buffers: Vec::new(),
@@ -324,24 +360,30 @@ fn run(
         skeleton,
         node_of_joint,
         joint_of_node,
-        ..
     } = graph;
-
+    let Ctx { warnings, .. } = ctx;
+    // Moved, not cloned: the document is not needed any more.
+    let json::Root {
+        scenes,
+        nodes,
+        extensions_used,
+        extensions_required,
+        ..
+    } = doc;
     Ok(Asset {
         source: source_name.to_path_buf(),
         scene: scene_index.unwrap_or(0),
-        scenes: doc
-            .scenes
-            .iter()
+        scenes: scenes
+            .into_iter()
             .map(|s| SceneInfo {
-                name: s.name.clone(),
-                roots: s.nodes.clone(),
+                name: s.name,
+                roots: s.nodes,
             })
             .collect(),
         skeleton,
         node_of_joint,
         joint_of_node,
-        node_names: doc.nodes.iter().map(|n| n.name.clone()).collect(),
+        node_names: nodes.into_iter().map(|n| n.name).collect(),
         skins,
         meshes,
         instances,
@@ -349,8 +391,8 @@ fn run(
         textures,
         images,
         clips,
-        extensions_used: doc.extensions_used.clone(),
-        extensions_required: doc.extensions_required.clone(),
-        warnings: ctx.warnings.into_vec(),
+        extensions_used,
+        extensions_required,
+        warnings: warnings.into_vec(),
     })
 }

@@ -110,7 +110,7 @@ pub(super) fn choose_scene(
 pub(super) fn node_rest(node: &json::Node, n: usize) -> R<Transform> {
     if let Some(m) = &node.matrix {
         let ptr = format!("/nodes/{n}/matrix");
-        bounded(&ptr, "matrix", m)?;
+        bounded(&ptr, "matrix", &m[..])?;
         let row3 = [m[3], m[7], m[11], m[15]];
         if row3[0].abs() > 1e-6
             || row3[1].abs() > 1e-6
@@ -207,7 +207,9 @@ pub(super) fn scene_graph(
             *slot = Some(r);
         }
     }
-    let mut raw = RawSkeleton::default();
+    let mut raw = RawSkeleton {
+        joints: Vec::with_capacity(order.len()),
+    };
     for &n in &order {
         let Some(node) = doc.nodes.get(n) else {
             continue;
@@ -222,8 +224,11 @@ pub(super) fn scene_graph(
             rest: node_rest(node, n)?,
         });
     }
+    // Freed before the skeleton is built: the peak of a large file's import is here.
+    drop((raw_of_node, parents));
     let (skeleton, raw_to_joint) =
         Skeleton::build(&raw).map_err(|e| fail("/nodes", K::Hierarchy(e.to_string())))?;
+    drop(raw);
     let mut node_of_joint = vec![0usize; order.len()];
     let mut joint_of_node: Vec<Option<JointIndex>> = vec![None; doc.nodes.len()];
     for (r, &n) in order.iter().enumerate() {

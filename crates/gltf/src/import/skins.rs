@@ -7,7 +7,8 @@ use crate::asset::Skin;
 use crate::error::ImportErrorKind as K;
 use crate::warning::WarningCode as W;
 use glam::Mat4;
-use puppetry_rig::Skeleton;
+use puppetry_rig::skinning::joint_matrices;
+use puppetry_rig::{Skeleton, local_to_model};
 use std::collections::HashMap;
 
 impl Ctx<'_> {
@@ -161,56 +162,49 @@ impl Ctx<'_> {
 
 /// Refuses a rest pose whose world matrices, or joint matrices (world × inverse bind), are
 /// not finite: finite values within [`super::MAX_TRANSFORM_MAGNITUDE`] can still overflow
-/// when a deep hierarchy multiplies them. Walks the skeleton with a stack of the current
-/// path, so only the skin joints' world matrices are kept.
+/// when a deep hierarchy multiplies them. Computed with the runtime's own
+/// [`local_to_model`] and [`joint_matrices`], so what imports has a finite rest pose there.
 pub(super) fn check_rest_pose(
     skeleton: &Skeleton,
     node_of_joint: &[usize],
     skins: &[Skin],
 ) -> R<()> {
-    let mut kept: HashMap<usize, Mat4> = skins
-        .iter()
-        .flat_map(|s| s.joints.iter().map(|j| (j.get(), Mat4::IDENTITY)))
-        .collect();
-    let mut path: Vec<(usize, Mat4)> = Vec::new();
-    for (j, (parent, local)) in skeleton
-        .parents()
-        .iter()
-        .zip(skeleton.rest_pose())
-        .enumerate()
-    {
-        let parent = parent.map(|p| p.get());
-        // Depth-first order: the parent is on the path; pop back to it.
-        while path.last().is_some_and(|&(p, _)| Some(p) != parent) {
-            path.pop();
-        }
-        let world = path.last().map_or(Mat4::IDENTITY, |&(_, m)| m) * local.to_mat4();
-        if !world.is_finite() {
-            let node = node_of_joint.get(j).copied().unwrap_or_default();
-            return Err(fail(
-                format!("/nodes/{node}"),
-                K::NotFinite(format!(
-                    "the rest-pose world matrix of node {node} (its transform times its ancestors')"
-                )),
+    let mut world = vec![Mat4::IDENTITY; skeleton.len()];
+    local_to_model(skeleton, skeleton.rest_pose(), &mut world);
+    if let Some(j) = world.iter().position(|m| !m.is_finite()) {
+        let node = node_of_joint.get(j).copied().unwrap_or_default();
+        return Err(fail(
+            format!("/nodes/{node}"),
+            K::NotFinite(format!(
+                "the rest-pose world matrix of node {node} (its transform times its ancestors')"
+            )),
+        ));
+    }
+    let mut joint = Vec::new();
+    for (s, skin) in skins.iter().enumerate() {
+        if skin.joints.len() != skin.inverse_bind.len()
+            || skin.joints.iter().any(|j| j.get() >= world.len())
+        {
+            return Err(invalid(
+                format!("/skins/{s}"),
+                "joints and inverse bind matrices disagree",
             ));
         }
-        if let Some(slot) = kept.get_mut(&j) {
-            *slot = world;
-        }
-        path.push((j, world));
-    }
-    for (s, skin) in skins.iter().enumerate() {
-        for (k, (j, ibm)) in skin.joints.iter().zip(&skin.inverse_bind).enumerate() {
-            let world = kept.get(&j.get()).copied().unwrap_or(Mat4::IDENTITY);
-            if !(world * *ibm).is_finite() {
-                let node = node_of_joint.get(j.get()).copied().unwrap_or_default();
-                return Err(fail(
-                    format!("/skins/{s}/inverseBindMatrices"),
-                    K::NotFinite(format!(
-                        "skin {s} joint {k} (node {node}): the rest-pose joint matrix (world × inverse bind matrix {k})"
-                    )),
-                ));
-            }
+        joint.resize(skin.joints.len(), Mat4::IDENTITY);
+        joint_matrices(&world, &skin.joints, &skin.inverse_bind, &mut joint);
+        if let Some(k) = joint.iter().position(|m| !m.is_finite()) {
+            let node = skin
+                .joints
+                .get(k)
+                .and_then(|j| node_of_joint.get(j.get()))
+                .copied()
+                .unwrap_or_default();
+            return Err(fail(
+                format!("/skins/{s}/inverseBindMatrices"),
+                K::NotFinite(format!(
+                    "skin {s} joint {k} (node {node}): the rest-pose joint matrix (world × inverse bind matrix {k})"
+                )),
+            ));
         }
     }
     Ok(())
