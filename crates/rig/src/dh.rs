@@ -35,6 +35,16 @@
 use crate::{JointKind, RawJoint, RawSkeleton, Skeleton, SkeletonError, Transform};
 use glam::{Mat4, Quat, Vec3};
 
+/// Most rows a DH chain read from a rig file may have: 256. Industrial arms have six or
+/// seven; a snake robot a few dozen. What is built from a chain (a skeleton, a mesh of a
+/// box per link, a clip) grows with it, so the limit keeps `puppetry rig` small.
+pub const MAX_DH_ROWS: usize = 256;
+
+/// Largest `|a|` and `|d|` of a DH row, and largest `|bound|` of a prismatic range, in
+/// metres: 1,000. Far beyond any robot, small enough that a chain's reach
+/// (`MAX_DH_ROWS · 2 · MAX_DH_LENGTH`) and everything computed from it stay finite in `f32`.
+pub const MAX_DH_LENGTH: f32 = 1_000.0;
+
 /// What the joint of a DH row does with its variable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum DhJoint {

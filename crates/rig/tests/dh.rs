@@ -302,3 +302,33 @@ fn missing_variables_count_as_zero() {
     assert_eq!(arm.forward(&[]), arm.forward(&[0.0, 0.0]));
     assert_eq!(DhChain::default().forward(&[]), vec![Mat4::IDENTITY]);
 }
+
+#[test]
+fn the_largest_allowed_chain_stays_finite() {
+    use puppetry_rig::dh::{MAX_DH_LENGTH, MAX_DH_ROWS};
+    // Every row at the length limit, all in a line: the reach is as long as it gets.
+    let rows = (0..MAX_DH_ROWS)
+        .map(|i| {
+            let joint = if i % 2 == 0 {
+                DhJoint::Revolute
+            } else {
+                DhJoint::Prismatic
+            };
+            row(joint, 0.0, MAX_DH_LENGTH, MAX_DH_LENGTH, 0.0)
+        })
+        .collect();
+    let c = chain(rows);
+    let q: Vec<f32> = (0..MAX_DH_ROWS)
+        .map(|i| if i % 2 == 0 { 0.0 } else { MAX_DH_LENGTH })
+        .collect();
+    let frames = c.forward(&q);
+    assert!(frames.iter().all(|m| m.is_finite()));
+    let end = frames[MAX_DH_ROWS].w_axis;
+    let want = MAX_DH_ROWS as f32 * MAX_DH_LENGTH;
+    assert!((end.x - want).abs() < 1.0 && end.z > want, "{end}");
+    let (skeleton, _) = c.to_skeleton().unwrap();
+    let mut model = vec![Mat4::IDENTITY; skeleton.len()];
+    local_to_model(&skeleton, &c.pose(&q), &mut model);
+    assert!(model.iter().all(|m| m.is_finite()));
+    assert!((model[MAX_DH_ROWS + 1].w_axis - end).length() < 1.0);
+}
