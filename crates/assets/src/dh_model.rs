@@ -11,12 +11,18 @@
 //!
 //! Box thickness is 4 % of the chain's reach (`Σ |a_i| + |d_i|`), at least 5 mm. The base
 //! frame is stood up in glTF's frame (DH `z` → +Y) on the floor, see [`dh_base_transform`].
+//!
+//! Size: the chain may have at most [`MAX_DH_ROWS`] rows with `|a|`, `|d|` and prismatic
+//! limits within [`MAX_DH_LENGTH`] (the rig file's limits, checked again here for chains
+//! built in code), and each box has at most 40 rings of vertices however long it is, so
+//! the largest model has under 300,000 vertices (about 20 MB), whatever the numbers.
 
 use crate::mesh::{MeshBuilder, Segment};
 use crate::skinned_asset;
 use glam::{Mat4, Vec2, Vec3};
 use puppetry_anim::{Clip, Interpolation, Track};
 use puppetry_gltf::{Asset, Material};
+use puppetry_rig::dh::{MAX_DH_LENGTH, MAX_DH_ROWS};
 use puppetry_rig::{DhChain, DhJoint, JointIndex, Skeleton, Transform, local_to_model};
 use std::f32::consts::FRAC_PI_4;
 use thiserror::Error;
@@ -35,17 +41,48 @@ pub enum DhModelError {
         /// `theta`, `d`, `a`, `alpha` or `limits`.
         field: &'static str,
     },
-    /// More rows than a skeleton can index.
-    #[error("{rows} DH rows are more than a skeleton holds")]
+    /// More rows than [`MAX_DH_ROWS`] (or than a skeleton can index): model the arm in
+    /// fewer links.
+    #[error("{rows} DH rows are more than the {max} a model may have")]
     TooManyRows {
         /// Number of rows.
         rows: usize,
+        /// [`MAX_DH_ROWS`].
+        max: usize,
+    },
+    /// A length (`a`, `d`) or a prismatic limit longer than [`MAX_DH_LENGTH`].
+    #[error("DH row {} has `{field}` = {value} m, beyond ±{max} m", row + 1)]
+    TooLong {
+        /// Row index, from 0.
+        row: usize,
+        /// `d`, `a` or `limits`.
+        field: &'static str,
+        /// The value.
+        value: f32,
+        /// [`MAX_DH_LENGTH`].
+        max: f32,
     },
 }
+
+/// Most rings of vertices one box of the model has (8 vertices each, plus two caps):
+/// boxes are rigid, so rings along them only follow the mesh builder's spacing (about
+/// 5 cm) up to this many, and a longer box gets them further apart.
+const MAX_BOX_RINGS: usize = 40;
+
+/// The spacing of rings of [`MeshBuilder::add`] between blend zones (metres); the test
+/// `the_largest_allowed_chain_builds_a_small_model` fails if it changes unseen.
+const RING_SPACING: f32 = 0.05;
 
 fn check(chain: &DhChain) -> Result<(), DhModelError> {
     if chain.is_empty() {
         return Err(DhModelError::Empty);
+    }
+    let rows = chain.len();
+    if rows > MAX_DH_ROWS {
+        return Err(DhModelError::TooManyRows {
+            rows,
+            max: MAX_DH_ROWS,
+        });
     }
     for (row, r) in chain.rows.iter().enumerate() {
         let fields = [
@@ -65,8 +102,47 @@ fn check(chain: &DhChain) -> Result<(), DhModelError> {
                 field: "limits",
             });
         }
+        let too_long = |field, value: f32| {
+            (value.abs() > MAX_DH_LENGTH).then_some(DhModelError::TooLong {
+                row,
+                field,
+                value,
+                max: MAX_DH_LENGTH,
+            })
+        };
+        let prismatic_limits = match (r.joint, r.limits) {
+            (DhJoint::Prismatic, Some([lo, hi])) => lo.abs().max(hi.abs()),
+            _ => 0.0,
+        };
+        if let Some(e) = too_long("d", r.d)
+            .or_else(|| too_long("a", r.a))
+            .or_else(|| too_long("limits", prismatic_limits))
+        {
+            return Err(e);
+        }
     }
     Ok(())
+}
+
+/// Adds a rigid box with at most `MAX_BOX_RINGS` rings: a long box is built shorter by
+/// a uniform scale that `to_model` undoes, so the builder spaces its rings further apart.
+fn add_box(mesh: &mut MeshBuilder, seg: &Segment, to_model: Mat4) {
+    let length = (seg.end - seg.start).length();
+    let longest = MAX_BOX_RINGS as f32 * RING_SPACING;
+    if length <= longest {
+        mesh.add(seg, to_model);
+        return;
+    }
+    // Half a ring short of the limit, so rounding in the builder cannot add one.
+    let k = length / ((MAX_BOX_RINGS as f32 - 0.5) * RING_SPACING);
+    let scaled = Segment {
+        start: seg.start / k,
+        end: seg.end / k,
+        half: seg.half / k,
+        blend: seg.blend / k,
+        ..*seg
+    };
+    mesh.add(&scaled, to_model * Mat4::from_scale(Vec3::splat(k)));
 }
 
 /// Half the thickness of the link boxes: 4 % of the chain's reach, at least 5 mm.
@@ -92,13 +168,18 @@ pub fn dh_base_transform(chain: &DhChain) -> Mat4 {
 /// `clips`. Write it with `export_glb(&asset, &asset.clips)`.
 ///
 /// # Errors
-/// An empty chain, a non-finite number, or too many rows.
+/// An empty chain, a non-finite number, more than [`MAX_DH_ROWS`] rows or a length
+/// beyond [`MAX_DH_LENGTH`].
 pub fn dh_model(chain: &DhChain) -> Result<Asset, DhModelError> {
     check(chain)?;
     let (mut raw, _) = chain.to_raw_skeleton();
     raw.joints[0].rest = Transform::from_mat4(dh_base_transform(chain));
     let rows = chain.rows.len();
-    let (skeleton, _) = Skeleton::build(&raw).map_err(|_| DhModelError::TooManyRows { rows })?;
+    let too_many = |_| DhModelError::TooManyRows {
+        rows,
+        max: MAX_DH_ROWS,
+    };
+    let (skeleton, _) = Skeleton::build(&raw).map_err(too_many)?;
     let mut model = vec![Mat4::IDENTITY; skeleton.len()];
     local_to_model(&skeleton, skeleton.rest_pose(), &mut model);
 
@@ -107,7 +188,8 @@ pub fn dh_model(chain: &DhChain) -> Result<Asset, DhModelError> {
     let mut mesh = MeshBuilder::new();
 
     // Pedestal under the base frame.
-    mesh.add(
+    add_box(
+        &mut mesh,
         &Segment::rigid(
             0,
             Vec3::new(0.0, 0.0, -3.0 * w),
@@ -122,7 +204,8 @@ pub fn dh_model(chain: &DhChain) -> Result<Asset, DhModelError> {
         let bone = joint as u16;
         let to_model = model[joint];
         // Joint block around the motion axis.
-        mesh.add(
+        add_box(
+            &mut mesh,
             &Segment::rigid(
                 bone,
                 Vec3::new(0.0, 0.0, -1.5 * w),
@@ -137,7 +220,8 @@ pub fn dh_model(chain: &DhChain) -> Result<Asset, DhModelError> {
             // A piston rod reaching back into the parent, as long as the rest offset.
             DhJoint::Prismatic => (-row.d.abs().max(3.0 * w), 0.0),
         };
-        mesh.add(
+        add_box(
+            &mut mesh,
             &Segment::rigid(
                 bone,
                 Vec3::new(0.0, 0.0, z_from),
@@ -148,7 +232,8 @@ pub fn dh_model(chain: &DhChain) -> Result<Asset, DhModelError> {
             to_model,
         );
         let elbow = Vec3::new(0.0, 0.0, z_to);
-        mesh.add(
+        add_box(
+            &mut mesh,
             &Segment::rigid(
                 bone,
                 elbow,
@@ -160,7 +245,8 @@ pub fn dh_model(chain: &DhChain) -> Result<Asset, DhModelError> {
         );
     }
     let effector = rows + 1;
-    mesh.add(
+    add_box(
+        &mut mesh,
         &Segment::rigid(
             effector as u16,
             Vec3::new(0.0, 0.0, -w),
@@ -187,7 +273,7 @@ pub fn dh_model(chain: &DhChain) -> Result<Asset, DhModelError> {
         vec![material],
         vec![clip],
     )
-    .map_err(|_| DhModelError::TooManyRows { rows })
+    .map_err(too_many)
 }
 
 /// A 4-second looping clip "Sweep" that moves every joint of the chain's skeleton

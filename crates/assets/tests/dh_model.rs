@@ -4,6 +4,7 @@
 use glam::{Mat4, Vec3};
 use puppetry_assets::{DhModelError, dh_base_transform, dh_model, dh_sweep_clip};
 use puppetry_gltf::{Asset, ImportOptions, export_glb, import_slice};
+use puppetry_rig::dh::{MAX_DH_LENGTH, MAX_DH_ROWS};
 use puppetry_rig::skinning::{joint_matrices, skin};
 use puppetry_rig::{DhChain, DhJoint, DhRow, JointKind, RigFile, Transform, local_to_model};
 use std::f32::consts::{FRAC_PI_2, PI};
@@ -269,4 +270,212 @@ range = [0.0, 0.2]
     assert!(matches!(kinds[1], JointKind::Hinge { axis, .. } if axis == Vec3::Z));
     assert!(matches!(kinds[3], JointKind::Prismatic { max, .. } if max == 0.2));
     assert_eq!(kinds[0], JointKind::Free, "base is not a row");
+}
+
+// ---- size limits (issue 18) ----------------------------------------------------------
+
+/// Most rings of vertices per box (`MAX_BOX_RINGS` in `dh_model.rs`, private).
+const MAX_BOX_RINGS: usize = 40;
+
+/// The largest chain a rig file may give: [`MAX_DH_ROWS`] rows, every length at
+/// ±[`MAX_DH_LENGTH`], revolute and prismatic rows (with and without limits) mixed.
+fn largest_chain() -> DhChain {
+    let l = MAX_DH_LENGTH;
+    DhChain {
+        rows: (0..MAX_DH_ROWS)
+            .map(|i| {
+                let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+                let joint = if i % 3 == 0 {
+                    DhJoint::Prismatic
+                } else {
+                    DhJoint::Revolute
+                };
+                let mut r = row(
+                    &format!("j{i}"),
+                    joint,
+                    0.3 * i as f32,
+                    sign * l,
+                    -sign * l,
+                    FRAC_PI_2,
+                );
+                if i % 5 == 0 {
+                    r.limits = Some(match joint {
+                        DhJoint::Prismatic => [-l, l],
+                        DhJoint::Revolute => [-2.0 * PI, 2.0 * PI],
+                    });
+                }
+                r
+            })
+            .collect(),
+    }
+}
+
+/// Bytes the model's mesh takes (positions, normals, joints and weights as stored, and
+/// indices), the vertex count, and the GLB size.
+fn model_size(chain: &DhChain) -> (usize, usize, usize) {
+    let asset = dh_model(chain).unwrap();
+    let mut bytes = 0;
+    let mut vertices = 0;
+    for prim in &asset.meshes[0].primitives {
+        vertices += prim.positions.len();
+        let inf = prim.influences.as_ref().unwrap();
+        bytes += prim.positions.len() * 12
+            + prim.normals.as_ref().map_or(0, Vec::len) * 12
+            + inf.joints.len() * 2
+            + inf.weights.len() * 4
+            + prim.indices.as_ref().map_or(0, Vec::len) * 4;
+    }
+    let glb = export_glb(&asset, &asset.clips).unwrap().len();
+    (vertices, bytes, glb)
+}
+
+#[test]
+fn the_largest_allowed_chain_builds_a_small_model() {
+    let chain = largest_chain();
+    let (vertices, bytes, glb) = model_size(&chain);
+    // A box per link part: the pedestal, three per row, the effector block; each at most
+    // MAX_BOX_RINGS + 1 rings of 8 vertices and two caps of 9.
+    let boxes = 3 * MAX_DH_ROWS + 2;
+    let per_box = 8 * (MAX_BOX_RINGS + 1) + 18;
+
+    assert!(vertices <= boxes * per_box, "{vertices} vertices");
+    assert!(bytes < 24 << 20, "{bytes} bytes of mesh");
+    assert!(glb < 32 << 20, "{glb} bytes of GLB");
+    let asset = dh_model(&chain).unwrap();
+    let prim = &asset.meshes[0].primitives[0];
+    assert!(prim.positions.iter().all(|p| p.is_finite()));
+}
+
+#[test]
+fn mesh_resolution_does_not_grow_with_link_length() {
+    let with_length = |a: f32| {
+        let mut chain = planar();
+        chain.rows[0].a = a;
+        model_size(&chain).0
+    };
+    // Up to MAX_BOX_RINGS · 5 cm a box has a ring every 5 cm; beyond, the count is fixed.
+    // (From 100 m on, every box of this chain is longer than that, the joint blocks
+    // included: they are 12 % of the reach.)
+    let short = with_length(0.7);
+    let long = with_length(100.0);
+    assert!(long > short);
+    assert_eq!(
+        long,
+        with_length(MAX_DH_LENGTH),
+        "1 km link, same vertex count"
+    );
+    // Sparser rings, the same box: the shoulder's link still ends at the elbow, 1 km out.
+    let mut chain = planar();
+    chain.rows[0].a = MAX_DH_LENGTH;
+    let asset = dh_model(&chain).unwrap();
+    let prim = &asset.meshes[0].primitives[0];
+    let inf = prim.influences.as_ref().unwrap();
+    let to_dh = dh_base_transform(&chain).inverse();
+    let max_x = (0..prim.positions.len())
+        .filter(|&v| inf.joints[v * 4] == 1)
+        .map(|v| to_dh.transform_point3(prim.positions[v]).x)
+        .fold(f32::NEG_INFINITY, f32::max);
+    assert!((max_x - MAX_DH_LENGTH).abs() < 0.01, "{max_x}");
+}
+
+#[test]
+fn hostile_chains_are_errors() {
+    // The issue's case: two rows of a = 3e38 (finite in f32).
+    let mut chain = planar();
+    chain.rows[0].a = 3e38;
+    chain.rows[1].a = 3e38;
+    assert_eq!(
+        dh_model(&chain).unwrap_err(),
+        DhModelError::TooLong {
+            row: 0,
+            field: "a",
+            value: 3e38,
+            max: MAX_DH_LENGTH
+        }
+    );
+    let mut chain = planar();
+    chain.rows[1].d = -1001.0;
+    assert_eq!(
+        dh_model(&chain).unwrap_err().to_string(),
+        "DH row 2 has `d` = -1001 m, beyond ±1000 m"
+    );
+    let mut chain = spatial();
+    chain.rows[1].limits = Some([0.0, 1e30]);
+    assert!(matches!(
+        dh_model(&chain),
+        Err(DhModelError::TooLong {
+            row: 1,
+            field: "limits",
+            ..
+        })
+    ));
+    // The issue's other case: 10,000 rows.
+    let mut chain = largest_chain();
+    chain.rows.extend(
+        planar()
+            .rows
+            .iter()
+            .cycle()
+            .take(10_000 - MAX_DH_ROWS)
+            .enumerate()
+            .map(|(i, r)| DhRow {
+                name: format!("extra{i}"),
+                ..r.clone()
+            }),
+    );
+    assert_eq!(
+        dh_model(&chain).unwrap_err(),
+        DhModelError::TooManyRows {
+            rows: 10_000,
+            max: MAX_DH_ROWS
+        }
+    );
+    // And through a rig file, refused before a chain exists.
+    let e = RigFile::parse(
+        "[[dh]]\njoint = \"revolute\"\na = 3e38\n[[dh]]\njoint = \"revolute\"\na = 3e38\n",
+        Path::new("huge.rig.toml"),
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string().starts_with("huge.rig.toml:3:5: `a` = "),
+        "{e}"
+    );
+}
+
+/// The child half of [`largest_chain_under_a_memory_cap`]: run there with `--ignored`.
+#[test]
+#[ignore = "run by largest_chain_under_a_memory_cap in a child process with a memory cap"]
+fn largest_chain_in_a_child() {
+    let (vertices, ..) = model_size(&largest_chain());
+    assert!(vertices > 0);
+    let mut chain = planar();
+    chain.rows[0].a = 3e38;
+    assert!(dh_model(&chain).is_err());
+}
+
+/// Builds and exports the largest allowed model in a child process limited to 1 GiB of
+/// address space, so a regression fails with an allocation error instead of swapping.
+#[cfg(unix)]
+#[test]
+fn largest_chain_under_a_memory_cap() {
+    let exe = std::env::current_exe().unwrap();
+    let out = std::process::Command::new("sh")
+        .arg("-c")
+        .arg("ulimit -v 1048576 && exec \"$0\" \"$@\"")
+        .arg(&exe)
+        .args([
+            "--exact",
+            "largest_chain_in_a_child",
+            "--ignored",
+            "--test-threads=1",
+        ])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success() && stdout.contains("1 passed"),
+        "child: {}\n{stdout}\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
