@@ -29,6 +29,7 @@ pub mod gpu_types;
 mod mesh_lines;
 mod model;
 pub mod overlay;
+mod pass;
 pub mod png_io;
 mod renderer;
 pub mod shaders;

@@ -1,33 +1,37 @@
-//! The renderer: pipelines for one colour format and sample count, and the frame.
+//! The renderer: the passes for one colour format and sample count, and the frame.
 //!
 //! ```text
 //!  write_pose ─▶ skinning (compute) ─▶ shadow map (key light, depth only)
 //!    ─▶ main pass: opaque + mask ─▶ floor (blended) ─▶ blend, back to front
-//!                  ─▶ overlay where hidden (faded) ─▶ overlay where visible
+//!                  ─▶ wireframe, normals ─▶ overlay where hidden (faded)
+//!                  ─▶ overlay where visible
 //!    ─▶ [MSAA resolve] ─▶ target view (offscreen texture or window surface)
 //! ```
 //! [`Renderer::encode`] records all of it into a caller's encoder for any `TextureView`
 //! of the renderer's format (the viewer's surface); [`Renderer::render`] does it for an
 //! [`OffscreenTarget`] and reads the pixels back.
+//!
+//! Each pass is a module of `crate::pass` that owns its pipelines, layouts and per-frame
+//! buffers. This module only orchestrates: it sets the frame up (attachments, pose,
+//! constants), lets the passes upload what they need, then records them in the order
+//! above into one encoder.
 
 use crate::camera::{Aabb, Camera};
 use crate::device::{AdapterInfo, Gpu};
-use crate::gpu_types::{GpuFrame, GpuMaterial};
-use crate::mesh_lines::{GpuLineParams, MeshLines};
-use crate::model::{GpuModel, Pose, PoseError, StaticAttributes, UploadContext, UploadError};
-use crate::overlay::{Overlay, OverlaySegment, build_segments};
-use crate::shaders;
+use crate::model::{GpuModel, Pose, PoseError, UploadContext, UploadError};
+use crate::overlay::Overlay;
+use crate::pass::floor::FloorPass;
+use crate::pass::frame::{self, FrameBindings};
+use crate::pass::lines::LinesPass;
+use crate::pass::overlay::OverlayPass;
+use crate::pass::pbr::PbrPass;
+use crate::pass::shadow::ShadowPass;
 use crate::skinning::SkinningPipeline;
-use crate::target::{
-    Attachments, DEPTH_FORMAT, OFFSCREEN_FORMAT, OffscreenTarget, RgbaImage, TargetError,
-};
+use crate::target::{Attachments, OFFSCREEN_FORMAT, OffscreenTarget, RgbaImage, TargetError};
 use crate::texture::MipmapGenerator;
-use glam::{Mat4, Vec3};
-use puppetry_gltf::AlphaMode;
-use std::collections::HashMap;
+use glam::Mat4;
 use std::path::PathBuf;
 use thiserror::Error;
-use wgpu::util::DeviceExt;
 
 /// How a renderer is set up; fixed for its lifetime.
 #[derive(Clone, Debug, PartialEq)]
@@ -170,13 +174,6 @@ pub enum RenderError {
     },
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-struct PbrKey {
-    cull: bool,
-    clockwise: bool,
-    blend: bool,
-}
-
 /// Draws [`GpuModel`]s into targets of one format and sample count.
 #[derive(Debug)]
 pub struct Renderer {
@@ -188,122 +185,36 @@ pub struct Renderer {
     cache_file: Option<PathBuf>,
     skinning: SkinningPipeline,
     mipmaps: MipmapGenerator,
-    material_layout: wgpu::BindGroupLayout,
-    pbr_layout: wgpu::PipelineLayout,
-    pbr_module: wgpu::ShaderModule,
-    pbr: HashMap<PbrKey, wgpu::RenderPipeline>,
-    shadow_pipeline: wgpu::RenderPipeline,
-    floor_pipeline: wgpu::RenderPipeline,
-    overlay_pipelines: [wgpu::RenderPipeline; 2],
-    mesh_lines: Option<MeshLines>,
-    frame_buffer: wgpu::Buffer,
-    frame_bind_group: wgpu::BindGroup,
-    shadow_bind_group: wgpu::BindGroup,
-    shadow_view: wgpu::TextureView,
-    white: wgpu::TextureView,
-    flat_normal: wgpu::TextureView,
-    default_sampler: wgpu::Sampler,
+    frame: FrameBindings,
+    shadow: ShadowPass,
+    pbr: PbrPass,
+    floor: FloorPass,
+    lines: LinesPass,
+    overlay: OverlayPass,
+    /// Depth (and MSAA colour) of the last target size.
     attachments: Option<Attachments>,
-    overlay_buffer: wgpu::Buffer,
-    overlay_scratch: Vec<OverlaySegment>,
-    skin_joint_scratch: Vec<bool>,
-    blend_order: Vec<(f32, usize)>,
 }
 
-fn pixel(
+/// The pipeline cache stored in `file`, or an empty one when the file is missing or was
+/// written by another driver; `None` where the device cannot cache pipelines.
+fn open_pipeline_cache(
     device: &wgpu::Device,
-    queue: &wgpu::Queue,
-    rgba: [u8; 4],
-    label: &str,
-) -> wgpu::TextureView {
-    let tex = device.create_texture_with_data(
-        queue,
-        &wgpu::TextureDescriptor {
-            label: Some(label),
-            size: wgpu::Extent3d {
-                width: 1,
-                height: 1,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::Rgba8Unorm,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
-        },
-        wgpu::util::TextureDataOrder::LayerMajor,
-        &rgba,
-    );
-    tex.create_view(&Default::default())
+    file: Option<&PathBuf>,
+) -> Option<wgpu::PipelineCache> {
+    let file = file.filter(|_| device.features().contains(wgpu::Features::PIPELINE_CACHE))?;
+    let data = std::fs::read(file).ok();
+    // SAFETY: the data can only come from `save_pipeline_cache`, i.e. from
+    // `PipelineCache::get_data` of an adapter with the same cache key; wgpu checks its
+    // header against this device and, with `fallback`, starts an empty cache when it does
+    // not match.
+    Some(unsafe {
+        device.create_pipeline_cache(&wgpu::PipelineCacheDescriptor {
+            label: Some("puppetry pipeline cache"),
+            data: data.as_deref(),
+            fallback: true,
+        })
+    })
 }
-
-const SKINNED_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
-    array_stride: 48,
-    step_mode: wgpu::VertexStepMode::Vertex,
-    attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4],
-};
-
-const STATIC_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
-    array_stride: size_of::<StaticAttributes>() as u64,
-    step_mode: wgpu::VertexStepMode::Vertex,
-    attributes: &wgpu::vertex_attr_array![3 => Float32x2, 4 => Float32x2, 5 => Float32x4],
-};
-
-const OVERLAY_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
-    array_stride: size_of::<OverlaySegment>() as u64,
-    step_mode: wgpu::VertexStepMode::Instance,
-    attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4, 3 => Float32x2],
-};
-
-fn uniform_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Uniform,
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    }
-}
-
-fn texture_entry(binding: u32, sample_type: wgpu::TextureSampleType) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::FRAGMENT,
-        ty: wgpu::BindingType::Texture {
-            sample_type,
-            view_dimension: wgpu::TextureViewDimension::D2,
-            multisampled: false,
-        },
-        count: None,
-    }
-}
-
-fn sampler_entry(binding: u32, ty: wgpu::SamplerBindingType) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::FRAGMENT,
-        ty: wgpu::BindingType::Sampler(ty),
-        count: None,
-    }
-}
-
-/// Straight alpha over: colour weighted by source alpha, alpha accumulated.
-const BLEND: wgpu::BlendState = wgpu::BlendState {
-    color: wgpu::BlendComponent {
-        src_factor: wgpu::BlendFactor::SrcAlpha,
-        dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
-        operation: wgpu::BlendOperation::Add,
-    },
-    alpha: wgpu::BlendComponent {
-        src_factor: wgpu::BlendFactor::One,
-        dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
-        operation: wgpu::BlendOperation::Add,
-    },
-};
 
 /// sRGB-encoded 0–1 value to linear.
 fn srgb_to_linear(c: f32) -> f32 {
@@ -311,6 +222,20 @@ fn srgb_to_linear(c: f32) -> f32 {
         c / 12.92
     } else {
         ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// The main pass's clear colour (linear; the target's sRGB encoding or the shader's
+/// brings it back to the bytes asked for).
+fn clear_color(background: Background) -> wgpu::Color {
+    match background {
+        Background::Color(c) => wgpu::Color {
+            r: f64::from(srgb_to_linear(c[0])),
+            g: f64::from(srgb_to_linear(c[1])),
+            b: f64::from(srgb_to_linear(c[2])),
+            a: f64::from(c[3]),
+        },
+        Background::Transparent => wgpu::Color::TRANSPARENT,
     }
 }
 
@@ -330,293 +255,30 @@ impl Renderer {
             .as_ref()
             .zip(wgpu::util::pipeline_cache_key(&gpu.adapter.get_info()))
             .map(|(dir, key)| dir.join(key));
-        let cache_obj = match &cache_file {
-            Some(file) if device.features().contains(wgpu::Features::PIPELINE_CACHE) => {
-                let data = std::fs::read(file).ok();
-                // SAFETY: the data can only come from `save_pipeline_cache`, i.e. from
-                // `PipelineCache::get_data` of an adapter with the same cache key; wgpu
-                // checks its header against this device and, with `fallback`, starts an
-                // empty cache when it does not match.
-                Some(unsafe {
-                    device.create_pipeline_cache(&wgpu::PipelineCacheDescriptor {
-                        label: Some("puppetry pipeline cache"),
-                        data: data.as_deref(),
-                        fallback: true,
-                    })
-                })
-            }
-            _ => None,
-        };
+        let cache_obj = open_pipeline_cache(&device, cache_file.as_ref());
         let cache = cache_obj.as_ref();
-        let skinning = SkinningPipeline::new(&device, cache);
-        let mipmaps = MipmapGenerator::new(&device, cache);
-        let float = wgpu::TextureSampleType::Float { filterable: true };
-        let mut material_entries = vec![uniform_entry(0, wgpu::ShaderStages::FRAGMENT)];
-        material_entries.extend((1..=5).map(|b| texture_entry(b, float)));
-        material_entries
-            .extend((6..=10).map(|b| sampler_entry(b, wgpu::SamplerBindingType::Filtering)));
-        let material_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("material bind group layout"),
-            entries: &material_entries,
-        });
-        let vf = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
-        let frame_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("frame bind group layout"),
-            entries: &[
-                uniform_entry(0, vf),
-                texture_entry(1, wgpu::TextureSampleType::Depth),
-                sampler_entry(2, wgpu::SamplerBindingType::Comparison),
-            ],
-        });
-        let shadow_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("shadow bind group layout"),
-            entries: &[uniform_entry(0, wgpu::ShaderStages::VERTEX)],
-        });
-        let pbr_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("pbr pipeline layout"),
-            bind_group_layouts: &[Some(&frame_layout), Some(&material_layout)],
-            immediate_size: 0,
-        });
-        let frame_only_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("frame-only pipeline layout"),
-            bind_group_layouts: &[Some(&frame_layout)],
-            immediate_size: 0,
-        });
-        let shadow_pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("shadow pipeline layout"),
-            bind_group_layouts: &[Some(&shadow_layout)],
-            immediate_size: 0,
-        });
-        let multisample = wgpu::MultisampleState {
-            count: options.sample_count,
-            mask: !0,
-            alpha_to_coverage_enabled: false,
-        };
-
-        let shadow_module = shaders::module(&device, "shadow");
-        let shadow_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("shadow pipeline"),
-            layout: Some(&shadow_pl),
-            vertex: wgpu::VertexState {
-                module: &shadow_module,
-                entry_point: Some("vs_shadow"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: 48,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &wgpu::vertex_attr_array![0 => Float32x3],
-                })],
-            },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: wgpu::DepthBiasState {
-                    constant: 2,
-                    slope_scale: 2.0,
-                    clamp: 0.0,
-                },
-            }),
-            multisample: wgpu::MultisampleState::default(),
-            fragment: None,
-            multiview_mask: None,
-            cache,
-        });
-
-        let floor_module = shaders::module(&device, "floor");
-        let floor_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("floor pipeline"),
-            layout: Some(&frame_only_layout),
-            vertex: wgpu::VertexState {
-                module: &floor_module,
-                entry_point: Some("vs_floor"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(false),
-                depth_compare: Some(wgpu::CompareFunction::LessEqual),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample,
-            fragment: Some(wgpu::FragmentState {
-                module: &floor_module,
-                entry_point: Some("fs_floor"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: options.format,
-                    blend: Some(BLEND),
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache,
-        });
-
-        let overlay_module = shaders::module(&device, "overlay");
-        let overlay_pipeline = |occluded: bool| {
-            let constants = [("OCCLUDED", if occluded { 1.0 } else { 0.0 })];
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(if occluded {
-                    "overlay pipeline (hidden)"
-                } else {
-                    "overlay pipeline (visible)"
-                }),
-                layout: Some(&frame_only_layout),
-                vertex: wgpu::VertexState {
-                    module: &overlay_module,
-                    entry_point: Some("vs_overlay"),
-                    compilation_options: wgpu::PipelineCompilationOptions {
-                        constants: &constants,
-                        zero_initialize_workgroup_memory: false,
-                    },
-                    buffers: &[Some(OVERLAY_LAYOUT)],
-                },
-                primitive: wgpu::PrimitiveState::default(),
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(false),
-                    depth_compare: Some(if occluded {
-                        wgpu::CompareFunction::Greater
-                    } else {
-                        wgpu::CompareFunction::LessEqual
-                    }),
-                    stencil: Default::default(),
-                    bias: Default::default(),
-                }),
-                multisample,
-                fragment: Some(wgpu::FragmentState {
-                    module: &overlay_module,
-                    entry_point: Some("fs_overlay"),
-                    compilation_options: wgpu::PipelineCompilationOptions {
-                        constants: &constants,
-                        zero_initialize_workgroup_memory: false,
-                    },
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: options.format,
-                        blend: Some(BLEND),
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache,
-            })
-        };
-        let overlay_pipelines = [overlay_pipeline(false), overlay_pipeline(true)];
-
-        let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("frame constants"),
-            size: size_of::<GpuFrame>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let shadow_view = device
-            .create_texture(&wgpu::TextureDescriptor {
-                label: Some("shadow map"),
-                size: wgpu::Extent3d {
-                    width: options.shadow_map_size.max(1),
-                    height: options.shadow_map_size.max(1),
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: DEPTH_FORMAT,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                    | wgpu::TextureUsages::TEXTURE_BINDING,
-                view_formats: &[],
-            })
-            .create_view(&Default::default());
-        let shadow_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-            label: Some("shadow comparison sampler"),
-            mag_filter: wgpu::FilterMode::Linear,
-            min_filter: wgpu::FilterMode::Linear,
-            compare: Some(wgpu::CompareFunction::LessEqual),
-            ..Default::default()
-        });
-        let frame_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("frame bind group"),
-            layout: &frame_layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: frame_buffer.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&shadow_view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::Sampler(&shadow_sampler),
-                },
-            ],
-        });
-        let shadow_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("shadow pass bind group"),
-            layout: &shadow_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: frame_buffer.as_entire_binding(),
-            }],
-        });
-        let white = pixel(&device, &queue, [255; 4], "white texture");
-        let flat_normal = pixel(&device, &queue, [128, 128, 255, 255], "flat normal texture");
-        let default_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-            label: Some("default sampler"),
-            ..Default::default()
-        });
-        let overlay_buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("overlay segments"),
-            size: 4096 * size_of::<OverlaySegment>() as u64,
-            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let mesh_lines = MeshLines::supported(gpu.adapter.get_downlevel_capabilities().flags)
-            .then(|| MeshLines::new(&device, &frame_layout, options.format, multisample, BLEND));
-        let pbr_module = shaders::module(&device, "pbr");
-        let mut r = Self {
-            device,
-            queue,
+        let (format, samples) = (options.format, options.sample_count);
+        let constants = frame::constants_buffer(&device);
+        let shadow = ShadowPass::new(&device, cache, options.shadow_map_size, &constants);
+        let frame = FrameBindings::new(&device, constants, &shadow);
+        let adapter_flags = gpu.adapter.get_downlevel_capabilities().flags;
+        Ok(Self {
+            skinning: SkinningPipeline::new(&device, cache),
+            mipmaps: MipmapGenerator::new(&device, cache),
+            pbr: PbrPass::new(&device, &queue, cache, &frame.layout, format, samples),
+            floor: FloorPass::new(&device, cache, &frame.layout, format, samples),
+            lines: LinesPass::new(&device, adapter_flags, &frame.layout, format, samples),
+            overlay: OverlayPass::new(&device, cache, &frame.layout, format, samples),
+            frame,
+            shadow,
+            attachments: None,
             info: gpu.info.clone(),
             options: options.clone(),
+            device,
+            queue,
             cache: cache_obj,
             cache_file,
-            skinning,
-            mipmaps,
-            material_layout,
-            pbr_layout,
-            pbr_module,
-            pbr: HashMap::new(),
-            shadow_pipeline,
-            floor_pipeline,
-            overlay_pipelines,
-            mesh_lines,
-            frame_buffer,
-            frame_bind_group,
-            shadow_bind_group,
-            shadow_view,
-            white,
-            flat_normal,
-            default_sampler,
-            attachments: None,
-            overlay_buffer,
-            overlay_scratch: Vec::new(),
-            skin_joint_scratch: Vec::new(),
-            blend_order: Vec::new(),
-        };
-        // The common case up front: single-sided opaque.
-        r.ensure_pbr(PbrKey {
-            cull: true,
-            clockwise: false,
-            blend: false,
-        });
-        Ok(r)
+        })
     }
 
     /// Writes the pipeline cache to its file (atomically, via a temporary file), when
@@ -677,149 +339,14 @@ impl Renderer {
                 queue: &self.queue,
                 skinning: &self.skinning,
                 mipmaps: &self.mipmaps,
-                material_layout: &self.material_layout,
-                white: &self.white,
-                flat_normal: &self.flat_normal,
-                default_sampler: &self.default_sampler,
-                mesh_lines: self.mesh_lines.as_ref(),
+                material_layout: &self.pbr.material_layout,
+                white: &self.pbr.white,
+                flat_normal: &self.pbr.flat_normal,
+                default_sampler: &self.pbr.default_sampler,
+                mesh_lines: self.lines.mesh_lines(),
             },
             asset,
         )
-    }
-
-    fn ensure_pbr(&mut self, key: PbrKey) {
-        if self.pbr.contains_key(&key) {
-            return;
-        }
-        let pipeline = self
-            .device
-            .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("pbr pipeline"),
-                layout: Some(&self.pbr_layout),
-                vertex: wgpu::VertexState {
-                    module: &self.pbr_module,
-                    entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
-                    buffers: &[Some(SKINNED_LAYOUT), Some(STATIC_LAYOUT)],
-                },
-                primitive: wgpu::PrimitiveState {
-                    topology: wgpu::PrimitiveTopology::TriangleList,
-                    front_face: if key.clockwise {
-                        wgpu::FrontFace::Cw
-                    } else {
-                        wgpu::FrontFace::Ccw
-                    },
-                    cull_mode: key.cull.then_some(wgpu::Face::Back),
-                    ..Default::default()
-                },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(!key.blend),
-                    depth_compare: Some(wgpu::CompareFunction::Less),
-                    stencil: Default::default(),
-                    bias: Default::default(),
-                }),
-                multisample: wgpu::MultisampleState {
-                    count: self.options.sample_count,
-                    mask: !0,
-                    alpha_to_coverage_enabled: false,
-                },
-                fragment: Some(wgpu::FragmentState {
-                    module: &self.pbr_module,
-                    entry_point: Some("fs_main"),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: self.options.format,
-                        blend: key.blend.then_some(BLEND),
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: self.cache.as_ref(),
-            });
-        self.pbr.insert(key, pipeline);
-    }
-
-    fn key_of(model: &GpuModel, prim: usize) -> PbrKey {
-        let p = &model.primitives[prim];
-        let m = &model.materials[p.material];
-        PbrKey {
-            cull: !m.double_sided,
-            clockwise: model.instances[p.instance].mirrored,
-            blend: m.alpha == AlphaMode::Blend,
-        }
-    }
-
-    fn frame_constants(&self, settings: &FrameSettings<'_>, width: u32, height: u32) -> GpuFrame {
-        let aspect = width as f32 / height as f32;
-        let bounds = settings.bounds.or_unit();
-        let radius = bounds.radius();
-        let center = bounds.center();
-        let floor_radius = radius * 2.5;
-        let mut visible = bounds;
-        if settings.floor {
-            let c = Vec3::new(center.x, bounds.min.y, center.z);
-            visible.add_point(c - Vec3::new(floor_radius, 0.0, floor_radius));
-            visible.add_point(c + Vec3::new(floor_radius, 0.0, floor_radius));
-        }
-        let cam = &settings.camera;
-        let view_proj = cam.view_proj(aspect, visible);
-        let fwd = (cam.target - cam.eye).normalize_or_zero();
-        // Lights follow the camera around the vertical axis so any preset reads well:
-        // key from above, front-left; fill from the right, lower.
-        let flat_fwd = Vec3::new(fwd.x, 0.0, fwd.z)
-            .try_normalize()
-            .unwrap_or(Vec3::NEG_Z);
-        let right = flat_fwd.cross(Vec3::Y);
-        let key_dir = (Vec3::Y * 1.6 - flat_fwd * 0.9 - right * 0.7).normalize();
-        let fill_dir = (Vec3::Y * 0.3 - flat_fwd * 0.6 + right * 1.0).normalize();
-        let light_eye = center + key_dir * radius * 2.0;
-        let up = if key_dir.cross(Vec3::Y).length_squared() < 1e-6 {
-            Vec3::Z
-        } else {
-            Vec3::Y
-        };
-        let light_view = Mat4::look_at_rh(light_eye, center, up);
-        let r = radius * 1.05;
-        let light_proj = Mat4::orthographic_rh(-r, r, -r, r, 0.0, radius * 4.0);
-        let exposure = if settings.exposure.is_finite() && settings.exposure > 0.0 {
-            settings.exposure
-        } else {
-            1.0
-        };
-        let (ext, foot) = (bounds.max - bounds.min, center);
-        GpuFrame {
-            view_proj: view_proj.to_cols_array_2d(),
-            light_view_proj: (light_proj * light_view).to_cols_array_2d(),
-            eye: cam
-                .eye
-                .extend(match cam.projection {
-                    crate::camera::Projection::Perspective { .. } => 1.0,
-                    crate::camera::Projection::Orthographic { .. } => 0.0,
-                })
-                .to_array(),
-            view_dir: fwd.extend(0.0).to_array(),
-            key_dir: key_dir.extend(2.8).to_array(),
-            key_color: [1.0, 0.96, 0.9, 1.0],
-            fill_dir: fill_dir.extend(0.8).to_array(),
-            fill_color: [0.8, 0.88, 1.0, 1.0],
-            sky_color: [0.32, 0.35, 0.4, 1.0],
-            ground_color: [0.16, 0.14, 0.12, 1.0],
-            floor: [bounds.min.y, grid_cell(radius), floor_radius, exposure],
-            footprint: [foot.x, foot.z, ext.x * 0.5, ext.z * 0.5],
-            viewport: [
-                width as f32,
-                height as f32,
-                1.0 / width as f32,
-                1.0 / height as f32,
-            ],
-            flags: [
-                u32::from(!self.options.format.is_srgb()),
-                u32::from(settings.shadows),
-                0,
-                0,
-            ],
-        }
     }
 
     /// Records one frame of `model` in `pose` into `encoder`, drawing into `target` (a
@@ -840,6 +367,7 @@ impl Renderer {
         width: u32,
         height: u32,
     ) -> Result<(), RenderError> {
+        let (device, queue, cache) = (&self.device, &self.queue, self.cache.as_ref());
         let samples = self.options.sample_count;
         if !self
             .attachments
@@ -847,141 +375,43 @@ impl Renderer {
             .is_some_and(|a| a.fits(width, height, self.options.format, samples))
         {
             self.attachments = Some(Attachments::new(
-                &self.device,
+                device,
                 width,
                 height,
                 self.options.format,
                 samples,
             )?);
         }
-        model.write_pose(&self.queue, pose)?;
-        let constants = self.frame_constants(settings, width, height);
-        self.queue
-            .write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&constants));
 
-        // Overlay geometry.
-        let bounds = settings.bounds.or_unit();
-        if !settings.overlay.layers.is_none() {
-            self.skin_joint_scratch.clear();
-            self.skin_joint_scratch.resize(model.skeleton.len(), false);
-            for s in &model.skins {
-                for j in &s.joints {
-                    self.skin_joint_scratch[j.get()] = true;
-                }
-            }
-            build_segments(
-                &settings.overlay,
-                &model.skeleton,
-                pose.joint_world,
-                &self.skin_joint_scratch,
-                settings.bounds,
-                bounds.radius() * 2.0,
-                Mat4::from_cols_array_2d(&constants.view_proj),
-                (width, height),
-                &mut self.overlay_scratch,
-            );
-        } else {
-            self.overlay_scratch.clear();
-        }
-        let overlay_bytes = (self.overlay_scratch.len() * size_of::<OverlaySegment>()) as u64;
-        if overlay_bytes > self.overlay_buffer.size() {
-            self.overlay_buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("overlay segments"),
-                size: overlay_bytes.next_power_of_two(),
-                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-        }
-        if overlay_bytes > 0 {
-            self.queue.write_buffer(
-                &self.overlay_buffer,
-                0,
-                bytemuck::cast_slice(&self.overlay_scratch),
-            );
-        }
-
-        // Pipelines for every variant this model needs, before any pass borrows them.
-        for i in 0..model.primitives.len() {
-            self.ensure_pbr(Self::key_of(model, i));
-        }
+        // Uploads, before any pass borrows the encoder.
+        model.write_pose(queue, pose)?;
+        let constants = frame::constants(settings, self.options.format, width, height);
+        self.frame.write(queue, &constants);
+        let view_proj = Mat4::from_cols_array_2d(&constants.view_proj);
+        self.overlay.prepare(
+            device,
+            queue,
+            model,
+            pose,
+            settings,
+            view_proj,
+            (width, height),
+        );
+        self.pbr.prepare(device, cache, model, &settings.camera);
         let layers = settings.overlay.layers;
-        let mesh_lines = if layers.wireframe || layers.normals {
-            let lines = self.mesh_lines.as_mut().ok_or(RenderError::Unsupported(
-                "the wireframe and normals layers need an adapter that reads storage buffers \
-                 in vertex shaders (any Vulkan adapter, lavapipe included; not wgpu's GL backend)",
-            ))?;
-            let params = GpuLineParams {
-                wire_color: [0.0, 0.0, 0.0, 0.45],
-                normal_color: [0.15, 0.85, 1.0, 1.0],
-                sizes: [
-                    bounds.radius() * 0.025,
-                    (height as f32 / 384.0).max(1.0),
-                    0.0,
-                    0.0,
-                ],
-            };
-            self.queue
-                .write_buffer(&lines.params, 0, bytemuck::bytes_of(&params));
-            lines.ensure_pipelines(&self.device, self.cache.as_ref());
-            self.mesh_lines.as_ref()
-        } else {
-            None
-        };
-        // Blended primitives, farthest first along the view direction.
-        let fwd = (settings.camera.target - settings.camera.eye).normalize_or_zero();
-        self.blend_order.clear();
-        for (i, p) in model.primitives.iter().enumerate() {
-            if model.materials[p.material].alpha == AlphaMode::Blend {
-                let c = model.instances[p.instance].world_center;
-                self.blend_order
-                    .push(((c - settings.camera.eye).dot(fwd), i));
-            }
-        }
-        self.blend_order
-            .sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        let radius = settings.bounds.or_unit().radius();
+        self.lines
+            .prepare(device, queue, cache, layers, radius, height)?;
 
         model.encode_skinning(encoder, &self.skinning);
-
-        {
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("shadow map"),
-                color_attachments: &[],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &self.shadow_view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Store,
-                    }),
-                    stencil_ops: None,
-                }),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            if settings.shadows {
-                pass.set_pipeline(&self.shadow_pipeline);
-                pass.set_bind_group(0, &self.shadow_bind_group, &[]);
-                for p in &model.primitives {
-                    pass.set_vertex_buffer(0, p.skinned.slice(..));
-                    pass.set_index_buffer(p.indices.slice(..), wgpu::IndexFormat::Uint32);
-                    pass.draw_indexed(0..p.index_count, 0, 0..1);
-                }
-            }
-        }
+        self.shadow.record(encoder, settings.shadows, model);
 
         let att = self
             .attachments
             .as_ref()
             .ok_or(TargetError::BadSampleCount(samples))?;
-        let clear = match settings.background {
-            Background::Color(c) => wgpu::Color {
-                r: f64::from(srgb_to_linear(c[0])),
-                g: f64::from(srgb_to_linear(c[1])),
-                b: f64::from(srgb_to_linear(c[2])),
-                a: f64::from(c[3]),
-            },
-            Background::Transparent => wgpu::Color::TRANSPARENT,
-        };
+        // With MSAA the samples are resolved into `target` at the end of the pass and
+        // never stored.
         let (view, resolve) = match &att.msaa {
             Some(msaa) => (msaa, Some(target)),
             None => (target, None),
@@ -993,7 +423,7 @@ impl Renderer {
                 depth_slice: None,
                 resolve_target: resolve,
                 ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(clear),
+                    load: wgpu::LoadOp::Clear(clear_color(settings.background)),
                     store: if resolve.is_some() {
                         wgpu::StoreOp::Discard
                     } else {
@@ -1013,60 +443,14 @@ impl Renderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        pass.set_bind_group(0, &self.frame_bind_group, &[]);
-        let draw = |pass: &mut wgpu::RenderPass<'_>, i: usize| {
-            let p = &model.primitives[i];
-            pass.set_pipeline(&self.pbr[&Self::key_of(model, i)]);
-            pass.set_bind_group(1, &model.materials[p.material].bind_group, &[]);
-            pass.set_vertex_buffer(0, p.skinned.slice(..));
-            pass.set_vertex_buffer(1, p.attributes.slice(..));
-            pass.set_index_buffer(p.indices.slice(..), wgpu::IndexFormat::Uint32);
-            pass.draw_indexed(0..p.index_count, 0, 0..1);
-        };
-        for (i, p) in model.primitives.iter().enumerate() {
-            if model.materials[p.material].alpha != AlphaMode::Blend {
-                draw(&mut pass, i);
-            }
-        }
+        pass.set_bind_group(0, &self.frame.bind_group, &[]);
+        self.pbr.record_opaque(&mut pass, model);
         if settings.floor {
-            pass.set_pipeline(&self.floor_pipeline);
-            pass.draw(0..6, 0..1);
+            self.floor.record(&mut pass);
         }
-        for &(_, i) in &self.blend_order {
-            draw(&mut pass, i);
-        }
-        if let Some(lines) = mesh_lines
-            && let Some(pipelines) = lines.built()
-        {
-            pass.set_bind_group(1, &lines.params_bind_group, &[]);
-            for (on, pipeline, normals) in [
-                (layers.wireframe, &pipelines[0], false),
-                (layers.normals, &pipelines[1], true),
-            ] {
-                if !on {
-                    continue;
-                }
-                pass.set_pipeline(pipeline);
-                for p in &model.primitives {
-                    if let Some(group) = &p.lines {
-                        pass.set_bind_group(2, group, &[]);
-                        if normals {
-                            pass.draw(0..6, 0..p.vertex_count);
-                        } else {
-                            pass.draw(0..18, 0..p.index_count / 3);
-                        }
-                    }
-                }
-            }
-        }
-        let segments = self.overlay_scratch.len() as u32;
-        if segments > 0 {
-            pass.set_vertex_buffer(0, self.overlay_buffer.slice(..overlay_bytes));
-            for pipeline in [&self.overlay_pipelines[1], &self.overlay_pipelines[0]] {
-                pass.set_pipeline(pipeline);
-                pass.draw(0..6, 0..segments);
-            }
-        }
+        self.pbr.record_blended(&mut pass, model);
+        self.lines.record(&mut pass, layers, model);
+        self.overlay.record(&mut pass);
         Ok(())
     }
 
@@ -1167,12 +551,6 @@ impl Renderer {
     }
 }
 
-/// Grid cell size for a model of this radius: a power of ten metres, a few cells across.
-fn grid_cell(radius: f32) -> f32 {
-    let r = radius.max(1e-3);
-    10f32.powf((r * 0.5).log10().floor())
-}
-
 /// Straight alpha from premultiplied (the blend equations premultiply over a transparent
 /// clear). Approximate: done on the sRGB-encoded bytes.
 fn unpremultiply(rgba: &mut [u8]) {
@@ -1185,9 +563,6 @@ fn unpremultiply(rgba: &mut [u8]) {
         }
     }
 }
-
-// Sizes the GPU structs must keep for the material uniform (checked in gpu_types too).
-const _: () = assert!(size_of::<GpuMaterial>() == 224);
 
 #[cfg(test)]
 mod tests {
@@ -1209,13 +584,6 @@ mod tests {
         );
         assert!("1,2,3".parse::<Background>().is_err());
         assert!("red".parse::<Background>().is_err());
-    }
-
-    #[test]
-    fn grid_cells_are_powers_of_ten() {
-        assert_eq!(grid_cell(1.0), 0.1);
-        assert_eq!(grid_cell(2.0), 1.0);
-        assert_eq!(grid_cell(30.0), 10.0);
     }
 
     #[test]

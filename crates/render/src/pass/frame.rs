@@ -1,0 +1,161 @@
+//! The frame's shared inputs: the constants uniform (`Frame` in `shaders/common.wgsl`:
+//! camera, lights, floor, viewport, flags) and bind group 0 of every main-pass pipeline,
+//! which adds the shadow map and its comparison sampler.
+//!
+//! ```text
+//!  FrameSettings + target size ─▶ constants() ─▶ GpuFrame ─▶ write() ─▶ uniform
+//!  group 0 = { uniform, shadow map (depth), comparison sampler }
+//! ```
+
+use super::floor::grid_cell;
+use super::shadow::ShadowPass;
+use super::{sampler_entry, texture_entry, uniform_entry};
+use crate::camera::Projection;
+use crate::gpu_types::GpuFrame;
+use crate::renderer::FrameSettings;
+use glam::{Mat4, Vec3};
+
+/// The constants uniform and group 0.
+#[derive(Debug)]
+pub(crate) struct FrameBindings {
+    /// Group 0's layout, shared by the PBR, floor, mesh-line and overlay pipelines.
+    pub layout: wgpu::BindGroupLayout,
+    pub bind_group: wgpu::BindGroup,
+    buffer: wgpu::Buffer,
+}
+
+/// The constants uniform, made before the passes that bind it (the shadow pass binds it
+/// too, and group 0 binds the shadow pass's map).
+pub(crate) fn constants_buffer(device: &wgpu::Device) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("frame constants"),
+        size: size_of::<GpuFrame>() as u64,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+impl FrameBindings {
+    /// Group 0 over `buffer` (from [`constants_buffer`]) and `shadow`'s map.
+    pub fn new(device: &wgpu::Device, buffer: wgpu::Buffer, shadow: &ShadowPass) -> Self {
+        let vf = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("frame bind group layout"),
+            entries: &[
+                uniform_entry(0, vf),
+                texture_entry(1, wgpu::TextureSampleType::Depth),
+                sampler_entry(2, wgpu::SamplerBindingType::Comparison),
+            ],
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("frame bind group"),
+            layout: &layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: buffer.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&shadow.map),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::Sampler(&shadow.sampler),
+                },
+            ],
+        });
+        Self {
+            layout,
+            bind_group,
+            buffer,
+        }
+    }
+
+    /// Uploads one frame's constants.
+    pub fn write(&self, queue: &wgpu::Queue, constants: &GpuFrame) {
+        queue.write_buffer(&self.buffer, 0, bytemuck::bytes_of(constants));
+    }
+}
+
+/// The constants of one frame drawn into a `format` target of `width × height` pixels.
+///
+/// Near and far planes fit the bounds (and the floor disc when it is drawn); the lights
+/// follow the camera around the vertical axis; the key light's orthographic frustum fits
+/// the bounds' sphere.
+pub(crate) fn constants(
+    settings: &FrameSettings<'_>,
+    format: wgpu::TextureFormat,
+    width: u32,
+    height: u32,
+) -> GpuFrame {
+    let aspect = width as f32 / height as f32;
+    let bounds = settings.bounds.or_unit();
+    let radius = bounds.radius();
+    let center = bounds.center();
+    let floor_radius = radius * 2.5;
+    let mut visible = bounds;
+    if settings.floor {
+        let c = Vec3::new(center.x, bounds.min.y, center.z);
+        visible.add_point(c - Vec3::new(floor_radius, 0.0, floor_radius));
+        visible.add_point(c + Vec3::new(floor_radius, 0.0, floor_radius));
+    }
+    let cam = &settings.camera;
+    let view_proj = cam.view_proj(aspect, visible);
+    let fwd = (cam.target - cam.eye).normalize_or_zero();
+    // Lights follow the camera around the vertical axis so any preset reads well:
+    // key from above, front-left; fill from the right, lower.
+    let flat_fwd = Vec3::new(fwd.x, 0.0, fwd.z)
+        .try_normalize()
+        .unwrap_or(Vec3::NEG_Z);
+    let right = flat_fwd.cross(Vec3::Y);
+    let key_dir = (Vec3::Y * 1.6 - flat_fwd * 0.9 - right * 0.7).normalize();
+    let fill_dir = (Vec3::Y * 0.3 - flat_fwd * 0.6 + right * 1.0).normalize();
+    let light_eye = center + key_dir * radius * 2.0;
+    let up = if key_dir.cross(Vec3::Y).length_squared() < 1e-6 {
+        Vec3::Z
+    } else {
+        Vec3::Y
+    };
+    let light_view = Mat4::look_at_rh(light_eye, center, up);
+    let r = radius * 1.05;
+    let light_proj = Mat4::orthographic_rh(-r, r, -r, r, 0.0, radius * 4.0);
+    let exposure = if settings.exposure.is_finite() && settings.exposure > 0.0 {
+        settings.exposure
+    } else {
+        1.0
+    };
+    let (ext, foot) = (bounds.max - bounds.min, center);
+    GpuFrame {
+        view_proj: view_proj.to_cols_array_2d(),
+        light_view_proj: (light_proj * light_view).to_cols_array_2d(),
+        eye: cam
+            .eye
+            .extend(match cam.projection {
+                Projection::Perspective { .. } => 1.0,
+                Projection::Orthographic { .. } => 0.0,
+            })
+            .to_array(),
+        view_dir: fwd.extend(0.0).to_array(),
+        key_dir: key_dir.extend(2.8).to_array(),
+        key_color: [1.0, 0.96, 0.9, 1.0],
+        fill_dir: fill_dir.extend(0.8).to_array(),
+        fill_color: [0.8, 0.88, 1.0, 1.0],
+        sky_color: [0.32, 0.35, 0.4, 1.0],
+        ground_color: [0.16, 0.14, 0.12, 1.0],
+        floor: [bounds.min.y, grid_cell(radius), floor_radius, exposure],
+        footprint: [foot.x, foot.z, ext.x * 0.5, ext.z * 0.5],
+        viewport: [
+            width as f32,
+            height as f32,
+            1.0 / width as f32,
+            1.0 / height as f32,
+        ],
+        flags: [
+            u32::from(!format.is_srgb()),
+            u32::from(settings.shadows),
+            0,
+            0,
+        ],
+    }
+}

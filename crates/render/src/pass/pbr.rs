@@ -1,0 +1,259 @@
+//! The PBR draws (`shaders/pbr.wgsl`): metallic-roughness shading of the skinned
+//! primitives with the frame's lights and shadow map. One pipeline per variant a model
+//! needs (culling, winding, blending), built on first use; the material bind group layout
+//! and the default textures every upload binds in place of missing ones.
+//!
+//! ```text
+//!  slot 0: skinned vertices (position, normal, tangent)   group 0: frame
+//!  slot 1: static attributes (uv0, uv1, colour)           group 1: material
+//!  prepare: pipelines for every variant, blended draws sorted farthest first
+//!  record_opaque (opaque + mask) ─▶ [floor] ─▶ record_blended (back to front)
+//! ```
+
+use super::{BLEND, multisample, sampler_entry, texture_entry, uniform_entry};
+use crate::camera::Camera;
+use crate::model::{GpuModel, StaticAttributes};
+use crate::shaders;
+use crate::target::DEPTH_FORMAT;
+use puppetry_gltf::AlphaMode;
+use std::collections::HashMap;
+use wgpu::util::DeviceExt;
+
+const SKINNED_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
+    array_stride: 48,
+    step_mode: wgpu::VertexStepMode::Vertex,
+    attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4],
+};
+
+const STATIC_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
+    array_stride: size_of::<StaticAttributes>() as u64,
+    step_mode: wgpu::VertexStepMode::Vertex,
+    attributes: &wgpu::vertex_attr_array![3 => Float32x2, 4 => Float32x2, 5 => Float32x4],
+};
+
+/// What distinguishes one PBR pipeline from another.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+struct PbrKey {
+    /// Back faces culled (single-sided material).
+    cull: bool,
+    /// Clockwise front faces (a mirroring instance matrix).
+    clockwise: bool,
+    /// Alpha blended, no depth writes.
+    blend: bool,
+}
+
+impl PbrKey {
+    fn of(model: &GpuModel, prim: usize) -> Self {
+        let p = &model.primitives[prim];
+        let m = &model.materials[p.material];
+        Self {
+            cull: !m.double_sided,
+            clockwise: model.instances[p.instance].mirrored,
+            blend: m.alpha == AlphaMode::Blend,
+        }
+    }
+}
+
+/// The PBR pipelines, their layouts, the material defaults, and the frame's blend order.
+#[derive(Debug)]
+pub(crate) struct PbrPass {
+    /// Group 1: material constants, five textures, five samplers.
+    pub material_layout: wgpu::BindGroupLayout,
+    /// Bound where a material has no base colour, metallic-roughness, occlusion or
+    /// emissive texture.
+    pub white: wgpu::TextureView,
+    /// Bound where a material has no normal texture.
+    pub flat_normal: wgpu::TextureView,
+    /// The sampler of the default textures.
+    pub default_sampler: wgpu::Sampler,
+    layout: wgpu::PipelineLayout,
+    module: wgpu::ShaderModule,
+    format: wgpu::TextureFormat,
+    sample_count: u32,
+    pipelines: HashMap<PbrKey, wgpu::RenderPipeline>,
+    /// Blended primitives as (distance along the view direction, primitive), farthest first.
+    blend_order: Vec<(f32, usize)>,
+}
+
+fn pixel(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    rgba: [u8; 4],
+    label: &str,
+) -> wgpu::TextureView {
+    let tex = device.create_texture_with_data(
+        queue,
+        &wgpu::TextureDescriptor {
+            label: Some(label),
+            size: wgpu::Extent3d {
+                width: 1,
+                height: 1,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba8Unorm,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        },
+        wgpu::util::TextureDataOrder::LayerMajor,
+        &rgba,
+    );
+    tex.create_view(&Default::default())
+}
+
+impl PbrPass {
+    /// Layouts and defaults for `format` targets with `sample_count` samples, and the
+    /// common pipeline (single-sided opaque) up front; group 0 is `frame_layout`.
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        cache: Option<&wgpu::PipelineCache>,
+        frame_layout: &wgpu::BindGroupLayout,
+        format: wgpu::TextureFormat,
+        sample_count: u32,
+    ) -> Self {
+        let float = wgpu::TextureSampleType::Float { filterable: true };
+        let mut material_entries = vec![uniform_entry(0, wgpu::ShaderStages::FRAGMENT)];
+        material_entries.extend((1..=5).map(|b| texture_entry(b, float)));
+        material_entries
+            .extend((6..=10).map(|b| sampler_entry(b, wgpu::SamplerBindingType::Filtering)));
+        let material_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("material bind group layout"),
+            entries: &material_entries,
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("pbr pipeline layout"),
+            bind_group_layouts: &[Some(frame_layout), Some(&material_layout)],
+            immediate_size: 0,
+        });
+        let white = pixel(device, queue, [255; 4], "white texture");
+        let flat_normal = pixel(device, queue, [128, 128, 255, 255], "flat normal texture");
+        let default_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("default sampler"),
+            ..Default::default()
+        });
+        let mut pass = Self {
+            material_layout,
+            white,
+            flat_normal,
+            default_sampler,
+            layout,
+            module: shaders::module(device, "pbr"),
+            format,
+            sample_count,
+            pipelines: HashMap::new(),
+            blend_order: Vec::new(),
+        };
+        pass.ensure(
+            device,
+            cache,
+            PbrKey {
+                cull: true,
+                clockwise: false,
+                blend: false,
+            },
+        );
+        pass
+    }
+
+    fn ensure(&mut self, device: &wgpu::Device, cache: Option<&wgpu::PipelineCache>, key: PbrKey) {
+        if self.pipelines.contains_key(&key) {
+            return;
+        }
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("pbr pipeline"),
+            layout: Some(&self.layout),
+            vertex: wgpu::VertexState {
+                module: &self.module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[Some(SKINNED_LAYOUT), Some(STATIC_LAYOUT)],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                front_face: if key.clockwise {
+                    wgpu::FrontFace::Cw
+                } else {
+                    wgpu::FrontFace::Ccw
+                },
+                cull_mode: key.cull.then_some(wgpu::Face::Back),
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(!key.blend),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: multisample(self.sample_count),
+            fragment: Some(wgpu::FragmentState {
+                module: &self.module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: self.format,
+                    blend: key.blend.then_some(BLEND),
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache,
+        });
+        self.pipelines.insert(key, pipeline);
+    }
+
+    /// Builds the pipelines every primitive of `model` needs (with the instance winding
+    /// of this frame's pose) and sorts its blended primitives farthest first from
+    /// `camera`, ties in primitive order.
+    pub fn prepare(
+        &mut self,
+        device: &wgpu::Device,
+        cache: Option<&wgpu::PipelineCache>,
+        model: &GpuModel,
+        camera: &Camera,
+    ) {
+        for i in 0..model.primitives.len() {
+            self.ensure(device, cache, PbrKey::of(model, i));
+        }
+        let fwd = (camera.target - camera.eye).normalize_or_zero();
+        self.blend_order.clear();
+        for (i, p) in model.primitives.iter().enumerate() {
+            if model.materials[p.material].alpha == AlphaMode::Blend {
+                let c = model.instances[p.instance].world_center;
+                self.blend_order.push(((c - camera.eye).dot(fwd), i));
+            }
+        }
+        self.blend_order
+            .sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    }
+
+    fn draw(&self, pass: &mut wgpu::RenderPass<'_>, model: &GpuModel, i: usize) {
+        let p = &model.primitives[i];
+        pass.set_pipeline(&self.pipelines[&PbrKey::of(model, i)]);
+        pass.set_bind_group(1, &model.materials[p.material].bind_group, &[]);
+        pass.set_vertex_buffer(0, p.skinned.slice(..));
+        pass.set_vertex_buffer(1, p.attributes.slice(..));
+        pass.set_index_buffer(p.indices.slice(..), wgpu::IndexFormat::Uint32);
+        pass.draw_indexed(0..p.index_count, 0, 0..1);
+    }
+
+    /// Draws the opaque and masked primitives in model order; group 0 must already be
+    /// bound, and [`Self::prepare`] must have seen `model` this frame.
+    pub fn record_opaque(&self, pass: &mut wgpu::RenderPass<'_>, model: &GpuModel) {
+        for (i, p) in model.primitives.iter().enumerate() {
+            if model.materials[p.material].alpha != AlphaMode::Blend {
+                self.draw(pass, model, i);
+            }
+        }
+    }
+
+    /// Draws the blended primitives back to front, in the order [`Self::prepare`] found.
+    pub fn record_blended(&self, pass: &mut wgpu::RenderPass<'_>, model: &GpuModel) {
+        for &(_, i) in &self.blend_order {
+            self.draw(pass, model, i);
+        }
+    }
+}
