@@ -3,15 +3,14 @@
 //! and positions, cofactor normals and tangents are then plain lane-wise arithmetic. The
 //! block's inputs and outputs convert between records and rows with in-lane shuffles
 //! (no gathers); its joint indices are checked with two vector operations instead of a
-//! branch per influence; every stream is prefetched [`PREFETCH_AHEAD`] vertices ahead.
+//! branch per influence. Nothing is prefetched in software: unlike the AVX-512 kernels on
+//! the Xeon, prefetching every stream 128 vertices ahead was 3-5 % slower on Zen 3 with
+//! the mesh in cache and no faster with it flushed (its hardware prefetcher keeps up).
 //! The last `n % 8` vertices go one at a time, and so do positions alone with one or two
 //! influences.
 
 use super::Skin;
-use super::x86::{
-    PREFETCH_AHEAD, floats3, floats3_mut, floats4, floats4_mut, halves, joint_out_of_range,
-    prefetch,
-};
+use super::x86::{floats3, floats3_mut, floats4, floats4_mut, halves, joint_out_of_range};
 use glam::{Mat4, Vec3, Vec3A};
 use std::arch::x86_64::*;
 
@@ -110,23 +109,6 @@ unsafe fn check_indices<const K: usize>(joints: &[[u16; K]], max: __m256i, count
     }
 }
 
-/// Prefetches the streams of vertices `v..v + 8` of `job`.
-#[inline(always)]
-fn prefetch8<const K: usize>(job: &Skin<'_, K>, v: usize) {
-    prefetch::<false>(job.positions.as_ptr().wrapping_add(v).cast(), 8 * 12);
-    prefetch::<false>(job.joints.as_ptr().wrapping_add(v).cast(), 8 * 2 * K);
-    prefetch::<false>(job.weights.as_ptr().wrapping_add(v).cast(), 8 * 4 * K);
-    prefetch::<true>(job.out_positions.as_ptr().wrapping_add(v).cast(), 8 * 12);
-    if let (Some(i), Some(o)) = (job.normals, job.out_normals.as_deref()) {
-        prefetch::<false>(i.as_ptr().wrapping_add(v).cast(), 8 * 12);
-        prefetch::<true>(o.as_ptr().wrapping_add(v).cast(), 8 * 12);
-    }
-    if let (Some(i), Some(o)) = (job.tangents, job.out_tangents.as_deref()) {
-        prefetch::<false>(i.as_ptr().wrapping_add(v).cast(), 8 * 16);
-        prefetch::<true>(o.as_ptr().wrapping_add(v).cast(), 8 * 16);
-    }
-}
-
 /// Skins vertices `base..base + 8` of `job`.
 ///
 /// # Safety
@@ -135,7 +117,6 @@ fn prefetch8<const K: usize>(job: &Skin<'_, K>, v: usize) {
 /// when every `u16` index is in range.
 #[inline(always)]
 unsafe fn block8<const K: usize>(base: usize, job: &mut Skin<'_, K>, max: Option<__m256i>) {
-    prefetch8(job, base + PREFETCH_AHEAD);
     let (matrices, joints, weights) = (job.matrices, job.joints, job.weights);
     let (positions, normals, tangents) = (job.positions, job.normals, job.tangents);
     let joints = &joints[base..base + 8];

@@ -5,9 +5,7 @@
 //! vertices ahead.
 
 use super::Skin;
-use super::x86::{
-    PREFETCH_AHEAD, floats3, floats3_mut, floats4, floats4_mut, joint_out_of_range, prefetch,
-};
+use super::x86::{floats3, floats3_mut, floats4, floats4_mut, joint_out_of_range};
 use glam::{Mat4, Vec3, Vec3A};
 use std::arch::x86_64::*;
 
@@ -73,6 +71,32 @@ unsafe fn any_at_or_above(p: *const i16, len: usize, limit: __m512i) -> bool {
             bad |= _mm512_mask_cmpge_epu16_mask(mask, v, limit);
         }
         bad != 0
+    }
+}
+
+/// How far ahead, in vertices, the AVX-512 kernels prefetch their streams. A mesh
+/// the size of the benchmark's (100 000 vertices, 6 MB of inputs and outputs) does
+/// not stay in L2, and when it has left L3 too the hardware prefetcher alone keeps
+/// too few lines in flight: prefetching every stream this far ahead (written lines
+/// for writing) was 30 % faster on a cold mesh and within noise on a warm one (on the
+/// AVX-512 Xeon; the AVX2 kernel does not prefetch, see its module).
+const PREFETCH_AHEAD: usize = 128;
+
+/// Prefetches, into L1, the cache lines of the `bytes` bytes at `p` (`T0`), or with
+/// intent to write (`ET0`). `p` may point anywhere: it is only an address (computed
+/// with wrapping arithmetic by the callers), and prefetches never fault.
+#[inline(always)]
+fn prefetch<const WRITE: bool>(p: *const u8, bytes: usize) {
+    for offset in (0..bytes).step_by(64) {
+        let line = p.wrapping_add(offset).cast::<i8>();
+        // SAFETY: a prefetch reads nothing architecturally and never faults.
+        unsafe {
+            if WRITE {
+                _mm_prefetch::<_MM_HINT_ET0>(line);
+            } else {
+                _mm_prefetch::<_MM_HINT_T0>(line);
+            }
+        }
     }
 }
 

@@ -1,5 +1,5 @@
 //! What the AVX2 and AVX-512 kernels share: the cache-line-aligned palette, matrix
-//! loads, prefetching and flat views of vertex slices.
+//! loads, the out-of-range panic and flat views of vertex slices.
 //!
 //! A column-major matrix is two 256-bit halves, `(c0 | c1)` and `(c2 | c3)`, so
 //! `M · p = lo + hi` of `(c0 | c1) ⊙ (px | py) + (c2 | c3) ⊙ (pz | 1)`.
@@ -48,31 +48,6 @@ pub(super) unsafe fn halves(m: &Mat4) -> (__m256, __m256) {
             _mm256_loadu_ps(a.as_ptr()),
             _mm256_loadu_ps(a.as_ptr().add(8)),
         )
-    }
-}
-
-/// How far ahead, in vertices, the vector kernels prefetch their streams. A mesh
-/// the size of the benchmark's (100 000 vertices, 6 MB of inputs and outputs) does
-/// not stay in L2, and when it has left L3 too the hardware prefetcher alone keeps
-/// too few lines in flight: prefetching every stream this far ahead (written lines
-/// for writing) was 30 % faster on a cold mesh and within noise on a warm one.
-pub(super) const PREFETCH_AHEAD: usize = 128;
-
-/// Prefetches, into L1, the cache lines of the `bytes` bytes at `p` (`T0`), or with
-/// intent to write (`ET0`). `p` may point anywhere: it is only an address (computed
-/// with wrapping arithmetic by the callers), and prefetches never fault.
-#[inline(always)]
-pub(super) fn prefetch<const WRITE: bool>(p: *const u8, bytes: usize) {
-    for offset in (0..bytes).step_by(64) {
-        let line = p.wrapping_add(offset).cast::<i8>();
-        // SAFETY: a prefetch reads nothing architecturally and never faults.
-        unsafe {
-            if WRITE {
-                _mm_prefetch::<_MM_HINT_ET0>(line);
-            } else {
-                _mm_prefetch::<_MM_HINT_T0>(line);
-            }
-        }
     }
 }
 
