@@ -1,5 +1,6 @@
-//! Imports one glTF/GLB file and prints what it holds and how long it took, for measuring
-//! the importer alone (run under `/usr/bin/time -v` for peak memory):
+//! Imports one glTF/GLB file and prints what it holds, how long it took and (on Linux) the
+//! process's resident memory after the import and at its peak, for measuring the importer
+//! alone (or run it under `/usr/bin/time -v`):
 //!
 //! ```sh
 //! cargo run --release -p puppetry-gltf --example import_stats -- model.glb
@@ -31,6 +32,21 @@ fn main() {
                 a.clips.len(),
                 a.images.len(),
             );
+            if let Ok(status) = std::fs::read_to_string("/proc/self/status") {
+                let field = |name: &str| {
+                    status
+                        .lines()
+                        .find(|l| l.starts_with(name))
+                        .and_then(|l| l.split_whitespace().nth(1))
+                        .and_then(|kb| kb.parse::<u64>().ok())
+                        .map_or_else(|| "?".to_owned(), |kb| format!("{} MiB", kb / 1024))
+                };
+                println!(
+                    "  resident after the import {} (the Asset and heap the allocator kept), at the peak {}",
+                    field("VmRSS:"),
+                    field("VmHWM:")
+                );
+            }
             for i in &a.images {
                 println!("  image {:?}: {}×{}", i.name, i.width, i.height);
             }
