@@ -577,3 +577,13 @@ fn morph_defaults_and_target_names() {
     let t = &cube.meshes[0].primitives[0].targets[0];
     assert!(t.positions.is_some() && t.normals.is_some() && t.tangents.is_some());
 }
+
+/// The sample models are clean files: none breaks a rule the importer only warns about
+/// (a warning here means a check has false positives).
+#[test]
+fn shared_models_import_without_warnings() {
+    for (file, ..) in EXPECTED {
+        let a = load(file);
+        assert!(a.warnings.is_empty(), "{file}: {:#?}", a.warnings);
+    }
+}

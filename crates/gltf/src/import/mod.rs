@@ -1,18 +1,24 @@
 //! glTF 2.0 import: bytes → [`Asset`].
 //!
 //! ```text
+//!  file ─puppetry_io (regular files only, size checked)─▶ bytes
 //!  bytes ─▶ GLB split / JSON ─▶ schema (serde) ─▶ buffers (URIs checked, sizes checked)
-//!        ─▶ hierarchy (forest check) ─▶ Skeleton ─▶ meshes, skins, materials, images, clips
+//!        ─▶ hierarchy (forest check) ─▶ Skeleton ─▶ meshes, skins (rest pose finite),
+//!           images (downscaled past max_texture_dimension), materials, clips
+//!                                          └── tolerated spec violations ─▶ Asset::warnings
 //! ```
 //!
 //! Every size from the file is compared with the bytes really present before anything is
 //! allocated, and all decoded data counts against [`ImportOptions::max_decoded_bytes`].
-//! Nothing here panics on file data.
+//! Transforms, inverse bind matrices and translation/scale keys stay within
+//! [`MAX_TRANSFORM_MAGNITUDE`]. Nothing here panics on file data. What the spec forbids but
+//! can be read anyway (see [`crate::WarningCode`]) is kept and reported, never dropped
+//! silently.
 //!
-//! One module per part of the document, in the order [`run`] visits them: `buffers`
-//! (buffers, views), `accessors` (typed decoding), `scene` (hierarchy, skeleton,
-//! instances), `meshes`, `skins`, `images`, `materials` (with textures and samplers),
-//! `animations`.
+//! One module per part of the document, in the order [`build`] visits them: `buffers`
+//! (buffers, views, external files), `accessors` (typed decoding), `scene` (hierarchy,
+//! skeleton, instances, node warnings), `meshes`, `skins`, `images` (with `downscale`),
+//! `materials` (with textures and samplers), `animations`.
 
 mod accessors;
 mod animations;
@@ -57,7 +63,8 @@ pub struct ImportOptions {
     /// [`crate::WarningCode::ImageDownscaled`] warning. Default
     /// [`DEFAULT_MAX_TEXTURE_DIMENSION`] (4096: 64 MiB of RGBA8, 85 MiB with mipmaps, where
     /// a 16384² texture needs 1 GiB before the GPU copy). Images over 16384 pixels on a
-    /// side are refused whatever this says. `u32::MAX` keeps every image as it is.
+    /// side are refused whatever this says. `u32::MAX` keeps every image as it is; 0 counts
+    /// as 1.
     pub max_texture_dimension: u32,
 }
 
