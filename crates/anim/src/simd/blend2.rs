@@ -24,8 +24,8 @@ pub(crate) struct Spans<'a> {
 
 /// Samples two animations that each cover joints `0..n` with one full bundle and
 /// blends them with weights `wa`, `wb` (`wa + wb = total ≥` the threshold), 8 joints at
-/// a time in registers: the same sums as [`sample_bundle`] twice followed by
-/// [`blend_layers`], without the two intermediate poses.
+/// a time in registers: the same sums as [`super::sample_bundle`] twice followed by
+/// [`super::blend_layers`], without the two intermediate poses.
 #[target_feature(enable = "avx2,fma")]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn sample_blend2(

@@ -1,5 +1,5 @@
 //! AVX2 + FMA kernels for the hot sampling cases (LINEAR and held keys), eight joints
-//! per step, and sixteen for the fused sample + blend where the [`KernelFamily`] is
+//! per step, and sixteen for the fused sample + blend where the [`puppetry_rig::skinning::KernelFamily`] is
 //! AVX-512. Key blocks are structure-of-arrays (`component × lanes`, see
 //! [`crate::animation::KeyGroup`]); results are transposed back to one value per joint
 //! and stored into the joint-local pose. Only called after runtime feature detection.
@@ -344,7 +344,7 @@ pub(super) fn wide_rows(span: Span<'_>, lanes: usize, first: usize) -> [__m256; 
 }
 
 /// `(m0 + m1) + (m2 + m3)` for `m = a ⊙ b` over four component rows — the sum order
-/// of [`dot4`], so results match the per-joint blend bit for bit.
+/// of `blend::dot4`, so results match the per-joint blend bit for bit.
 ///
 /// # Safety
 /// The CPU must support AVX.

@@ -114,8 +114,9 @@ impl KernelFamily {
     }
 
     /// The family the kernels run now, on this thread: the one forced by
-    /// [`force_on_this_thread`](Self::force_on_this_thread) if any, else `PUPPETRY_SIMD`
-    /// (read on the first call, see the [module docs](self)), else
+    /// [`force_on_this_thread`](Self::force_on_this_thread) if any, else the one
+    /// [`ENV_VAR`] names (read on the first call; a family the CPU lacks, or an unknown
+    /// name, gives the best one below it and a line on stderr), else
     /// [`detected`](Self::detected). Always a family the CPU supports.
     #[must_use]
     pub fn active() -> KernelFamily {

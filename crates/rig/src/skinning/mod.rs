@@ -16,7 +16,7 @@
 //! ```
 //!
 //! The family is the best the CPU has unless `PUPPETRY_SIMD` or
-//! [`KernelFamily::force_on_this_thread`] says otherwise (see [`family`](KernelFamily)).
+//! [`KernelFamily::force_on_this_thread`] says otherwise (see [`KernelFamily`]).
 
 use glam::{Mat3, Mat4, Vec3, Vec4};
 
