@@ -1,9 +1,10 @@
 //! `puppetry bake`: FK + script + IK sampled per frame into a plain glTF animation.
 
-use super::render::load_model;
+use super::render::{MAX_FPS, MAX_FRAMES};
 use anyhow::{Context, Result, anyhow};
 use clap::Args;
-use puppetry_script::BakeOptions;
+use puppetry_session::script::BakeOptions;
+use puppetry_session::{Model, ModelSpec};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -11,13 +12,13 @@ use std::process::ExitCode;
 pub struct BakeArgs {
     /// The model (.glb or .gltf); without it, the built-in demo character.
     pub model: Option<PathBuf>,
-    /// The Rhai script to bake (see docs/scripting.md).
+    #[command(flatten)]
+    pub model_spec: ModelSpec,
+    /// The Rhai script to bake (see docs/scripting.md): the same script `--script` takes in
+    /// `pose`, `render` and `view`.
     #[arg(long)]
     pub script: PathBuf,
-    /// Rig file giving joint kinds and limits (TOML).
-    #[arg(long)]
-    pub rig: Option<PathBuf>,
-    /// Frames per second sampled.
+    /// Frames per second sampled (0 < fps <= 1000).
     #[arg(long, default_value_t = 30.0)]
     pub fps: f32,
     /// Script time range A..B in seconds (default 0..1).
@@ -54,7 +55,22 @@ fn parse_range(s: &str) -> Result<(f32, f32)> {
 
 pub fn run(args: BakeArgs) -> Result<ExitCode> {
     let (start, end) = parse_range(&args.range).map_err(super::bad_input)?;
-    let (model, _) = load_model(args.model.as_deref(), None, args.rig.as_deref())?;
+    if !(args.fps.is_finite() && args.fps > 0.0 && args.fps <= MAX_FPS) {
+        return Err(super::bad_input(anyhow!(
+            "--fps {}: expected a number of frames per second in (0, {MAX_FPS}]",
+            args.fps
+        )));
+    }
+    let frames = (f64::from(end) - f64::from(start)) * f64::from(args.fps);
+    if frames > MAX_FRAMES as f64 {
+        return Err(super::bad_input(anyhow!(
+            "--range {} at --fps {}: {frames:.0} frames is more than the {MAX_FRAMES} one bake samples",
+            args.range,
+            args.fps
+        )));
+    }
+    let model =
+        Model::open(args.model.as_deref(), &args.model_spec).map_err(super::bad_input)?;
     let mut character = model
         .script_character(&args.script)
         .map_err(super::bad_input)?;
@@ -66,12 +82,13 @@ pub fn run(args: BakeArgs) -> Result<ExitCode> {
         ..BakeOptions::default()
     };
     let (clip, stats) =
-        puppetry_script::bake(&mut character, &options).map_err(super::bad_input)?;
+        puppetry_session::script::bake(&mut character, &options).map_err(super::bad_input)?;
     let mut asset = model.asset.clone();
     asset.clips = vec![clip];
-    let bytes = puppetry::gltf::export_glb(&asset, &asset.clips)?;
+    let bytes = puppetry_session::gltf::export_glb(&asset, &asset.clips)?;
     std::fs::write(&args.output, bytes)
-        .with_context(|| format!("cannot write {}", args.output.display()))?;
+        .with_context(|| format!("cannot write {}", args.output.display()))
+        .map_err(super::bad_input)?;
     let reduction = if stats.keys_before == 0 {
         0.0
     } else {

@@ -2,7 +2,7 @@
 
 use anyhow::Result;
 use clap::Args;
-use puppetry::{Model, rig::JointKind};
+use puppetry_session::{Model, ModelSpec, rig::JointKind};
 use serde_json::{Value, json};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -11,20 +11,15 @@ use std::process::ExitCode;
 pub struct InfoArgs {
     /// The model (.glb or .gltf).
     pub model: PathBuf,
-    /// Scene to describe (default: the file's default scene).
-    #[arg(long)]
-    pub scene: Option<usize>,
-    /// Rig file giving joint kinds and limits (TOML).
-    #[arg(long)]
-    pub rig: Option<PathBuf>,
+    #[command(flatten)]
+    pub model_spec: ModelSpec,
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
 }
 
 pub fn run(args: InfoArgs) -> Result<ExitCode> {
-    let model =
-        Model::load(&args.model, args.scene, args.rig.as_deref()).map_err(super::bad_input)?;
+    let model = Model::load(&args.model, &args.model_spec).map_err(super::bad_input)?;
     let report = describe(&model);
     if args.json {
         outln!("{}", serde_json::to_string_pretty(&report)?);
@@ -57,24 +52,65 @@ fn kind_json(kind: &JointKind) -> Value {
     }
 }
 
+/// Per joint: its depth, the skins it belongs to and its first mesh instance, in one pass
+/// each (parents come before children), so `info` stays linear in the node count.
+struct JointIndexes {
+    depth: Vec<usize>,
+    skins: Vec<Vec<usize>>,
+    instances: Vec<Vec<usize>>,
+}
+
+fn joint_indexes(model: &Model) -> JointIndexes {
+    let a = &model.asset;
+    let skel = &a.skeleton;
+    let mut depth = vec![0usize; skel.len()];
+    for (j, p) in skel.parents().iter().enumerate() {
+        if let Some(p) = p {
+            depth[j] = depth.get(p.get()).map_or(0, |d| d + 1);
+        }
+    }
+    let mut skins: Vec<Vec<usize>> = vec![Vec::new(); skel.len()];
+    for (i, s) in a.skins.iter().enumerate() {
+        for j in &s.joints {
+            if let Some(list) = skins.get_mut(j.get()) {
+                if list.last() != Some(&i) {
+                    list.push(i);
+                }
+            }
+        }
+    }
+    let mut instances: Vec<Vec<usize>> = vec![Vec::new(); skel.len()];
+    for (i, inst) in a.instances.iter().enumerate() {
+        if let Some(list) = instances.get_mut(inst.joint.get()) {
+            list.push(i);
+        }
+    }
+    JointIndexes {
+        depth,
+        skins,
+        instances,
+    }
+}
+
 fn describe(model: &Model) -> Value {
     let a = &model.asset;
     let skel = &a.skeleton;
+    let ix = joint_indexes(model);
     let nodes: Vec<Value> = (0..skel.len())
         .map(|j| {
-            let joint = puppetry::rig::JointIndex(j as u32);
-            let skins: Vec<usize> = model.skins_of_joint(joint);
+            let joint = puppetry_session::rig::JointIndex(j as u32);
+            let skins = &ix.skins[j];
             let mut v = json!({
                 "node": a.node_of_joint[j],
                 "name": skel.name(joint),
                 "parent": skel.parent(joint).map(|p| a.node_of_joint[p.get()]),
-                "depth": skel.depth(joint),
+                "depth": ix.depth[j],
                 "skins": skins,
             });
             if !skins.is_empty() || model.rig.is_some() {
                 v["joint"] = kind_json(&model.constraints[j]);
             }
-            if let Some(inst) = a.instances.iter().find(|i| i.joint == joint) {
+            if let Some(inst) = ix.instances[j].first().map(|&i| &a.instances[i]) {
                 v["mesh"] = json!(inst.mesh);
                 v["skin"] = json!(inst.skin);
             }
@@ -166,6 +202,18 @@ fn describe(model: &Model) -> Value {
     })
 }
 
+/// Deepest level the node tree is indented to; deeper nodes print their depth instead, so a
+/// deep chain prints in linear size (a 200,000-deep chain would otherwise print ~40 GB).
+pub const MAX_INDENT_DEPTH: usize = 32;
+
+fn indent(depth: usize) -> String {
+    if depth < MAX_INDENT_DEPTH {
+        "  ".repeat(depth + 1)
+    } else {
+        format!("{}(depth {depth}) ", "  ".repeat(MAX_INDENT_DEPTH + 1))
+    }
+}
+
 fn print_text(model: &Model) {
     let a = &model.asset;
     let skel = &a.skeleton;
@@ -179,16 +227,16 @@ fn print_text(model: &Model) {
         );
     }
     outln!("\nnodes ({}):", skel.len());
+    let ix = joint_indexes(model);
     for j in 0..skel.len() {
-        let joint = puppetry::rig::JointIndex(j as u32);
-        let depth = skel.depth(joint);
-        let mut line = format!(
-            "{}{} [node {}]",
-            "  ".repeat(depth + 1),
+        let joint = puppetry_session::rig::JointIndex(j as u32);
+        let mut line = indent(ix.depth[j]);
+        line += &format!(
+            "{} [node {}]",
             display_name(skel.name(joint)),
             a.node_of_joint[j]
         );
-        let skins = model.skins_of_joint(joint);
+        let skins = &ix.skins[j];
         if !skins.is_empty() {
             let list: Vec<String> = skins.iter().map(usize::to_string).collect();
             line += &format!(" joint of skin {}", list.join(","));
@@ -197,7 +245,7 @@ fn print_text(model: &Model) {
             let kind = &model.constraints[j];
             line += &format!(" {} ({} DOF)", kind.name(), kind.dof());
         }
-        for inst in a.instances.iter().filter(|i| i.joint == joint) {
+        for inst in ix.instances[j].iter().map(|&i| &a.instances[i]) {
             line += &format!(" mesh {}", inst.mesh);
             if let Some(s) = inst.skin {
                 line += &format!(" skinned by skin {s}");

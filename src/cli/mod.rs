@@ -82,7 +82,7 @@ pub struct Cli {
 pub enum Command {
     /// Print a model's scenes, node hierarchy, skins, meshes, clips and materials.
     #[command(
-        after_help = "Example:\n  puppetry info ../shared/models/Fox/Fox.glb\n  puppetry info model.glb --rig model.rig.toml --json"
+        after_help = "Examples:\n  puppetry info ../shared/models/Fox/Fox.glb\n  puppetry info assets/demo.glb --rig assets/demo.rig.toml --json"
     )]
     Info(info::InfoArgs),
     /// Print the posed model (world matrices of every node, skinned positions) as JSON.
@@ -99,20 +99,20 @@ pub enum Command {
     /// Render a model headless to PNG, a PNG sequence, GIF, APNG or a contact sheet
     /// (without MODEL: the built-in demo).
     #[command(
-        after_help = "Examples:\n  puppetry render -o demo.png\n  puppetry render ../shared/models/Fox/Fox.glb --clip Walk --time 0.3 --size 256x256 -o fox.png\n  puppetry render ../shared/models/CesiumMan/CesiumMan.glb --frames 0..48 --fps 24 -o walk.gif\n  puppetry render model.glb --overlay skeleton,joints --camera front --background transparent -o out.png"
+        after_help = "Examples:\n  puppetry render -o demo.png\n  puppetry render ../shared/models/Fox/Fox.glb --clip Walk --time 0.3 --size 128x128 -o fox.png\n  puppetry render ../shared/models/CesiumMan/CesiumMan.glb --clip 0 --frames 0..24 --fps 24 --size 256x256 -o walk.gif\n  puppetry render ../shared/models/Fox/Fox.glb --overlay skeleton,joints --camera front --background transparent --floor off -o out.png\n  puppetry render --script assets/scripts/hand-circle.rhai --overlay targets --size 256x256 -o hand.png"
     )]
     Render(render::RenderArgs),
     /// Run a render regression suite: render every case, compare with its golden (exact,
     /// then FLIP), write diff images and HTML/JUnit/JSON reports. Exit 0 all pass, 1 some
     /// failed, 2 the suite or a model could not be read.
     #[command(
-        after_help = "Examples:\n  puppetry test tests/render/suite.toml\n  puppetry test tests/render/suite.toml --filter 'fox-*' --jobs 2\n  puppetry test tests/render/suite.toml --update=fox-walk   # write goldens for failing/missing shots\n  puppetry test suite.toml --shard 1/4 --out artefacts/"
+        after_help = "Examples:\n  puppetry test tests/render/suite.toml\n  puppetry test tests/render/suite.toml --filter 'fox-*' --jobs 2\n  puppetry test tests/render/suite.toml --update=fox-walk   # write goldens for failing/missing shots\n  puppetry test tests/render/suite.toml --shard 1/4 --out artefacts/\n  puppetry test tests/render/suite.toml --list"
     )]
     Test(test::TestArgs),
     /// Compare two PNGs as `puppetry test` does (FLIP); exit 0 within thresholds, 1 not, 2
     /// unreadable or different sizes.
     #[command(
-        after_help = "Example:\n  puppetry diff golden.png actual.png --out heat.png --mean 0.01 --p99 0.05"
+        after_help = "Example (fox.png from `puppetry render`'s second example):\n  puppetry diff tests/render/golden/fox-walk@0.3.png fox.png --out heat.png --mean 0.01 --p99 0.05"
     )]
     Diff(test::DiffArgs),
     /// Bake FK + script + IK into a plain glTF animation (same meshes, skins, materials).
@@ -123,7 +123,7 @@ pub enum Command {
     /// Open the interactive previewer: play and scrub clips, inspect the joint hierarchy,
     /// drag IK targets, reload models and scripts live.
     #[command(
-        after_help = "Examples:\n  puppetry view ../shared/models/Fox/Fox.glb --clip Walk\n  puppetry view --script assets/scripts/hand-circle.rhai\n  puppetry view model.glb --clip 0 --time 1 --size 256x256 --screenshot out.png --after-frames 3"
+        after_help = "Examples:\n  puppetry view ../shared/models/Fox/Fox.glb --clip Walk\n  puppetry view --script assets/scripts/hand-circle.rhai\n  puppetry view ../shared/models/Fox/Fox.glb --clip 0 --time 1 --size 256x256 --floor off --screenshot out.png --after-frames 3"
     )]
     View(view::ViewArgs),
 }
@@ -153,5 +153,150 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Diff(args) => test::run_diff(args),
         Command::Bake(args) => bake::run(args),
         Command::View(args) => view::run(args),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! Every value of every enumerated option, through the real command-line parser (the
+    //! `--floor on|off` class of bug: documented, tested below the parser, never parsed).
+    use super::{Cli, Command};
+    use clap::Parser;
+    use puppetry_session::gpu::{Background, CameraPreset};
+    use puppetry_session::ik::Solver;
+
+    fn parse(args: &[&str]) -> Cli {
+        let mut argv = vec!["puppetry"];
+        argv.extend_from_slice(args);
+        Cli::try_parse_from(&argv).unwrap_or_else(|e| panic!("{args:?}: {e}"))
+    }
+
+    fn render(extra: &[&str]) -> super::render::RenderArgs {
+        let mut a = vec!["render", "-o", "x.png"];
+        a.extend_from_slice(extra);
+        match parse(&a).command {
+            Command::Render(r) => r,
+            other => panic!("{other:?}"),
+        }
+    }
+
+    fn view(extra: &[&str]) -> super::view::ViewArgs {
+        let mut a = vec!["view"];
+        a.extend_from_slice(extra);
+        match parse(&a).command {
+            Command::View(v) => v,
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn floor_on_and_off_parse_in_render_and_view() {
+        assert!(render(&[]).render.floor.0, "default on");
+        assert!(render(&["--floor", "on"]).render.floor.0);
+        assert!(!render(&["--floor", "off"]).render.floor.0);
+        assert!(!render(&["--floor=off"]).render.floor.0);
+        assert!(!view(&["--floor", "off"]).render.floor.0);
+        assert!(view(&["--floor", "on"]).render.floor.0);
+        assert!(Cli::try_parse_from(["puppetry", "render", "-o", "x.png", "--floor", "maybe"]).is_err());
+    }
+
+    #[test]
+    fn every_overlay_item_parses() {
+        for item in [
+            "skeleton", "joints", "axes", "names", "targets", "bounds", "wireframe", "normals",
+        ] {
+            let l = render(&["--overlay", item]).render.overlay.0;
+            let on = [
+                l.skeleton, l.joints, l.axes, l.names, l.targets, l.bounds, l.wireframe,
+                l.normals,
+            ];
+            assert_eq!(on.iter().filter(|b| **b).count(), 1, "{item}");
+            assert_eq!(render(&["--overlay", item]).render.overlay.to_string(), item);
+            assert_eq!(view(&["--overlay", item]).render.overlay.0, l);
+        }
+        let all = render(&["--overlay", "all"]).render.overlay.0;
+        assert!(all.skeleton && all.normals && all.wireframe && all.names);
+        assert!(render(&["--overlay", "none"]).render.overlay.0.is_none());
+        assert!(render(&["--overlay", "skeleton,joints"]).render.overlay.0.joints);
+        assert!(Cli::try_parse_from(["puppetry", "render", "-o", "x", "--overlay", "bones"]).is_err());
+    }
+
+    #[test]
+    fn every_camera_preset_msaa_solver_and_adapter_parses() {
+        for (name, preset) in [
+            ("front", CameraPreset::Front),
+            ("back", CameraPreset::Back),
+            ("left", CameraPreset::Left),
+            ("right", CameraPreset::Right),
+            ("top", CameraPreset::Top),
+            ("three-quarter", CameraPreset::ThreeQuarter),
+        ] {
+            assert_eq!(render(&["--camera", name]).render.camera.0, preset);
+            assert_eq!(view(&["--camera", name]).render.camera.0, preset);
+        }
+        assert_eq!(render(&["--msaa", "1"]).render.msaa.samples(), 1);
+        assert_eq!(render(&["--msaa", "4"]).render.msaa.samples(), 4);
+        assert!(Cli::try_parse_from(["puppetry", "render", "-o", "x", "--msaa", "2"]).is_err());
+        for (name, solver) in [
+            ("two-bone", Solver::TwoBone),
+            ("ccd", Solver::Ccd),
+            ("fabrik", Solver::Fabrik),
+            ("jt", Solver::JacobianTranspose),
+            ("pinv", Solver::PseudoInverse),
+            ("dls", Solver::DampedLeastSquares),
+            ("sdls", Solver::SelectivelyDamped),
+        ] {
+            assert_eq!(render(&["--solver", name]).pose.solver.0, solver);
+            assert_eq!(view(&["--solver", name]).pose.solver.0, solver);
+            match parse(&["pose", "m.glb", "--solver", name]).command {
+                Command::Pose(p) => assert_eq!(p.pose.solver.0, solver),
+                other => panic!("{other:?}"),
+            }
+        }
+        for a in ["auto", "vulkan", "gl", "llvmpipe"] {
+            assert_eq!(render(&["--adapter", a]).render.adapter.to_string(), a);
+        }
+    }
+
+    #[test]
+    fn backgrounds_sizes_and_ik_settings_parse() {
+        assert_eq!(
+            render(&["--background", "transparent"]).render.background.0,
+            Background::Transparent
+        );
+        assert_eq!(
+            render(&["--background", "0.5,0.25,0,1"]).render.background.0,
+            Background::Color([0.5, 0.25, 0.0, 1.0])
+        );
+        assert_eq!(
+            render(&["--background", "#ff0000"]).render.background.0,
+            Background::Color([1.0, 0.0, 0.0, 1.0])
+        );
+        let r = render(&["--size", "64x32"]).render.size;
+        assert_eq!((r.width, r.height), (64, 32));
+        assert_eq!(render(&[]).render.size.to_string(), "512x512");
+        assert_eq!(view(&[]).render.size.to_string(), "512x512", "one default");
+        assert!(Cli::try_parse_from(["puppetry", "render", "-o", "x", "--size", "9000x9000"]).is_err());
+        let p = render(&[
+            "--ik",
+            "A..B=1,2,3@0,0,0,1",
+            "--ik-tolerance",
+            "0.001",
+            "--ik-iterations",
+            "7",
+            "--ik-weight",
+            "0.5",
+        ])
+        .pose;
+        assert_eq!((p.ik_tolerance, p.ik_iterations, p.ik_weight), (0.001, 7, 0.5));
+        assert_eq!(p.ik[0].chain.to_string(), "A..B");
+        let r = render(&["--eye", "1,2,3", "--look-at", "0,1,0", "--up", "0,0,1", "--fov", "30"]);
+        assert_eq!(r.render.fov, Some(30.0));
+        let r = render(&["--ortho", "2"]);
+        assert_eq!(r.render.ortho, Some(2.0));
+        assert!(
+            Cli::try_parse_from(["puppetry", "render", "-o", "x", "--ortho", "2", "--fov", "3"])
+                .is_err()
+        );
     }
 }

@@ -2,94 +2,41 @@
 
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
-use glam::Vec3;
-use puppetry::gpu::{
-    AdapterChoice, Background, CameraPreset, OverlayLayers, Projection, RgbaImage,
-};
-use puppetry::ik::Solver;
-use puppetry::render::{CameraSpec, RenderSession, RenderSpec};
-use puppetry::{ClipRef, IkSpec, Model};
+use puppetry_session::gpu::RgbaImage;
+use puppetry_session::spec::Grid;
+use puppetry_session::{Model, ModelSpec, PoseSpec, RenderSession, RenderSpec, demo};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+
+/// Most frames one `--frames A..B` renders.
+pub const MAX_FRAMES: i64 = 100_000;
+/// Largest `--fps`.
+pub const MAX_FPS: f32 = 1000.0;
 
 #[derive(Args, Debug)]
 pub struct RenderArgs {
     /// The model (.glb or .gltf); without it, the built-in demo character.
     pub model: Option<PathBuf>,
-    /// Clip to play, by name or index.
-    #[arg(long)]
-    pub clip: Option<ClipRef>,
+    #[command(flatten)]
+    pub model_spec: ModelSpec,
+    #[command(flatten)]
+    pub pose: PoseSpec,
+    #[command(flatten)]
+    pub render: RenderSpec,
     /// Clip time in seconds, for one frame.
     #[arg(long, allow_negative_numbers = true, conflicts_with = "frames")]
     pub time: Option<f32>,
-    /// Frames A..B (A included, B not) at --fps, for a sequence or an animated image.
-    #[arg(long, value_name = "A..B")]
+    /// Frames A..B (A included, B not; at most 100000) at --fps, for a sequence or an
+    /// animated image.
+    #[arg(long, value_name = "A..B", allow_hyphen_values = true)]
     pub frames: Option<String>,
-    /// Frames per second for --frames.
+    /// Frames per second for --frames (0 < fps <= 1000).
     #[arg(long, default_value_t = 30.0)]
     pub fps: f32,
-    /// Scene to render (default: the file's default scene).
-    #[arg(long)]
-    pub scene: Option<usize>,
-    /// Rig file giving joint kinds and limits (TOML).
-    #[arg(long)]
-    pub rig: Option<PathBuf>,
-    /// IK chain and world-space target: ROOT..EFFECTOR=X,Y,Z[@QX,QY,QZ,QW] (repeatable).
-    #[arg(
-        long,
-        value_name = "ROOT..EFFECTOR=X,Y,Z[@Q]",
-        allow_hyphen_values = true
-    )]
-    pub ik: Vec<IkSpec>,
-    /// IK solver: two-bone, ccd, fabrik, jt, pinv, dls, sdls.
-    #[arg(long, default_value = "dls")]
-    pub solver: Solver,
-    /// Blend weight of the IK result against the keyframe pose, 0..1.
-    #[arg(long, default_value_t = 1.0)]
-    pub ik_weight: f32,
-    /// Rhai script moving IK targets and clip layers over time (see docs/scripting.md).
-    #[arg(long)]
-    pub script: Option<PathBuf>,
-    /// Image size, WxH.
-    #[arg(long, default_value = "512x512", value_parser = parse_size)]
-    pub size: (u32, u32),
-    /// Camera preset: front, back, left, right, top, three-quarter.
-    #[arg(long, default_value = "three-quarter")]
-    pub camera: CameraPreset,
-    /// Explicit camera position X,Y,Z (world space, metres).
-    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
-    pub eye: Option<Vec3>,
-    /// Point the explicit camera looks at (default: the centre of the animated bounds).
-    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, requires = "eye")]
-    pub look_at: Option<Vec3>,
-    /// Up direction of the explicit camera.
-    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, requires = "eye")]
-    pub up: Option<Vec3>,
-    /// Vertical field of view in degrees.
-    #[arg(long, default_value_t = 45.0)]
-    pub fov: f32,
-    /// Orthographic projection showing HEIGHT metres top to bottom.
-    #[arg(long, value_name = "HEIGHT", conflicts_with = "fov")]
-    pub ortho: Option<f32>,
-    /// Overlay layers: skeleton,joints,axes,names,targets,bounds,wireframe,normals, all or none.
-    #[arg(long, default_value = "none")]
-    pub overlay: OverlayLayers,
-    /// Background R,G,B,A (0–1, sRGB) or `transparent`.
-    #[arg(long, value_parser = parse_background)]
-    pub background: Option<Background>,
-    /// Floor (grid and contact shadow): on or off.
-    #[arg(long, default_value = "on", value_parser = parse_on_off)]
-    pub floor: bool,
-    /// Multisampling: 1 or 4.
-    #[arg(long, default_value_t = 1)]
-    pub msaa: u32,
-    /// Adapter: auto, vulkan, gl, or part of an adapter name (e.g. llvmpipe).
-    #[arg(long, default_value = "auto")]
-    pub adapter: AdapterChoice,
     /// Frames in one PNG as a COLSxROWS grid (with --frames).
-    #[arg(long, value_name = "COLSxROWS", value_parser = parse_size)]
-    pub contact_sheet: Option<(u32, u32)>,
+    #[arg(long, value_name = "COLSxROWS")]
+    pub contact_sheet: Option<Grid>,
     /// Print a JSON summary (adapter, files written, IK reports) on stdout.
     #[arg(long)]
     pub json: bool,
@@ -98,58 +45,7 @@ pub struct RenderArgs {
     pub output: PathBuf,
 }
 
-pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let bad = || format!("`{s}`: expected WxH with positive integers, e.g. 256x256");
-    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
-    let w: u32 = w.trim().parse().map_err(|_| bad())?;
-    let h: u32 = h.trim().parse().map_err(|_| bad())?;
-    if w == 0 || h == 0 || w > 16384 || h > 16384 {
-        return Err(bad());
-    }
-    Ok((w, h))
-}
-
-fn parse_floats(s: &str, n: usize) -> Result<Vec<f32>, String> {
-    let v: Vec<f32> = s
-        .split(',')
-        .map(|t| {
-            t.trim()
-                .parse::<f32>()
-                .ok()
-                .filter(|x| x.is_finite())
-                .ok_or_else(|| format!("`{t}` is not a finite number"))
-        })
-        .collect::<Result<_, _>>()?;
-    if v.len() != n {
-        return Err(format!("`{s}`: expected {n} comma-separated numbers"));
-    }
-    Ok(v)
-}
-
-pub fn parse_vec3(s: &str) -> Result<Vec3, String> {
-    let v = parse_floats(s, 3)?;
-    Ok(Vec3::new(v[0], v[1], v[2]))
-}
-
-pub fn parse_background(s: &str) -> Result<Background, String> {
-    if s.trim().eq_ignore_ascii_case("transparent") {
-        return Ok(Background::Transparent);
-    }
-    let v = parse_floats(s, 4).map_err(|e| format!("{e} (R,G,B,A in 0..1, or `transparent`)"))?;
-    if v.iter().any(|x| !(0.0..=1.0).contains(x)) {
-        return Err(format!("`{s}`: colour components must lie in 0..1"));
-    }
-    Ok(Background::Color([v[0], v[1], v[2], v[3]]))
-}
-
-pub fn parse_on_off(s: &str) -> Result<bool, String> {
-    match s.trim().to_ascii_lowercase().as_str() {
-        "on" | "true" | "yes" | "1" => Ok(true),
-        "off" | "false" | "no" | "0" => Ok(false),
-        _ => Err(format!("`{s}`: expected on or off")),
-    }
-}
-
+/// `A..B` with A < B and at most [`MAX_FRAMES`] frames, in checked arithmetic.
 fn parse_frames(s: &str) -> Result<(i64, i64)> {
     let (a, b) = s
         .split_once("..")
@@ -165,31 +61,25 @@ fn parse_frames(s: &str) -> Result<(i64, i64)> {
     if b <= a {
         bail!("--frames `{s}`: the end must be after the start (A..B renders A to B-1)");
     }
-    if b - a > 100_000 {
-        bail!("--frames `{s}`: {} frames is too many", b - a);
+    let count = i128::from(b) - i128::from(a);
+    if count > i128::from(MAX_FRAMES) {
+        bail!("--frames `{s}`: {count} frames is more than the {MAX_FRAMES} one run renders");
     }
     Ok((a, b))
 }
 
-/// The model to render: a file, or the built-in demo.
-pub fn load_model(
-    path: Option<&Path>,
-    scene: Option<usize>,
-    rig: Option<&Path>,
-) -> Result<(Model, bool)> {
-    match path {
-        Some(p) => Ok((Model::load(p, scene, rig).map_err(super::bad_input)?, false)),
-        None => {
-            let model = Model::demo(rig).map_err(super::bad_input)?;
-            Ok((model, true))
-        }
+/// The clip times of `--frames A..B` at `fps` (each finite).
+pub fn frame_times(frames: &str, fps: f32) -> Result<Vec<f32>> {
+    let (a, b) = parse_frames(frames)?;
+    if !(fps.is_finite() && fps > 0.0 && fps <= MAX_FPS) {
+        bail!("--fps {fps}: expected a number of frames per second in (0, {MAX_FPS}]");
     }
+    let times: Vec<f32> = (a..b).map(|i| i as f32 / fps).collect();
+    if times.iter().any(|t| !t.is_finite()) {
+        bail!("--frames `{frames}` at --fps {fps}: the times are not finite");
+    }
+    Ok(times)
 }
-
-/// The demo's defaults: the walk, the left hand reaching for a point in front of it.
-pub const DEMO_CLIP: &str = "Walk";
-/// The demo's IK request.
-pub const DEMO_IK: &str = "LeftUpperArm..LeftHand=0.32,1.12,0.38";
 
 enum Output {
     Single(PathBuf),
@@ -209,13 +99,17 @@ enum Output {
 }
 
 impl Output {
-    fn choose(path: &Path, sequence: bool, sheet: Option<(u32, u32)>) -> Result<Self> {
+    fn choose(path: &Path, sequence: bool, sheet: Option<Grid>) -> Result<Self> {
         let ext = path
             .extension()
             .and_then(|e| e.to_str())
             .map(str::to_ascii_lowercase);
         let text = path.to_string_lossy().to_string();
-        if let Some((cols, rows)) = sheet {
+        if let Some(Grid {
+            width: cols,
+            height: rows,
+        }) = sheet
+        {
             if ext.as_deref() != Some("png") {
                 bail!("--contact-sheet writes one PNG: give -o NAME.png");
             }
@@ -259,77 +153,21 @@ impl Output {
 
 pub fn run(args: RenderArgs) -> Result<ExitCode> {
     let started = std::time::Instant::now();
-    let (model, demo) = load_model(args.model.as_deref(), args.scene, args.rig.as_deref())?;
-    let mut clip = args.clip.clone();
-    let mut ik = args.ik.clone();
-    let mut overlay = args.overlay;
-    if demo && clip.is_none() && ik.is_empty() && args.script.is_none() {
-        clip = Some(ClipRef::Name(DEMO_CLIP.into()));
-        ik.push(
-            DEMO_IK
-                .parse()
-                .map_err(|e| anyhow!("built-in demo IK: {e}"))?,
-        );
-        overlay.targets = true;
-    }
+    let model =
+        Model::open(args.model.as_deref(), &args.model_spec).map_err(super::bad_input)?;
+    let mut pose = args.pose.clone();
+    let mut render = args.render.clone();
+    let demo_defaults = model.is_demo() && demo::apply_defaults(&mut pose, &mut render);
     let times: Vec<f32> = match &args.frames {
-        Some(f) => {
-            let (a, b) = parse_frames(f).map_err(super::bad_input)?;
-            if !(args.fps.is_finite() && args.fps > 0.0) {
-                return Err(super::bad_input(anyhow!("--fps must be a positive number")));
-            }
-            (a..b).map(|i| i as f32 / args.fps).collect()
-        }
-        None => vec![args.time.unwrap_or(if demo { 0.25 } else { 0.0 })],
+        Some(f) => frame_times(f, args.fps).map_err(super::bad_input)?,
+        None => vec![args.time.unwrap_or(if demo_defaults { demo::TIME } else { 0.0 })],
     };
     if times.iter().any(|t| !t.is_finite()) {
-        return Err(super::bad_input(anyhow!("times must be finite")));
+        return Err(super::bad_input(anyhow!("--time must be a finite number of seconds")));
     }
     let output = Output::choose(&args.output, args.frames.is_some(), args.contact_sheet)
         .map_err(super::bad_input)?;
-    let projection = match args.ortho {
-        Some(h) if h.is_finite() && h > 0.0 => Projection::Orthographic { height: h },
-        Some(h) => {
-            return Err(super::bad_input(anyhow!(
-                "--ortho {h}: the height must be positive"
-            )));
-        }
-        None if args.fov.is_finite() && args.fov > 0.0 && args.fov < 180.0 => {
-            Projection::Perspective {
-                fov_y_degrees: args.fov,
-            }
-        }
-        None => {
-            return Err(super::bad_input(anyhow!(
-                "--fov {}: must lie between 0 and 180 degrees",
-                args.fov
-            )));
-        }
-    };
-    let spec = RenderSpec {
-        clip,
-        size: args.size,
-        camera: match args.eye {
-            Some(eye) => CameraSpec::LookAt {
-                eye,
-                look_at: args.look_at,
-                up: args.up.unwrap_or(Vec3::Y),
-            },
-            None => CameraSpec::Preset(args.camera),
-        },
-        projection,
-        overlay,
-        background: args.background.unwrap_or_default(),
-        msaa: args.msaa,
-        floor: args.floor,
-        ik,
-        solver: args.solver,
-        ik_weight: args.ik_weight,
-        adapter: args.adapter.clone(),
-        extra_bound_times: times.clone(),
-        script: args.script.clone(),
-    };
-    let mut session = RenderSession::new(model, spec).map_err(classify)?;
+    let mut session = RenderSession::new(model, &pose, &render, &times).map_err(classify)?;
     let info = session.adapter_info().clone();
     log::info!(
         "adapter: {} ({}), driver {}",
@@ -349,13 +187,13 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
     } else {
         None
     };
-    let mut sink = Sink::open(&output, &args, times.len())?;
+    let mut sink = Sink::open(&output, &args, times.len()).map_err(super::bad_input)?;
     for (i, &t) in times.iter().enumerate() {
         let (image, reports) = session.render(t).map_err(classify)?;
         if !reports.is_empty() {
             reports_json.push(json!({"time": t, "ik": reports}));
         }
-        if let Some(path) = sink.frame(i, t, &image, &info)? {
+        if let Some(path) = sink.frame(i, t, &image, &info).map_err(super::bad_input)? {
             written.push(path);
         }
         if i == 0 {
@@ -368,16 +206,16 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
     if let Some(bar) = progress {
         bar.finish_and_clear();
     }
-    written.extend(sink.finish(&info)?);
+    written.extend(sink.finish(&info).map_err(super::bad_input)?);
     if let Err(e) = session.save_pipeline_cache() {
         log::debug!("pipeline cache not saved: {e}");
     }
     let summary = json!({
         "adapter": {"name": info.name, "backend": info.backend, "driver": info.driver},
-        "model": session.model.asset.source.display().to_string(),
-        "clip": session.clip().map(|c| json!({"index": c, "name": session.model.asset.clips[c].name})),
+        "model": session.model().asset.source.display().to_string(),
+        "clip": session.clip().map(|c| json!({"index": c, "name": session.model().asset.clips[c].name})),
         "times": times,
-        "size": [args.size.0, args.size.1],
+        "size": [render.size.width, render.size.height],
         "files": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
         "ik": reports_json,
         "seconds": started.elapsed().as_secs_f64(),
@@ -393,11 +231,11 @@ pub fn run(args: RenderArgs) -> Result<ExitCode> {
 }
 
 /// Setup problems caused by the input are bad input (exit 2); GPU failures are not.
-fn classify(e: puppetry::render::RenderSessionError) -> anyhow::Error {
-    use puppetry::render::RenderSessionError as E;
-    match e {
-        E::Model(_) | E::Settings(_) | E::Upload { .. } => super::bad_input(e),
-        other => anyhow::Error::new(other),
+fn classify(e: puppetry_session::RenderSessionError) -> anyhow::Error {
+    if e.is_bad_input() {
+        super::bad_input(e)
+    } else {
+        anyhow::Error::new(e)
     }
 }
 
@@ -439,7 +277,7 @@ impl Sink {
                 Self::Gif(enc, p.clone(), delay_ms)
             }
             Output::Apng(p) => {
-                let (w, h) = args.size;
+                let (w, h) = (args.render.size.width, args.render.size.height);
                 let mut enc = png::Encoder::new(create(p)?, w, h);
                 enc.set_color(png::ColorType::Rgba);
                 enc.set_depth(png::BitDepth::Eight);
@@ -454,13 +292,16 @@ impl Sink {
                 Self::Apng(writer, p.clone())
             }
             Output::Sheet { path, cols, rows } => {
-                let (w, h) = args.size;
+                let (w, h) = (args.render.size.width, args.render.size.height);
                 let (sw, sh) = (w.checked_mul(*cols), h.checked_mul(*rows));
                 let (Some(sw), Some(sh)) = (sw, sh) else {
                     bail!("--contact-sheet is too large");
                 };
-                if u64::from(sw) * u64::from(sh) > 16384 * 16384 {
-                    bail!("--contact-sheet {cols}x{rows} of {w}x{h} frames is too large");
+                let max = puppetry_session::spec::MAX_IMAGE_SIDE;
+                if sw > max || sh > max {
+                    bail!(
+                        "--contact-sheet {cols}x{rows} of {w}x{h} frames is {sw}x{sh}: each side must be at most {max}"
+                    );
                 }
                 Self::Sheet {
                     path: path.clone(),
@@ -479,7 +320,15 @@ impl Sink {
                     .with_context(|| format!("cannot create {}", d.display()))?;
                 Self::Files(Output::Folder(d.clone()))
             }
-            Output::Single(p) => Self::Files(Output::Single(p.clone())),
+            Output::Single(p) => {
+                // The folder is made now, so an output that cannot be written is reported
+                // before any frame is rendered.
+                if let Some(parent) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
+                    std::fs::create_dir_all(parent)
+                        .with_context(|| format!("cannot create {}", parent.display()))?;
+                }
+                Self::Files(Output::Single(p.clone()))
+            }
             Output::Pattern {
                 prefix,
                 digits,
@@ -497,7 +346,7 @@ impl Sink {
         index: usize,
         time: f32,
         image: &RgbaImage,
-        info: &puppetry::gpu::AdapterInfo,
+        info: &puppetry_session::gpu::AdapterInfo,
     ) -> Result<Option<PathBuf>> {
         let time_text = format!("{time}");
         let extra = [("puppetry:time", time_text.as_str())];
@@ -517,7 +366,7 @@ impl Sink {
                     std::fs::create_dir_all(parent)
                         .with_context(|| format!("cannot create {}", parent.display()))?;
                 }
-                puppetry::gpu::write_png(&path, image, info, &extra)?;
+                puppetry_session::gpu::write_png(&path, image, info, &extra)?;
                 Ok(Some(path))
             }
             Self::Gif(enc, path, delay) => {
@@ -563,7 +412,7 @@ impl Sink {
         }
     }
 
-    fn finish(self, info: &puppetry::gpu::AdapterInfo) -> Result<Vec<PathBuf>> {
+    fn finish(self, info: &puppetry_session::gpu::AdapterInfo) -> Result<Vec<PathBuf>> {
         match self {
             Self::Files(_) => Ok(Vec::new()),
             Self::Gif(enc, path, _) => {
@@ -589,7 +438,7 @@ impl Sink {
                         cols * rows
                     );
                 }
-                puppetry::gpu::write_png(&path, &sheet, info, &[])?;
+                puppetry_session::gpu::write_png(&path, &sheet, info, &[])?;
                 Ok(vec![path])
             }
         }

@@ -2,7 +2,7 @@
 
 use anyhow::{Context, Result, anyhow};
 use clap::Args;
-use puppetry::rig::RigFile;
+use puppetry_session::rig::RigFile;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -23,12 +23,13 @@ pub fn run(args: RigArgs) -> Result<ExitCode> {
             args.rig.display()
         ))
     })?;
-    let asset = puppetry::assets::dh_model(chain)
+    let asset = puppetry_session::assets::dh_model(chain)
         .with_context(|| format!("{}: cannot build a model", args.rig.display()))
         .map_err(super::bad_input)?;
-    let bytes = puppetry::gltf::export_glb(&asset, &asset.clips)?;
+    let bytes = puppetry_session::gltf::export_glb(&asset, &asset.clips)?;
     std::fs::write(&args.output, bytes)
-        .with_context(|| format!("cannot write {}", args.output.display()))?;
+        .with_context(|| format!("cannot write {}", args.output.display()))
+        .map_err(super::bad_input)?;
     eprintln!(
         "wrote {}: {} DH links, {} joints, clip \"{}\"",
         args.output.display(),

@@ -1,13 +1,9 @@
 //! `puppetry test` and `puppetry diff`: render regression suites and image comparison.
 
-use super::render::load_model;
-use anyhow::{Result, anyhow};
+use anyhow::Result;
 use clap::Args;
-use glam::Vec3;
-use puppetry::gpu::{AdapterChoice, Background, CameraPreset, OverlayLayers, Projection};
-use puppetry::render::{CameraSpec, RenderSession, RenderSpec};
-use puppetry::{ClipRef, IkSpec};
 use puppetry_regress as regress;
+use puppetry_session::{CaseSpec, Model, RenderSession};
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -35,6 +31,10 @@ pub struct TestArgs {
     /// Folder for artefacts and reports.
     #[arg(long, default_value = "target/puppetry-test")]
     pub out: PathBuf,
+    /// Let --update write goldens into a golden_dir that is absolute or outside the suite's
+    /// folder (refused otherwise).
+    #[arg(long)]
+    pub allow_outside_golden_dir: bool,
 }
 
 #[derive(Args, Debug)]
@@ -75,7 +75,7 @@ pub fn run_diff(args: DiffArgs) -> Result<ExitCode> {
 }
 
 pub fn run_test(args: TestArgs) -> Result<ExitCode> {
-    let suite = match regress::Suite::load(&args.suite) {
+    let suite = match regress::Suite::<CaseSpec>::load(&args.suite) {
         Ok(s) => s,
         Err(e) => return Err(super::bad_input(e)),
     };
@@ -95,6 +95,7 @@ pub fn run_test(args: TestArgs) -> Result<ExitCode> {
         },
         out_dir: args.out.clone(),
         progress: regress::ProgressMode::Auto,
+        allow_outside_golden_dir: args.allow_outside_golden_dir,
     };
     let renderer = SuiteRenderer::default();
     let result = regress::run_suite(&suite, &renderer, &options).map_err(super::bad_input)?;
@@ -121,11 +122,10 @@ struct SuiteRenderer {
     sessions: Mutex<HashMap<String, Arc<Mutex<RenderSession>>>>,
 }
 
+type Case = regress::Case<CaseSpec>;
+
 impl SuiteRenderer {
-    fn session(
-        &self,
-        case: &regress::Case,
-    ) -> Result<Arc<Mutex<RenderSession>>, regress::RenderError> {
+    fn session(&self, case: &Case) -> Result<Arc<Mutex<RenderSession>>, regress::RenderError> {
         if let Some(s) = self
             .sessions
             .lock()
@@ -135,17 +135,13 @@ impl SuiteRenderer {
             return Ok(Arc::clone(s));
         }
         let o = &case.options;
-        let input = |e: anyhow::Error| regress::RenderError::Input(format!("{e:#}"));
-        let (model, _) =
-            load_model(Some(case.model.as_path()), None, o.rig.as_deref()).map_err(input)?;
-        let spec = spec_of(case).map_err(input)?;
-        let session = RenderSession::new(model, spec).map_err(|e| {
-            use puppetry::render::RenderSessionError as E;
-            match e {
-                E::Model(_) | E::Settings(_) | E::Upload { .. } => {
-                    regress::RenderError::Input(e.to_string())
-                }
-                other => regress::RenderError::Failed(other.to_string()),
+        let model = Model::load(&case.model, &o.model)
+            .map_err(|e| regress::RenderError::Input(format!("{e:#}")))?;
+        let session = RenderSession::new(model, &o.pose, &o.render, &case.times).map_err(|e| {
+            if e.is_bad_input() {
+                regress::RenderError::Input(e.to_string())
+            } else {
+                regress::RenderError::Failed(e.to_string())
             }
         })?;
         let session = Arc::new(Mutex::new(session));
@@ -161,12 +157,8 @@ fn failed(what: &str) -> regress::RenderError {
     regress::RenderError::Failed(format!("internal: {what} poisoned"))
 }
 
-impl regress::CaseRenderer for SuiteRenderer {
-    fn render(
-        &self,
-        case: &regress::Case,
-        time: f32,
-    ) -> Result<regress::Rendered, regress::RenderError> {
+impl regress::CaseRenderer<CaseSpec> for SuiteRenderer {
+    fn render(&self, case: &Case, time: f32) -> Result<regress::Rendered, regress::RenderError> {
         let session = self.session(case)?;
         let mut session = session.lock().map_err(|_| failed("session"))?;
         let (image, _) = session
@@ -181,81 +173,4 @@ impl regress::CaseRenderer for SuiteRenderer {
             info.driver.clone(),
         )
     }
-}
-
-/// A suite case's options as render settings (the same defaults as `puppetry render`).
-fn spec_of(case: &regress::Case) -> Result<RenderSpec> {
-    let o = &case.options;
-    let mut spec = RenderSpec {
-        size: o.size.map_or((256, 256), |s| (s.width, s.height)),
-        extra_bound_times: case.times.clone(),
-        ..RenderSpec::default()
-    };
-    spec.clip = o.clip.as_ref().map(|c| match c {
-        regress::ClipRef::Name(n) => ClipRef::Name(n.clone()),
-        regress::ClipRef::Index(i) => ClipRef::Index(*i),
-    });
-    let preset = o.camera.map_or(CameraPreset::ThreeQuarter, |p| match p {
-        regress::CameraPreset::Front => CameraPreset::Front,
-        regress::CameraPreset::Back => CameraPreset::Back,
-        regress::CameraPreset::Left => CameraPreset::Left,
-        regress::CameraPreset::Right => CameraPreset::Right,
-        regress::CameraPreset::Top => CameraPreset::Top,
-        regress::CameraPreset::ThreeQuarter => CameraPreset::ThreeQuarter,
-    });
-    spec.camera = match o.eye {
-        Some(eye) => CameraSpec::LookAt {
-            eye: Vec3::from(eye),
-            look_at: o.look_at.map(Vec3::from),
-            up: o.up.map_or(Vec3::Y, Vec3::from),
-        },
-        None => CameraSpec::Preset(preset),
-    };
-    spec.projection = match (o.ortho, o.fov) {
-        (Some(h), _) => Projection::Orthographic { height: h },
-        (None, Some(f)) => Projection::Perspective { fov_y_degrees: f },
-        (None, None) => Projection::default(),
-    };
-    if let Some(items) = &o.overlay {
-        let mut l = OverlayLayers::NONE;
-        for item in &items.0 {
-            match item {
-                regress::OverlayItem::Skeleton => l.skeleton = true,
-                regress::OverlayItem::Joints => l.joints = true,
-                regress::OverlayItem::Axes => l.axes = true,
-                regress::OverlayItem::Names => l.names = true,
-                regress::OverlayItem::Targets => l.targets = true,
-                regress::OverlayItem::Bounds => l.bounds = true,
-                regress::OverlayItem::Wireframe => l.wireframe = true,
-                regress::OverlayItem::Normals => l.normals = true,
-            }
-        }
-        spec.overlay = l;
-    }
-    if let Some(b) = o.background {
-        spec.background = match b {
-            regress::Background::Transparent => Background::Transparent,
-            regress::Background::Colour(c) => Background::Color(c),
-        };
-    }
-    spec.msaa = o.msaa.unwrap_or(1);
-    spec.floor = o.floor.unwrap_or(true);
-    if let Some(targets) = &o.ik {
-        spec.ik = targets
-            .iter()
-            .map(|t| IkSpec {
-                root: t.root.clone(),
-                effector: t.tip.clone(),
-                position: Vec3::from(t.target),
-                orientation: None,
-            })
-            .collect();
-    }
-    spec.script = o.script.clone();
-    if let Some(a) = &o.adapter {
-        spec.adapter = a
-            .parse::<AdapterChoice>()
-            .map_err(|e| anyhow!("adapter: {e:?}"))?;
-    }
-    Ok(spec)
 }

@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::compare::{CompareError, Comparison, Thresholds, compare};
-use crate::pngio::{ReadPngError, WritePngError, read_png, write_png};
+use crate::pngio::{PngError, read_png, write_png};
 
 /// The result of [`diff`].
 #[derive(Clone, Debug)]
@@ -43,13 +43,13 @@ impl DiffOutcome {
 pub enum DiffError {
     /// An input could not be read or decoded.
     #[error(transparent)]
-    Read(#[from] ReadPngError),
+    Read(PngError),
     /// Different sizes or bad thresholds.
     #[error(transparent)]
     Compare(#[from] CompareError),
     /// The heat map could not be written.
     #[error(transparent)]
-    Write(#[from] WritePngError),
+    Write(PngError),
 }
 
 impl DiffError {
@@ -68,11 +68,11 @@ pub fn diff(
     out: Option<&Path>,
     thresholds: Thresholds,
 ) -> Result<DiffOutcome, DiffError> {
-    let (expected, _) = read_png(a)?;
-    let (actual, _) = read_png(b)?;
+    let (expected, _) = read_png(a).map_err(DiffError::Read)?;
+    let (actual, _) = read_png(b).map_err(DiffError::Read)?;
     let comparison = compare(&actual, &expected, thresholds)?;
     if let Some(out) = out {
-        write_png(out, &comparison.heat_map(), &[])?;
+        write_png(out, &comparison.heat_map(), &[]).map_err(DiffError::Write)?;
     }
     Ok(DiffOutcome {
         comparison,

@@ -16,16 +16,17 @@
 //! ```no_run
 //! use puppetry_regress::{Case, CaseRenderer, RenderError, Rendered, RunOptions, Suite, run_suite};
 //!
+//! // Options are the caller's type; a plain TOML table takes any keys.
 //! struct Flat;
-//! impl CaseRenderer for Flat {
-//!     fn render(&self, case: &Case, _time: f32) -> Result<Rendered, RenderError> {
-//!         let size = case.options.size.map_or((256, 256), |s| (s.width, s.height));
-//!         let rgba = vec![128; (size.0 * size.1 * 4) as usize];
-//!         Rendered::from_raw(size.0, size.1, rgba, "llvmpipe", "Mesa")
+//! impl CaseRenderer<toml::Table> for Flat {
+//!     fn render(&self, case: &Case<toml::Table>, _time: f32) -> Result<Rendered, RenderError> {
+//!         let side = case.options.get("side").and_then(|v| v.as_integer()).unwrap_or(64) as u32;
+//!         let rgba = vec![128; (side * side * 4) as usize];
+//!         Rendered::from_raw(side, side, rgba, "llvmpipe", "Mesa")
 //!     }
 //! }
 //!
-//! let suite = match Suite::load("tests/render/suite.toml".as_ref()) {
+//! let suite = match Suite::<toml::Table>::load("tests/render/suite.toml".as_ref()) {
 //!     Ok(s) => s,
 //!     Err(e) => {
 //!         eprintln!("error: {e}");
@@ -55,13 +56,11 @@ pub use compare::{
 };
 pub use diff::{DiffError, DiffOutcome, diff};
 pub use pngio::{
-    ADAPTER_KEY, DRIVER_KEY, PngMetadata, ReadPngError, WritePngError, read_png, write_png,
+    ADAPTER_KEY, DRIVER_KEY, PngError, PngMetadata, ReadPngError, WritePngError, read_png,
+    write_png,
 };
 pub use runner::{
     Artefacts, CaseRenderer, ProgressMode, RenderError, Rendered, RunError, RunOptions, Shard,
     ShotResult, Status, SuiteResult, Update, run_suite, select_shots,
 };
-pub use suite::{
-    Background, CameraPreset, Case, ClipRef, IkTarget, OverlayItem, Overlays, RenderOptions, Size,
-    Suite, SuiteError, format_time,
-};
+pub use suite::{CaseOptions, CaseTable, Case, OptionsError, MAX_CASES, MAX_TIMES, Suite, SuiteError, format_time};

@@ -1,24 +1,30 @@
-//! Lossless PNG reading and writing with the adapter/driver text chunks that goldens carry.
+//! PNG reading and writing for goldens and artefacts: thin adapters from `image::RgbaImage`
+//! to the one PNG reader/writer (`puppetry_io::png`), which also limits what a file may make
+//! it allocate.
 //!
 //! Goldens are RGBA8, non-interlaced PNGs with no time chunk, so the same pixels and the same
 //! metadata always give the same bytes. The adapter and driver that rendered an image are stored
 //! as `tEXt` chunks under [`ADAPTER_KEY`] and [`DRIVER_KEY`]. Reading is lenient about keywords
-//! (see [`PngMetadata::from_chunks`]) so images written by `puppetry-render` with its own keyword
-//! spelling are understood too.
+//! (see [`PngMetadata::from_chunks`]).
 
-use std::fs::File;
-use std::io::{BufReader, BufWriter};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use image::RgbaImage;
+pub use puppetry_io::png::PngError;
+use puppetry_io::png::{KEY_ADAPTER, KEY_DRIVER, MAX_PNG_SIDE, encode_rgba8, read_rgba8, write_rgba8};
 
 /// `tEXt` keyword under which the adapter name (e.g. `llvmpipe (LLVM 19.1.7, 256 bits)`) is stored.
-pub const ADAPTER_KEY: &str = "puppetry:adapter";
+pub const ADAPTER_KEY: &str = KEY_ADAPTER;
 /// `tEXt` keyword under which the driver name and version are stored.
-pub const DRIVER_KEY: &str = "puppetry:driver";
+pub const DRIVER_KEY: &str = KEY_DRIVER;
+/// Largest width or height accepted when reading a PNG, in pixels (see
+/// `puppetry_io::png::MAX_PNG_PIXELS` for the area).
+pub const MAX_DIMENSION: u32 = MAX_PNG_SIDE;
 
-/// Largest width or height accepted when reading a PNG, in pixels (guards allocations).
-pub const MAX_DIMENSION: u32 = 16_384;
+/// Why a PNG could not be read.
+pub type ReadPngError = PngError;
+/// Why a PNG could not be written.
+pub type WritePngError = PngError;
 
 /// Adapter and driver recorded in a PNG's text chunks.
 #[derive(Clone, Debug, Default, PartialEq, Eq, serde::Serialize)]
@@ -54,194 +60,36 @@ impl PngMetadata {
     }
 }
 
-/// Why a PNG could not be read.
-#[derive(Debug, thiserror::Error)]
-pub enum ReadPngError {
-    /// The file could not be opened.
-    #[error("cannot open {path}: {source}")]
-    Open {
-        /// The file.
-        path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
-    },
-    /// The bytes are not a PNG this reader understands.
-    #[error("cannot decode PNG {path}: {source}")]
-    Decode {
-        /// The file.
-        path: PathBuf,
-        /// The decoder's error.
-        source: png::DecodingError,
-    },
-    /// The decoder produced a colour layout this reader does not convert.
-    #[error("{path}: unsupported colour type {colour}")]
-    Unsupported {
-        /// The file.
-        path: PathBuf,
-        /// The colour type after expansion.
-        colour: String,
-    },
-    /// The image is larger than [`MAX_DIMENSION`] on a side, or empty.
-    #[error("{path}: size {width}x{height} is outside 1..={MAX_DIMENSION} on a side")]
-    BadSize {
-        /// The file.
-        path: PathBuf,
-        /// Width in pixels from the header.
-        width: u32,
-        /// Height in pixels from the header.
-        height: u32,
-    },
-}
-
-/// Why a PNG could not be written.
-#[derive(Debug, thiserror::Error)]
-pub enum WritePngError {
-    /// Creating the file or its folder failed.
-    #[error("cannot create {path}: {source}")]
-    Create {
-        /// The file.
-        path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
-    },
-    /// The encoder failed (also: a keyword or text that is not Latin-1).
-    #[error("cannot encode PNG {path}: {source}")]
-    Encode {
-        /// The file.
-        path: PathBuf,
-        /// The encoder's error.
-        source: png::EncodingError,
-    },
-}
-
 /// Reads a PNG of any colour type and bit depth as RGBA8 (sRGB values as stored), with its text
 /// chunks (`tEXt`, `zTXt`, `iTXt`, before or after the image data) as `(keyword, text)` pairs.
-pub fn read_png(path: &Path) -> Result<(RgbaImage, Vec<(String, String)>), ReadPngError> {
-    let file = File::open(path).map_err(|source| ReadPngError::Open {
-        path: path.to_owned(),
-        source,
+///
+/// # Errors
+/// A missing, oversized or broken file, naming it.
+pub fn read_png(path: &Path) -> Result<(RgbaImage, Vec<(String, String)>), PngError> {
+    let png = read_rgba8(path)?;
+    let (w, h) = (png.width, png.height);
+    let image = RgbaImage::from_raw(w, h, png.rgba).ok_or(PngError::BadImage {
+        width: w,
+        height: h,
+        len: 0,
     })?;
-    let decode = |source| ReadPngError::Decode {
-        path: path.to_owned(),
-        source,
-    };
-    let mut decoder = png::Decoder::new(BufReader::new(file));
-    decoder.set_transformations(png::Transformations::normalize_to_color8());
-    decoder.set_ignore_text_chunk(false);
-    let mut reader = decoder.read_info().map_err(decode)?;
-    let (width, height) = (reader.info().width, reader.info().height);
-    if width == 0 || height == 0 || width > MAX_DIMENSION || height > MAX_DIMENSION {
-        return Err(ReadPngError::BadSize {
-            path: path.to_owned(),
-            width,
-            height,
-        });
-    }
-    let size = reader.output_buffer_size().ok_or(ReadPngError::BadSize {
-        path: path.to_owned(),
-        width,
-        height,
-    })?;
-    let mut buf = vec![0u8; size];
-    let frame = reader.next_frame(&mut buf).map_err(decode)?;
-    reader.finish().map_err(decode)?;
-    let pixels = (width * height) as usize;
-    let samples = &buf[..frame.buffer_size()];
-    let mut rgba = Vec::with_capacity(pixels * 4);
-    // After normalize_to_color8 every sample is one byte; rows are tightly packed.
-    match frame.color_type {
-        png::ColorType::Rgba => rgba.extend_from_slice(&samples[..pixels * 4]),
-        png::ColorType::Rgb => {
-            for p in samples.chunks_exact(3).take(pixels) {
-                rgba.extend_from_slice(&[p[0], p[1], p[2], 255]);
-            }
-        }
-        png::ColorType::GrayscaleAlpha => {
-            for p in samples.chunks_exact(2).take(pixels) {
-                rgba.extend_from_slice(&[p[0], p[0], p[0], p[1]]);
-            }
-        }
-        png::ColorType::Grayscale => {
-            for &g in samples.iter().take(pixels) {
-                rgba.extend_from_slice(&[g, g, g, 255]);
-            }
-        }
-        png::ColorType::Indexed => {
-            // EXPAND turns palettes into RGB(A); an indexed frame here means a broken file.
-            return Err(ReadPngError::Unsupported {
-                path: path.to_owned(),
-                colour: format!("{:?}", frame.color_type),
-            });
-        }
-    }
-    let image = RgbaImage::from_raw(width, height, rgba).ok_or(ReadPngError::BadSize {
-        path: path.to_owned(),
-        width,
-        height,
-    })?;
-    let info = reader.info();
-    let mut chunks = Vec::new();
-    for c in &info.uncompressed_latin1_text {
-        chunks.push((c.keyword.clone(), c.text.clone()));
-    }
-    for c in &info.compressed_latin1_text {
-        if let Ok(text) = c.get_text() {
-            chunks.push((c.keyword.clone(), text));
-        }
-    }
-    for c in &info.utf8_text {
-        if let Ok(text) = c.get_text() {
-            chunks.push((c.keyword.clone(), text));
-        }
-    }
-    Ok((image, chunks))
+    Ok((image, png.text))
 }
 
-/// Writes `image` as an RGBA8 PNG with one `tEXt` chunk per `(keyword, text)` pair (both
-/// Latin-1; keywords 1–79 bytes), creating the parent folder if needed.
-pub fn write_png(
-    path: &Path,
-    image: &RgbaImage,
-    text: &[(&str, &str)],
-) -> Result<(), WritePngError> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|source| WritePngError::Create {
-            path: path.to_owned(),
-            source,
-        })?;
-    }
-    let file = File::create(path).map_err(|source| WritePngError::Create {
-        path: path.to_owned(),
-        source,
-    })?;
-    let encode = |source| WritePngError::Encode {
-        path: path.to_owned(),
-        source,
-    };
-    let mut encoder = png::Encoder::new(BufWriter::new(file), image.width(), image.height());
-    encoder.set_color(png::ColorType::Rgba);
-    encoder.set_depth(png::BitDepth::Eight);
-    for (k, v) in text {
-        encoder
-            .add_text_chunk((*k).to_owned(), (*v).to_owned())
-            .map_err(encode)?;
-    }
-    let mut writer = encoder.write_header().map_err(encode)?;
-    writer.write_image_data(image.as_raw()).map_err(encode)?;
-    writer.finish().map_err(encode)
+/// Writes `image` as an RGBA8 PNG with one `tEXt` chunk per `(keyword, text)` pair, creating
+/// the parent folder if needed.
+///
+/// # Errors
+/// The file cannot be created or encoded, naming it.
+pub fn write_png(path: &Path, image: &RgbaImage, text: &[(&str, &str)]) -> Result<(), PngError> {
+    write_rgba8(path, image.width(), image.height(), image.as_raw(), text)
 }
 
 /// Encodes `image` as RGBA8 PNG bytes in memory (for data URIs in the HTML report).
 #[must_use]
 pub fn encode_png(image: &RgbaImage) -> Vec<u8> {
     let mut out = Vec::new();
-    let mut encoder = png::Encoder::new(&mut out, image.width(), image.height());
-    encoder.set_color(png::ColorType::Rgba);
-    encoder.set_depth(png::BitDepth::Eight);
-    // Writing RGBA8 of the right length into a Vec cannot fail.
-    if let Ok(mut writer) = encoder.write_header() {
-        let _ = writer.write_image_data(image.as_raw());
-        let _ = writer.finish();
-    }
+    // Encoding RGBA8 of the right length into a Vec cannot fail.
+    let _ = encode_rgba8(&mut out, image.width(), image.height(), image.as_raw(), &[]);
     out
 }

@@ -79,9 +79,9 @@ impl From<String> for RenderError {
 /// Renders the cases of a suite; implemented by the caller on top of `puppetry-render`.
 ///
 /// Called from several threads at once (up to [`RunOptions::jobs`]).
-pub trait CaseRenderer: Sync {
-    /// Renders `case` at clip time `time` (seconds) with `case.options`, at `case.options.size`.
-    fn render(&self, case: &Case, time: f32) -> Result<Rendered, RenderError>;
+pub trait CaseRenderer<O>: Sync {
+    /// Renders `case` at clip time `time` (seconds) with `case.options`.
+    fn render(&self, case: &Case<O>, time: f32) -> Result<Rendered, RenderError>;
 }
 
 /// Run only shard `index` of `count` (1-based, written `"I/N"`).
@@ -155,6 +155,9 @@ pub struct RunOptions {
     pub out_dir: PathBuf,
     /// Progress display.
     pub progress: ProgressMode,
+    /// Let `update` write goldens into a `golden_dir` that is absolute or climbs out of the
+    /// suite's folder (`puppetry test --allow-outside-golden-dir`); refused otherwise.
+    pub allow_outside_golden_dir: bool,
 }
 
 impl Default for RunOptions {
@@ -168,6 +171,7 @@ impl Default for RunOptions {
             update: Update::Off,
             out_dir: PathBuf::from("target/puppetry-test"),
             progress: ProgressMode::Auto,
+            allow_outside_golden_dir: false,
         }
     }
 }
@@ -182,6 +186,18 @@ pub enum RunError {
         pattern: String,
         /// The parser's error.
         source: globset::Error,
+    },
+    /// `--update` would write goldens outside the suite's folder.
+    #[error(
+        "{}: golden_dir {} is outside the suite's folder; --update writes there only with --allow-outside-golden-dir",
+        suite.display(),
+        dir.display()
+    )]
+    GoldenDirOutside {
+        /// The suite file.
+        suite: PathBuf,
+        /// The resolved golden folder.
+        dir: PathBuf,
     },
     /// `--shard` is not `I/N` with 1 <= I <= N.
     #[error("bad shard {0:?}: expected I/N with 1 <= I <= N, e.g. 2/4")]
@@ -380,8 +396,8 @@ impl SuiteResult {
 
 /// One image to produce: a case at one clip time.
 #[derive(Clone, Debug)]
-struct Shot<'a> {
-    case: &'a Case,
+struct Shot<'a, O> {
+    case: &'a Case<O>,
     time: f32,
     id: String,
 }
@@ -395,18 +411,18 @@ fn matcher(pattern: &str) -> Result<GlobMatcher, RunError> {
         })
 }
 
-fn matches(m: &GlobMatcher, case: &Case, id: &str) -> bool {
+fn matches<O>(m: &GlobMatcher, case: &Case<O>, id: &str) -> bool {
     m.is_match(&case.name) || m.is_match(id)
 }
 
 /// The shot ids that `options` selects (filter, then shard), sorted.
-pub fn select_shots(suite: &Suite, options: &RunOptions) -> Result<Vec<String>, RunError> {
+pub fn select_shots<O>(suite: &Suite<O>, options: &RunOptions) -> Result<Vec<String>, RunError> {
     Ok(select(suite, options)?.into_iter().map(|s| s.id).collect())
 }
 
-fn select<'a>(suite: &'a Suite, options: &RunOptions) -> Result<Vec<Shot<'a>>, RunError> {
+fn select<'a, O>(suite: &'a Suite<O>, options: &RunOptions) -> Result<Vec<Shot<'a, O>>, RunError> {
     let filter = options.filter.as_deref().map(matcher).transpose()?;
-    let mut shots: Vec<Shot<'a>> = suite
+    let mut shots: Vec<Shot<'a, O>> = suite
         .cases
         .iter()
         .flat_map(|case| {
@@ -509,9 +525,9 @@ impl Progress {
 /// Runs `suite` with `renderer` (see the module docs). Shots run on up to `options.jobs`
 /// threads. Returns the results worst first; the reports are already written unless
 /// `options.list` is set.
-pub fn run_suite(
-    suite: &Suite,
-    renderer: &dyn CaseRenderer,
+pub fn run_suite<O: Sync>(
+    suite: &Suite<O>,
+    renderer: &dyn CaseRenderer<O>,
     options: &RunOptions,
 ) -> Result<SuiteResult, RunError> {
     let start = Instant::now();
@@ -521,6 +537,12 @@ pub fn run_suite(
         Update::Failing => Some(None),
         Update::Matching(p) => Some(Some(matcher(p)?)),
     };
+    if update.is_some() && suite.golden_dir_outside && !options.allow_outside_golden_dir {
+        return Err(RunError::GoldenDirOutside {
+            suite: suite.path.clone(),
+            dir: suite.golden_dir.clone(),
+        });
+    }
     if options.list {
         return Ok(SuiteResult {
             suite: suite.name.clone(),
@@ -599,16 +621,16 @@ pub fn run_suite(
 }
 
 /// What every shot needs, shared by the worker threads.
-struct ShotContext<'a> {
-    suite: &'a Suite,
-    renderer: &'a dyn CaseRenderer,
+struct ShotContext<'a, O> {
+    suite: &'a Suite<O>,
+    renderer: &'a dyn CaseRenderer<O>,
     /// `None`: no update; `Some(None)`: update all failing; `Some(Some(glob))`: those matching.
     update: Option<&'a Option<GlobMatcher>>,
     out_dir: &'a Path,
 }
 
-impl ShotContext<'_> {
-    fn run(&self, shot: &Shot<'_>) -> Result<ShotResult, RunError> {
+impl<O> ShotContext<'_, O> {
+    fn run(&self, shot: &Shot<'_, O>) -> Result<ShotResult, RunError> {
         let start = Instant::now();
         let golden = self.suite.golden_path(shot.case, shot.time);
         let mut r = ShotResult {

@@ -9,9 +9,13 @@ use std::sync::Mutex;
 
 use common::{Figure, draw};
 use puppetry_regress::{
-    Case, CaseRenderer, PngMetadata, ProgressMode, RenderError, Rendered, RunError, RunOptions,
-    Shard, Status, Suite, SuiteResult, Update, read_png, run_suite, select_shots,
+    CaseRenderer, PngMetadata, ProgressMode, RenderError, Rendered, RunError, RunOptions, Shard,
+    Status, SuiteResult, Update, read_png, run_suite, select_shots,
 };
+
+/// The runner does not interpret options: a plain table, `size = "WxH"` read here.
+type Case = puppetry_regress::Case<toml::Table>;
+type Suite = puppetry_regress::Suite<toml::Table>;
 
 /// Draws the figure with the limb at `60° + 20°·time`; `changes` perturbs chosen cases.
 struct FakeRenderer {
@@ -33,7 +37,13 @@ impl FakeRenderer {
 }
 
 fn figure_for(case: &Case, time: f32) -> Figure {
-    let size = case.options.size.map_or(64, |s| s.width);
+    let size = case
+        .options
+        .get("size")
+        .and_then(|v| v.as_str())
+        .and_then(|s| s.split_once('x'))
+        .and_then(|(w, _)| w.parse().ok())
+        .unwrap_or(64);
     Figure {
         size,
         limb_degrees: 60.0 + 20.0 * time,
@@ -41,7 +51,7 @@ fn figure_for(case: &Case, time: f32) -> Figure {
     }
 }
 
-impl CaseRenderer for FakeRenderer {
+impl CaseRenderer<toml::Table> for FakeRenderer {
     fn render(&self, case: &Case, time: f32) -> Result<Rendered, RenderError> {
         if case.name == "broken-model" {
             return Err(RenderError::Input(format!(
@@ -440,7 +450,7 @@ fn exit_codes_for_render_and_input_errors() {
 #[test]
 fn list_selects_without_rendering_or_writing() {
     struct Panics;
-    impl CaseRenderer for Panics {
+    impl CaseRenderer<toml::Table> for Panics {
         fn render(&self, _: &Case, _: f32) -> Result<Rendered, RenderError> {
             panic!("--list must not render");
         }

@@ -1,71 +1,14 @@
-//! PNG output and input: RGBA8 images with the adapter that drew them stored in tEXt
-//! chunks (`puppetry:adapter`, `puppetry:backend`, `puppetry:driver`), so a golden image
-//! says which machine it came from.
+//! PNG output and input for rendered images: RGBA8 with the adapter that drew them stored in
+//! tEXt chunks (`puppetry:adapter`, `puppetry:backend`, `puppetry:driver`), so a golden image
+//! says which machine it came from. The encoding and the bounded decoding are
+//! `puppetry_io::png`'s (the one PNG writer and reader); this module adds the adapter.
 
 use crate::device::AdapterInfo;
 use crate::target::RgbaImage;
 use std::io::{BufRead, Seek, Write};
-use std::path::{Path, PathBuf};
-use thiserror::Error;
+use std::path::Path;
 
-/// tEXt keyword of the adapter name.
-pub const KEY_ADAPTER: &str = "puppetry:adapter";
-/// tEXt keyword of the backend.
-pub const KEY_BACKEND: &str = "puppetry:backend";
-/// tEXt keyword of the driver.
-pub const KEY_DRIVER: &str = "puppetry:driver";
-
-/// Why a PNG could not be written or read.
-#[derive(Debug, Error)]
-pub enum PngError {
-    /// File system error.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// Encoder error.
-    #[error("encoding PNG {path}: {source}")]
-    Encode {
-        /// The file (or `<memory>`).
-        path: PathBuf,
-        /// The cause.
-        source: png::EncodingError,
-    },
-    /// Decoder error.
-    #[error("decoding PNG {path}: {source}")]
-    Decode {
-        /// The file (or `<memory>`).
-        path: PathBuf,
-        /// The cause.
-        source: png::DecodingError,
-    },
-    /// Pixel data that does not match the size.
-    #[error("image is {width}x{height} but has {len} bytes (want width*height*4)")]
-    BadImage {
-        /// Width.
-        width: u32,
-        /// Height.
-        height: u32,
-        /// Bytes present.
-        len: usize,
-    },
-}
-
-/// tEXt needs Latin-1: other characters become `?`.
-fn latin1(s: &str) -> String {
-    s.chars()
-        .map(|c| {
-            if (c as u32) < 256 && c != '\0' {
-                c
-            } else {
-                '?'
-            }
-        })
-        .collect()
-}
+pub use puppetry_io::png::{KEY_ADAPTER, KEY_BACKEND, KEY_DRIVER, PngError};
 
 /// The text chunks written for an adapter, in order.
 #[must_use]
@@ -75,6 +18,12 @@ pub fn adapter_text(adapter: &AdapterInfo) -> [(&'static str, String); 3] {
         (KEY_BACKEND, adapter.backend.clone()),
         (KEY_DRIVER, adapter.driver.clone()),
     ]
+}
+
+fn chunks<'a>(adapter: &'a [(&'static str, String); 3], extra: &[(&'a str, &'a str)]) -> Vec<(&'a str, &'a str)> {
+    let mut text: Vec<(&str, &str)> = adapter.iter().map(|(k, v)| (*k, v.as_str())).collect();
+    text.extend_from_slice(extra);
+    text
 }
 
 /// Encodes `image` as an 8-bit RGBA PNG into `w`, with the adapter's tEXt chunks and any
@@ -88,35 +37,11 @@ pub fn encode_png<W: Write>(
     adapter: &AdapterInfo,
     extra: &[(&str, &str)],
 ) -> Result<(), PngError> {
-    let path = || PathBuf::from("<memory>");
-    if image.rgba8.len() as u64 != u64::from(image.width) * u64::from(image.height) * 4 {
-        return Err(PngError::BadImage {
-            width: image.width,
-            height: image.height,
-            len: image.rgba8.len(),
-        });
-    }
-    let enc_err = |source| PngError::Encode {
-        path: path(),
-        source,
-    };
-    let mut enc = png::Encoder::new(w, image.width, image.height);
-    enc.set_color(png::ColorType::Rgba);
-    enc.set_depth(png::BitDepth::Eight);
-    enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
-    for (k, v) in adapter_text(adapter) {
-        enc.add_text_chunk(k.to_string(), latin1(&v))
-            .map_err(enc_err)?;
-    }
-    for (k, v) in extra {
-        enc.add_text_chunk(latin1(k), latin1(v)).map_err(enc_err)?;
-    }
-    let mut writer = enc.write_header().map_err(enc_err)?;
-    writer.write_image_data(&image.rgba8).map_err(enc_err)?;
-    writer.finish().map_err(enc_err)
+    let a = adapter_text(adapter);
+    puppetry_io::png::encode_rgba8(w, image.width, image.height, &image.rgba8, &chunks(&a, extra))
 }
 
-/// Writes `image` to `path` as PNG (see [`encode_png`]).
+/// Writes `image` to `path` as PNG (see [`encode_png`]), creating its folder.
 ///
 /// # Errors
 /// File creation or encoding failures, naming the file.
@@ -126,22 +51,8 @@ pub fn write_png(
     adapter: &AdapterInfo,
     extra: &[(&str, &str)],
 ) -> Result<(), PngError> {
-    let file = std::fs::File::create(path).map_err(|source| PngError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let mut w = std::io::BufWriter::new(file);
-    encode_png(&mut w, image, adapter, extra).map_err(|e| match e {
-        PngError::Encode { source, .. } => PngError::Encode {
-            path: path.to_path_buf(),
-            source,
-        },
-        other => other,
-    })?;
-    w.flush().map_err(|source| PngError::Io {
-        path: path.to_path_buf(),
-        source,
-    })
+    let a = adapter_text(adapter);
+    puppetry_io::png::write_rgba8(path, image.width, image.height, &image.rgba8, &chunks(&a, extra))
 }
 
 /// A decoded PNG: pixels as RGBA8 and its text chunks (tEXt, zTXt and iTXt), in file order.
@@ -175,85 +86,32 @@ impl PngImage {
     }
 }
 
-/// Decodes a PNG of any colour type into RGBA8 plus its text chunks.
-///
-/// # Errors
-/// [`PngError::Decode`] for a broken file.
-pub fn decode_png<R: BufRead + Seek>(r: R) -> Result<PngImage, PngError> {
-    let dec_err = |source| PngError::Decode {
-        path: PathBuf::from("<memory>"),
-        source,
-    };
-    let mut dec = png::Decoder::new(r);
-    dec.set_transformations(
-        png::Transformations::EXPAND | png::Transformations::STRIP_16 | png::Transformations::ALPHA,
-    );
-    let mut reader = dec.read_info().map_err(dec_err)?;
-    let size = reader.output_buffer_size().ok_or(PngError::BadImage {
-        width: reader.info().width,
-        height: reader.info().height,
-        len: 0,
-    })?;
-    let mut buf = vec![0; size];
-    let frame = reader.next_frame(&mut buf).map_err(dec_err)?;
-    buf.truncate(frame.buffer_size());
-    let rgba8 = match frame.color_type {
-        png::ColorType::Rgba => buf,
-        png::ColorType::GrayscaleAlpha => buf
-            .chunks_exact(2)
-            .flat_map(|p| [p[0], p[0], p[0], p[1]])
-            .collect(),
-        png::ColorType::Rgb => buf
-            .chunks_exact(3)
-            .flat_map(|p| [p[0], p[1], p[2], 255])
-            .collect(),
-        png::ColorType::Grayscale => buf.iter().flat_map(|&g| [g, g, g, 255]).collect(),
-        png::ColorType::Indexed => buf,
-    };
-    // Chunks after the image data are only known once the whole file was read.
-    let _ = reader.finish();
-    let info = reader.info();
-    let mut text: Vec<(String, String)> = info
-        .uncompressed_latin1_text
-        .iter()
-        .map(|t| (t.keyword.clone(), t.text.clone()))
-        .collect();
-    text.extend(
-        info.compressed_latin1_text
-            .iter()
-            .filter_map(|t| t.get_text().ok().map(|s| (t.keyword.clone(), s))),
-    );
-    text.extend(
-        info.utf8_text
-            .iter()
-            .filter_map(|t| t.get_text().ok().map(|s| (t.keyword.clone(), s))),
-    );
-    Ok(PngImage {
+fn image_of(p: puppetry_io::png::Rgba8Png) -> PngImage {
+    PngImage {
         image: RgbaImage {
-            width: frame.width,
-            height: frame.height,
-            rgba8,
+            width: p.width,
+            height: p.height,
+            rgba8: p.rgba,
         },
-        text,
-    })
+        text: p.text,
+    }
 }
 
-/// Reads a PNG file (see [`decode_png`]).
+/// Decodes a PNG of any colour type into RGBA8 plus its text chunks (bounded: see
+/// `puppetry_io::png::decode_rgba8`).
+///
+/// # Errors
+/// [`PngError::Decode`] for a broken file, [`PngError::TooLarge`] over the limits.
+pub fn decode_png<R: BufRead + Seek>(r: R) -> Result<PngImage, PngError> {
+    puppetry_io::png::decode_rgba8(r).map(image_of)
+}
+
+/// Reads a PNG file (see [`decode_png`]; a regular file of bounded size).
 ///
 /// # Errors
 /// File or decoding failures, naming the file.
 pub fn read_png(path: &Path) -> Result<PngImage, PngError> {
-    let file = std::fs::File::open(path).map_err(|source| PngError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    decode_png(std::io::BufReader::new(file)).map_err(|e| match e {
-        PngError::Decode { source, .. } => PngError::Decode {
-            path: path.to_path_buf(),
-            source,
-        },
-        other => other,
-    })
+    puppetry_io::png::read_rgba8(path).map(image_of)
 }
 
 #[cfg(test)]

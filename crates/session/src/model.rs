@@ -1,6 +1,10 @@
 //! A loaded model with its joint kinds, and the evaluation of one frame on the CPU.
 
-use crate::{IkSpec, anim, gltf, ik, rig};
+use crate::spec::{ClipRef, IkSpec, ModelSpec, PoseSpec};
+use puppetry_anim as anim;
+use puppetry_gltf as gltf;
+use puppetry_ik as ik;
+use puppetry_rig as rig;
 use glam::{Mat4, Vec3};
 use rig::{JointIndex, JointKind, Transform};
 use std::path::{Path, PathBuf};
@@ -12,14 +16,20 @@ pub enum ModelError {
     /// The glTF file is bad.
     #[error(transparent)]
     Import(#[from] gltf::ImportError),
-    /// The rig file could not be read.
-    #[error("{path}: cannot read rig file: {source}")]
-    ReadRig {
-        /// The rig file.
-        path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
+    /// Skinning made a non-finite position from finite input (e.g. inverse bind matrices so
+    /// large that the joint matrices overflow).
+    #[error("{file}: skin {skin}: {what} is not finite (inverse bind matrices or joint transforms overflow f32)")]
+    NonFinite {
+        /// The model file.
+        file: PathBuf,
+        /// The skin index.
+        skin: usize,
+        /// What overflowed.
+        what: String,
     },
+    /// A request that breaks a rule across options (see [`PoseSpec::validate`]).
+    #[error("{0}")]
+    Spec(String),
     /// The rig file is bad or does not fit the model.
     #[error(transparent)]
     Rig(#[from] rig::RigFileError),
@@ -79,34 +89,6 @@ pub enum ModelError {
     },
 }
 
-/// A clip chosen by name or index, as on the command line.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub enum ClipRef {
-    /// By index into the file's animations.
-    Index(usize),
-    /// By exact name.
-    Name(String),
-}
-
-impl std::str::FromStr for ClipRef {
-    type Err = std::convert::Infallible;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Ok(match s.parse::<usize>() {
-            Ok(i) => Self::Index(i),
-            Err(_) => Self::Name(s.to_owned()),
-        })
-    }
-}
-
-impl std::fmt::Display for ClipRef {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Self::Index(i) => write!(f, "{i}"),
-            Self::Name(n) => write!(f, "{n:?}"),
-        }
-    }
-}
-
 /// An imported model, its joint kinds (from a rig file, `Free` elsewhere) and its clips
 /// prepared for sampling.
 pub struct Model {
@@ -137,18 +119,25 @@ impl Model {
     ///
     /// # Errors
     /// A bad model, a bad rig file, or a rig file naming joints the model lacks.
-    pub fn load(
-        path: &Path,
-        scene: Option<usize>,
-        rig_path: Option<&Path>,
-    ) -> Result<Self, ModelError> {
+    pub fn load(path: &Path, spec: &ModelSpec) -> Result<Self, ModelError> {
         let options = gltf::ImportOptions {
-            scene,
+            scene: spec.scene,
             ..gltf::ImportOptions::default()
         };
         let asset = gltf::import(path, &options)?;
-        let rig = rig_path.map(read_rig).transpose()?;
+        let rig = spec.rig.as_deref().map(read_rig).transpose()?;
         Self::from_asset(asset, rig)
+    }
+
+    /// A model file, or the built-in demo when `path` is `None`.
+    ///
+    /// # Errors
+    /// As [`Model::load`] and [`Model::demo`].
+    pub fn open(path: Option<&Path>, spec: &ModelSpec) -> Result<Self, ModelError> {
+        match path {
+            Some(p) => Self::load(p, spec),
+            None => Self::demo(spec),
+        }
     }
 
     /// The built-in demo character (embedded in the binary), with its own rig file unless
@@ -156,18 +145,21 @@ impl Model {
     ///
     /// # Errors
     /// A bad rig file.
-    pub fn demo(rig_path: Option<&Path>) -> Result<Self, ModelError> {
-        let source = Path::new("<built-in demo>/demo.glb");
+    pub fn demo(spec: &ModelSpec) -> Result<Self, ModelError> {
+        let source = Path::new(DEMO_SOURCE);
         let asset = gltf::import_slice(
-            crate::assets::DEMO_GLB,
+            puppetry_assets::DEMO_GLB,
             None,
             source,
-            &gltf::ImportOptions::default(),
+            &gltf::ImportOptions {
+                scene: spec.scene,
+                ..gltf::ImportOptions::default()
+            },
         )?;
-        let rig = match rig_path {
+        let rig = match spec.rig.as_deref() {
             Some(p) => read_rig(p)?,
             None => rig::RigFile::parse(
-                crate::assets::DEMO_RIG,
+                puppetry_assets::DEMO_RIG,
                 Path::new("<built-in demo>/demo.rig.toml"),
             )?,
         };
@@ -302,11 +294,24 @@ impl Model {
         &frame.weights[self.asset.instances[instance].joint.get()]
     }
 
+    /// True when this model is the built-in demo.
+    #[must_use]
+    pub fn is_demo(&self) -> bool {
+        self.asset.source == Path::new(DEMO_SOURCE)
+    }
+
     /// World-space positions of one primitive of one mesh instance after morphing and
     /// skinning (skinned nodes ignore their own transform, as glTF says), in the order of
     /// the primitive's POSITION accessor.
-    #[must_use]
-    pub fn posed_positions(&self, frame: &Frame, instance: usize, primitive: usize) -> Vec<Vec3> {
+    ///
+    /// # Errors
+    /// A position that is not finite (joint matrices that overflow), naming the skin.
+    pub fn posed_positions(
+        &self,
+        frame: &Frame,
+        instance: usize,
+        primitive: usize,
+    ) -> Result<Vec<Vec3>, ModelError> {
         let inst = &self.asset.instances[instance];
         let prim = &self.asset.meshes[inst.mesh].primitives[primitive];
         let weights = self.instance_weights(frame, instance);
@@ -327,47 +332,73 @@ impl Model {
                     &skin.inverse_bind,
                     &mut matrices,
                 );
+                if let Some(j) = matrices.iter().position(|m| !m.is_finite()) {
+                    return Err(ModelError::NonFinite {
+                        file: self.asset.source.clone(),
+                        skin: s,
+                        what: format!("the joint matrix of joint {j}"),
+                    });
+                }
                 let mut out = vec![Vec3::ZERO; morphed.len()];
                 rig::skinning::skin(
                     &matrices, influences, &morphed, None, None, &mut out, None, None,
                 );
-                out
+                if let Some(v) = out.iter().position(|p| !p.is_finite()) {
+                    return Err(ModelError::NonFinite {
+                        file: self.asset.source.clone(),
+                        skin: s,
+                        what: format!("skinned vertex {v}"),
+                    });
+                }
+                Ok(out)
             }
             _ => {
                 let m = frame.world[inst.joint.get()];
-                morphed.iter().map(|&p| m.transform_point3(p)).collect()
+                Ok(morphed.iter().map(|&p| m.transform_point3(p)).collect())
             }
         }
     }
 
-    /// Turns command-line IK requests into solver problems on this model's skeleton.
+    /// A chain of this model's skeleton, named `ROOT..EFFECTOR`.
     ///
     /// # Errors
     /// Unknown joints, or a root that is not an ancestor of the effector.
-    pub fn ik_problems(
-        &self,
-        specs: &[IkSpec],
-        solver: ik::Solver,
-        weight: f32,
-    ) -> Result<Vec<ik::IkProblem>, ModelError> {
-        specs
-            .iter()
-            .map(|spec| {
-                let mut chain =
-                    ik::Chain::from_names(&self.asset.skeleton, &spec.root, &spec.effector)
-                        .map_err(|source| ModelError::Chain {
-                            file: self.asset.source.clone(),
-                            spec: format!("{}..{}", spec.root, spec.effector),
-                            source,
-                        })?;
-                chain.name = format!("{}..{}", spec.root, spec.effector);
-                let target = match spec.orientation {
-                    Some(q) => ik::Target::pose(spec.position, q),
-                    None => ik::Target::position(spec.position),
-                };
-                Ok(ik::IkProblem::new(chain, target, solver).with_weight(weight))
-            })
-            .collect()
+    pub fn chain(&self, chain: &crate::spec::ChainRef) -> Result<ik::Chain, ModelError> {
+        let mut c = ik::Chain::from_names(&self.asset.skeleton, &chain.root, &chain.effector)
+            .map_err(|source| ModelError::Chain {
+                file: self.asset.source.clone(),
+                spec: chain.to_string(),
+                source,
+            })?;
+        c.name = chain.to_string();
+        Ok(c)
+    }
+
+    /// Turns the pose spec's IK requests into solver problems on this model's skeleton,
+    /// with its solver, weight, tolerance and iteration budget.
+    ///
+    /// # Errors
+    /// Unknown joints, or a root that is not an ancestor of the effector; a spec that breaks
+    /// [`PoseSpec::validate`].
+    pub fn ik_problems(&self, pose: &PoseSpec) -> Result<Vec<ik::IkProblem>, ModelError> {
+        pose.validate().map_err(ModelError::Spec)?;
+        pose.ik.iter().map(|spec| self.ik_problem(spec, pose)).collect()
+    }
+
+    /// One IK request as a solver problem, with `pose`'s solver settings.
+    ///
+    /// # Errors
+    /// As [`Model::chain`].
+    pub fn ik_problem(&self, spec: &IkSpec, pose: &PoseSpec) -> Result<ik::IkProblem, ModelError> {
+        let chain = self.chain(&spec.chain)?;
+        let target = match spec.orientation {
+            Some(q) => ik::Target::pose(spec.position, q),
+            None => ik::Target::position(spec.position),
+        };
+        let mut problem = ik::IkProblem::new(chain, target, pose.solver.0).with_weight(pose.ik_weight);
+        problem.tolerance = pose.ik_tolerance;
+        problem.max_iterations = pose.ik_iterations;
+        Ok(problem)
     }
 
     /// Solves IK problems on a frame (world = model space here), blending each chain by
@@ -435,11 +466,14 @@ impl Model {
     }
 }
 
-/// Reads and parses a rig file.
-fn read_rig(path: &Path) -> Result<rig::RigFile, ModelError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ModelError::ReadRig {
-        path: path.to_owned(),
-        source,
-    })?;
-    Ok(rig::RigFile::parse(&text, path)?)
+/// Reads and parses a rig file ([`rig::RigFile::load`]: a regular file of at most
+/// [`puppetry_io::MAX_RIG_FILE`] bytes).
+///
+/// # Errors
+/// The file cannot be read or is not a valid rig file.
+pub fn read_rig(path: &Path) -> Result<rig::RigFile, ModelError> {
+    Ok(rig::RigFile::load(path)?)
 }
+
+/// The source name of the built-in demo.
+pub const DEMO_SOURCE: &str = "<built-in demo>/demo.glb";

@@ -1,11 +1,16 @@
-//! Suite files: a good one, and each kind of mistake with its line.
+//! Suite files read into the session's specs: a good one, and each kind of mistake with its
+//! line. (The suite keys — name, model, times, threshold — belong to `puppetry-regress`; every
+//! other key to `CaseSpec`, the same types the command line parses.)
 
 use std::path::{Path, PathBuf};
 
-use puppetry_regress::{
-    Background, CameraPreset, ClipRef, IkTarget, OverlayItem, Size, Suite, SuiteError, Thresholds,
-    format_time,
-};
+use glam::Vec3;
+use puppetry_regress::{SuiteError, Thresholds, format_time};
+use puppetry_session::gpu::{Background, CameraPreset, OverlayLayers};
+use puppetry_session::spec::Size;
+use puppetry_session::{CaseSpec, ClipRef, IkSpec};
+
+type Suite = puppetry_regress::Suite<CaseSpec>;
 
 /// A scratch folder with `models/Fox.glb` and `rigs/fox.rig.toml` (empty files: the suite only
 /// checks that they exist).
@@ -79,18 +84,18 @@ fn good_suite_loads_with_defaults_merged() {
     assert_eq!(walk.line, 10);
     assert_eq!(walk.model, dir.join("models/Fox.glb"));
     assert_eq!(walk.times, vec![0.0, 0.3, 1.0]);
-    assert_eq!(walk.options.clip, Some(ClipRef::Name("Walk".into())));
+    assert_eq!(walk.options.pose.clip, Some(ClipRef::Name("Walk".into())));
     assert_eq!(
-        walk.options.size,
-        Some(Size {
+        walk.options.render.size,
+        Size {
             width: 256,
             height: 256
-        })
+        }
     );
-    assert_eq!(walk.options.camera, Some(CameraPreset::ThreeQuarter));
-    assert_eq!(walk.options.overlay.as_ref().map(|o| o.0.len()), Some(0));
-    assert_eq!(walk.options.msaa, Some(4));
-    assert_eq!(walk.options.ik, None);
+    assert_eq!(walk.options.render.camera.0, CameraPreset::ThreeQuarter);
+    assert_eq!(walk.options.render.overlay.0, OverlayLayers::NONE);
+    assert_eq!(walk.options.render.msaa.samples(), 4);
+    assert_eq!(walk.options.pose.ik, Vec::<IkSpec>::new());
     assert_eq!(
         walk.thresholds,
         Thresholds {
@@ -113,51 +118,58 @@ fn good_suite_loads_with_defaults_merged() {
     );
 
     let reach = &suite.cases[1];
-    assert_eq!(reach.options.clip, Some(ClipRef::Index(2)));
+    assert_eq!(reach.options.pose.clip, Some(ClipRef::Index(2)));
     assert_eq!(
-        reach.options.size,
-        Some(Size {
+        reach.options.render.size,
+        Size {
             width: 64,
             height: 32
-        })
+        }
     );
     assert_eq!(
-        reach.options.camera,
-        Some(CameraPreset::ThreeQuarter),
+        reach.options.render.camera.0,
+        CameraPreset::ThreeQuarter,
         "from defaults"
     );
     assert_eq!(
-        reach.options.overlay.as_ref().unwrap().0,
-        vec![OverlayItem::Skeleton, OverlayItem::Joints]
+        reach.options.render.overlay.0,
+        OverlayLayers {
+            skeleton: true,
+            joints: true,
+            ..OverlayLayers::NONE
+        }
+    );
+    let ik = &reach.options.pose.ik;
+    assert_eq!(ik.len(), 2);
+    assert_eq!(
+        (ik[0].chain.root.as_str(), ik[0].chain.effector.as_str()),
+        ("LeftArm", "LeftHand")
+    );
+    assert_eq!(ik[0].position, Vec3::new(0.3, 1.2, 0.4));
+    assert_eq!(
+        (ik[1].chain.root.as_str(), ik[1].chain.effector.as_str()),
+        ("Hips", "RightFoot")
+    );
+    assert_eq!(ik[1].position, Vec3::new(0.0, 0.0, -0.5));
+    assert_eq!(ik[0].to_string(), "LeftArm..LeftHand=0.3,1.2,0.4");
+    assert_eq!(
+        reach.options.render.eye.map(|v| v.0),
+        Some(Vec3::new(0.0, 1.5, 3.0))
     );
     assert_eq!(
-        reach.options.ik.as_ref().unwrap(),
-        &vec![
-            IkTarget {
-                root: "LeftArm".into(),
-                tip: "LeftHand".into(),
-                target: [0.3, 1.2, 0.4]
-            },
-            IkTarget {
-                root: "Hips".into(),
-                tip: "RightFoot".into(),
-                target: [0.0, 0.0, -0.5]
-            },
-        ]
+        reach.options.render.look_at.map(|v| v.0),
+        Some(Vec3::new(0.0, 1.0, 0.0))
     );
+    assert_eq!(reach.options.render.fov, Some(30.0));
     assert_eq!(
-        reach.options.ik.as_ref().unwrap()[0].to_string(),
-        "LeftArm..LeftHand=0.3,1.2,0.4"
+        reach.options.render.background.0,
+        Background::Color([0.1, 0.2, 0.3, 1.0])
     );
-    assert_eq!(reach.options.eye, Some([0.0, 1.5, 3.0]));
-    assert_eq!(reach.options.look_at, Some([0.0, 1.0, 0.0]));
-    assert_eq!(reach.options.fov, Some(30.0));
+    assert!(!reach.options.render.floor.0);
     assert_eq!(
-        reach.options.background,
-        Some(Background::Colour([0.1, 0.2, 0.3, 1.0]))
+        reach.options.model.rig,
+        Some(dir.join("rigs/fox.rig.toml"))
     );
-    assert_eq!(reach.options.floor, Some(false));
-    assert_eq!(reach.options.rig, Some(dir.join("rigs/fox.rig.toml")));
     assert_eq!(
         reach.thresholds,
         Thresholds {
@@ -168,14 +180,18 @@ fn good_suite_loads_with_defaults_merged() {
     );
 
     let ortho = &suite.cases[2];
-    assert_eq!(ortho.options.clip, None);
-    assert_eq!(ortho.options.ortho, Some(2.5));
-    assert_eq!(ortho.options.background, Some(Background::Transparent));
+    assert_eq!(ortho.options.pose.clip, None);
+    assert_eq!(ortho.options.render.ortho, Some(2.5));
+    assert_eq!(ortho.options.render.background.0, Background::Transparent);
     assert_eq!(
-        ortho.options.overlay.as_ref().unwrap().0,
-        vec![OverlayItem::Axes, OverlayItem::Targets]
+        ortho.options.render.overlay.0,
+        OverlayLayers {
+            axes: true,
+            targets: true,
+            ..OverlayLayers::NONE
+        }
     );
-    assert_eq!(ortho.options.adapter.as_deref(), Some("llvmpipe"));
+    assert_eq!(ortho.options.render.adapter.to_string(), "llvmpipe");
 }
 
 #[test]
@@ -384,31 +400,75 @@ fn real_shared_model_paths_resolve() {
 
 #[test]
 fn render_options_deserialize_on_their_own() {
-    let o: puppetry_regress::RenderOptions =
+    let o: puppetry_session::RenderSpec =
         toml::from_str("size = \"32x16\"\noverlay = \"all\"\nmsaa = 1\nfloor = true\n").unwrap();
     assert_eq!(
         o.size,
-        Some(Size {
+        Size {
             width: 32,
             height: 16
-        })
+        }
     );
     // "all": the six rig layers and the two mesh-line layers.
-    assert_eq!(o.overlay.unwrap().0.len(), 8);
-    assert_eq!((o.msaa, o.floor, o.camera), (Some(1), Some(true), None));
-    let err = toml::from_str::<puppetry_regress::RenderOptions>("\nsize = \"1x1\"\nname = \"x\"\n")
+    let l = o.overlay.0;
+    let on = [
+        l.skeleton, l.joints, l.axes, l.names, l.targets, l.bounds, l.wireframe, l.normals,
+    ];
+    assert_eq!(on.iter().filter(|b| **b).count(), 8);
+    assert_eq!(
+        (o.msaa.samples(), o.floor.0, o.camera.0),
+        (1, true, CameraPreset::ThreeQuarter)
+    );
+    let err = toml::from_str::<puppetry_session::RenderSpec>("\nsize = \"1x1\"\nname = \"x\"\n")
         .unwrap_err();
     assert!(err.message().contains("name"), "{err}");
-    let merged = puppetry_regress::RenderOptions {
-        msaa: Some(4),
-        ..Default::default()
+    // A case's keys over [defaults], key by key.
+    let text = "[defaults]\nmsaa = 1\nfov = 40\n[[case]]\nname = \"a\"\nmodel = \"models/Fox.glb\"\ntimes = [0]\nmsaa = 4\n";
+    let suite = load("merge", text).unwrap();
+    let r = &suite.cases[0].options.render;
+    assert_eq!((r.msaa.samples(), r.fov), (4, Some(40.0)));
+}
+
+#[test]
+fn golden_dir_outside_the_suite_folder_is_flagged() {
+    for (dir, outside) in [
+        ("golden", false),
+        ("img/goldens", false),
+        ("../../x", true),
+        ("/tmp/goldens", true),
+    ] {
+        let text = format!(
+            "golden_dir = \"{dir}\"\n[[case]]\nname = \"a\"\nmodel = \"models/Fox.glb\"\ntimes = [0]\n"
+        );
+        let suite = load("golden-outside", &text).unwrap();
+        assert_eq!(suite.golden_dir_outside, outside, "{dir}");
     }
-    .merged_over(&puppetry_regress::RenderOptions {
-        msaa: Some(1),
-        fov: Some(40.0),
-        ..Default::default()
-    });
-    assert_eq!((merged.msaa, merged.fov), (Some(4), Some(40.0)));
+}
+
+#[test]
+fn every_option_key_is_known_and_ik_takes_an_orientation() {
+    let keys = CaseSpec::keys();
+    for k in [
+        "scene", "rig", "clip", "ik", "solver", "ik_weight", "ik_tolerance", "ik_iterations",
+        "script", "size", "camera", "eye", "look_at", "up", "fov", "ortho", "overlay",
+        "background", "floor", "msaa", "adapter",
+    ] {
+        assert!(keys.contains(&k), "{k} missing from {keys:?}");
+    }
+    let text = "[[case]]\nname = \"a\"\nmodel = \"models/Fox.glb\"\ntimes = [0]\nik = [\"A..B=1,2,3@0,0,2,0\"]\nsolver = \"fabrik\"\nik_tolerance = 0.001\nik_iterations = 20\n";
+    let suite = load("ik-quat", text).unwrap();
+    let pose = &suite.cases[0].options.pose;
+    assert_eq!(
+        pose.ik[0].orientation,
+        Some(glam::Quat::from_xyzw(0.0, 0.0, 1.0, 0.0))
+    );
+    assert_eq!(pose.solver.0, puppetry_session::ik::Solver::Fabrik);
+    assert_eq!((pose.ik_tolerance, pose.ik_iterations), (0.001, 20));
+    let bad = "[[case]]\nname = \"a\"\nmodel = \"models/Fox.glb\"\ntimes = [0]\nik_iterations = 0\n";
+    assert!(matches!(
+        load("ik-iter", bad),
+        Err(SuiteError::Invalid { line: 2, .. })
+    ));
 }
 
 #[test]

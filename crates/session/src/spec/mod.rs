@@ -1,0 +1,24 @@
+//! The specs every front end builds: the command line (clap `#[command(flatten)]`), suite
+//! cases (TOML, through [`CaseSpec`]) and the viewer. One type per concept, one parser per
+//! value, one set of defaults and rules.
+//!
+//! ```text
+//!  ModelSpec  { scene, rig }                                      info pose render bake view suite
+//!  PoseSpec   { clip, ik[], solver, ik_weight, ik_tolerance,      pose render bake view suite
+//!               ik_iterations, script }
+//!  RenderSpec { size, camera, eye, look_at, up, fov, ortho,       render view suite
+//!               overlay, background, floor, msaa, adapter }
+//! ```
+
+mod case;
+mod pose;
+mod render;
+mod value;
+
+pub use case::{CaseSpec, field_names};
+pub use pose::{ChainRef, ClipRef, IkSpec, IkSpecError, MAX_IK_ITERATIONS, ModelSpec, PoseSpec};
+pub use render::RenderSpec;
+pub use value::{
+    Adapter, BackgroundArg, Grid, MAX_IMAGE_SIDE, Msaa, OnOff, Overlays, Preset, Size,
+    SolverName, Vec3Arg, from_text, numbers_or_text, parse_floats,
+};

@@ -1,0 +1,142 @@
+//! How the picture is made: image size, camera, overlay, background, floor, multisampling
+//! and the adapter. Shared by `render`, `view` and suite cases; the one camera framing.
+
+use super::value::{Adapter, BackgroundArg, Msaa, OnOff, Overlays, Preset, Size, Vec3Arg};
+use glam::Vec3;
+use puppetry_render::{Aabb, Background, Camera, CameraPreset, OverlayLayers, Projection};
+use serde::Deserialize;
+
+/// Everything that decides a rendered image besides the model, the pose and the time.
+#[derive(Clone, Debug, PartialEq, clap::Args, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RenderSpec {
+    /// Image size, WxH (each side 1..=8192).
+    #[arg(long, default_value_t = RenderSpec::default().size)]
+    pub size: Size,
+    /// Camera preset: front, back, left, right, top, three-quarter (auto-framed on the
+    /// animated bounds; ignored with --eye).
+    #[arg(long, default_value_t = RenderSpec::default().camera)]
+    pub camera: Preset,
+    /// Explicit camera position X,Y,Z (world space, metres).
+    #[arg(long, allow_hyphen_values = true)]
+    pub eye: Option<Vec3Arg>,
+    /// Point the explicit camera looks at (default: the centre of the animated bounds).
+    #[arg(long, allow_hyphen_values = true, requires = "eye")]
+    pub look_at: Option<Vec3Arg>,
+    /// Up direction of the explicit camera (default +Y).
+    #[arg(long, allow_hyphen_values = true, requires = "eye")]
+    pub up: Option<Vec3Arg>,
+    /// Vertical field of view in degrees, in (0, 180) (default 45).
+    #[arg(long)]
+    pub fov: Option<f32>,
+    /// Orthographic projection showing HEIGHT metres top to bottom.
+    #[arg(long, value_name = "HEIGHT", conflicts_with = "fov")]
+    pub ortho: Option<f32>,
+    /// Overlay layers: skeleton,joints,axes,names,targets,bounds,wireframe,normals, all or none.
+    #[arg(long, default_value_t = RenderSpec::default().overlay)]
+    pub overlay: Overlays,
+    /// Background R,G,B[,A] (0–1, sRGB), #rrggbb[aa] or `transparent`.
+    #[arg(long, default_value_t = RenderSpec::default().background)]
+    pub background: BackgroundArg,
+    /// Floor (grid and contact shadow): on or off.
+    #[arg(long, default_value_t = RenderSpec::default().floor, value_name = "on|off")]
+    pub floor: OnOff,
+    /// Multisampling: 1 or 4.
+    #[arg(long, default_value_t = RenderSpec::default().msaa, value_name = "1|4")]
+    pub msaa: Msaa,
+    /// Adapter: auto, vulkan, gl, or part of an adapter name (e.g. llvmpipe).
+    #[arg(long, default_value_t = RenderSpec::default().adapter)]
+    pub adapter: Adapter,
+}
+
+impl Default for RenderSpec {
+    fn default() -> Self {
+        Self {
+            size: Size {
+                width: 512,
+                height: 512,
+            },
+            camera: Preset(CameraPreset::ThreeQuarter),
+            eye: None,
+            look_at: None,
+            up: None,
+            fov: None,
+            ortho: None,
+            overlay: Overlays(OverlayLayers::NONE),
+            background: BackgroundArg(Background::default()),
+            floor: OnOff(true),
+            msaa: Msaa::X1,
+            adapter: Adapter(puppetry_render::AdapterChoice::Auto),
+        }
+    }
+}
+
+impl RenderSpec {
+    /// The rules across fields, the same for every front end.
+    ///
+    /// # Errors
+    /// What is wrong, naming the option.
+    pub fn validate(&self) -> Result<(), String> {
+        self.projection().map(|_| ())?;
+        if self.eye.is_none() && (self.look_at.is_some() || self.up.is_some()) {
+            return Err("look_at and up need eye".into());
+        }
+        if let (Some(eye), Some(at)) = (self.eye, self.look_at) {
+            if (eye.0 - at.0).length_squared() < 1e-12 {
+                return Err("eye and look_at are the same point".into());
+            }
+        }
+        if let Some(up) = self.up {
+            if up.0.length_squared() < 1e-12 {
+                return Err("up must not be the zero vector".into());
+            }
+        }
+        Ok(())
+    }
+
+    /// The projection: `ortho` if set, else perspective with `fov` (default 45°).
+    ///
+    /// # Errors
+    /// A field of view outside (0, 180), a non-positive orthographic height, or both given.
+    pub fn projection(&self) -> Result<Projection, String> {
+        match (self.ortho, self.fov) {
+            (Some(_), Some(_)) => Err("give fov or ortho, not both".into()),
+            (Some(h), None) if h.is_finite() && h > 0.0 => {
+                Ok(Projection::Orthographic { height: h })
+            }
+            (Some(h), None) => Err(format!(
+                "bad ortho {h}: the orthographic view height in metres must be > 0"
+            )),
+            (None, Some(f)) if f > 0.0 && f < 180.0 => {
+                Ok(Projection::Perspective { fov_y_degrees: f })
+            }
+            (None, Some(f)) => Err(format!(
+                "bad fov {f}: the vertical field of view in degrees must be in (0, 180)"
+            )),
+            (None, None) => Ok(Projection::default()),
+        }
+    }
+
+    /// The background.
+    #[must_use]
+    pub fn background(&self) -> Background {
+        self.background.0
+    }
+
+    /// The camera for these settings over `bounds` (the animated bounds): the preset
+    /// auto-framed, or the explicit eye looking at `look_at` (default: the bounds' centre).
+    /// The one camera framing of the command line, suites and the viewer.
+    #[must_use]
+    pub fn camera_for(&self, bounds: Aabb) -> Camera {
+        let projection = self.projection().unwrap_or_default();
+        match self.eye {
+            Some(eye) => Camera {
+                eye: eye.0,
+                target: self.look_at.map_or_else(|| bounds.center(), |v| v.0),
+                up: self.up.map_or(Vec3::Y, |v| v.0),
+                projection,
+            },
+            None => Camera::framing(bounds, self.camera.0, projection, self.size.aspect()),
+        }
+    }
+}

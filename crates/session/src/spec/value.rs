@@ -1,0 +1,452 @@
+//! Value types of the specs, each with one parser: [`FromStr`] for the command line and a
+//! [`serde::Deserialize`] that accepts the same text (and the TOML-native form where one is
+//! natural: a number, a bool, a list).
+
+use glam::Vec3;
+use serde::de::{self, Deserializer, Visitor};
+use serde::Deserialize;
+use std::fmt;
+use std::str::FromStr;
+
+/// Largest image side in pixels, for every image puppetry renders (`render --size`, suite
+/// `size`, the viewer's 3-D view, contact sheets). wgpu's default `max_texture_dimension_2d`:
+/// the frame is one texture.
+pub const MAX_IMAGE_SIDE: u32 = 8192;
+
+/// An image size, written `WxH` (each side 1..=[`MAX_IMAGE_SIDE`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Size {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+}
+
+impl Size {
+    /// A size; `None` outside 1..=[`MAX_IMAGE_SIDE`].
+    #[must_use]
+    pub fn new(width: u32, height: u32) -> Option<Self> {
+        let ok = |v: u32| (1..=MAX_IMAGE_SIDE).contains(&v);
+        (ok(width) && ok(height)).then_some(Self { width, height })
+    }
+
+    /// Width over height.
+    #[must_use]
+    pub fn aspect(self) -> f32 {
+        self.width as f32 / self.height as f32
+    }
+}
+
+impl FromStr for Size {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let bad = || {
+            format!(
+                "bad size {s:?}: expected \"WxH\" with W and H in 1..={MAX_IMAGE_SIDE}, e.g. \"256x256\""
+            )
+        };
+        let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+        let w: u32 = w.trim().parse().map_err(|_| bad())?;
+        let h: u32 = h.trim().parse().map_err(|_| bad())?;
+        Self::new(w, h).ok_or_else(bad)
+    }
+}
+
+impl fmt::Display for Size {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}x{}", self.width, self.height)
+    }
+}
+
+impl<'de> Deserialize<'de> for Size {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        from_text(d)
+    }
+}
+
+/// A pair of whole numbers `COLSxROWS` (contact sheets): each 1..=[`MAX_IMAGE_SIDE`].
+pub type Grid = Size;
+
+/// Multisampling: 1 or 4 samples per pixel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Msaa {
+    /// One sample (no multisampling).
+    #[default]
+    X1,
+    /// Four samples.
+    X4,
+}
+
+impl Msaa {
+    /// Samples per pixel.
+    #[must_use]
+    pub fn samples(self) -> u32 {
+        match self {
+            Self::X1 => 1,
+            Self::X4 => 4,
+        }
+    }
+}
+
+impl FromStr for Msaa {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.trim() {
+            "1" => Ok(Self::X1),
+            "4" => Ok(Self::X4),
+            _ => Err(format!("bad msaa {s:?}: expected 1 or 4")),
+        }
+    }
+}
+
+impl fmt::Display for Msaa {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.samples())
+    }
+}
+
+impl<'de> Deserialize<'de> for Msaa {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl Visitor<'_> for V {
+            type Value = Msaa;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("1 or 4")
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Msaa, E> {
+                v.to_string().parse().map_err(E::custom)
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Msaa, E> {
+                v.to_string().parse().map_err(E::custom)
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<Msaa, E> {
+                Err(E::custom(format!(
+                    "bad msaa {v:?}: expected the number 1 or 4"
+                )))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// A switch written `on` / `off` (also `true` / `false`; a TOML bool).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct OnOff(pub bool);
+
+impl FromStr for OnOff {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "on" | "true" => Ok(Self(true)),
+            "off" | "false" => Ok(Self(false)),
+            _ => Err(format!("bad switch {s:?}: expected on or off")),
+        }
+    }
+}
+
+impl fmt::Display for OnOff {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(if self.0 { "on" } else { "off" })
+    }
+}
+
+impl<'de> Deserialize<'de> for OnOff {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl Visitor<'_> for V {
+            type Value = OnOff;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("true, false, \"on\" or \"off\"")
+            }
+            fn visit_bool<E: de::Error>(self, v: bool) -> Result<OnOff, E> {
+                Ok(OnOff(v))
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<OnOff, E> {
+                v.parse().map_err(E::custom)
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// Parses `n` comma-separated finite numbers.
+///
+/// # Errors
+/// A number that does not parse or is not finite, or the wrong count.
+pub fn parse_floats(s: &str, n: usize) -> Result<Vec<f32>, String> {
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|t| {
+            t.trim()
+                .parse::<f32>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| format!("bad number {:?} in {s:?}", t.trim()))
+        })
+        .collect::<Result<_, _>>()?;
+    if v.len() != n {
+        return Err(format!(
+            "{s:?}: expected {n} finite numbers, got {}",
+            v.len()
+        ));
+    }
+    Ok(v)
+}
+
+/// A point or direction, `X,Y,Z` (a TOML list of 3 numbers too).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Vec3Arg(pub Vec3);
+
+impl FromStr for Vec3Arg {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let v = parse_floats(s, 3)?;
+        Ok(Self(Vec3::new(v[0], v[1], v[2])))
+    }
+}
+
+impl fmt::Display for Vec3Arg {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{},{},{}", self.0.x, self.0.y, self.0.z)
+    }
+}
+
+impl<'de> Deserialize<'de> for Vec3Arg {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let text = numbers_or_text(d)?;
+        text.parse().map_err(de::Error::custom)
+    }
+}
+
+/// A value written as text in both front ends: a TOML string goes through [`FromStr`].
+///
+/// # Errors
+/// Whatever `T::from_str` says.
+pub fn from_text<'de, D, T>(d: D) -> Result<T, D::Error>
+where
+    D: Deserializer<'de>,
+    T: FromStr,
+    T::Err: fmt::Display,
+{
+    let s = String::deserialize(d)?;
+    s.parse().map_err(de::Error::custom)
+}
+
+/// A comma-separated string, a list of strings or a list of numbers, as one comma-separated
+/// string (so the command line's parser reads the TOML forms too).
+///
+/// # Errors
+/// Anything else.
+pub fn numbers_or_text<'de, D: Deserializer<'de>>(d: D) -> Result<String, D::Error> {
+    struct V;
+    impl<'de> Visitor<'de> for V {
+        type Value = String;
+        fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+            f.write_str("a comma-separated string or a list")
+        }
+        fn visit_str<E: de::Error>(self, v: &str) -> Result<String, E> {
+            Ok(v.to_owned())
+        }
+        fn visit_seq<A: de::SeqAccess<'de>>(self, mut seq: A) -> Result<String, A::Error> {
+            let mut parts: Vec<String> = Vec::new();
+            while let Some(item) = seq.next_element::<Item>()? {
+                parts.push(item.0);
+            }
+            Ok(parts.join(","))
+        }
+    }
+    d.deserialize_any(V)
+}
+
+/// One list element: a string, or a number written back as text.
+struct Item(String);
+
+impl<'de> Deserialize<'de> for Item {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl Visitor<'_> for V {
+            type Value = Item;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("a string or a number")
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<Item, E> {
+                Ok(Item(v.to_owned()))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Item, E> {
+                Ok(Item(v.to_string()))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Item, E> {
+                Ok(Item(v.to_string()))
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<Item, E> {
+                Ok(Item(format!("{v:?}")))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// Declares a `Deserialize` through [`FromStr`] for a newtype around a foreign type.
+macro_rules! text_newtype {
+    ($(#[$m:meta])* $name:ident($inner:ty), $de:ident) => {
+        $(#[$m])*
+        #[derive(Clone, Debug, PartialEq)]
+        pub struct $name(pub $inner);
+
+        impl FromStr for $name {
+            type Err = String;
+            fn from_str(s: &str) -> Result<Self, String> {
+                s.parse::<$inner>().map(Self).map_err(|e| e.to_string())
+            }
+        }
+
+        impl<'de> Deserialize<'de> for $name {
+            fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                let s = $de(d)?;
+                s.parse().map_err(de::Error::custom)
+            }
+        }
+    };
+}
+
+
+fn plain_text<'de, D: Deserializer<'de>>(d: D) -> Result<String, D::Error> {
+    String::deserialize(d)
+}
+
+text_newtype!(
+    /// A camera preset (`front`, `back`, `left`, `right`, `top`, `three-quarter`).
+    Preset(puppetry_render::CameraPreset),
+    plain_text
+);
+text_newtype!(
+    /// Overlay layers: `none`, `all`, `skeleton,joints,…` (a TOML list of names too).
+    Overlays(puppetry_render::OverlayLayers),
+    numbers_or_text
+);
+text_newtype!(
+    /// An adapter: `auto`, `vulkan`, `gl`, or part of an adapter name.
+    Adapter(puppetry_render::AdapterChoice),
+    plain_text
+);
+text_newtype!(
+    /// An IK solver name (`two-bone`, `ccd`, `fabrik`, `jt`, `pinv`, `dls`, `sdls`).
+    SolverName(puppetry_ik::Solver),
+    plain_text
+);
+
+impl fmt::Display for Preset {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        use puppetry_render::CameraPreset as P;
+        f.write_str(match self.0 {
+            P::Front => "front",
+            P::Back => "back",
+            P::Left => "left",
+            P::Right => "right",
+            P::Top => "top",
+            P::ThreeQuarter => "three-quarter",
+        })
+    }
+}
+impl fmt::Display for Overlays {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let l = &self.0;
+        let names: Vec<&str> = [
+            (l.skeleton, "skeleton"),
+            (l.joints, "joints"),
+            (l.axes, "axes"),
+            (l.names, "names"),
+            (l.targets, "targets"),
+            (l.bounds, "bounds"),
+            (l.wireframe, "wireframe"),
+            (l.normals, "normals"),
+        ]
+        .into_iter()
+        .filter_map(|(on, n)| on.then_some(n))
+        .collect();
+        if names.is_empty() {
+            f.write_str("none")
+        } else {
+            f.write_str(&names.join(","))
+        }
+    }
+}
+impl fmt::Display for Adapter {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        use puppetry_render::AdapterChoice as A;
+        match &self.0 {
+            A::Auto => f.write_str("auto"),
+            A::Backend(b) => write!(f, "{}", b.to_str()),
+            A::Name(n) => f.write_str(n),
+        }
+    }
+}
+impl fmt::Display for SolverName {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.0)
+    }
+}
+
+/// The background: `transparent`, `R,G,B[,A]` (0–1, sRGB), `#rrggbb[aa]`, or a TOML list of
+/// 3–4 numbers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BackgroundArg(pub puppetry_render::Background);
+
+impl FromStr for BackgroundArg {
+    type Err = String;
+    fn from_str(v: &str) -> Result<Self, String> {
+        use puppetry_render::Background;
+        let bad = || {
+            format!(
+                "bad background {v:?}: expected \"transparent\", \"R,G,B[,A]\" with 0-1 values, or \"#rrggbb[aa]\""
+            )
+        };
+        let t = v.trim();
+        if t.eq_ignore_ascii_case("transparent") {
+            return Ok(Self(Background::Transparent));
+        }
+        let c: Vec<f32> = if let Some(hex) = t.strip_prefix('#') {
+            if !(hex.len() == 6 || hex.len() == 8) || !hex.is_ascii() {
+                return Err(bad());
+            }
+            (0..hex.len() / 2)
+                .map(|i| {
+                    u8::from_str_radix(&hex[2 * i..2 * i + 2], 16)
+                        .map(|b| f32::from(b) / 255.0)
+                        .map_err(|_| bad())
+                })
+                .collect::<Result<_, _>>()?
+        } else {
+            t.split(',')
+                .map(|p| p.trim().parse::<f32>().map_err(|_| bad()))
+                .collect::<Result<_, _>>()?
+        };
+        if !(3..=4).contains(&c.len()) || c.iter().any(|x| !(0.0..=1.0).contains(x)) {
+            return Err(bad());
+        }
+        Ok(Self(Background::Color([
+            c[0],
+            c[1],
+            c[2],
+            c.get(3).copied().unwrap_or(1.0),
+        ])))
+    }
+}
+
+impl fmt::Display for BackgroundArg {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.0 {
+            puppetry_render::Background::Transparent => f.write_str("transparent"),
+            puppetry_render::Background::Color(c) => {
+                write!(f, "{},{},{},{}", c[0], c[1], c[2], c[3])
+            }
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for BackgroundArg {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = numbers_or_text(d)?;
+        s.parse().map_err(de::Error::custom)
+    }
+}
