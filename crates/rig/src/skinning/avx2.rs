@@ -67,8 +67,10 @@ pub(super) fn frames<const K: usize>(job: &mut Skin<'_, K>) {
         joint_out_of_range(count);
     }
     // The largest index in range, in every 16-bit lane; with 65 536 matrices or more
-    // every index is.
-    let max = (count <= usize::from(u16::MAX)).then(|| _mm256_set1_epi16((count - 1) as i16));
+    // every index is (and with none there are no blocks, or no indices).
+    let max = (1..=usize::from(u16::MAX))
+        .contains(&count)
+        .then(|| _mm256_set1_epi16((count - 1) as i16));
     for base in (0..blocks).step_by(8) {
         // SAFETY: AVX2 + FMA are enabled; `base + 8 <= n`; there are matrices.
         unsafe { block8::<K>(base, job, max) };

@@ -502,3 +502,35 @@ fn mirrored_matrix_keeps_normals_outward() {
         out_n[0]
     );
 }
+
+#[test]
+fn no_matrices_and_no_vertices_is_a_no_op_and_no_matrices_with_vertices_panics() {
+    for family in KernelFamily::supported() {
+        family
+            .force_on_this_thread(|| {
+                skin_positions_fixed::<4>(&[], &[], &[], &[], &mut []);
+                skin_fixed::<4>(&[], &[], &[], &[], None, None, &mut [], None, None);
+                for n in [3, 8, 19] {
+                    let r = std::panic::catch_unwind(|| {
+                        let mut out = vec![Vec3::ZERO; n];
+                        skin_fixed::<4>(
+                            &[],
+                            &vec![[0; 4]; n],
+                            &vec![[0.25; 4]; n],
+                            &vec![Vec3::ONE; n],
+                            None,
+                            None,
+                            &mut out,
+                            None,
+                            None,
+                        );
+                    });
+                    assert!(
+                        r.is_err(),
+                        "{family}: {n} vertices skinned with no matrices"
+                    );
+                }
+            })
+            .expect("a supported family");
+    }
+}
