@@ -238,6 +238,33 @@ impl ScriptedCharacter {
         Ok(())
     }
 
+    /// Sets the IK position tolerance (metres) and iteration budget of every chain whose
+    /// script sets none with `ik_tolerance` / `ik_iterations` — for a command line's
+    /// `--ik-tolerance` and `--ik-iterations` beside `--script`. Without this call the
+    /// IK crate's defaults hold (1e-4 m, 100 iterations).
+    ///
+    /// # Errors
+    /// A tolerance that is not finite and above 0, or an iteration budget outside
+    /// `1..=MAX_IK_ITERATIONS`; nothing changes then.
+    pub fn set_ik_defaults(&mut self, tolerance: f32, iterations: u32) -> Result<(), ScriptError> {
+        let valid = tolerance.is_finite()
+            && tolerance > 0.0
+            && (1..=crate::MAX_IK_ITERATIONS).contains(&iterations);
+        if !valid {
+            return Err(ScriptError::Invalid {
+                file: self.script.file().to_owned(),
+                message: format!(
+                    "IK tolerance {tolerance} m and {iterations} iterations: the tolerance \
+                     must be finite and above 0, the iterations in 1..={}",
+                    crate::MAX_IK_ITERATIONS
+                ),
+            });
+        }
+        self.solver.default_tolerance = Some(tolerance);
+        self.solver.default_iterations = Some(iterations);
+        Ok(())
+    }
+
     /// The skeleton.
     #[must_use]
     pub fn skeleton(&self) -> &Skeleton {

@@ -111,9 +111,9 @@ pub(crate) struct ChainControl {
     pub weight: f32,
     /// Pole (bend direction hint), world space, for solvers that use one.
     pub pole: Option<Vec3>,
-    /// Iteration budget override.
-    pub iterations: Option<usize>,
-    /// Position tolerance override, metres.
+    /// Iteration budget override, `1..=MAX_IK_ITERATIONS` (`ik_iterations`).
+    pub iterations: Option<u32>,
+    /// Position tolerance override, metres, finite and above 0 (`ik_tolerance`).
     pub tolerance: Option<f32>,
 }
 

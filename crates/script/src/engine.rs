@@ -4,63 +4,45 @@
 //! here: has no module resolver and forbids `import` and `eval` (a script is one
 //! self-contained file), and bounds every call of `setup` / `frame` by [`Limits`], so an
 //! endless loop, endless recursion or a memory bomb stops with
-//! [`crate::ScriptError::LimitExceeded`] instead of hanging or exhausting the host.
+//! [`crate::ScriptError::LimitExceeded`] instead of hanging or exhausting the host. The
+//! operation limit counts work, not only steps: the engine's debugger hook charges
+//! operations for the data each step copies or scans and for host API calls, and checks
+//! the containers Rhai leaves unchecked (see `meter.rs`).
 //! `print` and `debug` go to the `log` crate (target `puppetry_script`, levels info and
 //! debug).
 
-use rhai::{Engine, Position};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicU32, Ordering};
-
-/// The position of the last statement or expression the engine stepped on, so that errors
-/// Rhai reports without a position (the sandbox limits, raised deep inside a script
-/// function, lose theirs at the function boundary) still get a line and column.
-#[derive(Clone, Debug, Default)]
-pub(crate) struct LastPosition(Arc<AtomicU32>);
-
-impl LastPosition {
-    /// Forgets the position (before a new call).
-    pub fn reset(&self) {
-        self.0.store(0, Ordering::Relaxed);
-    }
-
-    fn store(&self, pos: Position) {
-        if let (Some(line), Some(col)) = (pos.line(), pos.position()) {
-            let packed = (line.min(0xffff) as u32) << 16 | col.min(0xffff) as u32;
-            self.0.store(packed, Ordering::Relaxed);
-        }
-    }
-
-    /// The last position, or `Position::NONE`.
-    pub fn get(&self) -> Position {
-        let packed = self.0.load(Ordering::Relaxed);
-        if packed == 0 {
-            Position::NONE
-        } else {
-            Position::new((packed >> 16) as u16, (packed & 0xffff) as u16)
-        }
-    }
-}
+use crate::meter::{Meter, SizeLimits};
+use crate::types::NativeResult;
+use rhai::{Engine, EvalAltResult, INT, ImmutableString, NativeCallContext, Position};
 
 /// Resource limits of one script. The operation limit and the data-size limits apply to
 /// each call of `setup` and `frame` separately (and to the top-level statements once).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Limits {
-    /// Rhai operations (roughly: expressions evaluated) per call. Default 1 000 000, far more
-    /// than a frame needs, and stops an endless loop within about a tenth of a second.
+    /// Operations per call: one per expression or statement evaluated, plus the work
+    /// charged for the data that variable reads and calls copy or scan (one per 8 array
+    /// elements, 2 map entries, `vec3` or `quat` values, or 128 bytes of string) and for
+    /// host API calls. Default 1 000 000, far more than a frame needs, and stops an endless
+    /// loop within about a quarter of a second.
     pub max_operations: u64,
     /// Nesting depth of script function calls. Default 64.
     pub max_call_levels: usize,
-    /// Longest string, in bytes. Default 64 KiB.
+    /// Longest string, in bytes; also the most string bytes one array or map may hold in
+    /// all (map keys longer than 23 bytes included). Default 64 KiB.
     pub max_string_size: usize,
-    /// Largest array, in elements (nested arrays count all their elements). Default 100 000.
+    /// Largest array or BLOB, in elements (nested arrays count all their elements).
+    /// Default 100 000.
     pub max_array_size: usize,
-    /// Largest object map, in entries. Default 10 000.
+    /// Largest object map, in entries (nested maps count all their entries). Default
+    /// 10 000.
     pub max_map_size: usize,
     /// Deepest expression nesting (also inside functions). Default 64.
     pub max_expr_depth: usize,
     /// Most variables alive at once. Default 10 000.
     pub max_variables: usize,
+    /// Most functions a script may define (closures included), checked while it is
+    /// compiled. Default 1 000.
+    pub max_functions: usize,
 }
 
 impl Default for Limits {
@@ -73,6 +55,7 @@ impl Default for Limits {
             max_map_size: 10_000,
             max_expr_depth: 64,
             max_variables: 10_000,
+            max_functions: 1_000,
         }
     }
 }
@@ -81,21 +64,32 @@ impl Default for Limits {
 /// registered, but none of the character API (see [`crate::Script`]).
 #[must_use]
 pub fn sandboxed_engine(limits: &Limits) -> Engine {
-    sandboxed_engine_tracking(limits, &LastPosition::default())
+    sandboxed_engine_metered(
+        limits,
+        &Meter::new(size_limits(limits), limits.max_operations),
+    )
 }
 
-/// As [`sandboxed_engine`], recording the position of every step into `last`.
-pub(crate) fn sandboxed_engine_tracking(limits: &Limits, last: &LastPosition) -> Engine {
+/// The size limits the meter checks, as Rhai applies them (0 would mean none).
+pub(crate) fn size_limits(limits: &Limits) -> SizeLimits {
+    SizeLimits {
+        string_bytes: limits.max_string_size.max(1),
+        array_elements: limits.max_array_size.max(1),
+        map_entries: limits.max_map_size.max(1),
+    }
+}
+
+/// As [`sandboxed_engine`], with every step and function exit going through `meter`
+/// (positions, work charged, container checks).
+pub(crate) fn sandboxed_engine_metered(limits: &Limits, meter: &Meter) -> Engine {
     let mut engine = Engine::new();
-    let last = last.clone();
-    // Rhai marks its debugger interface volatile; only the step positions are used here.
+    let meter = meter.clone();
+    // Rhai marks its debugger interface volatile; it is the one hook that sees every step.
     #[allow(deprecated)]
     engine.register_debugger(
         |_, debugger| debugger,
-        move |_, event, _, _, pos| {
-            if matches!(event, rhai::debugger::DebuggerEvent::Step) {
-                last.store(pos);
-            }
+        move |mut ctx, event, node, _, pos| {
+            meter.on_event(&mut ctx, &event, node, pos)?;
             Ok(rhai::debugger::DebuggerCommand::StepInto)
         },
     );
@@ -109,6 +103,7 @@ pub(crate) fn sandboxed_engine_tracking(limits: &Limits, last: &LastPosition) ->
         .set_max_map_size(limits.max_map_size.max(1))
         .set_max_expr_depths(limits.max_expr_depth, limits.max_expr_depth)
         .set_max_variables(limits.max_variables)
+        .set_max_functions(limits.max_functions)
         // A typo in a variable name is an error at compile time, not a silent unit value.
         .set_strict_variables(true)
         .set_fail_on_invalid_map_property(true);
@@ -120,5 +115,105 @@ pub(crate) fn sandboxed_engine_tracking(limits: &Limits, last: &LastPosition) ->
         None => log::debug!(target: "puppetry_script", "{pos}: {s}"),
     });
     crate::types::register(&mut engine);
+    register_string_pad(&mut engine);
     engine
+}
+
+/// Rhai's string `pad` appends one character at a time (about 100 ns each: 60 000
+/// characters take milliseconds for one operation) and loops forever on an empty padding
+/// string. These replace it (functions registered on the engine come before Rhai's
+/// packages): the same result, built in one allocation, checked against the string limit
+/// before it is built. The meter charges the length asked for.
+fn register_string_pad(engine: &mut Engine) {
+    engine
+        .register_fn(
+            "pad",
+            |ctx: NativeCallContext, s: &mut ImmutableString, len: INT, c: char| {
+                pad_string(&ctx, s, len, c.encode_utf8(&mut [0; 4]))
+            },
+        )
+        .register_fn(
+            "pad",
+            |ctx: NativeCallContext, s: &mut ImmutableString, len: INT, padding: &str| {
+                pad_string(&ctx, s, len, padding)
+            },
+        );
+}
+
+/// `string.pad(len, padding)`: appends copies of `padding` (the last one cut short) until
+/// the string has `len` characters; nothing when it has that many already or `padding` is
+/// empty.
+fn pad_string(
+    ctx: &NativeCallContext,
+    string: &mut ImmutableString,
+    len: INT,
+    padding: &str,
+) -> NativeResult<()> {
+    let too_long = || {
+        Box::new(EvalAltResult::ErrorDataTooLarge(
+            "Length of string".to_owned(),
+            Position::NONE,
+        ))
+    };
+    let Ok(len) = usize::try_from(len) else {
+        return Ok(()); // 0 or negative: nothing to pad
+    };
+    let max = ctx.engine().max_string_size();
+    if max > 0 && len > max {
+        return Err(too_long());
+    }
+    let have = string.chars().count();
+    let padding_chars = padding.chars().count();
+    if len <= have || padding_chars == 0 {
+        return Ok(());
+    }
+    let missing = len - have;
+    let (copies, rest) = (missing / padding_chars, missing % padding_chars);
+    let rest_bytes = padding
+        .char_indices()
+        .nth(rest)
+        .map_or(padding.len(), |(i, _)| i);
+    let bytes = string.len() + copies * padding.len() + rest_bytes;
+    if max > 0 && bytes > max {
+        return Err(too_long());
+    }
+    let mut out = String::with_capacity(bytes);
+    out.push_str(string);
+    out.push_str(&padding.repeat(copies));
+    out.push_str(&padding[..rest_bytes]);
+    *string = out.into();
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn string_pad_matches_rhai_and_stops_at_the_limit() {
+        let engine = sandboxed_engine(&Limits {
+            max_string_size: 100,
+            ..Limits::default()
+        });
+        let pad = |src: &str| engine.eval::<String>(src).map_err(|e| e.to_string());
+        assert_eq!(pad(r#"let s = "ab"; s.pad(5, '*'); s"#).unwrap(), "ab***");
+        assert_eq!(
+            pad(r#"let s = "héllo"; s.pad(10, "(!)"); s"#).unwrap(),
+            "héllo(!)(!"
+        );
+        assert_eq!(
+            pad(r#"let s = "ab"; s.pad(8, "éü"); s"#).unwrap(),
+            "abéüéüéü"
+        );
+        assert_eq!(pad(r#"let s = "abc"; s.pad(2, 'x'); s"#).unwrap(), "abc");
+        assert_eq!(pad(r#"let s = "abc"; s.pad(-4, 'x'); s"#).unwrap(), "abc");
+        // Rhai's own loops forever here.
+        assert_eq!(pad(r#"let s = "abc"; s.pad(10, ""); s"#).unwrap(), "abc");
+        assert_eq!(pad(r#"let s = ""; s.pad(100, 'x'); s"#).unwrap().len(), 100);
+        let e = pad(r#"let s = ""; s.pad(101, 'x'); s"#).unwrap_err();
+        assert!(e.contains("Length of string"), "{e}");
+        // 60 characters of 2 bytes: 120 bytes, over the limit.
+        let e = pad(r#"let s = ""; s.pad(60, 'é'); s"#).unwrap_err();
+        assert!(e.contains("Length of string"), "{e}");
+    }
 }

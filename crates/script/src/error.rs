@@ -5,7 +5,7 @@
 //! whose `Display` starts with `file:line:column:` (Rhai's 1-based line and column), the
 //! form editors and terminals link to. Nothing a script does panics the host.
 
-use rhai::{EvalAltResult, ParseError, Position};
+use rhai::{EvalAltResult, ParseError, ParseErrorType, Position};
 use std::fmt;
 use std::path::PathBuf;
 use thiserror::Error;
@@ -50,9 +50,16 @@ pub enum Limit {
     /// Deeper function calls than [`crate::Limits::max_call_levels`] (usually endless
     /// recursion).
     CallLevels,
-    /// A string, array or map larger than its limit (a memory bomb).
+    /// A string, array or map larger than its limit, or nested deeper than
+    /// [`crate::MAX_NESTING`] (a memory bomb).
     DataSize,
-    /// More variables or functions than allowed.
+    /// More functions defined than [`crate::Limits::max_functions`].
+    Functions,
+    /// An expression nested deeper than [`crate::Limits::max_expr_depth`].
+    ExpressionDepth,
+    /// A script longer than [`puppetry_io::MAX_SCRIPT_FILE`].
+    ScriptSize,
+    /// More variables than allowed.
     Other,
 }
 
@@ -62,6 +69,9 @@ impl fmt::Display for Limit {
             Self::Operations => "operation limit",
             Self::CallLevels => "call depth limit",
             Self::DataSize => "data size limit",
+            Self::Functions => "function limit",
+            Self::ExpressionDepth => "expression depth limit",
+            Self::ScriptSize => "script size limit",
             Self::Other => "script limit",
         })
     }
@@ -70,13 +80,15 @@ impl fmt::Display for Limit {
 /// Why a script could not be loaded or run.
 #[derive(Debug, Error)]
 pub enum ScriptError {
-    /// The script file could not be read.
-    #[error("{}: cannot read script: {source}", path.display())]
+    /// The script file could not be read: it is missing, not a regular file (a FIFO or a
+    /// device such as `/dev/zero` is refused before it is opened), larger than
+    /// [`puppetry_io::MAX_SCRIPT_FILE`] or not UTF-8. The cause names the file.
+    #[error("cannot read script {source}")]
     Read {
         /// The file.
         path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
+        /// Why, with the file named.
+        source: puppetry_io::ReadError,
     },
     /// The script does not parse. Fix the syntax at the location.
     #[error("{location}: syntax error: {message}")]
@@ -134,10 +146,24 @@ impl ScriptError {
         }
     }
 
-    pub(crate) fn from_parse(file: &str, err: &ParseError) -> Self {
-        Self::Syntax {
-            location: Location::new(file, err.position()),
-            message: err.err_type().to_string(),
+    pub(crate) fn from_parse(file: &str, err: &ParseError, limits: &crate::Limits) -> Self {
+        let location = Location::new(file, err.position());
+        let message = err.err_type().to_string();
+        let (limit, max) = match err.err_type() {
+            ParseErrorType::TooManyFunctions => (Limit::Functions, limits.max_functions),
+            ParseErrorType::ExprTooDeep => (Limit::ExpressionDepth, limits.max_expr_depth),
+            ParseErrorType::LiteralTooLarge(..) => (Limit::DataSize, 0),
+            _ => return Self::Syntax { location, message },
+        };
+        Self::LimitExceeded {
+            location,
+            limit,
+            message: if max > 0 {
+                format!("{message} ({max})")
+            } else {
+                message
+            },
+            stack: String::new(),
         }
     }
 

@@ -3,9 +3,15 @@
 //! The host state lives behind an `Arc<Mutex<_>>` shared by the registered functions and
 //! [`crate::ScriptedCharacter`]; the lock is held only inside one API call or one frame
 //! evaluation, never while script code runs.
+//!
+//! Every API call costs [`API_CALL_OPERATIONS`] operations of the script's budget, plus
+//! what it does beyond that in proportion to its size (searching the chains or clips,
+//! evaluating the FK pose, listing names), charged through the [`Meter`]; so a loop of
+//! API calls stops at the operation limit in about as much time as a loop of arithmetic.
 
 use crate::controls::{ChainControl, Controls, Fade, Layer, LookAtControl};
 use crate::fk::{FkEvaluator, Pose};
+use crate::meter::Meter;
 use crate::types::{NativeResult, finite_f32, number, runtime_error, vec3_arg};
 use glam::{Quat, Vec3};
 use puppetry_anim::{Clip, CrossFade};
@@ -13,6 +19,17 @@ use puppetry_rig::{JointIndex, JointKind, Skeleton};
 use rhai::{Array, Dynamic, Engine, FLOAT, Map, NativeCallContext};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, MutexGuard};
+
+/// Operations every API call costs, on top of Rhai's one for the call: about the time of
+/// a name lookup, a string copy and the call's checks.
+pub(crate) const API_CALL_OPERATIONS: u64 = 10;
+/// Most IK chains a script may declare. Each is searched by name on every call that
+/// names it and solved every frame.
+pub const MAX_CHAINS: usize = 256;
+/// Longest name "did you mean" hints are computed for (the edit distance is quadratic).
+const MAX_SUGGESTED_NAME: usize = 64;
+/// Most IK iterations a chain may ask for (`ik_iterations`), as on the command line.
+pub const MAX_IK_ITERATIONS: u32 = 10_000;
 
 /// The character as the script API sees it.
 #[derive(Debug, Default)]
@@ -32,6 +49,8 @@ pub(crate) struct Host {
     pub fk: Option<FkEvaluator>,
     /// True while `fk.pose` is the FK pose of `controls.layers` at `time`.
     pub fk_valid: bool,
+    /// The script's operation budget, charged for the work of each call.
+    meter: Meter,
 }
 
 /// Shared handle to the host.
@@ -64,9 +83,14 @@ fn edit_distance(a: &str, b: &str) -> usize {
     row[b.len()]
 }
 
-/// `; did you mean "X"?` for the closest of `names`, when one is close.
+/// `; did you mean "X"?` for the closest of `names`, when one is close (and the name is
+/// short enough to compare).
 fn suggestion<'a>(wanted: &str, names: impl Iterator<Item = &'a str>) -> String {
+    if wanted.len() > MAX_SUGGESTED_NAME {
+        return String::new();
+    }
     let best = names
+        .filter(|n| n.len() <= MAX_SUGGESTED_NAME)
         .map(|n| (edit_distance(&wanted.to_lowercase(), &n.to_lowercase()), n))
         .min_by_key(|(d, _)| *d);
     match best {
@@ -319,6 +343,19 @@ pub(crate) fn parse_limit(map: &Map) -> NativeResult<JointKind> {
 }
 
 impl Host {
+    /// An unbound host charging its work to `meter`.
+    pub fn new(meter: Meter) -> Self {
+        Self {
+            meter,
+            ..Self::default()
+        }
+    }
+
+    /// Charges `operations` beyond the call's own cost.
+    fn charge(&self, operations: usize) {
+        self.meter.charge(operations as u64);
+    }
+
     /// Binds the host to a character: its skeleton and clips.
     pub fn bind(
         &mut self,
@@ -345,6 +382,7 @@ impl Host {
     pub fn joint(&self, name: &Dynamic, function: &str) -> NativeResult<JointIndex> {
         let name = string_arg(name, &format!("{function}: the joint name"))?;
         self.joint_by_name.get(&name).copied().ok_or_else(|| {
+            self.charge(self.skeleton.len());
             runtime_error(format!(
                 "{function}: no joint {name:?} in the model{}",
                 suggestion(&name, self.skeleton.names().iter().map(String::as_str))
@@ -355,6 +393,7 @@ impl Host {
     /// The clip named by a string or indexed by an integer.
     pub fn clip(&self, clip: &Dynamic, function: &str) -> NativeResult<usize> {
         let available = || {
+            self.charge(self.clip_names.len());
             if self.clip_names.is_empty() {
                 "the model has no clips".to_owned()
             } else {
@@ -375,6 +414,7 @@ impl Host {
         }
         if clip.is_string() {
             let name = clip.to_string();
+            self.charge(self.clip_names.len() / 8);
             return self
                 .clip_names
                 .iter()
@@ -392,27 +432,27 @@ impl Host {
     /// The chain called `name`.
     fn chain(&mut self, name: &Dynamic, function: &str) -> NativeResult<&mut ChainControl> {
         let name = string_arg(name, &format!("{function}: the chain name"))?;
-        let known: Vec<String> = self
-            .controls
-            .chains
-            .iter()
-            .map(|c| c.name.clone())
-            .collect();
-        self.controls.chain_mut(&name).ok_or_else(|| {
-            let hint = if known.is_empty() {
-                "; no chains are declared (call chain(name, root, effector) first)".to_owned()
-            } else {
-                format!(
-                    "; the chains are {}",
-                    known
-                        .iter()
-                        .map(|k| format!("{k:?}"))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                )
-            };
-            runtime_error(format!("{function}: no chain {name:?}{hint}"))
-        })
+        self.charge(self.controls.chains.len() / 8);
+        if let Some(i) = self.controls.chains.iter().position(|c| c.name == name) {
+            return Ok(&mut self.controls.chains[i]);
+        }
+        self.charge(self.controls.chains.len());
+        let hint = if self.controls.chains.is_empty() {
+            "; no chains are declared (call chain(name, root, effector) first)".to_owned()
+        } else {
+            format!(
+                "; the chains are {}",
+                self.controls
+                    .chains
+                    .iter()
+                    .map(|c| format!("{:?}", c.name))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        };
+        Err(runtime_error(format!(
+            "{function}: no chain {name:?}{hint}"
+        )))
     }
 
     /// The FK pose for the current layers at the current time, computed on demand.
@@ -421,6 +461,9 @@ impl Host {
             return Err(runtime_error("the script is not bound to a character"));
         };
         if !self.fk_valid {
+            // Sampling every layer's tracks, blending and local→model, per joint.
+            self.meter
+                .charge((self.skeleton.len() * (1 + self.controls.layers.len()) / 2) as u64);
             fk.evaluate(&self.skeleton, &self.controls.layers, self.time)
                 .map_err(runtime_error)?;
             self.fk_valid = true;
@@ -429,6 +472,7 @@ impl Host {
     }
 
     fn layers_changed(&mut self) {
+        self.charge(self.controls.layers.len() / 8);
         self.fk_valid = false;
     }
 
@@ -572,6 +616,13 @@ impl Host {
         let name = string_arg(name, "chain: the chain name")?;
         let root = self.joint(root, "chain")?;
         let effector = self.joint(effector, "chain")?;
+        self.charge(self.controls.chains.len() / 8 + self.skeleton.len() / 16);
+        let redeclared = self.controls.chains.iter().any(|c| c.name == name);
+        if !redeclared && self.controls.chains.len() >= MAX_CHAINS {
+            return Err(runtime_error(format!(
+                "chain {name:?}: a script may declare at most {MAX_CHAINS} chains"
+            )));
+        }
         if !self.skeleton.is_ancestor_or_self(root, effector) {
             return Err(runtime_error(format!(
                 "chain {name:?}: {:?} is not an ancestor of {:?}",
@@ -612,6 +663,7 @@ impl Host {
             axis: Vec3::Z,
             weight: 1.0,
         };
+        self.charge(self.controls.look_ats.len() / 8);
         if let Some(existing) = self.controls.look_ats.iter().find(|l| l.joint == joint) {
             control.axis = existing.axis;
             control.weight = existing.weight;
@@ -631,6 +683,28 @@ impl Host {
         }
         Ok(())
     }
+}
+
+/// The argument of `ik_iterations`: a whole number in `1..=MAX_IK_ITERATIONS`.
+fn iteration_count(count: &Dynamic) -> NativeResult<u32> {
+    let n = number(count, "ik_iterations: the count")?;
+    if n.fract() != 0.0 || !(1.0..=f64::from(MAX_IK_ITERATIONS)).contains(&n) {
+        return Err(runtime_error(format!(
+            "ik_iterations: the count must be a whole number in 1..={MAX_IK_ITERATIONS}, got {n}"
+        )));
+    }
+    Ok(n as u32)
+}
+
+/// The argument of `ik_tolerance`: finite metres above 0.
+fn tolerance_metres(metres: &Dynamic) -> NativeResult<f32> {
+    let m = finite_f32(metres, "ik_tolerance: the tolerance")?;
+    if m <= 0.0 {
+        return Err(runtime_error(format!(
+            "ik_tolerance: the tolerance must be > 0 metres, got {m}"
+        )));
+    }
+    Ok(m)
 }
 
 /// The solver a new chain starts with: two-bone for a chain of exactly two bones, FABRIK
@@ -674,6 +748,7 @@ pub(crate) fn register(engine: &mut Engine, host: &SharedHost) {
                 in_function(&ctx, $name)?;
                 let mut guard = lock(&h);
                 let $s: &mut Host = &mut guard;
+                $s.meter.charge(API_CALL_OPERATIONS);
                 $body
             });
         }};
@@ -683,6 +758,7 @@ pub(crate) fn register(engine: &mut Engine, host: &SharedHost) {
                 in_function(&ctx, $name)?;
                 let mut guard = lock(&h);
                 let $s: &mut Host = &mut guard;
+                $s.meter.charge(API_CALL_OPERATIONS);
                 $body
             });
         }};
@@ -697,7 +773,9 @@ pub(crate) fn register(engine: &mut Engine, host: &SharedHost) {
             "play",
             move |ctx: NativeCallContext, clip: Dynamic, weight: Dynamic, opts: Map| {
                 in_function(&ctx, "play")?;
-                lock(&h).play(&clip, &weight, Some(&opts), false)
+                let mut s = lock(&h);
+                s.meter.charge(API_CALL_OPERATIONS);
+                s.play(&clip, &weight, Some(&opts), false)
             },
         );
         let h = host.clone();
@@ -705,7 +783,9 @@ pub(crate) fn register(engine: &mut Engine, host: &SharedHost) {
             "play_additive",
             move |ctx: NativeCallContext, clip: Dynamic, weight: Dynamic, opts: Map| {
                 in_function(&ctx, "play_additive")?;
-                lock(&h).play(&clip, &weight, Some(&opts), true)
+                let mut s = lock(&h);
+                s.meter.charge(API_CALL_OPERATIONS);
+                s.play(&clip, &weight, Some(&opts), true)
             },
         );
     }
@@ -795,8 +875,10 @@ pub(crate) fn register(engine: &mut Engine, host: &SharedHost) {
             "clip_names",
             move |ctx: NativeCallContext| -> NativeResult<Array> {
                 in_function(&ctx, "clip_names")?;
-                Ok(lock(&h)
-                    .clip_names
+                let s = lock(&h);
+                s.meter.charge(API_CALL_OPERATIONS);
+                s.charge(s.clip_names.len() / 4);
+                Ok(s.clip_names
                     .iter()
                     .map(|n| Dynamic::from(n.clone()))
                     .collect())
@@ -807,8 +889,10 @@ pub(crate) fn register(engine: &mut Engine, host: &SharedHost) {
             "joint_names",
             move |ctx: NativeCallContext| -> NativeResult<Array> {
                 in_function(&ctx, "joint_names")?;
-                Ok(lock(&h)
-                    .skeleton
+                let s = lock(&h);
+                s.meter.charge(API_CALL_OPERATIONS);
+                s.charge(s.skeleton.len() / 4);
+                Ok(s.skeleton
                     .names()
                     .iter()
                     .map(|n| Dynamic::from(n.clone()))
@@ -866,22 +950,12 @@ pub(crate) fn register(engine: &mut Engine, host: &SharedHost) {
         Ok(())
     });
     api!("ik_iterations", |s, chain, count| -> NativeResult<()> {
-        let n = number(&count, "ik_iterations: the count")?;
-        if !(1.0..=100_000.0).contains(&n) {
-            return Err(runtime_error(format!(
-                "ik_iterations: the count must be in 1..=100000, got {n}"
-            )));
-        }
-        s.chain(&chain, "ik_iterations")?.iterations = Some(n as usize);
+        let n = iteration_count(&count)?;
+        s.chain(&chain, "ik_iterations")?.iterations = Some(n);
         Ok(())
     });
     api!("ik_tolerance", |s, chain, metres| -> NativeResult<()> {
-        let m = finite_f32(&metres, "ik_tolerance: the tolerance")?;
-        if m <= 0.0 {
-            return Err(runtime_error(format!(
-                "ik_tolerance: the tolerance must be > 0 metres, got {m}"
-            )));
-        }
+        let m = tolerance_metres(&metres)?;
         s.chain(&chain, "ik_tolerance")?.tolerance = Some(m);
         Ok(())
     });
@@ -892,6 +966,8 @@ pub(crate) fn register(engine: &mut Engine, host: &SharedHost) {
             move |ctx: NativeCallContext, joint: Dynamic, map: Map| -> NativeResult<()> {
                 in_function(&ctx, "limit")?;
                 let mut s = lock(&h);
+                s.meter.charge(API_CALL_OPERATIONS);
+                s.charge(s.controls.limits.len() / 8);
                 let j = s.joint(&joint, "limit")?;
                 let kind = parse_limit(&map)?;
                 match s.controls.limits.iter_mut().find(|(k, _)| *k == j) {
@@ -906,7 +982,9 @@ pub(crate) fn register(engine: &mut Engine, host: &SharedHost) {
             "look_at",
             move |ctx: NativeCallContext, joint: Dynamic, target: Dynamic, opts: Map| {
                 in_function(&ctx, "look_at")?;
-                lock(&h).look_at(&joint, &target, Some(&opts))
+                let mut s = lock(&h);
+                s.meter.charge(API_CALL_OPERATIONS);
+                s.look_at(&joint, &target, Some(&opts))
             },
         );
     }
@@ -934,6 +1012,8 @@ pub(crate) fn register(engine: &mut Engine, host: &SharedHost) {
     });
     api!("rest_position", |s, joint| -> NativeResult<glam::Vec3> {
         let j = s.joint(&joint, "rest_position")?;
+        // The whole rest pose is computed for one joint.
+        s.charge(s.skeleton.len() / 2);
         let rest = crate::fk::Pose::rest(&s.skeleton);
         Ok(rest.world[j.get()].w_axis.truncate())
     });

@@ -1,9 +1,10 @@
 //! A compiled script: the sandboxed engine with the character API, the AST, and the calls
 //! of `setup()` and `frame(t)`.
 
-use crate::engine::{LastPosition, Limits, sandboxed_engine_tracking};
-use crate::error::ScriptError;
+use crate::engine::{Limits, sandboxed_engine_metered, size_limits};
+use crate::error::{Limit, Location, ScriptError};
 use crate::host::{self, Host, SharedHost};
+use crate::meter::Meter;
 use rhai::{AST, CallFnOptions, Dynamic, Engine, FLOAT, Scope};
 use std::path::Path;
 use std::sync::{Arc, Mutex};
@@ -23,7 +24,8 @@ pub struct Script {
     ast: AST,
     scope: Scope<'static>,
     pub(crate) host: SharedHost,
-    last_position: LastPosition,
+    meter: Meter,
+    max_operations: u64,
     has_setup: bool,
     has_frame: bool,
 }
@@ -42,8 +44,9 @@ impl Script {
     /// Reads and compiles a script file with the default [`Limits`].
     ///
     /// # Errors
-    /// The file cannot be read, does not parse, or defines `setup` / `frame` with the
-    /// wrong number of parameters.
+    /// The file cannot be read ([`ScriptError::Read`]: missing, not a regular file, over
+    /// [`puppetry_io::MAX_SCRIPT_FILE`], not UTF-8), does not parse, or defines `setup` /
+    /// `frame` with the wrong number of parameters.
     pub fn from_file(path: &Path) -> Result<Self, ScriptError> {
         Self::from_file_with_limits(path, &Limits::default())
     }
@@ -53,27 +56,43 @@ impl Script {
     /// # Errors
     /// As [`Script::from_file`].
     pub fn from_file_with_limits(path: &Path, limits: &Limits) -> Result<Self, ScriptError> {
-        let source = std::fs::read_to_string(path).map_err(|source| ScriptError::Read {
-            path: path.to_owned(),
-            source,
-        })?;
+        let source = puppetry_io::read_limited_string(path, puppetry_io::MAX_SCRIPT_FILE).map_err(
+            |source| ScriptError::Read {
+                path: path.to_owned(),
+                source,
+            },
+        )?;
         Self::from_source(&path.display().to_string(), &source, limits)
     }
 
     /// Compiles script text; `file` names it in messages.
     ///
     /// # Errors
-    /// The text does not parse, or defines `setup` / `frame` with the wrong number of
-    /// parameters.
+    /// The text is longer than [`puppetry_io::MAX_SCRIPT_FILE`] or defines more than
+    /// [`Limits::max_functions`] functions ([`ScriptError::LimitExceeded`]), does not
+    /// parse, or defines `setup` / `frame` with the wrong number of parameters.
     pub fn from_source(file: &str, source: &str, limits: &Limits) -> Result<Self, ScriptError> {
-        let host: SharedHost = Arc::new(Mutex::new(Host::default()));
-        let last_position = LastPosition::default();
-        let mut engine = sandboxed_engine_tracking(limits, &last_position);
+        if source.len() as u64 > puppetry_io::MAX_SCRIPT_FILE {
+            return Err(ScriptError::LimitExceeded {
+                location: Location::new(file, rhai::Position::NONE),
+                limit: Limit::ScriptSize,
+                message: format!(
+                    "{} bytes of script, over the limit of {} bytes",
+                    source.len(),
+                    puppetry_io::MAX_SCRIPT_FILE
+                ),
+                stack: String::new(),
+            });
+        }
+        let meter = Meter::new(size_limits(limits), limits.max_operations.max(1));
+        let host: SharedHost = Arc::new(Mutex::new(Host::new(meter.clone())));
+        let mut engine = sandboxed_engine_metered(limits, &meter);
         host::register(&mut engine, &host);
         let mut ast = engine
             .compile(source)
-            .map_err(|e| ScriptError::from_parse(file, &e))?;
+            .map_err(|e| ScriptError::from_parse(file, &e, limits))?;
         ast.set_source(file);
+        meter.set_script_functions(ast.iter_functions().map(|f| f.name.to_owned()));
         let mut has_setup = false;
         let mut has_frame = false;
         for f in ast.iter_functions() {
@@ -105,7 +124,8 @@ impl Script {
             ast,
             scope: Scope::new(),
             host,
-            last_position,
+            meter,
+            max_operations: limits.max_operations,
             has_setup,
             has_frame,
         })
@@ -124,13 +144,30 @@ impl Script {
     }
 
     fn eval_error(&self, err: &rhai::EvalAltResult, entry: Option<&str>) -> ScriptError {
-        ScriptError::from_eval(&self.file, err, entry, self.last_position.get())
+        let mut e = ScriptError::from_eval(&self.file, err, entry, self.meter.last_position());
+        if let ScriptError::LimitExceeded {
+            limit: Limit::Operations,
+            message,
+            ..
+        } = &mut e
+        {
+            let charged = self.meter.charged();
+            message.push_str(&format!(" (over {}", self.max_operations));
+            if charged > 0 {
+                message.push_str(&format!(
+                    ", {charged} of them charged for the data the calls copied or scanned \
+                     and for host API calls"
+                ));
+            }
+            message.push(')');
+        }
+        e
     }
 
     /// Runs the top-level statements, then `setup()` if defined.
     pub(crate) fn run_setup(&mut self) -> Result<(), ScriptError> {
         self.scope.clear();
-        self.last_position.reset();
+        self.meter.reset();
         self.engine
             .run_ast_with_scope(&mut self.scope, &self.ast)
             .map_err(|e| self.eval_error(&e, None))?;
@@ -152,7 +189,7 @@ impl Script {
         // Top-level statements run first on every call: that is how Rhai makes `const`
         // values visible inside functions (as `global::NAME`).
         let options = CallFnOptions::new().eval_ast(true).rewind_scope(true);
-        self.last_position.reset();
+        self.meter.reset();
         let result = match arg {
             Some(t) => self.engine.call_fn_with_options::<Dynamic>(
                 options,

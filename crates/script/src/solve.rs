@@ -24,6 +24,10 @@ pub(crate) struct ChainSolver {
     chain_of: Vec<usize>,
     results: Vec<ChainResult>,
     settings: SolveSettings,
+    /// Tolerance (metres) for chains the script gives none; `None`: the IK default.
+    pub default_tolerance: Option<f32>,
+    /// Iteration budget for chains the script gives none; `None`: the IK default.
+    pub default_iterations: Option<u32>,
 }
 
 impl std::fmt::Debug for ChainSolver {
@@ -58,10 +62,10 @@ impl ChainSolver {
                 ..Target::default()
             };
             let mut problem = IkProblem::new(chain, target, c.solver).with_weight(c.weight);
-            if let Some(n) = c.iterations {
-                problem.max_iterations = u32::try_from(n).unwrap_or(u32::MAX);
+            if let Some(n) = c.iterations.or(self.default_iterations) {
+                problem.max_iterations = n;
             }
-            if let Some(tol) = c.tolerance {
+            if let Some(tol) = c.tolerance.or(self.default_tolerance) {
                 problem.tolerance = tol;
             }
             self.problems.push(problem);

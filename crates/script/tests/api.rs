@@ -360,8 +360,8 @@ fn memory_bombs_stop_at_the_size_limits() {
         panic!("{e}")
     };
     assert_eq!(*limit, Limit::DataSize);
-    // Rhai checks a map's size when it is used as a value (here: passed to len).
-    let e = err("fn frame(t) { let m = #{}; for i in 0..100000 { m[`k${i}`] = i; } m.len() }");
+    // Element assignments are checked too (Rhai itself checks only the element).
+    let e = err("fn frame(t) { let m = #{}; for i in 0..100000 { m[`k${i}`] = i; } }");
     let ScriptError::LimitExceeded { limit, .. } = &e else {
         panic!("{e}")
     };

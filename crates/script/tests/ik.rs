@@ -116,3 +116,123 @@ fn orientation_targets_turn_the_effector() {
     assert!(report.position_error < 1e-3, "{report:?}");
     assert!(report.orientation_error.unwrap() < 1e-2, "{report:?}");
 }
+
+#[test]
+fn ik_iterations_and_tolerance_reach_the_solver() {
+    // An unreachable target (the chain is 2.4 m long): the solver runs its whole budget.
+    let src = r#"
+        fn setup() { chain("arm", "A", "C"); solver("arm", "ccd"); ik_iterations("arm", 7); }
+        fn frame(t) { target("arm", vec3(5.0, 5.0, 0.0)); }
+    "#;
+    let mut c = character(src).unwrap();
+    let report = c
+        .evaluate(0.0)
+        .unwrap()
+        .chain("arm")
+        .unwrap()
+        .report
+        .clone()
+        .unwrap();
+    assert!(!report.reached);
+    assert!(report.iterations <= 7, "{report:?}");
+
+    // A loose tolerance is reached where the default (1e-4 m) is not: one iteration of
+    // CCD leaves the effector centimetres away.
+    let src = |tolerance: &str| {
+        format!(
+            r#"
+            fn setup() {{ chain("arm", "A", "C"); solver("arm", "ccd"); ik_iterations("arm", 1); {tolerance} }}
+            fn frame(t) {{ target("arm", vec3(0.5, 1.5, 0.5)); }}
+            "#
+        )
+    };
+    let strict = character(&src("")).unwrap().evaluate(0.0).unwrap();
+    let strict = strict.chain("arm").unwrap().report.clone().unwrap();
+    let loose = character(&src(r#"ik_tolerance("arm", 10.0);"#))
+        .unwrap()
+        .evaluate(0.0)
+        .unwrap();
+    let loose = loose.chain("arm").unwrap().report.clone().unwrap();
+    assert!(
+        strict.position_error > 1e-4 && !strict.reached,
+        "{strict:?}"
+    );
+    assert!(loose.reached, "{loose:?}");
+}
+
+#[test]
+fn ik_iterations_and_tolerance_are_validated() {
+    for (call, needle) in [
+        (
+            "ik_iterations(\"arm\", 0)",
+            "whole number in 1..=10000, got 0",
+        ),
+        ("ik_iterations(\"arm\", 10001)", "got 10001"),
+        ("ik_iterations(\"arm\", 2.5)", "got 2.5"),
+        ("ik_iterations(\"arm\", -3)", "got -3"),
+        ("ik_iterations(\"arm\", \"ten\")", "must be a number"),
+        ("ik_tolerance(\"arm\", 0)", "must be > 0 metres, got 0"),
+        ("ik_tolerance(\"arm\", -1e-3)", "must be > 0 metres"),
+        ("ik_tolerance(\"arm\", 1.0 / 0.0)", "must be finite"),
+        ("ik_iterations(\"leg\", 10)", "no chain \"leg\""),
+    ] {
+        let e = character(&format!(
+            "fn setup() {{ chain(\"arm\", \"A\", \"C\"); {call}; }}"
+        ))
+        .unwrap_err();
+        assert!(e.to_string().contains(needle), "{call}: {e}");
+    }
+    for call in [
+        "ik_iterations(\"arm\", 1)",
+        "ik_iterations(\"arm\", 10000)",
+        "ik_tolerance(\"arm\", 1e-6)",
+    ] {
+        character(&format!(
+            "fn setup() {{ chain(\"arm\", \"A\", \"C\"); {call}; }}"
+        ))
+        .unwrap();
+    }
+}
+
+#[test]
+fn host_ik_defaults_apply_to_chains_without_their_own() {
+    let src = |own: &str| {
+        format!(
+            r#"
+            fn setup() {{ chain("arm", "A", "C"); solver("arm", "ccd"); {own} }}
+            fn frame(t) {{ target("arm", vec3(0.5, 1.5, 0.5)); }}
+            "#
+        )
+    };
+    let report = |c: &mut puppetry_script::ScriptedCharacter| {
+        c.evaluate(0.0)
+            .unwrap()
+            .chain("arm")
+            .unwrap()
+            .report
+            .clone()
+            .unwrap()
+    };
+    // The host's budget of one iteration and tight tolerance: one iteration, not reached.
+    let mut c = character(&src("")).unwrap();
+    c.set_ik_defaults(1e-6, 1).unwrap();
+    let r = report(&mut c);
+    assert!(!r.reached && r.iterations == 1, "{r:?}");
+    // The host's loose tolerance: reached.
+    c.set_ik_defaults(10.0, 100).unwrap();
+    assert!(report(&mut c).reached);
+    // The script's own budget wins over the host's.
+    let mut c = character(&src(r#"ik_iterations("arm", 5);"#)).unwrap();
+    c.set_ik_defaults(1e-6, 1).unwrap();
+    let r = report(&mut c);
+    assert!(r.iterations > 1 && r.iterations <= 5, "{r:?}");
+    for (tol, iters) in [
+        (0.0, 10),
+        (f32::NAN, 10),
+        (-1.0, 10),
+        (1e-4, 0),
+        (1e-4, 10_001),
+    ] {
+        assert!(c.set_ik_defaults(tol, iters).is_err(), "{tol} {iters}");
+    }
+}
