@@ -261,7 +261,9 @@ fn blend_layers(
 ) {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+        if puppetry_rig::skinning::KernelFamily::active()
+            >= puppetry_rig::skinning::KernelFamily::Avx2
+        {
             // SAFETY: the CPU supports the features the function is compiled for.
             unsafe { crate::simd::blend_layers(rest, layers, threshold, output) };
             return;

@@ -181,8 +181,8 @@ impl SampleBlendJob<'_> {
                     .iter()
                     .all(|x| x.covering.is_some() && x.joint_count() == n);
             if fused
-                && std::is_x86_feature_detected!("avx2")
-                && std::is_x86_feature_detected!("fma")
+                && puppetry_rig::skinning::KernelFamily::active()
+                    >= puppetry_rig::skinning::KernelFamily::Avx2
             {
                 let (wa, wb) = (a.weight, b.weight);
                 if let (Some((sa, lanes)), Some((sb, _))) = (spans(a), spans(b)) {

@@ -319,7 +319,9 @@ pub(crate) fn locate(times: &[f32], cursor: &mut u32, t: f32) -> (usize, usize, 
 fn sample_groups(animation: &Animation, cursors: &mut [u32], t: f32, out: &mut [Transform]) {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+        if puppetry_rig::skinning::KernelFamily::active()
+            >= puppetry_rig::skinning::KernelFamily::Avx2
+        {
             // SAFETY: the CPU supports the features the function is compiled for.
             unsafe { sample_groups_avx2(animation, cursors, t, out) };
             return;
