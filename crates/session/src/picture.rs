@@ -35,7 +35,13 @@ pub fn morph_weights(model: &Model, frame: &Frame) -> Vec<Vec<f32>> {
         .asset
         .instances
         .iter()
-        .map(|i| frame.weights.get(i.joint.get()).cloned().unwrap_or_default())
+        .map(|i| {
+            frame
+                .weights
+                .get(i.joint.get())
+                .cloned()
+                .unwrap_or_default()
+        })
         .collect()
 }
 

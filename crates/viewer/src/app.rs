@@ -10,11 +10,13 @@
 //! 6. screenshots (P, the button, `--screenshot`) render the same pose and settings into
 //!    an offscreen target and write the PNG.
 
+use crate::capture::WindowCapture;
+use crate::panels::{BOTTOM_PANEL, LEFT_PANEL, RIGHT_PANEL, TOP_PANEL};
 use crate::replay::{self, ReplayEvent, ReplayInput};
-use crate::scene::ModelSource;
-use crate::ui::{Action, Viewer};
+use crate::state::scene::display_name;
+use crate::state::{Action, Viewer};
 use crate::{ViewerError, ViewerOptions};
-use puppetry_render::{Gpu, GpuModel, Renderer, RendererOptions, RgbaImage, wgpu};
+use puppetry_render::{Gpu, GpuModel, Renderer, wgpu};
 use std::path::Path;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -23,22 +25,13 @@ use winit::event::WindowEvent;
 use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
 use winit::window::{Window, WindowId};
 
-use crate::ui::{BOTTOM_PANEL, LEFT_PANEL, RIGHT_PANEL, TOP_PANEL};
-
 const VIEW_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 const EGUI_VIEW_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 
 pub fn run(options: ViewerOptions) -> Result<(), ViewerError> {
-    let (w, h) = options.size;
-    if !(1..=8192).contains(&w) || !(1..=8192).contains(&h) {
-        return Err(ViewerError::Size(w, h));
-    }
     // Everything that can fail on bad input is checked before a window opens.
-    let source = match &options.model {
-        Some(p) => ModelSource::File(p.clone()),
-        None => ModelSource::Demo,
-    };
-    let viewer = Viewer::new(&options, source)?;
+    options.validate().map_err(ViewerError::Options)?;
+    let viewer = Viewer::new(&options)?;
     let replay = match &options.replay {
         Some(p) => replay::load(p)?,
         None => Vec::new(),
@@ -129,11 +122,12 @@ impl App {
         let Some(viewer) = self.viewer.take() else {
             return Ok(());
         };
-        let (w, h) = self.options.size;
+        let size = self.options.render.size;
+        let (w, h) = (size.width, size.height);
         let attrs = Window::default_attributes()
             .with_title(format!(
                 "puppetry view — {}",
-                viewer.scene.source.display_name()
+                display_name(viewer.scene.model_path.as_deref())
             ))
             .with_inner_size(winit::dpi::LogicalSize::new(
                 f64::from(w) + f64::from(LEFT_PANEL + RIGHT_PANEL),
@@ -144,7 +138,7 @@ impl App {
                 .create_window(attrs)
                 .map_err(|e| ViewerError::Window(e.to_string()))?,
         );
-        let gpu = Gpu::new(&self.options.adapter)?;
+        let gpu = Gpu::new(&self.options.render.adapter.0)?;
         log::info!("puppetry view: {}", gpu.info);
         let surface = gpu
             .instance
@@ -189,9 +183,12 @@ impl App {
             color_space: wgpu::SurfaceColorSpace::Auto,
         };
         surface.configure(&gpu.device, &config);
-        let renderer = Renderer::new(&gpu, &RendererOptions::default())
-            .map_err(|e| ViewerError::Gpu(e.to_string()))?;
-        let model = renderer.upload(&viewer.scene.asset)?;
+        let renderer = Renderer::new(
+            &gpu,
+            &puppetry_session::renderer_options(&self.options.render),
+        )
+        .map_err(|e| ViewerError::Gpu(e.to_string()))?;
+        let model = renderer.upload(&viewer.scene.model.asset)?;
         let egui_ctx = egui::Context::default();
         install_fonts(&egui_ctx);
         let egui_state = egui_winit::State::new(
@@ -372,7 +369,7 @@ impl Running {
         if now.duration_since(self.last_poll) >= Duration::from_secs(1) {
             self.last_poll = now;
             if self.viewer.poll_files() {
-                self.model = self.renderer.upload(&self.viewer.scene.asset)?;
+                self.model = self.renderer.upload(&self.viewer.scene.model.asset)?;
             }
         }
         let mut raw = self.egui_state.take_egui_input(&self.window);
@@ -419,7 +416,7 @@ impl Running {
 
         self.viewer.step(dt);
         if self.viewer.take_reupload() {
-            self.model = self.renderer.upload(&self.viewer.scene.asset)?;
+            self.model = self.renderer.upload(&self.viewer.scene.model.asset)?;
         }
 
         let device = self.gpu.device.clone();
@@ -500,7 +497,10 @@ impl Running {
                     &mut self.model,
                     &self.gpu,
                     &path,
-                    (vw, vh),
+                    puppetry_session::spec::Size {
+                        width: vw,
+                        height: vh,
+                    },
                 ) {
                     Ok(()) => self.viewer.message(format!("saved {}", path.display())),
                     Err(e) => self.viewer.error(format!("screenshot: {e}")),
@@ -526,7 +526,7 @@ impl Running {
                 &mut self.model,
                 &self.gpu,
                 path,
-                options.size,
+                options.render.size,
             )?;
             done = true;
         }
@@ -564,119 +564,6 @@ impl Running {
             })
             .forget_lifetime();
         self.egui_renderer.render(&mut pass, prims, sd);
-    }
-}
-
-/// An offscreen copy of the whole window (egui drawn a second time into a texture of the
-/// surface's format), read back for `--window-screenshot`.
-struct WindowCapture {
-    texture: wgpu::Texture,
-    view: wgpu::TextureView,
-    buffer: wgpu::Buffer,
-    format: wgpu::TextureFormat,
-    width: u32,
-    height: u32,
-    padded: u32,
-}
-
-impl WindowCapture {
-    fn new(device: &wgpu::Device, format: wgpu::TextureFormat, width: u32, height: u32) -> Self {
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("window capture"),
-            size: wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
-        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-        let padded = (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
-            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("window capture readback"),
-            size: u64::from(padded) * u64::from(height),
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
-        Self {
-            texture,
-            view,
-            buffer,
-            format,
-            width,
-            height,
-            padded,
-        }
-    }
-
-    fn encode_copy(&self, encoder: &mut wgpu::CommandEncoder) {
-        encoder.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo {
-                texture: &self.texture,
-                mip_level: 0,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            wgpu::TexelCopyBufferInfo {
-                buffer: &self.buffer,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(self.padded),
-                    rows_per_image: Some(self.height),
-                },
-            },
-            wgpu::Extent3d {
-                width: self.width,
-                height: self.height,
-                depth_or_array_layers: 1,
-            },
-        );
-    }
-
-    fn read(&self, device: &wgpu::Device) -> Result<RgbaImage, ViewerError> {
-        let (tx, rx) = std::sync::mpsc::channel();
-        self.buffer.map_async(wgpu::MapMode::Read, .., move |r| {
-            let _ = tx.send(r);
-        });
-        device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| ViewerError::Gpu(format!("window capture: {e}")))?;
-        rx.recv()
-            .map_err(|e| ViewerError::Gpu(format!("window capture: {e}")))?
-            .map_err(|e| ViewerError::Gpu(format!("window capture: {e}")))?;
-        let data = self
-            .buffer
-            .get_mapped_range(..)
-            .map_err(|e| ViewerError::Gpu(format!("window capture: {e:?}")))?;
-        let bgra = matches!(
-            self.format,
-            wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb
-        );
-        let row = (self.width * 4) as usize;
-        let mut rgba8 = Vec::with_capacity(row * self.height as usize);
-        for y in 0..self.height as usize {
-            let start = y * self.padded as usize;
-            for px in data[start..start + row].chunks_exact(4) {
-                if bgra {
-                    rgba8.extend_from_slice(&[px[2], px[1], px[0], 255]);
-                } else {
-                    rgba8.extend_from_slice(&[px[0], px[1], px[2], 255]);
-                }
-            }
-        }
-        drop(data);
-        self.buffer.unmap();
-        Ok(RgbaImage {
-            width: self.width,
-            height: self.height,
-            rgba8,
-        })
     }
 }
 

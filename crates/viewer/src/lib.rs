@@ -4,10 +4,11 @@
 //! ```text
 //!  winit events ─▶ egui-winit ─▶ egui RawInput ◀─ replay file (same events, injected)
 //!                                      │
-//!                 egui UI (panels, 3-D view input: camera, gizmos, keys)
-//!                                      │ edits
-//!  Scene (clips, chains, script) ─evaluate─▶ Frame ─▶ puppetry Renderer::encode
-//!                                              into the view texture (Rgba8UnormSrgb)
+//!                 egui UI (panels::*, view::View3d: camera, gizmos, keys)
+//!                                      │ edits, state::Command
+//!  state::Scene (session Model, clip layers, chains, script) ─evaluate─▶ session Frame
+//!        ─▶ Renderer::encode with session::frame_settings(RenderSpec, camera, …)
+//!           into the view texture (Rgba8UnormSrgb)
 //!                                      │ registered with egui-wgpu, drawn in the
 //!                                      ▼ central panel
 //!                                window surface
@@ -18,18 +19,28 @@
 //! The 3-D view is rendered offscreen at its own size, so a screenshot of it is exactly
 //! the renderer's image; the UI never draws into it (IK target gizmos, the selected joint
 //! and joint names are painted by egui on top).
+//!
+//! Modules: [`state`] (what is shown: the scene, playback, chains, selection, the picture
+//! settings), [`panels`] (the egui panels, one module each), [`view`] (the 3-D view:
+//! camera input, gizmo picking and dragging, what egui paints over it), [`camera`] (the
+//! orbit controller), [`replay`] (scripted input), and the window and frame loop (`app`,
+//! with the window capture in `capture`).
 #![warn(missing_docs)]
 
 mod app;
 pub mod camera;
+mod capture;
+pub mod panels;
 pub mod replay;
-pub mod scene;
-mod ui;
+pub mod state;
+pub mod view;
 
 pub use puppetry_render::{AdapterChoice, CameraPreset, OverlayLayers};
 pub use replay::{ReplayError, ReplayEvent, ReplayInput};
-pub use scene::{ChainState, Frame, ModelSource, Scene, SceneError};
+pub use state::{ChainState, Evaluated, Scene, SceneError};
 
+use puppetry_session::spec::{MAX_IMAGE_SIDE, Size};
+use puppetry_session::{ChainRef, ModelSpec, PoseSpec, RenderSpec};
 use std::path::PathBuf;
 use thiserror::Error;
 
@@ -37,45 +48,39 @@ use thiserror::Error;
 /// view size plus `LEFT + RIGHT` across and `TOP + BOTTOM` down.
 pub mod window_layout {
     /// Left panel (hierarchy, joint details) width.
-    pub const LEFT: u32 = crate::ui::LEFT_PANEL;
+    pub const LEFT: u32 = crate::panels::LEFT_PANEL;
     /// Right panel (clips, IK, overlay, camera, statistics) width.
-    pub const RIGHT: u32 = crate::ui::RIGHT_PANEL;
+    pub const RIGHT: u32 = crate::panels::RIGHT_PANEL;
     /// Top bar height.
-    pub const TOP: u32 = crate::ui::TOP_PANEL;
+    pub const TOP: u32 = crate::panels::TOP_PANEL;
     /// Timeline height.
-    pub const BOTTOM: u32 = crate::ui::BOTTOM_PANEL;
+    pub const BOTTOM: u32 = crate::panels::BOTTOM_PANEL;
 }
 
-/// Everything `puppetry view` can be told on the command line.
+/// Everything `puppetry view` can be told on the command line: the same specs as
+/// `puppetry render`, plus the viewer's own chains, start state and test hooks.
 #[derive(Clone, Debug)]
 pub struct ViewerOptions {
     /// The model; `None` opens the built-in demo (`puppetry_assets::DEMO_GLB`).
     pub model: Option<PathBuf>,
-    /// Clip by index or name; `None`: the first clip, if any.
-    pub clip: Option<String>,
+    /// Scene and rig file of the model.
+    pub model_spec: ModelSpec,
+    /// Clip (`None`: clip 0, if any), script (reloaded when it changes), IK requests
+    /// (each a draggable chain starting at its given target) and the solver settings of
+    /// every chain.
+    pub pose: PoseSpec,
+    /// The picture: `size` is the 3-D view's (the window adds the panels around it);
+    /// camera (the first frame's; orbit from there), overlay, background, floor,
+    /// multisampling and adapter as in `puppetry render`, so a screenshot of the view is
+    /// what `puppetry render` makes with the same flags.
+    pub render: RenderSpec,
+    /// IK chains the viewer owns, each with a draggable target that starts at the
+    /// effector.
+    pub chains: Vec<ChainRef>,
     /// Start time, seconds.
     pub time: f32,
     /// Start paused (else playing).
     pub paused: bool,
-    /// Size of the 3-D view, pixels (width, height); the window adds the panels around it.
-    pub size: (u32, u32),
-    /// A rig file (joint kinds and limits) for the model.
-    pub rig: Option<PathBuf>,
-    /// A Rhai script that drives the character (reloaded when it changes).
-    pub script: Option<PathBuf>,
-    /// IK chains the viewer owns, `ROOT..EFFECTOR`, each with a draggable target that
-    /// starts at the effector.
-    pub chains: Vec<String>,
-    /// Solver for those chains.
-    pub solver: puppetry_ik::Solver,
-    /// Camera preset of the first frame (as `puppetry render --camera`).
-    pub camera: CameraPreset,
-    /// Overlay layers (as `puppetry render --overlay`); none by default, as in render.
-    pub overlay: OverlayLayers,
-    /// Draw the floor (as `puppetry render --floor`).
-    pub floor: bool,
-    /// Which GPU adapter.
-    pub adapter: AdapterChoice,
     /// Render `after_frames` frames, save the 3-D view (no UI) as PNG here, and exit.
     pub screenshot: Option<PathBuf>,
     /// Frames before the screenshot (at least 1).
@@ -93,18 +98,12 @@ impl Default for ViewerOptions {
     fn default() -> Self {
         Self {
             model: None,
-            clip: None,
+            model_spec: ModelSpec::default(),
+            pose: PoseSpec::default(),
+            render: RenderSpec::default(),
+            chains: Vec::new(),
             time: 0.0,
             paused: false,
-            size: (960, 640),
-            rig: None,
-            script: None,
-            chains: Vec::new(),
-            solver: puppetry_ik::Solver::Fabrik,
-            camera: CameraPreset::ThreeQuarter,
-            overlay: OverlayLayers::NONE,
-            floor: true,
-            adapter: AdapterChoice::Auto,
             screenshot: None,
             after_frames: 3,
             replay: None,
@@ -114,12 +113,34 @@ impl Default for ViewerOptions {
     }
 }
 
+impl ViewerOptions {
+    /// The rules across fields: the pose's and the picture's (as every front end checks
+    /// them) and a view size of 1..=[`MAX_IMAGE_SIDE`] a side.
+    ///
+    /// # Errors
+    /// What is wrong, naming the option.
+    pub fn validate(&self) -> Result<(), String> {
+        self.pose.validate()?;
+        self.render.validate()?;
+        let Size { width, height } = self.render.size;
+        if Size::new(width, height).is_none() {
+            return Err(format!(
+                "view size {width}x{height}: both sides must be 1..={MAX_IMAGE_SIDE} pixels"
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// Why the viewer could not start or stopped with an error.
 #[derive(Debug, Error)]
 pub enum ViewerError {
     /// The model, rig, clip, chain or script given at start is bad.
     #[error(transparent)]
     Scene(#[from] SceneError),
+    /// Options that break a rule (see [`ViewerOptions::validate`]).
+    #[error("{0}")]
+    Options(String),
     /// The replay file is bad.
     #[error(transparent)]
     Replay(#[from] ReplayError),
@@ -141,9 +162,6 @@ pub enum ViewerError {
     /// A PNG could not be written.
     #[error(transparent)]
     Png(#[from] puppetry_render::PngError),
-    /// A bad size.
-    #[error("view size {0}x{1}: both sides must be 1..=8192 pixels")]
-    Size(u32, u32),
     /// The report could not be written.
     #[error("{path}: cannot write report: {source}")]
     Report {
@@ -158,7 +176,7 @@ impl ViewerError {
     /// True when the error is about the user's input (files, arguments), not the machine.
     #[must_use]
     pub fn is_bad_input(&self) -> bool {
-        matches!(self, Self::Scene(_) | Self::Replay(_) | Self::Size(..))
+        matches!(self, Self::Scene(_) | Self::Options(_) | Self::Replay(_))
     }
 }
 
@@ -166,8 +184,8 @@ impl ViewerError {
 /// replay that quits, until that is done).
 ///
 /// # Errors
-/// A bad model, rig, clip, chain, script or replay file given at start; no display; no
-/// GPU; a failed screenshot or report.
+/// A bad model, rig, clip, chain, script, option or replay file given at start; no
+/// display; no GPU; a failed screenshot or report.
 pub fn run(options: ViewerOptions) -> Result<(), ViewerError> {
     app::run(options)
 }

@@ -5,12 +5,9 @@
 //! ARGS…`), under `xvfb-run` when there is no display. No display and no `xvfb-run`
 //! is a failure, not a skip.
 
-use glam::Mat4;
-use puppetry_render::{
-    Camera, CameraPreset, FrameSettings, Gpu, OffscreenTarget, Pose, Projection, Renderer,
-    RendererOptions,
-};
-use puppetry_viewer::{ModelSource, Scene, ViewerOptions};
+use puppetry_session::spec::Size;
+use puppetry_session::{Model, ModelSpec, PoseSpec, RenderSession, RenderSpec};
+use puppetry_viewer::ViewerOptions;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -66,37 +63,41 @@ fn run_child(args: &[String]) -> std::process::ExitCode {
         paused: true,
         ..ViewerOptions::default()
     };
+    let size = |w: String, h: String| Size {
+        width: w.parse().unwrap_or(256),
+        height: h.parse().unwrap_or(256),
+    };
     match get(0).as_str() {
         // screenshot MODEL CLIP TIME W H OUT [WINDOW_OUT]
         "screenshot" => {
             o.model = Some(PathBuf::from(get(1)));
-            o.clip = Some(get(2));
+            o.pose.clip = Some(get(2).parse().unwrap_or_else(|never| match never {}));
             o.time = get(3).parse().unwrap_or(0.0);
-            o.size = (get(4).parse().unwrap_or(256), get(5).parse().unwrap_or(256));
+            o.render.size = size(get(4), get(5));
             o.screenshot = Some(PathBuf::from(get(6)));
             o.after_frames = 3;
         }
         // window W H OUT  (demo model, skeleton overlay, a chain)
         "window" => {
-            o.size = (get(1).parse().unwrap_or(256), get(2).parse().unwrap_or(256));
+            o.render.size = size(get(1), get(2));
             o.window_screenshot = Some(PathBuf::from(get(3)));
             o.screenshot = Some(PathBuf::from(get(4)));
             o.after_frames = 3;
         }
         // replay REPLAY REPORT CHAIN  (demo model)
         "replay" => {
-            o.size = (320, 320);
+            o.render.size = size("320".into(), "320".into());
             o.replay = Some(PathBuf::from(get(1)));
             o.report = Some(PathBuf::from(get(2)));
-            o.chains = vec![get(3)];
-            o.solver = get(4).parse().unwrap_or(puppetry_ik::Solver::Fabrik);
+            o.chains = vec![get(3).parse().expect("ROOT..EFFECTOR")];
+            o.pose.solver = get(4).parse().unwrap_or(o.pose.solver);
         }
         // replay-script REPLAY REPORT  (demo model, hand-circle.rhai, paused at 1.5 s)
         "replay-script" => {
-            o.size = (320, 320);
+            o.render.size = size("320".into(), "320".into());
             o.replay = Some(PathBuf::from(get(1)));
             o.report = Some(PathBuf::from(get(2)));
-            o.script = Some(
+            o.pose.script = Some(
                 Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/scripts/hand-circle.rhai"),
             );
             o.time = 1.5;
@@ -139,48 +140,25 @@ fn read_rgba(path: &Path) -> puppetry_render::RgbaImage {
         .image
 }
 
-/// The reference: the renderer called directly with the pose and framing `puppetry
-/// render` uses (clip sampled at `time`, camera framed on the clip's animated bounds).
+/// The reference: what `puppetry render MODEL --clip CLIP --time TIME --size WxH` makes
+/// (the session's `RenderSession`: clip sampled at `time`, camera framed on the clip's
+/// animated bounds).
 fn reference(model: &Path, clip: &str, time: f32, w: u32, h: u32) -> puppetry_render::RgbaImage {
-    let mut scene = Scene::load(ModelSource::File(model.to_owned()), None).expect("load model");
-    let c = scene.clip_index(clip).expect("clip");
-    scene.select_clip(c);
-    let frame = scene.sample_clips(time).expect("sample");
-    // As src/render.rs: the rendered frame plus 16 samples over the clip, padded.
-    let d = scene.asset.clips[c].duration;
-    let mut bounds = puppetry_render::pose_bounds(&scene.asset, &frame.world, &frame.morph);
-    for i in 0..16 {
-        let f = scene.sample_clips(d * i as f32 / 15.0).expect("sample");
-        bounds = bounds.union(puppetry_render::pose_bounds(
-            &scene.asset,
-            &f.world,
-            &f.morph,
-        ));
-    }
-    let bounds = bounds.or_unit();
-    let gpu = Gpu::new(&Default::default()).expect("GPU adapter (install mesa-vulkan-drivers)");
-    let mut renderer = Renderer::new(&gpu, &RendererOptions::default()).expect("renderer");
-    let mut gm = renderer.upload(&scene.asset).expect("upload");
-    let camera = Camera::framing(
-        bounds,
-        CameraPreset::ThreeQuarter,
-        Projection::default(),
-        w as f32 / h as f32,
-    );
-    let settings = FrameSettings::new(camera, bounds);
-    let target = OffscreenTarget::new(&gpu.device, w, h).expect("target");
-    let world: Vec<Mat4> = frame.world.clone();
-    renderer
-        .render(
-            &mut gm,
-            &Pose {
-                joint_world: &world,
-                morph_weights: &frame.morph,
-            },
-            &settings,
-            &target,
-        )
-        .expect("render")
+    let model = Model::load(model, &ModelSpec::default()).expect("load model");
+    let pose = PoseSpec {
+        clip: Some(clip.parse().unwrap_or_else(|never| match never {})),
+        ..PoseSpec::default()
+    };
+    let render = RenderSpec {
+        size: Size {
+            width: w,
+            height: h,
+        },
+        ..RenderSpec::default()
+    };
+    let mut session = RenderSession::new(model, &pose, &render, &[time])
+        .expect("render session (GPU adapter: install mesa-vulkan-drivers)");
+    session.render(time).expect("render").0
 }
 
 /// Largest per-channel difference and the share of pixels differing by more than 2.

@@ -1,0 +1,225 @@
+//! The right panel, one collapsing section each: clips (play, loop, bind pose, speed,
+//! blend weights), IK chains (add, solver, weight, the last report; a script's chains and
+//! their pins), overlay layers and floor, camera (presets, frame, where it is) and
+//! statistics.
+
+use super::{PanelState, v3};
+use crate::state::{Command, Scene, Shown, Viewer};
+use crate::view::View3d;
+use crate::camera::preset_for_key;
+use egui::Color32;
+use puppetry_ik::Solver;
+use puppetry_session::ChainRef;
+
+/// Draws the panel.
+pub fn show(ui: &mut egui::Ui, v: &mut Viewer, commands: &mut Vec<Command>) {
+    egui::ScrollArea::vertical()
+        .id_salt("inspector")
+        .show(ui, |ui| {
+            egui::CollapsingHeader::new("Clips")
+                .default_open(true)
+                .show(ui, |ui| clips(ui, &mut v.scene, commands));
+            egui::CollapsingHeader::new("IK chains")
+                .default_open(true)
+                .show(ui, |ui| chains(ui, &mut v.scene, &v.shown, &mut v.panels, commands));
+            egui::CollapsingHeader::new("Overlay")
+                .default_open(true)
+                .show(ui, |ui| overlay(ui, &mut v.scene, &mut v.shown, &mut v.view));
+            egui::CollapsingHeader::new("Camera")
+                .default_open(false)
+                .show(ui, |ui| camera(ui, &v.view, commands));
+            egui::CollapsingHeader::new("Statistics")
+                .default_open(true)
+                .show(ui, |ui| stats(ui, &v.scene, &v.shown, &v.panels));
+        });
+}
+
+fn clips(ui: &mut egui::Ui, s: &mut Scene, commands: &mut Vec<Command>) {
+    if let Some(sc) = &s.script {
+        ui.colored_label(
+            Color32::LIGHT_BLUE,
+            format!("script {} drives the clips", sc.path.display()),
+        );
+    }
+    let p = &mut s.playback;
+    ui.horizontal(|ui| {
+        if ui
+            .button(if p.playing { "Pause" } else { "Play" })
+            .clicked()
+        {
+            p.playing = !p.playing;
+        }
+        ui.checkbox(&mut p.looping, "Loop");
+        ui.checkbox(&mut s.rest_pose, "Bind pose");
+    });
+    ui.add(egui::Slider::new(&mut p.speed, -2.0..=4.0).text("speed"));
+    let clips = &s.model.asset.clips;
+    if clips.is_empty() {
+        ui.label("The model has no clips.");
+    }
+    for (i, clip) in clips.iter().enumerate() {
+        ui.horizontal(|ui| {
+            let name = if clip.name.is_empty() {
+                format!("clip {i}")
+            } else {
+                clip.name.clone()
+            };
+            if ui
+                .selectable_label(
+                    s.current_clip == Some(i),
+                    format!("{name} ({:.2} s)", clip.duration),
+                )
+                .clicked()
+            {
+                commands.push(Command::SelectClip(i));
+            }
+        });
+        ui.add(egui::Slider::new(&mut s.clip_weights[i], 0.0..=1.0).text("weight"));
+    }
+}
+
+fn solver_combo(ui: &mut egui::Ui, id: &str, solver: &mut Solver) {
+    egui::ComboBox::from_id_salt(id)
+        .selected_text(solver.name())
+        .show_ui(ui, |ui| {
+            for s in Solver::ALL {
+                ui.selectable_value(solver, s, s.name());
+            }
+        });
+}
+
+fn chains(
+    ui: &mut egui::Ui,
+    scene: &mut Scene,
+    shown: &Shown,
+    panels: &mut PanelState,
+    commands: &mut Vec<Command>,
+) {
+    let skel = &scene.model.asset.skeleton;
+    let name = |j: Option<puppetry_rig::JointIndex>| j.map(|j| skel.name(j).to_owned());
+    let (root, effector) = (name(panels.pick_root), name(panels.pick_effector));
+    ui.label(format!(
+        "root: {}",
+        root.as_deref().unwrap_or("(pick a joint)")
+    ));
+    ui.label(format!(
+        "effector: {}",
+        effector.as_deref().unwrap_or("(pick a joint)")
+    ));
+    ui.horizontal(|ui| {
+        solver_combo(ui, "new solver", &mut panels.new_solver);
+        if ui.button("Add chain").clicked() {
+            commands.push(match root.zip(effector) {
+                Some((root, effector)) => Command::AddChain(ChainRef { root, effector }),
+                None => Command::Error(
+                    "pick a root and an effector joint first (joint details, left)".into(),
+                ),
+            });
+        }
+    });
+    let mut remove = None;
+    for (i, c) in scene.chains.iter_mut().enumerate() {
+        ui.separator();
+        ui.horizontal(|ui| {
+            ui.checkbox(&mut c.enabled, c.ik.chain.to_string());
+            if ui.small_button("remove").clicked() {
+                remove = Some(i);
+            }
+        });
+        solver_combo(ui, &format!("solver {i}"), &mut c.solver);
+        ui.add(egui::Slider::new(&mut c.weight, 0.0..=1.0).text("weight"));
+        ui.monospace(format!("target {}", v3(c.ik.position)));
+    }
+    if let Some(i) = remove {
+        scene.chains.remove(i);
+    }
+    for c in &shown.eval.chains {
+        ui.separator();
+        ui.label(format!(
+            "{}{}",
+            c.name,
+            match (c.viewer_index, c.pinned) {
+                (Some(_), _) => "",
+                (None, false) => " (script; drag its target to pin it)",
+                (None, true) => " (script, target pinned by a drag)",
+            }
+        ));
+        if c.pinned && ui.button("Give the target back to the script").clicked() {
+            commands.push(Command::ReleaseScriptTargets);
+        }
+        match (c.reached, c.position_error, c.iterations) {
+            (Some(r), Some(e), Some(it)) => {
+                ui.monospace(format!(
+                    "{} error {:.2} mm, {} it",
+                    if r { "reached" } else { "NOT reached" },
+                    e * 1000.0,
+                    it
+                ));
+            }
+            _ => {
+                ui.label("not solved this frame");
+            }
+        }
+    }
+}
+
+fn overlay(ui: &mut egui::Ui, scene: &mut Scene, shown: &mut Shown, view: &mut View3d) {
+    let settings = &mut shown.settings;
+    let l = &mut settings.overlay.0;
+    ui.checkbox(&mut l.skeleton, "Skeleton (bones)");
+    ui.checkbox(&mut l.joints, "Joints");
+    ui.checkbox(&mut l.axes, "Joint axes (+ rig DOF axes)");
+    ui.checkbox(&mut l.names, "Joint names");
+    ui.checkbox(&mut l.targets, "IK chains and targets");
+    ui.checkbox(&mut l.bounds, "Bounds");
+    ui.checkbox(&mut l.wireframe, "Wireframe");
+    ui.checkbox(&mut l.normals, "Normals");
+    ui.checkbox(&mut settings.floor.0, "Floor");
+    ui.checkbox(&mut view.show_gizmos, "Target gizmos (UI only)");
+    ui.checkbox(&mut scene.rest_pose, "Bind (rest) pose");
+}
+
+fn camera(ui: &mut egui::Ui, view: &View3d, commands: &mut Vec<Command>) {
+    ui.label(
+        "Orbit: left drag · Pan: middle or shift drag · Zoom: wheel · F: frame · 1–6: presets",
+    );
+    ui.horizontal_wrapped(|ui| {
+        for n in 1..=6u8 {
+            if let Some(p) = preset_for_key(n)
+                && ui.button(format!("{n} {p:?}")).clicked()
+            {
+                commands.push(Command::Preset(p));
+            }
+        }
+        if ui.button("F frame").clicked() {
+            commands.push(Command::FrameModel);
+        }
+    });
+    ui.monospace(format!(
+        "eye {}\ntarget {}",
+        v3(view.camera.eye),
+        v3(view.camera.target)
+    ));
+}
+
+fn stats(ui: &mut egui::Ui, scene: &Scene, shown: &Shown, panels: &PanelState) {
+    let avg = panels.mean_frame_ms();
+    ui.monospace(format!(
+        "frame {avg:.1} ms ({:.0} fps)",
+        if avg > 0.0 { 1000.0 / avg } else { 0.0 }
+    ));
+    let asset = &scene.model.asset;
+    ui.monospace(format!("vertices {}", scene.vertex_count()));
+    ui.monospace(format!(
+        "joints {}  skins {}",
+        asset.skeleton.len(),
+        asset.skins.len()
+    ));
+    ui.monospace(format!(
+        "clips {}  chains {}",
+        asset.clips.len(),
+        shown.eval.chains.len()
+    ));
+    let size = shown.settings.size;
+    ui.monospace(format!("view {}x{}", size.width, size.height));
+}
