@@ -414,7 +414,22 @@ impl Scene {
                 self.model.ik_problem(&c.ik, &settings)
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let out = self.model.solve_ik(frame, &problems)?;
+        let out = match &self.script {
+            // A script's `limit` calls hold for the viewer's chains too.
+            Some(s) => puppetry_ik::solve(
+                &self.model.asset.skeleton,
+                s.character.constraints(),
+                &mut frame.local,
+                &mut frame.world,
+                &problems,
+                &puppetry_ik::SolveSettings::default(),
+            )
+            .map_err(|source| ModelError::Ik {
+                file: self.model.asset.source.clone(),
+                source,
+            })?,
+            None => self.model.solve_ik(frame, &problems)?,
+        };
         for (&i, r) in solved.iter().zip(out) {
             reports[i] = Some(r);
         }
