@@ -24,7 +24,12 @@ pub struct WindowCapture {
 
 impl WindowCapture {
     /// A capture of a `width × height` window whose surface has `format`.
-    pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat, width: u32, height: u32) -> Self {
+    pub fn new(
+        device: &wgpu::Device,
+        format: wgpu::TextureFormat,
+        width: u32,
+        height: u32,
+    ) -> Self {
         let texture = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("window capture"),
             size: wgpu::Extent3d {
@@ -124,4 +129,3 @@ impl WindowCapture {
         })
     }
 }
-

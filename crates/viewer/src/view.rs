@@ -66,10 +66,7 @@ impl View3d {
             },
             auto: true,
             show_gizmos: true,
-            rect: Rect::from_min_size(
-                Pos2::ZERO,
-                Vec2::new(size.width as f32, size.height as f32),
-            ),
+            rect: Rect::from_min_size(Pos2::ZERO, Vec2::new(size.width as f32, size.height as f32)),
             drag: None,
         }
     }
@@ -231,7 +228,9 @@ impl View3d {
                     grab_offset,
                     anchor,
                 }) => {
-                    let px = resp.interact_pointer_pos().map(|p| p - rect.min + *grab_offset);
+                    let px = resp
+                        .interact_pointer_pos()
+                        .map(|p| p - rect.min + *grab_offset);
                     let s = glam::Vec2::new(rect.width(), rect.height());
                     if let Some(t) = px.and_then(|px| {
                         camera::unproject_on_plane(

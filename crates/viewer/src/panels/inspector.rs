@@ -4,9 +4,9 @@
 //! statistics.
 
 use super::{PanelState, v3};
+use crate::camera::preset_for_key;
 use crate::state::{Command, Scene, Shown, Viewer};
 use crate::view::View3d;
-use crate::camera::preset_for_key;
 use egui::Color32;
 use puppetry_ik::Solver;
 use puppetry_session::ChainRef;
@@ -21,10 +21,14 @@ pub fn show(ui: &mut egui::Ui, v: &mut Viewer, commands: &mut Vec<Command>) {
                 .show(ui, |ui| clips(ui, &mut v.scene, commands));
             egui::CollapsingHeader::new("IK chains")
                 .default_open(true)
-                .show(ui, |ui| chains(ui, &mut v.scene, &v.shown, &mut v.panels, commands));
+                .show(ui, |ui| {
+                    chains(ui, &mut v.scene, &v.shown, &mut v.panels, commands)
+                });
             egui::CollapsingHeader::new("Overlay")
                 .default_open(true)
-                .show(ui, |ui| overlay(ui, &mut v.scene, &mut v.shown, &mut v.view));
+                .show(ui, |ui| {
+                    overlay(ui, &mut v.scene, &mut v.shown, &mut v.view)
+                });
             egui::CollapsingHeader::new("Camera")
                 .default_open(false)
                 .show(ui, |ui| camera(ui, &v.view, commands));

@@ -91,7 +91,9 @@ pub fn show(v: &mut Viewer, ui: &mut egui::Ui, commands: &mut Vec<Command>) {
     egui::Panel::left("hierarchy")
         .exact_size(LEFT_PANEL as f32)
         .resizable(false)
-        .show(ui, |ui| hierarchy::show(ui, &v.scene, &mut v.shown, &mut v.panels));
+        .show(ui, |ui| {
+            hierarchy::show(ui, &v.scene, &mut v.shown, &mut v.panels)
+        });
     egui::Panel::right("inspector")
         .exact_size(RIGHT_PANEL as f32)
         .resizable(false)

@@ -8,7 +8,10 @@ pub fn show(ui: &mut egui::Ui, scene: &mut Scene) {
     let d = scene.duration();
     let p = &mut scene.playback;
     ui.horizontal(|ui| {
-        if ui.button(if p.playing { "Pause" } else { "Play" }).clicked() {
+        if ui
+            .button(if p.playing { "Pause" } else { "Play" })
+            .clicked()
+        {
             p.playing = !p.playing;
         }
         if scene.script.is_some() {

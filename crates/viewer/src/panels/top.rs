@@ -7,7 +7,12 @@ use egui::Color32;
 use std::path::{Path, PathBuf};
 
 /// Draws the bar.
-pub fn show(ui: &mut egui::Ui, panels: &mut PanelState, log: &Messages, commands: &mut Vec<Command>) {
+pub fn show(
+    ui: &mut egui::Ui,
+    panels: &mut PanelState,
+    log: &Messages,
+    commands: &mut Vec<Command>,
+) {
     ui.horizontal_centered(|ui| {
         ui.label("File:");
         let r = ui.add(

@@ -19,8 +19,8 @@ use crate::panels::{self, PanelState};
 use crate::view::View3d;
 use glam::Vec3;
 use puppetry_render::{
-    Aabb, Camera, CameraPreset, Gpu, GpuModel, IkChainOverlay, OffscreenTarget, Pose,
-    RenderError, Renderer, wgpu,
+    Aabb, Camera, CameraPreset, Gpu, GpuModel, IkChainOverlay, OffscreenTarget, Pose, RenderError,
+    Renderer, wgpu,
 };
 use puppetry_rig::JointIndex;
 use puppetry_session::spec::{Preset, Size};
@@ -381,7 +381,8 @@ impl Viewer {
         }
         let script_path = self.scene.script.as_ref().map(|s| s.path.clone());
         let model_changed = changed.iter().any(|p| {
-            Some(p) == self.scene.model_path.as_ref() || Some(p) == self.scene.model_spec.rig.as_ref()
+            Some(p) == self.scene.model_path.as_ref()
+                || Some(p) == self.scene.model_spec.rig.as_ref()
         });
         if model_changed {
             return self.open_model(self.scene.model_path.clone(), self.scene.model_spec.clone());

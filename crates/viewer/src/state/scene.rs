@@ -179,12 +179,13 @@ impl Scene {
         ik_settings: &PoseSpec,
     ) -> Result<Self, SceneError> {
         let model = Model::open(model_path.as_deref(), &model_spec)?;
-        let layers = LayerStack::new(&model.asset.skeleton, &model.asset.clips).map_err(
-            |source| SceneError::Layers {
-                file: model.asset.source.clone(),
-                source,
-            },
-        )?;
+        let layers =
+            LayerStack::new(&model.asset.skeleton, &model.asset.clips).map_err(|source| {
+                SceneError::Layers {
+                    file: model.asset.source.clone(),
+                    source,
+                }
+            })?;
         let clips = model.asset.clips.len();
         Ok(Self {
             model_path,
