@@ -1,7 +1,9 @@
 //! The viewer's camera controls on top of [`puppetry_render::Camera`]: turntable orbit
 //! about the world +Y axis and the view's right axis, pan in the view plane, dolly zoom,
-//! framing the bounds along the current direction, the six presets; and the projection
-//! of world points to 3-D view pixels and back (for IK target gizmos).
+//! framing the bounds along the current direction (the F key), the keys of the six
+//! presets; and the projection of world points to 3-D view pixels and back (for IK target
+//! gizmos). The preset and explicit-eye cameras themselves are the session's
+//! `RenderSpec::camera_for`, as in `puppetry render`; orbiting starts from there.
 //!
 //! Pixels are 3-D view pixels: origin at the top-left of the view, +x right, +y down.
 
@@ -107,7 +109,9 @@ pub fn zoom(cam: &mut Camera, steps: f32) {
 }
 
 /// Frames `bounds` along the camera's current direction and up (the same fit as
-/// [`Camera::framing`]: every corner inside with a 10 % margin).
+/// [`Camera::framing`]: every corner inside with a 10 % margin). `Camera::framing` takes
+/// its direction from a preset only, so the perspective fit is written here a second time
+/// until the renderer offers a framing along any direction.
 #[must_use]
 pub fn frame_along(cam: &Camera, bounds: Aabb, aspect: f32) -> Camera {
     let dir = (cam.eye - cam.target).try_normalize().unwrap_or(Vec3::Z);
