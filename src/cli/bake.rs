@@ -69,8 +69,7 @@ pub fn run(args: BakeArgs) -> Result<ExitCode> {
             args.fps
         )));
     }
-    let model =
-        Model::open(args.model.as_deref(), &args.model_spec).map_err(super::bad_input)?;
+    let model = Model::open(args.model.as_deref(), &args.model_spec).map_err(super::bad_input)?;
     let mut character = model
         .script_character(&args.script)
         .map_err(super::bad_input)?;

@@ -162,9 +162,9 @@ fn describe(model: &Model) -> Value {
         .enumerate()
         .map(|(i, m)| {
             let alpha = match m.alpha_mode {
-                puppetry::gltf::AlphaMode::Opaque => json!("OPAQUE"),
-                puppetry::gltf::AlphaMode::Mask(c) => json!({"MASK": c}),
-                puppetry::gltf::AlphaMode::Blend => json!("BLEND"),
+                puppetry_session::gltf::AlphaMode::Opaque => json!("OPAQUE"),
+                puppetry_session::gltf::AlphaMode::Mask(c) => json!({"MASK": c}),
+                puppetry_session::gltf::AlphaMode::Blend => json!("BLEND"),
             };
             let textures: Vec<&str> = [
                 ("baseColor", m.base_color_texture.is_some()),

@@ -197,28 +197,54 @@ mod tests {
         assert!(!render(&["--floor=off"]).render.floor.0);
         assert!(!view(&["--floor", "off"]).render.floor.0);
         assert!(view(&["--floor", "on"]).render.floor.0);
-        assert!(Cli::try_parse_from(["puppetry", "render", "-o", "x.png", "--floor", "maybe"]).is_err());
+        assert!(
+            Cli::try_parse_from(["puppetry", "render", "-o", "x.png", "--floor", "maybe"]).is_err()
+        );
     }
 
     #[test]
     fn every_overlay_item_parses() {
         for item in [
-            "skeleton", "joints", "axes", "names", "targets", "bounds", "wireframe", "normals",
+            "skeleton",
+            "joints",
+            "axes",
+            "names",
+            "targets",
+            "bounds",
+            "wireframe",
+            "normals",
         ] {
             let l = render(&["--overlay", item]).render.overlay.0;
             let on = [
-                l.skeleton, l.joints, l.axes, l.names, l.targets, l.bounds, l.wireframe,
+                l.skeleton,
+                l.joints,
+                l.axes,
+                l.names,
+                l.targets,
+                l.bounds,
+                l.wireframe,
                 l.normals,
             ];
             assert_eq!(on.iter().filter(|b| **b).count(), 1, "{item}");
-            assert_eq!(render(&["--overlay", item]).render.overlay.to_string(), item);
+            assert_eq!(
+                render(&["--overlay", item]).render.overlay.to_string(),
+                item
+            );
             assert_eq!(view(&["--overlay", item]).render.overlay.0, l);
         }
         let all = render(&["--overlay", "all"]).render.overlay.0;
         assert!(all.skeleton && all.normals && all.wireframe && all.names);
         assert!(render(&["--overlay", "none"]).render.overlay.0.is_none());
-        assert!(render(&["--overlay", "skeleton,joints"]).render.overlay.0.joints);
-        assert!(Cli::try_parse_from(["puppetry", "render", "-o", "x", "--overlay", "bones"]).is_err());
+        assert!(
+            render(&["--overlay", "skeleton,joints"])
+                .render
+                .overlay
+                .0
+                .joints
+        );
+        assert!(
+            Cli::try_parse_from(["puppetry", "render", "-o", "x", "--overlay", "bones"]).is_err()
+        );
     }
 
     #[test]
@@ -265,7 +291,10 @@ mod tests {
             Background::Transparent
         );
         assert_eq!(
-            render(&["--background", "0.5,0.25,0,1"]).render.background.0,
+            render(&["--background", "0.5,0.25,0,1"])
+                .render
+                .background
+                .0,
             Background::Color([0.5, 0.25, 0.0, 1.0])
         );
         assert_eq!(
@@ -276,7 +305,9 @@ mod tests {
         assert_eq!((r.width, r.height), (64, 32));
         assert_eq!(render(&[]).render.size.to_string(), "512x512");
         assert_eq!(view(&[]).render.size.to_string(), "512x512", "one default");
-        assert!(Cli::try_parse_from(["puppetry", "render", "-o", "x", "--size", "9000x9000"]).is_err());
+        assert!(
+            Cli::try_parse_from(["puppetry", "render", "-o", "x", "--size", "9000x9000"]).is_err()
+        );
         let p = render(&[
             "--ik",
             "A..B=1,2,3@0,0,0,1",
@@ -288,15 +319,29 @@ mod tests {
             "0.5",
         ])
         .pose;
-        assert_eq!((p.ik_tolerance, p.ik_iterations, p.ik_weight), (0.001, 7, 0.5));
+        assert_eq!(
+            (p.ik_tolerance, p.ik_iterations, p.ik_weight),
+            (0.001, 7, 0.5)
+        );
         assert_eq!(p.ik[0].chain.to_string(), "A..B");
-        let r = render(&["--eye", "1,2,3", "--look-at", "0,1,0", "--up", "0,0,1", "--fov", "30"]);
+        let r = render(&[
+            "--eye",
+            "1,2,3",
+            "--look-at",
+            "0,1,0",
+            "--up",
+            "0,0,1",
+            "--fov",
+            "30",
+        ]);
         assert_eq!(r.render.fov, Some(30.0));
         let r = render(&["--ortho", "2"]);
         assert_eq!(r.render.ortho, Some(2.0));
         assert!(
-            Cli::try_parse_from(["puppetry", "render", "-o", "x", "--ortho", "2", "--fov", "3"])
-                .is_err()
+            Cli::try_parse_from([
+                "puppetry", "render", "-o", "x", "--ortho", "2", "--fov", "3"
+            ])
+            .is_err()
         );
     }
 }

@@ -153,17 +153,21 @@ impl Output {
 
 pub fn run(args: RenderArgs) -> Result<ExitCode> {
     let started = std::time::Instant::now();
-    let model =
-        Model::open(args.model.as_deref(), &args.model_spec).map_err(super::bad_input)?;
+    let model = Model::open(args.model.as_deref(), &args.model_spec).map_err(super::bad_input)?;
     let mut pose = args.pose.clone();
     let mut render = args.render.clone();
     let demo_defaults = model.is_demo() && demo::apply_defaults(&mut pose, &mut render);
     let times: Vec<f32> = match &args.frames {
         Some(f) => frame_times(f, args.fps).map_err(super::bad_input)?,
-        None => vec![args.time.unwrap_or(if demo_defaults { demo::TIME } else { 0.0 })],
+        None => vec![
+            args.time
+                .unwrap_or(if demo_defaults { demo::TIME } else { 0.0 }),
+        ],
     };
     if times.iter().any(|t| !t.is_finite()) {
-        return Err(super::bad_input(anyhow!("--time must be a finite number of seconds")));
+        return Err(super::bad_input(anyhow!(
+            "--time must be a finite number of seconds"
+        )));
     }
     let output = Output::choose(&args.output, args.frames.is_some(), args.contact_sheet)
         .map_err(super::bad_input)?;

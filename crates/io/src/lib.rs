@@ -196,7 +196,9 @@ mod tests {
         std::fs::write(&p, "hello").unwrap();
         assert_eq!(read_limited_string(&p, 5).unwrap(), "hello");
         match read_limited(&p, 4) {
-            Err(ReadError::TooLarge { size: 5, limit: 4, .. }) => {}
+            Err(ReadError::TooLarge {
+                size: 5, limit: 4, ..
+            }) => {}
             other => panic!("expected TooLarge, got {other:?}"),
         }
     }
@@ -204,9 +206,27 @@ mod tests {
     #[test]
     fn refuses_devices_directories_and_pipes_without_blocking() {
         let e = read_limited(Path::new("/dev/zero"), 1 << 20).unwrap_err();
-        assert!(matches!(e, ReadError::NotRegular { kind: "a character device", .. }), "{e}");
+        assert!(
+            matches!(
+                e,
+                ReadError::NotRegular {
+                    kind: "a character device",
+                    ..
+                }
+            ),
+            "{e}"
+        );
         let e = read_limited(&std::env::temp_dir(), 1 << 20).unwrap_err();
-        assert!(matches!(e, ReadError::NotRegular { kind: "a directory", .. }), "{e}");
+        assert!(
+            matches!(
+                e,
+                ReadError::NotRegular {
+                    kind: "a directory",
+                    ..
+                }
+            ),
+            "{e}"
+        );
         #[cfg(unix)]
         {
             let fifo = tmp("pipe");

@@ -123,7 +123,13 @@ impl PngError {
 /// tEXt needs Latin-1: other characters become `?`.
 fn latin1(s: &str) -> String {
     s.chars()
-        .map(|c| if (c as u32) < 256 && c != '\0' { c } else { '?' })
+        .map(|c| {
+            if (c as u32) < 256 && c != '\0' {
+                c
+            } else {
+                '?'
+            }
+        })
         .collect()
 }
 
@@ -270,18 +276,18 @@ pub fn decode_rgba8<R: BufRead + Seek>(r: R) -> Result<Rgba8Png, PngError> {
         .collect();
     for t in &info.compressed_latin1_text {
         let mut t = t.clone();
-        if t.decompress_text_with_limit(MAX_PNG_TEXT).is_ok() {
-            if let Ok(s) = t.get_text() {
-                text.push((t.keyword.clone(), s));
-            }
+        if t.decompress_text_with_limit(MAX_PNG_TEXT).is_ok()
+            && let Ok(s) = t.get_text()
+        {
+            text.push((t.keyword.clone(), s));
         }
     }
     for t in &info.utf8_text {
         let mut t = t.clone();
-        if t.decompress_text_with_limit(MAX_PNG_TEXT).is_ok() {
-            if let Ok(s) = t.get_text() {
-                text.push((t.keyword.clone(), s));
-            }
+        if t.decompress_text_with_limit(MAX_PNG_TEXT).is_ok()
+            && let Ok(s) = t.get_text()
+        {
+            text.push((t.keyword.clone(), s));
         }
     }
     Ok(Rgba8Png {
@@ -309,7 +315,10 @@ mod tests {
     #[test]
     fn round_trip_keeps_pixels_and_text_and_is_deterministic() {
         let rgba: Vec<u8> = (0..24).map(|i| (i * 10) as u8).collect();
-        let text = [(KEY_ADAPTER, "llvmpipe (LLVM 15.0.7, 256 bits)"), ("puppetry:time", "0.5")];
+        let text = [
+            (KEY_ADAPTER, "llvmpipe (LLVM 15.0.7, 256 bits)"),
+            ("puppetry:time", "0.5"),
+        ];
         let mut a = Vec::new();
         encode_rgba8(&mut a, 3, 2, &rgba, &text).unwrap();
         let mut b = Vec::new();
@@ -318,7 +327,10 @@ mod tests {
         let back = decode_rgba8(std::io::Cursor::new(&a)).unwrap();
         assert_eq!((back.width, back.height, back.rgba), (3, 2, rgba));
         assert_eq!(back.text("puppetry:time"), Some("0.5"));
-        assert_eq!(back.text(KEY_ADAPTER), Some("llvmpipe (LLVM 15.0.7, 256 bits)"));
+        assert_eq!(
+            back.text(KEY_ADAPTER),
+            Some("llvmpipe (LLVM 15.0.7, 256 bits)")
+        );
     }
 
     #[test]
@@ -352,7 +364,8 @@ mod tests {
             let mut enc = ::png::Encoder::new(&mut png, 1, 1);
             enc.set_color(::png::ColorType::Rgba);
             enc.set_depth(::png::BitDepth::Eight);
-            enc.add_ztxt_chunk("bomb".into(), "a".repeat(64 << 20)).unwrap();
+            enc.add_ztxt_chunk("bomb".into(), "a".repeat(64 << 20))
+                .unwrap();
             enc.add_text_chunk("ok".into(), "fine".into()).unwrap();
             let mut w = enc.write_header().unwrap();
             w.write_image_data(&[1, 2, 3, 4]).unwrap();

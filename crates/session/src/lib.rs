@@ -16,12 +16,8 @@ mod session;
 pub mod spec;
 
 pub use model::{DEMO_SOURCE, Frame, Model, ModelError, read_rig};
-pub use session::{
-    Aabb, Animator, RenderSession, RenderSessionError, dof_axes, frame_bounds,
-};
-pub use spec::{
-    CaseSpec, ChainRef, ClipRef, IkSpec, IkSpecError, ModelSpec, PoseSpec, RenderSpec,
-};
+pub use session::{Aabb, Animator, RenderSession, RenderSessionError, dof_axes, frame_bounds};
+pub use spec::{CaseSpec, ChainRef, ClipRef, IkSpec, IkSpecError, ModelSpec, PoseSpec, RenderSpec};
 
 pub use puppetry_anim as anim;
 pub use puppetry_assets as assets;

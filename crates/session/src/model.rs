@@ -1,11 +1,11 @@
 //! A loaded model with its joint kinds, and the evaluation of one frame on the CPU.
 
 use crate::spec::{ClipRef, IkSpec, ModelSpec, PoseSpec};
+use glam::{Mat4, Vec3};
 use puppetry_anim as anim;
 use puppetry_gltf as gltf;
 use puppetry_ik as ik;
 use puppetry_rig as rig;
-use glam::{Mat4, Vec3};
 use rig::{JointIndex, JointKind, Transform};
 use std::path::{Path, PathBuf};
 use thiserror::Error;
@@ -18,7 +18,9 @@ pub enum ModelError {
     Import(#[from] gltf::ImportError),
     /// Skinning made a non-finite position from finite input (e.g. inverse bind matrices so
     /// large that the joint matrices overflow).
-    #[error("{file}: skin {skin}: {what} is not finite (inverse bind matrices or joint transforms overflow f32)")]
+    #[error(
+        "{file}: skin {skin}: {what} is not finite (inverse bind matrices or joint transforms overflow f32)"
+    )]
     NonFinite {
         /// The model file.
         file: PathBuf,
@@ -382,7 +384,10 @@ impl Model {
     /// [`PoseSpec::validate`].
     pub fn ik_problems(&self, pose: &PoseSpec) -> Result<Vec<ik::IkProblem>, ModelError> {
         pose.validate().map_err(ModelError::Spec)?;
-        pose.ik.iter().map(|spec| self.ik_problem(spec, pose)).collect()
+        pose.ik
+            .iter()
+            .map(|spec| self.ik_problem(spec, pose))
+            .collect()
     }
 
     /// One IK request as a solver problem, with `pose`'s solver settings.
@@ -395,7 +400,8 @@ impl Model {
             Some(q) => ik::Target::pose(spec.position, q),
             None => ik::Target::position(spec.position),
         };
-        let mut problem = ik::IkProblem::new(chain, target, pose.solver.0).with_weight(pose.ik_weight);
+        let mut problem =
+            ik::IkProblem::new(chain, target, pose.solver.0).with_weight(pose.ik_weight);
         problem.tolerance = pose.ik_tolerance;
         problem.max_iterations = pose.ik_iterations;
         Ok(problem)

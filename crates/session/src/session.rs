@@ -53,7 +53,10 @@ impl RenderSessionError {
     /// True for errors caused by the input (model, spec), false for GPU failures.
     #[must_use]
     pub fn is_bad_input(&self) -> bool {
-        matches!(self, Self::Model(_) | Self::Settings(_) | Self::Upload { .. })
+        matches!(
+            self,
+            Self::Model(_) | Self::Settings(_) | Self::Upload { .. }
+        )
     }
 }
 
@@ -83,11 +86,16 @@ impl Animator {
             .map(|c| model.clip_index(c))
             .transpose()?;
         let problems = model.ik_problems(pose)?;
-        let script = pose
+        let mut script = pose
             .script
             .as_deref()
             .map(|p| model.script_character(p))
             .transpose()?;
+        if let Some(character) = script.as_mut() {
+            // --ik-tolerance / --ik-iterations reach the script's chains too (a chain's own
+            // settings in the script win).
+            character.set_ik_defaults(pose.ik_tolerance, pose.ik_iterations)?;
+        }
         let skeleton = &model.asset.skeleton;
         let chains = problems
             .iter()
@@ -240,14 +248,14 @@ impl RenderSession {
             ..RendererOptions::default()
         };
         let renderer = Renderer::new(&gpu, &options)?;
-        let gpu_model =
-            renderer
-                .upload(&animator.model.asset)
-                .map_err(|source| RenderSessionError::Upload {
-                    file: animator.model.asset.source.display().to_string(),
-                    source,
-                })?;
-        let target = OffscreenTarget::new(renderer.device(), render.size.width, render.size.height)?;
+        let gpu_model = renderer.upload(&animator.model.asset).map_err(|source| {
+            RenderSessionError::Upload {
+                file: animator.model.asset.source.display().to_string(),
+                source,
+            }
+        })?;
+        let target =
+            OffscreenTarget::new(renderer.device(), render.size.width, render.size.height)?;
         let bounds = animator.animated_bounds(bound_times)?;
         let camera = render.camera_for(bounds);
         let dof_axes = dof_axes(&animator.model.constraints);

@@ -166,10 +166,7 @@ fn good_suite_loads_with_defaults_merged() {
         Background::Color([0.1, 0.2, 0.3, 1.0])
     );
     assert!(!reach.options.render.floor.0);
-    assert_eq!(
-        reach.options.model.rig,
-        Some(dir.join("rigs/fox.rig.toml"))
-    );
+    assert_eq!(reach.options.model.rig, Some(dir.join("rigs/fox.rig.toml")));
     assert_eq!(
         reach.thresholds,
         Thresholds {
@@ -412,7 +409,14 @@ fn render_options_deserialize_on_their_own() {
     // "all": the six rig layers and the two mesh-line layers.
     let l = o.overlay.0;
     let on = [
-        l.skeleton, l.joints, l.axes, l.names, l.targets, l.bounds, l.wireframe, l.normals,
+        l.skeleton,
+        l.joints,
+        l.axes,
+        l.names,
+        l.targets,
+        l.bounds,
+        l.wireframe,
+        l.normals,
     ];
     assert_eq!(on.iter().filter(|b| **b).count(), 8);
     assert_eq!(
@@ -449,9 +453,27 @@ fn golden_dir_outside_the_suite_folder_is_flagged() {
 fn every_option_key_is_known_and_ik_takes_an_orientation() {
     let keys = CaseSpec::keys();
     for k in [
-        "scene", "rig", "clip", "ik", "solver", "ik_weight", "ik_tolerance", "ik_iterations",
-        "script", "size", "camera", "eye", "look_at", "up", "fov", "ortho", "overlay",
-        "background", "floor", "msaa", "adapter",
+        "scene",
+        "rig",
+        "clip",
+        "ik",
+        "solver",
+        "ik_weight",
+        "ik_tolerance",
+        "ik_iterations",
+        "script",
+        "size",
+        "camera",
+        "eye",
+        "look_at",
+        "up",
+        "fov",
+        "ortho",
+        "overlay",
+        "background",
+        "floor",
+        "msaa",
+        "adapter",
     ] {
         assert!(keys.contains(&k), "{k} missing from {keys:?}");
     }
@@ -464,7 +486,8 @@ fn every_option_key_is_known_and_ik_takes_an_orientation() {
     );
     assert_eq!(pose.solver.0, puppetry_session::ik::Solver::Fabrik);
     assert_eq!((pose.ik_tolerance, pose.ik_iterations), (0.001, 20));
-    let bad = "[[case]]\nname = \"a\"\nmodel = \"models/Fox.glb\"\ntimes = [0]\nik_iterations = 0\n";
+    let bad =
+        "[[case]]\nname = \"a\"\nmodel = \"models/Fox.glb\"\ntimes = [0]\nik_iterations = 0\n";
     assert!(matches!(
         load("ik-iter", bad),
         Err(SuiteError::Invalid { line: 2, .. })

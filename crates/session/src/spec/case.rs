@@ -3,10 +3,10 @@
 //! and refuses unknown keys, which serde's own `flatten` does not).
 
 use super::{ModelSpec, PoseSpec, RenderSpec};
+use puppetry_regress::OptionsError;
 use serde::Deserialize;
 use serde::de::{self, Visitor};
 use std::path::PathBuf;
-use puppetry_regress::OptionsError;
 use toml::de::DeTable;
 
 /// Everything a suite case sets besides its name, model, times and thresholds.
@@ -78,7 +78,9 @@ fn read<'a, T: Deserialize<'a>>(
     span: std::ops::Range<usize>,
     table: DeTable<'a>,
 ) -> Result<T, toml::de::Error> {
-    T::deserialize(toml::de::Deserializer::from(toml::Spanned::new(span, table)))
+    T::deserialize(toml::de::Deserializer::from(toml::Spanned::new(
+        span, table,
+    )))
 }
 
 impl puppetry_regress::CaseOptions for CaseSpec {

@@ -19,6 +19,6 @@ pub use case::{CaseSpec, field_names};
 pub use pose::{ChainRef, ClipRef, IkSpec, IkSpecError, MAX_IK_ITERATIONS, ModelSpec, PoseSpec};
 pub use render::RenderSpec;
 pub use value::{
-    Adapter, BackgroundArg, Grid, MAX_IMAGE_SIDE, Msaa, OnOff, Overlays, Preset, Size,
-    SolverName, Vec3Arg, from_text, numbers_or_text, parse_floats,
+    Adapter, BackgroundArg, Grid, MAX_IMAGE_SIDE, Msaa, OnOff, Overlays, Preset, Size, SolverName,
+    Vec3Arg, from_text, numbers_or_text, parse_floats,
 };

@@ -209,8 +209,9 @@ pub struct ModelSpec {
     pub rig: Option<PathBuf>,
 }
 
-/// Largest IK iteration budget (`--ik-iterations`, suite `ik_iterations`).
-pub const MAX_IK_ITERATIONS: u32 = 10_000;
+/// Largest IK iteration budget (`--ik-iterations`, suite `ik_iterations`, and a script's
+/// chains): one constant, the script crate's.
+pub use puppetry_script::MAX_IK_ITERATIONS;
 
 /// The keyframes and IK on top of the model: a clip (or a script), IK requests and how
 /// they are solved.
@@ -221,7 +222,11 @@ pub struct PoseSpec {
     #[arg(long)]
     pub clip: Option<ClipRef>,
     /// IK chain and world-space target: ROOT..EFFECTOR=X,Y,Z[@QX,QY,QZ,QW] (repeatable).
-    #[arg(long, value_name = "ROOT..EFFECTOR=X,Y,Z[@Q]", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "ROOT..EFFECTOR=X,Y,Z[@Q]",
+        allow_hyphen_values = true
+    )]
     pub ik: Vec<IkSpec>,
     /// IK solver: two-bone, ccd, fabrik, jt, pinv, dls, sdls.
     #[arg(long, default_value_t = PoseSpec::default().solver)]
@@ -270,8 +275,7 @@ impl PoseSpec {
                 self.ik_weight
             ));
         }
-        if !(self.ik_tolerance.is_finite() && self.ik_tolerance > 0.0 && self.ik_tolerance <= 1.0)
-        {
+        if !(self.ik_tolerance.is_finite() && self.ik_tolerance > 0.0 && self.ik_tolerance <= 1.0) {
             return Err(format!(
                 "bad ik_tolerance {}: expected metres in (0, 1]",
                 self.ik_tolerance

@@ -3,8 +3,8 @@
 //! natural: a number, a bool, a list).
 
 use glam::Vec3;
-use serde::de::{self, Deserializer, Visitor};
 use serde::Deserialize;
+use serde::de::{self, Deserializer, Visitor};
 use std::fmt;
 use std::str::FromStr;
 
@@ -308,7 +308,6 @@ macro_rules! text_newtype {
         }
     };
 }
-
 
 fn plain_text<'de, D: Deserializer<'de>>(d: D) -> Result<String, D::Error> {
     String::deserialize(d)
