@@ -19,7 +19,10 @@ const REPO: &str = env!("CARGO_MANIFEST_DIR");
 /// Commands that are not run here, each with the reason (they are run elsewhere).
 const NOT_RUN: &[(&str, &str)] = &[
     ("cargo test", "this is the test command itself (CI runs it)"),
-    ("cargo bench", "benchmarks: run by hand, figures in the README"),
+    (
+        "cargo bench",
+        "benchmarks: run by hand, figures in the README",
+    ),
     (
         "cargo run -p puppetry-ik --example convergence",
         "regenerates docs/ik-convergence.png from a long benchmark sweep",
@@ -38,7 +41,11 @@ struct DocCommand {
 /// prompts and trailing `# comments` are dropped).
 fn fenced_commands(path: &Path) -> Vec<DocCommand> {
     let text = std::fs::read_to_string(path).unwrap();
-    let name = path.strip_prefix(REPO).unwrap_or(path).display().to_string();
+    let name = path
+        .strip_prefix(REPO)
+        .unwrap_or(path)
+        .display()
+        .to_string();
     let mut out = Vec::new();
     let mut in_block = false;
     let mut shell = false;
@@ -225,7 +232,11 @@ fn every_documented_command_runs() {
         commands.extend(fenced_commands(&d));
     }
     commands.extend(help_examples());
-    assert!(commands.len() > 30, "only {} commands found", commands.len());
+    assert!(
+        commands.len() > 30,
+        "only {} commands found",
+        commands.len()
+    );
 
     let dir = scratch();
     let mut ran = 0;

@@ -1,7 +1,10 @@
 //! One table of cases (`tests/frontends/cases.toml`, a suite file) rendered by every front
 //! end — the suite runner, the command line and the viewer — must give the same bytes: the
 //! three build the same `puppetry_session` specs, so a difference is a front end with its own
-//! copy of something.
+//! copy of something. All three render on this machine in this run (lavapipe's output
+//! depends on the CPU, so nothing is compared with images made elsewhere): the suite runner
+//! writes its images as goldens into a scratch copy (`--update`), and the command line and
+//! the viewer must match those bytes.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -11,7 +14,8 @@ const REPO: &str = env!("CARGO_MANIFEST_DIR");
 const SUITE: &str = "tests/frontends/cases.toml";
 
 fn temp(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("frontends-{name}"));
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("frontends-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
@@ -101,10 +105,7 @@ fn cases() -> Vec<Case> {
             }
             Case {
                 name: c["name"].as_str().unwrap().to_owned(),
-                model: dir
-                    .join(c["model"].as_str().unwrap())
-                    .display()
-                    .to_string(),
+                model: dir.join(c["model"].as_str().unwrap()).display().to_string(),
                 time,
                 flags,
             }
@@ -112,26 +113,64 @@ fn cases() -> Vec<Case> {
         .collect()
 }
 
+/// The suite front end's images: the table copied to a scratch folder with its paths made
+/// absolute, rendered by `puppetry test --update` into that folder's `golden/`. Made once.
+fn suite_images() -> &'static Path {
+    static DIR: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    DIR.get_or_init(|| {
+        let dir = temp("suite");
+        let src = Path::new(REPO).join(SUITE);
+        let base = src.parent().unwrap().to_owned();
+        let mut suite: toml::Table =
+            toml::from_str(&std::fs::read_to_string(&src).unwrap()).unwrap();
+        if let Some(cases) = suite.get_mut("case").and_then(|c| c.as_array_mut()) {
+            for c in cases {
+                let t = c.as_table_mut().unwrap();
+                for key in ["model", "rig", "script"] {
+                    if let Some(toml::Value::String(p)) = t.get_mut(key) {
+                        *p = base.join(&*p).display().to_string();
+                    }
+                }
+            }
+        }
+        let copy = dir.join("cases.toml");
+        std::fs::write(&copy, toml::to_string(&suite).unwrap()).unwrap();
+        let out = dir.join("out").display().to_string();
+        let args: Vec<String> = vec![
+            "test".into(),
+            copy.display().to_string(),
+            "--update".into(),
+            "--out".into(),
+            out,
+        ];
+        run(&args, false);
+        dir
+    })
+}
+
 fn golden(case: &Case) -> PathBuf {
-    Path::new(REPO)
-        .join("tests/frontends/golden")
+    suite_images()
+        .join("golden")
         .join(format!("{}@{}.png", case.name, case.time))
 }
 
 #[test]
-fn suite_front_end_matches_the_goldens_exactly() {
-    let out = temp("suite");
-    let o = out.display().to_string();
-    run(&[
+fn suite_front_end_renders_every_case_and_passes_against_itself() {
+    let dir = suite_images();
+    for c in cases() {
+        assert!(golden(&c).is_file(), "{}: no image from the suite", c.name);
+    }
+    // A second run against those images: thresholds of 0, so every shot must be identical.
+    let out = dir.join("again");
+    let args: Vec<String> = vec![
         "test".into(),
-        SUITE.into(),
+        dir.join("cases.toml").display().to_string(),
         "--out".into(),
-        o.clone(),
-    ], false);
-    // Thresholds of 0: a pass means identical pixels (or FLIP 0 everywhere).
+        out.display().to_string(),
+    ];
+    run(&args, false);
     let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
-            .unwrap();
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let shots = summary["shots"].as_array().unwrap();
     assert_eq!(shots.len(), cases().len());
     for s in shots {
@@ -145,7 +184,12 @@ fn command_line_front_end_matches_the_goldens_exactly() {
     let out = temp("cli");
     for c in cases() {
         let png = out.join(format!("{}.png", c.name));
-        let mut argv = vec!["render".to_owned(), c.model.clone(), "--time".into(), c.time.clone()];
+        let mut argv = vec![
+            "render".to_owned(),
+            c.model.clone(),
+            "--time".into(),
+            c.time.clone(),
+        ];
         argv.extend(c.flags.iter().cloned());
         argv.extend(["-o".to_owned(), png.display().to_string()]);
         run(&argv, false);
@@ -163,7 +207,12 @@ fn viewer_front_end_matches_the_goldens_exactly() {
     let out = temp("viewer");
     for c in cases() {
         let png = out.join(format!("{}.png", c.name));
-        let mut argv = vec!["view".to_owned(), c.model.clone(), "--time".into(), c.time.clone()];
+        let mut argv = vec![
+            "view".to_owned(),
+            c.model.clone(),
+            "--time".into(),
+            c.time.clone(),
+        ];
         argv.extend(c.flags.iter().cloned());
         argv.extend([
             "--screenshot".to_owned(),

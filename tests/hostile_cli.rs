@@ -61,8 +61,14 @@ fn expect_exit(args: &[&str], capped: bool, code: i32, needle: &str) -> String {
     let out = run(args, capped, Duration::from_secs(120));
     let err = String::from_utf8_lossy(&out.stderr).to_string();
     assert_eq!(out.status.code(), Some(code), "puppetry {args:?}:\n{err}");
-    assert!(!err.contains("panicked"), "puppetry {args:?} panicked:\n{err}");
-    assert!(err.contains(needle), "puppetry {args:?}: no {needle:?} in:\n{err}");
+    assert!(
+        !err.contains("panicked"),
+        "puppetry {args:?} panicked:\n{err}"
+    );
+    assert!(
+        err.contains(needle),
+        "puppetry {args:?}: no {needle:?} in:\n{err}"
+    );
     err
 }
 
@@ -84,13 +90,17 @@ fn extreme_frame_ranges_and_rates_are_bad_input_not_panics() {
         expect_exit(&["render", &fox, frames, "-o", &out], true, 2, "--frames");
     }
     expect_exit(
-        &["render", &fox, "--frames", "0..3", "--fps", "1e30", "-o", &out],
+        &[
+            "render", &fox, "--frames", "0..3", "--fps", "1e30", "-o", &out,
+        ],
         true,
         2,
         "--fps",
     );
     expect_exit(
-        &["render", &fox, "--frames", "0..3", "--fps", "NaN", "-o", &out],
+        &[
+            "render", &fox, "--frames", "0..3", "--fps", "NaN", "-o", &out,
+        ],
         true,
         2,
         "--fps",
@@ -123,7 +133,12 @@ fn devices_and_pipes_are_refused_unread() {
     let png = d.join("x.png").display().to_string();
     for source in ["/dev/zero", fifo.as_str()] {
         expect_exit(&["info", &fox, "--rig", source], true, 2, source);
-        expect_exit(&["pose", &fox, "--script", source, "--json"], true, 2, source);
+        expect_exit(
+            &["pose", &fox, "--script", source, "--json"],
+            true,
+            2,
+            source,
+        );
         expect_exit(&["test", source, "--list"], true, 2, source);
         expect_exit(&["rig", source, "-o", &png], true, 2, source);
         expect_exit(&["diff", source, source], true, 2, source);
@@ -139,10 +154,20 @@ fn unwritable_outputs_and_oversized_sheets_exit_2() {
     // A folder cannot be created under a file.
     let under = blocker.join("sub/out.png").display().to_string();
     let fox = model("Fox/Fox.glb");
-    expect_exit(&["render", &fox, "--size", "16x16", "-o", &under], false, 2, "file");
+    expect_exit(
+        &["render", &fox, "--size", "16x16", "-o", &under],
+        false,
+        2,
+        "file",
+    );
     let rig = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/rigs/planar-arm.toml");
     expect_exit(
-        &["rig", &rig.display().to_string(), "-o", &blocker.join("a.glb").display().to_string()],
+        &[
+            "rig",
+            &rig.display().to_string(),
+            "-o",
+            &blocker.join("a.glb").display().to_string(),
+        ],
         true,
         2,
         "a.glb",
@@ -163,8 +188,16 @@ fn unwritable_outputs_and_oversized_sheets_exit_2() {
     let sheet = d.join("sheet.png").display().to_string();
     expect_exit(
         &[
-            "render", &fox, "--frames", "0..4", "--size", "4096x4096", "--contact-sheet",
-            "4x4", "-o", &sheet,
+            "render",
+            &fox,
+            "--frames",
+            "0..4",
+            "--size",
+            "4096x4096",
+            "--contact-sheet",
+            "4x4",
+            "-o",
+            &sheet,
         ],
         false,
         2,
@@ -186,7 +219,12 @@ fn suite_golden_dir_outside_its_folder_needs_a_flag_to_update() {
     .unwrap();
     let s = suite.display().to_string();
     let out = d.join("out").display().to_string();
-    expect_exit(&["test", &s, "--update", "--out", &out], true, 2, "--allow-outside-golden-dir");
+    expect_exit(
+        &["test", &s, "--update", "--out", &out],
+        true,
+        2,
+        "--allow-outside-golden-dir",
+    );
     assert!(!d.join("../elsewhere").exists());
 }
 
@@ -196,7 +234,9 @@ fn a_50000_case_suite_lists_in_linear_time() {
     std::fs::write(d.join("m.glb"), b"").unwrap();
     let mut text = String::with_capacity(50_000 * 60);
     for i in 0..50_000 {
-        text.push_str(&format!("[[case]]\nname = \"c{i}\"\nmodel = \"m.glb\"\ntimes = [0]\n"));
+        text.push_str(&format!(
+            "[[case]]\nname = \"c{i}\"\nmodel = \"m.glb\"\ntimes = [0]\n"
+        ));
     }
     let suite = d.join("s.toml");
     std::fs::write(&suite, text).unwrap();
@@ -207,7 +247,11 @@ fn a_50000_case_suite_lists_in_linear_time() {
         true,
         Duration::from_secs(60),
     );
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert_eq!(String::from_utf8_lossy(&out.stdout).lines().count(), 50_000);
 }
 
@@ -228,10 +272,21 @@ fn info_on_a_200000_deep_chain_prints_linear_output() {
     );
     let path = d.join("deep.gltf");
     std::fs::write(&path, gltf).unwrap();
-    let out = run(&["info", &path.display().to_string()], true, Duration::from_secs(300));
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = run(
+        &["info", &path.display().to_string()],
+        true,
+        Duration::from_secs(300),
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     // 200,000 lines of at most ~100 bytes: linear. (Indented by depth it was ~40 GB.)
     assert!(out.stdout.len() < 40 << 20, "{} bytes", out.stdout.len());
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(text.contains("(depth 199999)"), "the deepest node names its depth");
+    assert!(
+        text.contains("(depth 199999)"),
+        "the deepest node names its depth"
+    );
 }
