@@ -63,4 +63,7 @@ pub use runner::{
     Artefacts, CaseRenderer, ProgressMode, RenderError, Rendered, RunError, RunOptions, Shard,
     ShotResult, Status, SuiteResult, Update, run_suite, select_shots,
 };
-pub use suite::{CaseOptions, CaseTable, Case, OptionsError, MAX_CASES, MAX_TIMES, Suite, SuiteError, format_time};
+pub use suite::{
+    Case, CaseOptions, CaseTable, MAX_CASES, MAX_TIMES, OptionsError, Suite, SuiteError,
+    format_time,
+};

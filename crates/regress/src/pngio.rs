@@ -11,7 +11,9 @@ use std::path::Path;
 
 use image::RgbaImage;
 pub use puppetry_io::png::PngError;
-use puppetry_io::png::{KEY_ADAPTER, KEY_DRIVER, MAX_PNG_SIDE, encode_rgba8, read_rgba8, write_rgba8};
+use puppetry_io::png::{
+    KEY_ADAPTER, KEY_DRIVER, MAX_PNG_SIDE, encode_rgba8, read_rgba8, write_rgba8,
+};
 
 /// `tEXt` keyword under which the adapter name (e.g. `llvmpipe (LLVM 19.1.7, 256 bits)`) is stored.
 pub const ADAPTER_KEY: &str = KEY_ADAPTER;

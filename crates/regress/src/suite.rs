@@ -84,7 +84,9 @@ pub trait CaseOptions: Sized + Clone + fmt::Debug + Send + Sync {
 /// Any keys, kept as a plain TOML table (for tools that do not interpret the options).
 impl CaseOptions for toml::Table {
     fn from_table(table: CaseTable<'_>) -> Result<Self, OptionsError> {
-        Ok(toml::Table::deserialize(toml::de::Deserializer::from(table))?)
+        Ok(toml::Table::deserialize(toml::de::Deserializer::from(
+            table,
+        ))?)
     }
 }
 
@@ -412,7 +414,10 @@ impl<O: CaseOptions> Suite<O> {
         if raw_cases.len() > MAX_CASES {
             return Err(at(
                 0..0,
-                format!("{} cases: a suite holds at most {MAX_CASES}", raw_cases.len()),
+                format!(
+                    "{} cases: a suite holds at most {MAX_CASES}",
+                    raw_cases.len()
+                ),
             ));
         }
         let defaults = split_common(defaults);
@@ -513,12 +518,7 @@ impl<O: CaseOptions> Suite<O> {
             }
             let key_lines: Vec<(String, usize)> = merged
                 .iter()
-                .map(|(k, _)| {
-                    (
-                        k.get_ref().to_string(),
-                        line_column(text, k.span().start).0,
-                    )
-                })
+                .map(|(k, _)| (k.get_ref().to_string(), line_column(text, k.span().start).0))
                 .collect();
             let mut options = O::from_table(Spanned::new(case_span.clone(), merged.clone()))
                 .map_err(|e| parse_error((e, case_span.clone()), Some(&merged)))?;

@@ -103,10 +103,7 @@ fn diff_errors_exit_two() {
     );
     assert_eq!(e.exit_code(), 2);
     let e = diff(&d.join("nope.png"), &d.join("small.png"), None, t).unwrap_err();
-    assert!(
-        matches!(e, DiffError::Read(ReadPngError::Read(_))),
-        "{e:?}"
-    );
+    assert!(matches!(e, DiffError::Read(ReadPngError::Read(_))), "{e:?}");
 }
 
 #[test]

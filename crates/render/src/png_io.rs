@@ -20,7 +20,10 @@ pub fn adapter_text(adapter: &AdapterInfo) -> [(&'static str, String); 3] {
     ]
 }
 
-fn chunks<'a>(adapter: &'a [(&'static str, String); 3], extra: &[(&'a str, &'a str)]) -> Vec<(&'a str, &'a str)> {
+fn chunks<'a>(
+    adapter: &'a [(&'static str, String); 3],
+    extra: &[(&'a str, &'a str)],
+) -> Vec<(&'a str, &'a str)> {
     let mut text: Vec<(&str, &str)> = adapter.iter().map(|(k, v)| (*k, v.as_str())).collect();
     text.extend_from_slice(extra);
     text
@@ -38,7 +41,13 @@ pub fn encode_png<W: Write>(
     extra: &[(&str, &str)],
 ) -> Result<(), PngError> {
     let a = adapter_text(adapter);
-    puppetry_io::png::encode_rgba8(w, image.width, image.height, &image.rgba8, &chunks(&a, extra))
+    puppetry_io::png::encode_rgba8(
+        w,
+        image.width,
+        image.height,
+        &image.rgba8,
+        &chunks(&a, extra),
+    )
 }
 
 /// Writes `image` to `path` as PNG (see [`encode_png`]), creating its folder.
@@ -52,7 +61,13 @@ pub fn write_png(
     extra: &[(&str, &str)],
 ) -> Result<(), PngError> {
     let a = adapter_text(adapter);
-    puppetry_io::png::write_rgba8(path, image.width, image.height, &image.rgba8, &chunks(&a, extra))
+    puppetry_io::png::write_rgba8(
+        path,
+        image.width,
+        image.height,
+        &image.rgba8,
+        &chunks(&a, extra),
+    )
 }
 
 /// A decoded PNG: pixels as RGBA8 and its text chunks (tEXt, zTXt and iTXt), in file order.
