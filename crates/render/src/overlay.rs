@@ -79,13 +79,13 @@ impl FromStr for OverlayLayers {
                         normals: true,
                     }
                 }
-                "skeleton" | "bones" => l.skeleton = true,
+                "skeleton" => l.skeleton = true,
                 "joints" => l.joints = true,
                 "axes" => l.axes = true,
                 "names" => l.names = true,
-                "targets" | "ik" => l.targets = true,
+                "targets" => l.targets = true,
                 "bounds" => l.bounds = true,
-                "wireframe" | "wire" => l.wireframe = true,
+                "wireframe" => l.wireframe = true,
                 "normals" => l.normals = true,
                 _ => return Err(OverlayParseError(part.to_string())),
             }
