@@ -27,10 +27,12 @@ pub struct RenderSpec {
     #[arg(long, allow_hyphen_values = true, requires = "eye")]
     pub up: Option<Vec3Arg>,
     /// Vertical field of view in degrees, in (0, 180) (default 45).
-    #[arg(long)]
+    #[arg(long, value_parser = parse_fov)]
+    #[serde(deserialize_with = "de_fov")]
     pub fov: Option<f32>,
     /// Orthographic projection showing HEIGHT metres top to bottom.
-    #[arg(long, value_name = "HEIGHT", conflicts_with = "fov")]
+    #[arg(long, value_name = "HEIGHT", conflicts_with = "fov", value_parser = parse_ortho)]
+    #[serde(deserialize_with = "de_ortho")]
     pub ortho: Option<f32>,
     /// Overlay layers: skeleton,joints,axes,names,targets,bounds,wireframe,normals, all or none.
     #[arg(long, default_value_t = RenderSpec::default().overlay)]
@@ -47,6 +49,54 @@ pub struct RenderSpec {
     /// Adapter: auto, vulkan, gl, or part of an adapter name (e.g. llvmpipe).
     #[arg(long, default_value_t = RenderSpec::default().adapter)]
     pub adapter: Adapter,
+}
+
+/// A field of view in (0, 180) degrees: the one rule for `--fov` and `fov`.
+fn fov_value(v: f32) -> Result<f32, String> {
+    if v > 0.0 && v < 180.0 {
+        Ok(v)
+    } else {
+        Err(format!(
+            "bad fov {v}: the vertical field of view in degrees must be in (0, 180)"
+        ))
+    }
+}
+
+/// An orthographic view height > 0 metres: the one rule for `--ortho` and `ortho`.
+fn ortho_value(v: f32) -> Result<f32, String> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!(
+            "bad ortho {v}: the orthographic view height in metres must be > 0"
+        ))
+    }
+}
+
+fn parse_fov(s: &str) -> Result<f32, String> {
+    fov_value(
+        s.trim()
+            .parse()
+            .map_err(|_| format!("bad fov {s:?}: not a number"))?,
+    )
+}
+
+fn parse_ortho(s: &str) -> Result<f32, String> {
+    ortho_value(
+        s.trim()
+            .parse()
+            .map_err(|_| format!("bad ortho {s:?}: not a number"))?,
+    )
+}
+
+fn de_fov<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<f32>, D::Error> {
+    let v = f32::deserialize(d)?;
+    fov_value(v).map(Some).map_err(serde::de::Error::custom)
+}
+
+fn de_ortho<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<f32>, D::Error> {
+    let v = f32::deserialize(d)?;
+    ortho_value(v).map(Some).map_err(serde::de::Error::custom)
 }
 
 impl Default for RenderSpec {
@@ -101,18 +151,10 @@ impl RenderSpec {
     pub fn projection(&self) -> Result<Projection, String> {
         match (self.ortho, self.fov) {
             (Some(_), Some(_)) => Err("give fov or ortho, not both".into()),
-            (Some(h), None) if h.is_finite() && h > 0.0 => {
-                Ok(Projection::Orthographic { height: h })
+            (Some(h), None) => ortho_value(h).map(|height| Projection::Orthographic { height }),
+            (None, Some(f)) => {
+                fov_value(f).map(|fov_y_degrees| Projection::Perspective { fov_y_degrees })
             }
-            (Some(h), None) => Err(format!(
-                "bad ortho {h}: the orthographic view height in metres must be > 0"
-            )),
-            (None, Some(f)) if f > 0.0 && f < 180.0 => {
-                Ok(Projection::Perspective { fov_y_degrees: f })
-            }
-            (None, Some(f)) => Err(format!(
-                "bad fov {f}: the vertical field of view in degrees must be in (0, 180)"
-            )),
             (None, None) => Ok(Projection::default()),
         }
     }
