@@ -325,7 +325,7 @@ mod tests {
         encode_rgba8(&mut b, 3, 2, &rgba, &text).unwrap();
         assert_eq!(a, b);
         let back = decode_rgba8(std::io::Cursor::new(&a)).unwrap();
-        assert_eq!((back.width, back.height, back.rgba), (3, 2, rgba));
+        assert_eq!((back.width, back.height, &back.rgba), (3, 2, &rgba));
         assert_eq!(back.text("puppetry:time"), Some("0.5"));
         assert_eq!(
             back.text(KEY_ADAPTER),
