@@ -9,7 +9,7 @@ fn main() -> ExitCode {
         eprintln!("usage: check_suite SUITE.toml");
         return ExitCode::from(2);
     };
-    match puppetry_regress::Suite::load(&path) {
+    match puppetry_regress::Suite::<toml::Table>::load(&path) {
         Ok(suite) => {
             for case in &suite.cases {
                 for &t in &case.times {
