@@ -10,6 +10,7 @@
 //! wrote (`puppetry rig … -o arm.glb`, then `puppetry info arm.glb`).
 
 use std::path::{Path, PathBuf};
+use std::os::unix::process::CommandExt;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -248,7 +249,10 @@ fn every_documented_command_runs() {
         }
         let argv = argv(&c.line);
         let started = Instant::now();
+        // Its own process group, so stopping an interactive viewer stops `xvfb-run`'s
+        // children too (an orphaned viewer would hold stderr open for ever).
         let mut child = Command::new(&argv[0])
+            .process_group(0)
             .args(&argv[1..])
             .current_dir(&dir)
             .env("RUST_LOG", "warn")
@@ -274,6 +278,9 @@ fn every_documented_command_runs() {
             Some(s) => s.success(),
             // Still running: right for an interactive viewer, a hang for anything else.
             None => {
+                let _ = Command::new("kill")
+                    .args(["-KILL", "--", &format!("-{}", child.id())])
+                    .status();
                 let _ = child.kill();
                 interactive(&argv)
             }
