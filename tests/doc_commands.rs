@@ -9,8 +9,8 @@
 //! the repository. They run in document order, so a command may use a file an earlier one
 //! wrote (`puppetry rig … -o arm.glb`, then `puppetry info arm.glb`).
 
-use std::path::{Path, PathBuf};
 use std::os::unix::process::CommandExt;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
