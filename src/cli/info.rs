@@ -72,10 +72,10 @@ fn joint_indexes(model: &Model) -> JointIndexes {
     let mut skins: Vec<Vec<usize>> = vec![Vec::new(); skel.len()];
     for (i, s) in a.skins.iter().enumerate() {
         for j in &s.joints {
-            if let Some(list) = skins.get_mut(j.get()) {
-                if list.last() != Some(&i) {
-                    list.push(i);
-                }
+            if let Some(list) = skins.get_mut(j.get())
+                && list.last() != Some(&i)
+            {
+                list.push(i);
             }
         }
     }

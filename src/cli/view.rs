@@ -49,12 +49,12 @@ pub fn run(args: ViewArgs) -> Result<ExitCode> {
         || args.time.is_some()
         || args.screenshot.is_some()
         || args.window_screenshot.is_some();
-    if let Some(t) = args.time {
-        if !t.is_finite() {
-            return Err(super::bad_input(anyhow::anyhow!(
-                "--time must be a finite number of seconds"
-            )));
-        }
+    if let Some(t) = args.time
+        && !t.is_finite()
+    {
+        return Err(super::bad_input(anyhow::anyhow!(
+            "--time must be a finite number of seconds"
+        )));
     }
     let options = ViewerOptions {
         model: args.model,

@@ -352,12 +352,11 @@ impl<O: CaseOptions> Suite<O> {
             let span = e.span.or(Some(fallback));
             let (line, column) = span.clone().map_or((1, 1), |s| line_column(text, s.start));
             let mut message = e.message;
-            if let (Some(t), Some(s)) = (table, span) {
-                if let Some(k) = key_at(t, &s) {
-                    if !message.contains(k) {
-                        message = format!("{k}: {message}");
-                    }
-                }
+            if let (Some(t), Some(s)) = (table, span)
+                && let Some(k) = key_at(t, &s)
+                && !message.contains(k)
+            {
+                message = format!("{k}: {message}");
             }
             SuiteError::Parse {
                 path: path.to_owned(),

@@ -13,8 +13,7 @@ use crate::spec::{PoseSpec, RenderSpec};
 use glam::Vec3;
 use puppetry_ik as ik;
 use puppetry_render::{
-    AdapterInfo, Camera, FrameSettings, Gpu, GpuModel, IkChainOverlay, OffscreenTarget, Overlay,
-    Pose, Renderer, RendererOptions, RgbaImage,
+    AdapterInfo, Camera, Gpu, GpuModel, IkChainOverlay, OffscreenTarget, Pose, Renderer, RgbaImage,
 };
 use puppetry_rig::{self as rig, JointKind};
 use thiserror::Error;
@@ -169,16 +168,11 @@ impl Animator {
     /// # Errors
     /// As [`Animator::frame_at`].
     pub fn animated_bounds(&mut self, extra_times: &[f32]) -> Result<Aabb, ModelError> {
-        let mut times: Vec<f32> = extra_times.to_vec();
-        if self.script.is_some() {
-            let end = times.iter().copied().fold(0.0f32, f32::max).max(1.0);
-            times.extend((0..16).map(|i| end * i as f32 / 15.0));
-        } else if let Some(c) = self.clip {
-            let d = self.model.asset.clips[c].duration;
-            times.extend((0..16).map(|i| d * i as f32 / 15.0));
-        } else {
-            times.push(0.0);
-        }
+        let times = crate::picture::bound_times(
+            extra_times,
+            self.script.is_some(),
+            self.clip.map(|c| self.model.asset.clips[c].duration),
+        );
         let mut b = Aabb::EMPTY;
         for t in times {
             let (frame, _) = self.frame_at(t)?;
@@ -243,11 +237,7 @@ impl RenderSession {
         // No on-disk pipeline cache: lavapipe gains nothing measurable from it (first PNG
         // in ~0.4 s without), and concurrent test processes sharing one cache file are a
         // risk not worth taking.
-        let options = RendererOptions {
-            sample_count: render.msaa.samples(),
-            ..RendererOptions::default()
-        };
-        let renderer = Renderer::new(&gpu, &options)?;
+        let renderer = Renderer::new(&gpu, &crate::picture::renderer_options(render))?;
         let gpu_model = renderer.upload(&animator.model.asset).map_err(|source| {
             RenderSessionError::Upload {
                 file: animator.model.asset.source.display().to_string(),
@@ -296,22 +286,14 @@ impl RenderSession {
     /// # Errors
     /// A GPU failure or a frame that does not fit the model.
     pub fn render_frame(&mut self, frame: &Frame) -> Result<RgbaImage, RenderSessionError> {
-        let model = &self.animator.model;
-        let morph: Vec<Vec<f32>> = model
-            .asset
-            .instances
-            .iter()
-            .map(|i| frame.weights[i.joint.get()].clone())
-            .collect();
-        let mut settings = FrameSettings::new(self.camera, self.bounds);
-        settings.background = self.render.background();
-        settings.floor = self.render.floor.0;
-        settings.overlay = Overlay {
-            layers: self.render.overlay.0,
-            chains: self.animator.chains(),
-            dof_axes: &self.dof_axes,
-            ..Overlay::default()
-        };
+        let morph = crate::picture::morph_weights(&self.animator.model, frame);
+        let settings = crate::picture::frame_settings(
+            &self.render,
+            self.camera,
+            self.bounds,
+            self.animator.chains(),
+            &self.dof_axes,
+        );
         let pose = Pose {
             joint_world: &frame.world,
             morph_weights: &morph,

@@ -131,15 +131,15 @@ impl RenderSpec {
         if self.eye.is_none() && (self.look_at.is_some() || self.up.is_some()) {
             return Err("look_at and up need eye".into());
         }
-        if let (Some(eye), Some(at)) = (self.eye, self.look_at) {
-            if (eye.0 - at.0).length_squared() < 1e-12 {
-                return Err("eye and look_at are the same point".into());
-            }
+        if let (Some(eye), Some(at)) = (self.eye, self.look_at)
+            && (eye.0 - at.0).length_squared() < 1e-12
+        {
+            return Err("eye and look_at are the same point".into());
         }
-        if let Some(up) = self.up {
-            if up.0.length_squared() < 1e-12 {
-                return Err("up must not be the zero vector".into());
-            }
+        if let Some(up) = self.up
+            && up.0.length_squared() < 1e-12
+        {
+            return Err("up must not be the zero vector".into());
         }
         Ok(())
     }
