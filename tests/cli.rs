@@ -483,7 +483,7 @@ fn pose_ik_bad_requests_exit_2() {
         ),
         (
             "Skeleton_arm_joint_L__4_..Skeleton_arm_joint_L__2_=0,1",
-            "3 numbers",
+            "expected 3 finite numbers",
         ),
         (
             "Skeleton_arm_joint_L__4_..Skeleton_arm_joint_L__2_=0,nan,0",
