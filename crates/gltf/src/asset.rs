@@ -46,9 +46,64 @@ pub struct Asset {
     pub extensions_used: Vec<String>,
     /// `extensionsRequired` of the file (all supported, or import fails).
     pub extensions_required: Vec<String>,
+    /// The file's `EXT_meshopt_compression` / `KHR_meshopt_compression` buffer views (all
+    /// decoded at import), with their stored and decoded sizes; empty for other files.
+    pub compressed_views: Vec<crate::meshopt::CompressedView>,
     /// What the importer tolerated or changed, in the order found (see
     /// [`crate::WarningCode`]); empty for a clean file and for hand-built assets.
     pub warnings: Vec<ImportWarning>,
+    /// The file's own values where import changes or drops them, and the accessors the
+    /// data came from: only with [`crate::ImportOptions::keep_raw`] (for a linter).
+    pub raw: Option<RawData>,
+}
+
+/// What import changes or drops, as the file has it, and where data came from, kept by
+/// [`crate::ImportOptions::keep_raw`] so that a linter (`puppetry check`) sees the file's
+/// own values. Indices are glTF indices (meshes, primitives, accessors, nodes, animations).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RawData {
+    /// Per mesh, per primitive: where its skin influences came from.
+    pub primitives: Vec<Vec<RawPrimitive>>,
+    /// Per skin: its `inverseBindMatrices` accessor, if any.
+    pub inverse_bind_accessors: Vec<Option<usize>>,
+    /// Every channel with a node and a `translation`, `rotation`, `scale` or `weights`
+    /// path, in file order (also those import drops).
+    pub channels: Vec<RawChannel>,
+}
+
+/// Accessors of a primitive's influence sets (`JOINTS_n`, `WEIGHTS_n`, by set `n`).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct RawPrimitive {
+    /// Accessor of `JOINTS_n`, per set.
+    pub joints: Vec<usize>,
+    /// Accessor of `WEIGHTS_n`, per set.
+    pub weights: Vec<usize>,
+}
+
+/// One animation channel as the file has it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RawChannel {
+    /// Animation index.
+    pub animation: usize,
+    /// Channel index in the animation.
+    pub channel: usize,
+    /// Target node (glTF index).
+    pub node: usize,
+    /// Target path: `translation`, `rotation`, `scale` or `weights`.
+    pub path: String,
+    /// Sampler's input (times) accessor.
+    pub input: usize,
+    /// Sampler's output (values) accessor.
+    pub output: usize,
+    /// Key times as in the file (empty for a node outside the scene: not decoded).
+    pub times: Vec<f32>,
+    /// Rotation values as in the file, before normalisation (rotation channels only;
+    /// CUBICSPLINE: in-tangent, value, out-tangent per key).
+    pub rotations: Vec<glam::Quat>,
+    /// Whether the channel became a clip track: `false` for a node outside the scene, key
+    /// times that do not increase, or a zero rotation key, which import without
+    /// `keep_raw` refuses.
+    pub imported: bool,
 }
 
 /// A scene of the file.
@@ -246,6 +301,8 @@ pub struct Material {
     pub alpha_mode: AlphaMode,
     /// Double-sided.
     pub double_sided: bool,
+    /// `KHR_materials_unlit`: drawn as its base colour, without lighting.
+    pub unlit: bool,
 }
 
 impl Default for Material {
@@ -263,6 +320,7 @@ impl Default for Material {
             emissive_texture: None,
             alpha_mode: AlphaMode::Opaque,
             double_sided: false,
+            unlit: false,
         }
     }
 }

@@ -4,7 +4,7 @@
 use super::accessors::{ANY_NORM_COMPS, Allowed, FLOAT, POSITION_COMPS, vec3s};
 use super::scene::unit_quat;
 use super::{Ctx, R, bounded, check_index, invalid};
-use crate::asset::Mesh;
+use crate::asset::{Mesh, RawChannel};
 use crate::warning::WarningCode as W;
 use glam::Quat;
 use puppetry_anim::{Clip, Interpolation, Track, WeightsTrack};
@@ -74,16 +74,30 @@ impl<'a> Ctx<'a> {
                     ),
                 );
             }
+            let sampler = anim
+                .samplers
+                .get(s)
+                .ok_or_else(|| invalid(&cptr, "sampler vanished"))?;
+            let mut raw = self.raw.is_some().then(|| RawChannel {
+                animation: a,
+                channel: c,
+                node,
+                path: path.to_owned(),
+                input: sampler.input,
+                output: sampler.output,
+                times: Vec::new(),
+                rotations: Vec::new(),
+                imported: false,
+            });
             let Some(joint) = joint_of_node.get(node).copied().flatten() else {
+                if let (Some(all), Some(raw)) = (&mut self.raw, raw) {
+                    all.channels.push(raw);
+                }
                 log::debug!(
                     "animation {a} channel {c} targets node {node}, outside the scene: dropped"
                 );
                 continue;
             };
-            let sampler = anim
-                .samplers
-                .get(s)
-                .ok_or_else(|| invalid(&cptr, "sampler vanished"))?;
             let sptr = format!("/animations/{a}/samplers/{s}");
             let interpolation = match sampler.interpolation.as_deref().unwrap_or("LINEAR") {
                 "LINEAR" => Interpolation::Linear,
@@ -103,12 +117,16 @@ impl<'a> Ctx<'a> {
                 &["SCALAR"],
                 FLOAT,
             )?;
+            // With keep_raw, a channel import cannot use is kept in `raw` only.
+            let mut usable = true;
             for k in 1..times.len() {
                 let (t0, t1) = (
                     times.get(k - 1).copied().unwrap_or(0.0),
                     times.get(k).copied().unwrap_or(0.0),
                 );
-                if t1 <= t0 {
+                if t1 <= t0 && raw.is_some() {
+                    usable = false;
+                } else if t1 <= t0 {
                     return Err(invalid(
                         format!("/accessors/{}", sampler.input),
                         format!(
@@ -183,6 +201,44 @@ impl<'a> Ctx<'a> {
                     ),
                 ));
             }
+            if let Some(raw) = &mut raw {
+                raw.times.clone_from(&times);
+                if path == "rotation" {
+                    raw.rotations = values
+                        .chunks_exact(4)
+                        .map(|q| Quat::from_xyzw(q[0], q[1], q[2], q[3]))
+                        .collect();
+                }
+            }
+            let mut quats = Vec::new();
+            if path == "rotation" {
+                quats.reserve(values.len() / 4);
+                for (k, q) in values.chunks_exact(4).enumerate() {
+                    let q = Quat::from_xyzw(q[0], q[1], q[2], q[3]);
+                    let is_value = per_key == 1 || k % 3 == 1;
+                    if !is_value {
+                        quats.push(q);
+                        continue;
+                    }
+                    match unit_quat(q) {
+                        Some(unit) => quats.push(unit),
+                        None if raw.is_some() => usable = false,
+                        None => {
+                            return Err(invalid(
+                                format!("/accessors/{}", sampler.output),
+                                format!("rotation key {} is a zero quaternion", k / per_key),
+                            ));
+                        }
+                    }
+                }
+            }
+            if let (Some(all), Some(mut raw)) = (&mut self.raw, raw) {
+                raw.imported = usable;
+                all.channels.push(raw);
+            }
+            if !usable {
+                continue;
+            }
             duration = duration.max(times.last().copied().unwrap_or(0.0));
             match path {
                 "translation" | "scale" => {
@@ -198,30 +254,12 @@ impl<'a> Ctx<'a> {
                         clip.scales.push(track);
                     }
                 }
-                "rotation" => {
-                    let mut quats = Vec::with_capacity(values.len() / 4);
-                    for (k, q) in values.chunks_exact(4).enumerate() {
-                        let q = Quat::from_xyzw(q[0], q[1], q[2], q[3]);
-                        let is_value = per_key == 1 || k % 3 == 1;
-                        if is_value {
-                            let unit = unit_quat(q).ok_or_else(|| {
-                                invalid(
-                                    format!("/accessors/{}", sampler.output),
-                                    format!("rotation key {} is a zero quaternion", k / per_key),
-                                )
-                            })?;
-                            quats.push(unit);
-                        } else {
-                            quats.push(q);
-                        }
-                    }
-                    clip.rotations.push(Track {
-                        joint,
-                        interpolation,
-                        times,
-                        values: quats,
-                    });
-                }
+                "rotation" => clip.rotations.push(Track {
+                    joint,
+                    interpolation,
+                    times,
+                    values: quats,
+                }),
                 _ => clip.weights.push(WeightsTrack {
                     joint,
                     interpolation,

@@ -307,11 +307,12 @@ impl<'a> Ctx<'a> {
 }
 
 /// Every primitive drawn with a skin has influences, and every weighted joint exists in
-/// the skin.
+/// the skin (unless `keep_raw`: a linter reports those joints itself).
 pub(super) fn check_skinned_influences(
     instances: &[MeshInstance],
     meshes: &[Mesh],
     skins: &[Skin],
+    keep_raw: bool,
 ) -> R<()> {
     for inst in instances {
         let (Some(s), Some(mesh)) = (inst.skin, meshes.get(inst.mesh)) else {
@@ -329,6 +330,9 @@ pub(super) fn check_skinned_influences(
                     ),
                 ));
             };
+            if keep_raw {
+                continue;
+            }
             for (slot, (&jt, &w)) in inf.joints.iter().zip(&inf.weights).enumerate() {
                 if w != 0.0 && usize::from(jt) >= joint_count {
                     let per = inf.per_vertex.max(1);

@@ -30,7 +30,7 @@ mod meshes;
 mod scene;
 mod skins;
 
-use crate::asset::{Asset, SceneInfo};
+use crate::asset::{Asset, RawData, RawPrimitive, SceneInfo};
 use crate::error::{ImportError, ImportErrorKind as K};
 use crate::warning::Warnings;
 use crate::{glb, json};
@@ -38,14 +38,16 @@ use materials::{material, texture};
 use meshes::check_skinned_influences;
 use scene::{SceneGraph, instances, scene_graph};
 use skins::check_rest_pose;
-use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
 /// Extensions whose presence in `extensionsRequired` is accepted.
-pub const SUPPORTED_EXTENSIONS: [&str; 3] = [
+pub const SUPPORTED_EXTENSIONS: [&str; 6] = [
     "KHR_mesh_quantization",
     "KHR_texture_transform",
     "KHR_materials_emissive_strength",
+    "KHR_materials_unlit",
+    "EXT_meshopt_compression",
+    "KHR_meshopt_compression",
 ];
 
 /// How to import.
@@ -66,6 +68,13 @@ pub struct ImportOptions {
     /// side are refused whatever this says. `u32::MAX` keeps every image as it is; 0 counts
     /// as 1.
     pub max_texture_dimension: u32,
+    /// Keep the file's own values where import changes or refuses them, for a linter:
+    /// [`Asset::raw`] gets the influence and inverse bind accessors, and every channel's
+    /// key times and raw rotation keys; influences on joints outside the skin, key times
+    /// that do not increase and zero rotation keys are then kept (the channel only in
+    /// [`Asset::raw`]) instead of refused. Such an asset is for inspection, not for
+    /// skinning: its joint indices may be out of range. Default `false`.
+    pub keep_raw: bool,
 }
 
 /// Default of [`ImportOptions::max_texture_dimension`]: 4096 pixels.
@@ -86,6 +95,7 @@ impl Default for ImportOptions {
             scene: None,
             max_decoded_bytes: 1 << 30,
             max_texture_dimension: DEFAULT_MAX_TEXTURE_DIMENSION,
+            keep_raw: false,
         }
     }
 }
@@ -251,11 +261,13 @@ impl Budget {
 
 struct Ctx<'a> {
     doc: &'a json::Root,
-    buffers: Vec<Cow<'a, [u8]>>,
+    buffers: buffers::BufferData<'a>,
     budget: &'a mut Budget,
     base_dir: Option<&'a Path>,
     options: &'a ImportOptions,
     warnings: Warnings,
+    /// Filled with [`ImportOptions::keep_raw`].
+    raw: Option<RawData>,
 }
 
 fn run(
@@ -321,11 +333,12 @@ fn build(
 ) -> R<Asset> {
     let mut ctx = Ctx {
         doc: &doc,
-        buffers: Vec::new(),
+        buffers: buffers::BufferData::default(),
         budget,
         base_dir,
         options,
         warnings: Warnings::new(source_name),
+        raw: options.keep_raw.then(RawData::default),
     };
     ctx.load_buffers(bin)?;
     ctx.check_views()?;
@@ -341,7 +354,7 @@ fn build(
         let used = skin_used.get(s).copied().unwrap_or(false);
         skins.push(ctx.skin(s, used, &graph)?);
     }
-    check_skinned_influences(&instances, &meshes, &skins)?;
+    check_skinned_influences(&instances, &meshes, &skins, options.keep_raw)?;
     check_rest_pose(&graph.skeleton, &graph.node_of_joint, &skins)?;
     let images = (0..doc.images.len())
         .map(|i| ctx.image(i))
@@ -368,7 +381,22 @@ fn build(
         node_of_joint,
         joint_of_node,
     } = graph;
-    let Ctx { warnings, .. } = ctx;
+    let Ctx {
+        warnings,
+        raw,
+        buffers,
+        ..
+    } = ctx;
+    let compressed = buffers.compressed;
+    let raw = raw.map(|mut raw| {
+        raw.primitives = doc
+            .meshes
+            .iter()
+            .map(|m| m.primitives.iter().map(raw_primitive).collect())
+            .collect();
+        raw.inverse_bind_accessors = doc.skins.iter().map(|s| s.inverse_bind_matrices).collect();
+        raw
+    });
     // Moved, not cloned: the document is not needed any more.
     let json::Root {
         scenes,
@@ -400,6 +428,22 @@ fn build(
         clips,
         extensions_used,
         extensions_required,
+        compressed_views: compressed,
         warnings: warnings.into_vec(),
+        raw,
     })
+}
+
+/// The accessors of a primitive's `JOINTS_n` / `WEIGHTS_n` sets, by set (the sets were
+/// checked to pair up and run 0, 1, 2, ... when the primitive was read).
+fn raw_primitive(p: &json::Primitive) -> RawPrimitive {
+    let set = |prefix: &str| -> Vec<usize> {
+        (0..)
+            .map_while(|n| p.attributes.get(&format!("{prefix}{n}")).copied())
+            .collect()
+    };
+    RawPrimitive {
+        joints: set("JOINTS_"),
+        weights: set("WEIGHTS_"),
+    }
 }
