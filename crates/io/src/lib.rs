@@ -21,6 +21,9 @@ pub const MAX_SUITE_FILE: u64 = 16 << 20;
 pub const MAX_REPLAY_FILE: u64 = 16 << 20;
 /// Largest PNG read by `diff` and the suite runner (goldens): 256 MiB.
 pub const MAX_PNG_FILE: u64 = 256 << 20;
+/// Largest BVH motion-capture file (a model given as `.bvh`): 64 MiB (hours of 60-joint
+/// capture at 120 Hz; a bigger file is almost surely not one).
+pub const MAX_BVH_FILE: u64 = 64 << 20;
 
 /// Why a file could not be read.
 #[derive(Debug, thiserror::Error)]
