@@ -85,7 +85,7 @@ pub enum ImportErrorKind {
     },
     /// A required extension is not supported.
     #[error(
-        "required extension {name} is not supported (supported: KHR_mesh_quantization, KHR_texture_transform, KHR_materials_emissive_strength)"
+        "required extension {name} is not supported (supported: KHR_mesh_quantization, KHR_texture_transform, KHR_materials_emissive_strength, KHR_materials_unlit)"
     )]
     UnsupportedExtension {
         /// The extension name.

@@ -719,6 +719,17 @@ fn material(
     if m.double_sided {
         o.insert("doubleSided".into(), json!(true));
     }
+    if m.unlit {
+        if let Some(Value::Object(e)) = o.get_mut("extensions") {
+            e.insert("KHR_materials_unlit".into(), json!({}));
+        } else {
+            o.insert(
+                "extensions".into(),
+                json!({ "KHR_materials_unlit": {} }),
+            );
+        }
+        exts.push("KHR_materials_unlit");
+    }
     Ok(Value::Object(o))
 }
 

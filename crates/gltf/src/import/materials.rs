@@ -1,5 +1,5 @@
 //! Materials, textures and samplers (metallic-roughness, `KHR_texture_transform`,
-//! `KHR_materials_emissive_strength`).
+//! `KHR_materials_emissive_strength`, `KHR_materials_unlit`).
 
 use super::{R, check_index, finite, invalid};
 use crate::asset::{
@@ -285,5 +285,6 @@ pub(super) fn material(
         )?,
         alpha_mode,
         double_sided: m.double_sided,
+        unlit: m.extensions.as_ref().is_some_and(|e| e.unlit.is_some()),
     })
 }
