@@ -17,6 +17,11 @@
 //!
 //! The family is the best the CPU has unless `PUPPETRY_SIMD` or
 //! [`KernelFamily::force_on_this_thread`] says otherwise (see [`KernelFamily`]).
+//!
+//! Dual-quaternion skinning ([`SkinningMethod::DualQuaternion`]) is in
+//! [`dual_quaternion`]: [`joint_dual_quaternions`] splits the joint matrices once per
+//! frame, [`skin_dual_quaternion`] and [`skin_dual_quaternion_fixed`] blend them (scalar
+//! on every family).
 
 use glam::{Mat3, Mat4, Vec3, Vec4};
 
@@ -24,6 +29,7 @@ use glam::{Mat3, Mat4, Vec3, Vec4};
 mod avx2;
 #[cfg(target_arch = "x86_64")]
 mod avx512;
+pub mod dual_quaternion;
 mod family;
 mod scalar;
 #[cfg(test)]
@@ -31,6 +37,10 @@ mod tests;
 #[cfg(target_arch = "x86_64")]
 mod x86;
 
+pub use dual_quaternion::{
+    JointDq, SkinningMethod, joint_dual_quaternions, skin_dual_quaternion,
+    skin_dual_quaternion_fixed,
+};
 pub use family::{ENV_VAR, FamilyUnavailable, KernelFamily, UnknownFamily};
 
 /// Per-vertex joint influences, `per_vertex` slots per vertex (4 per JOINTS_n set).
