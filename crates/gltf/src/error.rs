@@ -85,7 +85,7 @@ pub enum ImportErrorKind {
     },
     /// A required extension is not supported.
     #[error(
-        "required extension {name} is not supported (supported: KHR_mesh_quantization, KHR_texture_transform, KHR_materials_emissive_strength, KHR_materials_unlit)"
+        "required extension {name} is not supported (supported: KHR_mesh_quantization, KHR_texture_transform, KHR_materials_emissive_strength, KHR_materials_unlit, EXT_meshopt_compression, KHR_meshopt_compression)"
     )]
     UnsupportedExtension {
         /// The extension name.
@@ -148,6 +148,18 @@ pub enum ImportErrorKind {
     /// Any other violation of the glTF spec, described with its values.
     #[error("{0}")]
     Invalid(String),
+    /// A compressed buffer view (`EXT_meshopt_compression`, `KHR_meshopt_compression`)
+    /// breaks the extension's rules or does not decode. Re-export the file with the tool
+    /// that made it (gltfpack, glTF-Transform), or without compression.
+    #[error("bufferView {view} ({extension}): {problem}")]
+    Compression {
+        /// The buffer view.
+        view: usize,
+        /// The extension's name.
+        extension: &'static str,
+        /// What is wrong.
+        problem: crate::meshopt::MeshoptError,
+    },
 }
 
 /// Why an [`crate::Asset`] could not be written as GLB.

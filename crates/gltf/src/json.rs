@@ -145,6 +145,29 @@ pub struct BufferView {
     pub byte_offset: u64,
     pub byte_length: u64,
     pub byte_stride: Option<u64>,
+    pub extensions: Option<BufferViewExtensions>,
+}
+
+#[derive(Debug, Deserialize, Default)]
+pub struct BufferViewExtensions {
+    #[serde(rename = "EXT_meshopt_compression")]
+    pub ext_meshopt: Option<MeshoptView>,
+    #[serde(rename = "KHR_meshopt_compression")]
+    pub khr_meshopt: Option<MeshoptView>,
+}
+
+/// A compressed view's source range and layout (EXT_ and KHR_meshopt_compression).
+#[derive(Debug, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct MeshoptView {
+    pub buffer: usize,
+    #[serde(default)]
+    pub byte_offset: u64,
+    pub byte_length: u64,
+    pub byte_stride: u64,
+    pub count: u64,
+    pub mode: String,
+    pub filter: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -152,6 +175,23 @@ pub struct BufferView {
 pub struct Buffer {
     pub uri: Option<String>,
     pub byte_length: u64,
+    pub extensions: Option<BufferExtensions>,
+}
+
+#[derive(Debug, Deserialize, Default)]
+pub struct BufferExtensions {
+    #[serde(rename = "EXT_meshopt_compression")]
+    pub ext_meshopt: Option<MeshoptBuffer>,
+    #[serde(rename = "KHR_meshopt_compression")]
+    pub khr_meshopt: Option<MeshoptBuffer>,
+}
+
+/// A buffer's meshopt extension object: `fallback` marks a buffer only compressed views
+/// reference (its bytes, if any, are the uncompressed copy and need not be read).
+#[derive(Debug, Deserialize, Default)]
+pub struct MeshoptBuffer {
+    #[serde(default)]
+    pub fallback: bool,
 }
 
 #[derive(Debug, Deserialize)]

@@ -20,6 +20,7 @@ mod export;
 mod glb;
 mod import;
 mod json;
+pub mod meshopt;
 mod uri;
 mod warning;
 

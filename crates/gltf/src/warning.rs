@@ -70,6 +70,10 @@ pub enum WarningCode {
     /// An image is larger than [`crate::ImportOptions::max_texture_dimension`] and was
     /// downscaled to fit.
     ImageDownscaled,
+    /// An `EXT_meshopt_compression` view holds a version-1 attribute stream (header
+    /// `0xa1`), which only `KHR_meshopt_compression` defines. It is decoded anyway, as
+    /// meshoptimizer's decoder (and so three.js) does.
+    MeshoptVersion1InExt,
 }
 
 impl WarningCode {
@@ -99,6 +103,7 @@ impl WarningCode {
             Self::SkinOutsideScene => "skin-outside-scene",
             Self::BufferLongerThanByteLength => "buffer-longer-than-byte-length",
             Self::ImageDownscaled => "image-downscaled",
+            Self::MeshoptVersion1InExt => "meshopt-version-1-in-ext",
         }
     }
 }

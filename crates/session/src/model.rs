@@ -16,6 +16,9 @@ pub enum ModelError {
     /// The glTF file is bad.
     #[error(transparent)]
     Import(#[from] gltf::ImportError),
+    /// The BVH file is bad.
+    #[error(transparent)]
+    Bvh(#[from] puppetry_bvh::BvhError),
     /// Skinning made a non-finite position from finite input (e.g. inverse bind matrices so
     /// large that the joint matrices overflow).
     #[error(
@@ -122,11 +125,27 @@ impl Model {
     /// # Errors
     /// A bad model, a bad rig file, or a rig file naming joints the model lacks.
     pub fn load(path: &Path, spec: &ModelSpec) -> Result<Self, ModelError> {
-        let options = gltf::ImportOptions {
-            scene: spec.scene,
-            ..gltf::ImportOptions::default()
+        let asset = if is_bvh(path) {
+            if spec.scene.is_some_and(|s| s != 0) {
+                return Err(ModelError::Spec(format!(
+                    "{}: a BVH file has one scene (0)",
+                    path.display()
+                )));
+            }
+            let scale = spec.bvh_scale.unwrap_or(puppetry_bvh::DEFAULT_SCALE);
+            puppetry_bvh::import(path, &puppetry_bvh::BvhOptions { scale })?
+        } else if spec.bvh_scale.is_some() {
+            return Err(ModelError::Spec(format!(
+                "{}: --bvh-scale applies to .bvh models only",
+                path.display()
+            )));
+        } else {
+            let options = gltf::ImportOptions {
+                scene: spec.scene,
+                ..gltf::ImportOptions::default()
+            };
+            gltf::import(path, &options)?
         };
-        let asset = gltf::import(path, &options)?;
         let rig = spec.rig.as_deref().map(read_rig).transpose()?;
         Self::from_asset(asset, rig)
     }
@@ -483,3 +502,10 @@ pub fn read_rig(path: &Path) -> Result<rig::RigFile, ModelError> {
 
 /// The source name of the built-in demo.
 pub const DEMO_SOURCE: &str = "<built-in demo>/demo.glb";
+
+/// Whether a model path is a BVH file (by its extension, any case): motion capture goes
+/// through `puppetry_bvh`, everything else through the glTF importer.
+fn is_bvh(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("bvh"))
+}

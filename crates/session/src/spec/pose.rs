@@ -2,7 +2,7 @@
 //! script on top of it ([`PoseSpec`]). Shared by `info`, `pose`, `render`, `bake`, `view`
 //! and suite cases.
 
-use super::value::{SolverName, from_text, parse_floats};
+use super::value::{Skinning, SolverName, from_text, parse_floats};
 use glam::{Quat, Vec3};
 use serde::{Deserialize, Deserializer};
 use std::fmt;
@@ -197,7 +197,8 @@ impl<'de> Deserialize<'de> for IkSpec {
     }
 }
 
-/// Which scene of the file, and the rig file with its joint kinds and limits.
+/// Which scene of the file, the rig file with its joint kinds and limits, and the units of
+/// a BVH file.
 #[derive(Clone, Debug, Default, PartialEq, clap::Args, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ModelSpec {
@@ -207,6 +208,39 @@ pub struct ModelSpec {
     /// Rig file giving joint kinds and limits (TOML).
     #[arg(long)]
     pub rig: Option<PathBuf>,
+    /// Metres per file unit of a .bvh model (default 0.01: BVH files are usually in
+    /// centimetres; 1 for metres, 0.0254 for inches).
+    #[arg(long, value_name = "METRES", value_parser = parse_bvh_scale)]
+    #[serde(deserialize_with = "de_bvh_scale")]
+    pub bvh_scale: Option<f32>,
+}
+
+/// Metres per BVH unit in `puppetry_bvh`'s range: the one rule for `--bvh-scale` and
+/// `bvh_scale`.
+fn bvh_scale_value(v: f32) -> Result<f32, String> {
+    use puppetry_bvh::{MAX_SCALE, MIN_SCALE};
+    if (MIN_SCALE..=MAX_SCALE).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!(
+            "bad bvh scale {v}: metres per file unit must be in {MIN_SCALE}..={MAX_SCALE}"
+        ))
+    }
+}
+
+fn parse_bvh_scale(s: &str) -> Result<f32, String> {
+    bvh_scale_value(
+        s.trim()
+            .parse()
+            .map_err(|_| format!("bad bvh scale {s:?}: not a number"))?,
+    )
+}
+
+fn de_bvh_scale<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f32>, D::Error> {
+    let v = f32::deserialize(d)?;
+    bvh_scale_value(v)
+        .map(Some)
+        .map_err(serde::de::Error::custom)
 }
 
 /// Largest IK iteration budget (`--ik-iterations`, suite `ik_iterations`, and a script's
@@ -244,6 +278,10 @@ pub struct PoseSpec {
     /// replaces --clip and --ik.
     #[arg(long, conflicts_with_all = ["clip", "ik"])]
     pub script: Option<PathBuf>,
+    /// Skinning: linear (linear blend skinning) or dual-quaternion (keeps volume where
+    /// joints twist; scale and shear are blended linearly first).
+    #[arg(long, default_value_t = PoseSpec::default().skinning, value_name = "linear|dual-quaternion")]
+    pub skinning: Skinning,
 }
 
 impl Default for PoseSpec {
@@ -256,6 +294,7 @@ impl Default for PoseSpec {
             ik_tolerance: 1e-4,
             ik_iterations: 100,
             script: None,
+            skinning: Skinning::default(),
         }
     }
 }
