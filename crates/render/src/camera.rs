@@ -194,8 +194,34 @@ impl Camera {
         projection: Projection,
         aspect: f32,
     ) -> Self {
-        let bounds = bounds.or_unit();
         let (dir, up) = preset.direction_and_up();
+        Self::framing_along(bounds, dir, up, projection, aspect)
+    }
+
+    /// A camera that shows all of `bounds` looking from direction `dir` (unit, from the
+    /// centre towards the eye) with `up`, every corner inside with a 10 % margin — the fit
+    /// of [`Self::framing`] along any direction (the viewer's F key). An `up` parallel to
+    /// `dir` is replaced by any perpendicular; a zero or non-finite `dir` by +Z.
+    #[must_use]
+    pub fn framing_along(
+        bounds: Aabb,
+        dir: Vec3,
+        up: Vec3,
+        projection: Projection,
+        aspect: f32,
+    ) -> Self {
+        let bounds = bounds.or_unit();
+        // A unit direction is kept as given, so a preset's framing is bit-for-bit the same.
+        let dir = if dir.is_normalized() {
+            dir
+        } else {
+            dir.try_normalize().unwrap_or(Vec3::Z)
+        };
+        let up = if dir.cross(up).length_squared() < 1e-8 {
+            dir.any_orthonormal_vector()
+        } else {
+            up
+        };
         let center = bounds.center();
         let aspect = if aspect.is_finite() && aspect > 0.0 {
             aspect

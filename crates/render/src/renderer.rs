@@ -460,7 +460,7 @@ impl Renderer {
     ///
     /// # Errors
     /// See [`Self::encode`]; [`RenderError::Format`] unless the renderer was made for
-    /// the offscreen format; a failed readback.
+    /// the target's format; a failed readback.
     pub fn render_into(
         &mut self,
         model: &mut GpuModel,
@@ -469,9 +469,9 @@ impl Renderer {
         target: &OffscreenTarget,
         out: &mut RgbaImage,
     ) -> Result<(), RenderError> {
-        if self.options.format != OFFSCREEN_FORMAT {
+        if self.options.format != target.format {
             return Err(RenderError::Format {
-                target: OFFSCREEN_FORMAT,
+                target: target.format,
                 renderer: self.options.format,
             });
         }

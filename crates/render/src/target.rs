@@ -6,6 +6,10 @@
 //!            depth (Depth32Float, same sample count)
 //!  offscreen only: colour ──copy (rows padded to 256 B)──▶ readback buffer ──unpad──▶ RgbaImage
 //! ```
+//!
+//! This is the one readback: the viewer's whole-window capture is an [`OffscreenTarget`] in
+//! the window surface's format ([`OffscreenTarget::with_format`]; BGRA is swizzled to RGBA
+//! on read).
 
 use thiserror::Error;
 
@@ -59,6 +63,9 @@ pub enum TargetError {
         /// The device's largest 2D texture side.
         max: u32,
     },
+    /// A colour format an offscreen target cannot be read back in.
+    #[error("an offscreen target cannot be {0:?} (use an 8-bit RGBA or BGRA format)")]
+    BadFormat(wgpu::TextureFormat),
     /// MSAA sample count other than 1 or 4.
     #[error("MSAA sample count {0} is not supported (use 1 or 4)")]
     BadSampleCount(u32),
@@ -75,13 +82,16 @@ pub fn padded_bytes_per_row(width: u32) -> u32 {
     unpadded.div_ceil(align) * align
 }
 
-/// An offscreen colour texture (`Rgba8UnormSrgb`) and the buffer it is read back through.
+/// An offscreen colour texture ([`OFFSCREEN_FORMAT`] unless made
+/// [`with_format`](Self::with_format)) and the buffer it is read back through.
 #[derive(Debug)]
 pub struct OffscreenTarget {
     /// Width in pixels.
     pub width: u32,
     /// Height in pixels.
     pub height: u32,
+    /// The colour texture's format: an 8-bit RGBA or BGRA one.
+    pub format: wgpu::TextureFormat,
     /// The single-sampled colour texture the frame ends up in.
     pub texture: wgpu::Texture,
     /// A view of [`Self::texture`].
@@ -107,6 +117,29 @@ impl OffscreenTarget {
     /// # Errors
     /// [`TargetError::BadSize`] for a zero size or one past the device's limit.
     pub fn new(device: &wgpu::Device, width: u32, height: u32) -> Result<Self, TargetError> {
+        Self::with_format(device, width, height, OFFSCREEN_FORMAT)
+    }
+
+    /// Creates a target of `width × height` pixels in `format`, one of the 8-bit RGBA and
+    /// BGRA formats (read back as RGBA either way): a window surface's format, so that what
+    /// was made for the surface (egui's pipelines) can draw into it.
+    ///
+    /// # Errors
+    /// [`TargetError::BadSize`] for a zero size or one past the device's limit;
+    /// [`TargetError::BadFormat`] for any other format.
+    pub fn with_format(
+        device: &wgpu::Device,
+        width: u32,
+        height: u32,
+        format: wgpu::TextureFormat,
+    ) -> Result<Self, TargetError> {
+        use wgpu::TextureFormat as F;
+        if !matches!(
+            format,
+            F::Rgba8Unorm | F::Rgba8UnormSrgb | F::Bgra8Unorm | F::Bgra8UnormSrgb
+        ) {
+            return Err(TargetError::BadFormat(format));
+        }
         check_size(device, width, height)?;
         let texture = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("offscreen colour"),
@@ -118,7 +151,7 @@ impl OffscreenTarget {
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
-            format: OFFSCREEN_FORMAT,
+            format,
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
             view_formats: &[],
         });
@@ -132,6 +165,7 @@ impl OffscreenTarget {
         Ok(Self {
             width,
             height,
+            format,
             texture,
             view,
             readback,
@@ -176,9 +210,20 @@ impl OffscreenTarget {
         out.height = self.height;
         out.rgba8.clear();
         out.rgba8.reserve(row * self.height as usize);
+        let bgra = matches!(
+            self.format,
+            wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb
+        );
         for y in 0..self.height as usize {
-            out.rgba8
-                .extend_from_slice(&data[y * padded..y * padded + row]);
+            let line = &data[y * padded..y * padded + row];
+            if bgra {
+                out.rgba8.extend(
+                    line.chunks_exact(4)
+                        .flat_map(|px| [px[2], px[1], px[0], px[3]]),
+                );
+            } else {
+                out.rgba8.extend_from_slice(line);
+            }
         }
         drop(data);
         self.readback.unmap();

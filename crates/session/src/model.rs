@@ -8,6 +8,7 @@ use puppetry_ik as ik;
 use puppetry_rig as rig;
 use rig::{JointIndex, JointKind, Transform};
 use std::path::{Path, PathBuf};
+use std::sync::{Mutex, PoisonError};
 use thiserror::Error;
 
 /// Why a model or its rig could not be loaded, or a frame not evaluated.
@@ -82,20 +83,20 @@ pub enum ModelError {
     /// The script could not be loaded, or failed.
     #[error(transparent)]
     Script(#[from] puppetry_script::ScriptError),
-    /// Sampling failed (a clip that does not fit the model's buffers).
-    #[error("{file}: sampling clip {clip}: {source}")]
-    Sampling {
+    /// Sampling or blending the clip layers failed (a clip index out of range, a bad
+    /// weight, a result that overflowed).
+    #[error("{file}: {source}")]
+    Layers {
         /// The model file.
         file: PathBuf,
-        /// Clip index.
-        clip: usize,
         /// What is wrong.
-        source: anim::SamplingError,
+        source: anim::LayerError,
     },
 }
 
 /// An imported model, its joint kinds (from a rig file, `Free` elsewhere) and its clips
-/// prepared for sampling.
+/// prepared for sampling in the one clip-layer stack ([`anim::LayerStack`], the same one
+/// scripts and the viewer blend with).
 pub struct Model {
     /// The imported data.
     pub asset: gltf::Asset,
@@ -103,8 +104,9 @@ pub struct Model {
     pub rig: Option<rig::RigFile>,
     /// Joint kind per skeleton joint.
     pub constraints: Vec<JointKind>,
-    /// Runtime form of each clip.
-    pub animations: Vec<anim::Animation>,
+    /// Every clip, prepared for sampling and blending. Behind a mutex because sampling
+    /// keeps per-clip cursors while a model is otherwise read-only.
+    layers: Mutex<anim::LayerStack>,
 }
 
 /// One evaluated frame: joint-local pose, world matrices of every node, morph weights of
@@ -196,25 +198,18 @@ impl Model {
             Some(r) => r.resolve(&asset.skeleton)?,
             None => vec![JointKind::Free; asset.skeleton.len()],
         };
-        let animations = asset
-            .clips
-            .iter()
-            .enumerate()
-            .map(|(i, c)| {
-                anim::Animation::new(c, asset.skeleton.len()).map_err(|source| {
-                    ModelError::Animation {
-                        file: asset.source.clone(),
-                        clip: i,
-                        source,
-                    }
-                })
-            })
-            .collect::<Result<_, _>>()?;
+        let layers = anim::LayerStack::new(&asset.skeleton, &asset.clips).map_err(
+            |anim::LayerStackError::Animation { clip, source }| ModelError::Animation {
+                file: asset.source.clone(),
+                clip,
+                source,
+            },
+        )?;
         Ok(Self {
             asset,
             rig,
             constraints,
-            animations,
+            layers: Mutex::new(layers),
         })
     }
 
@@ -279,7 +274,8 @@ impl Model {
     }
 
     /// Samples `clip` at `time` seconds (no looping: before the first key the first value
-    /// holds, after the last the last) into a frame, with world matrices.
+    /// holds, after the last the last) into a frame, with world matrices: one layer of
+    /// [`Self::evaluate_layers`] at weight 1, which the stack samples straight.
     ///
     /// # Errors
     /// A non-finite time.
@@ -287,25 +283,32 @@ impl Model {
         if !time.is_finite() {
             return Err(ModelError::BadTime(time));
         }
-        let mut frame = self.rest_frame();
-        if let Some(c) = clip {
-            let animation = &self.animations[c];
-            let mut ctx = anim::SamplingContext::for_animation(animation);
-            animation
-                .sample_with_weights(
-                    &mut ctx,
-                    time,
-                    anim::Wrap::Clamp,
-                    &mut frame.local,
-                    &mut frame.weights,
-                )
-                .map_err(|source| ModelError::Sampling {
-                    file: self.asset.source.clone(),
-                    clip: c,
-                    source,
-                })?;
-            rig::local_to_model(&self.asset.skeleton, &frame.local, &mut frame.world);
+        match clip {
+            Some(c) => self.evaluate_layers(&[anim::Layer::new(c, 1.0, time)]),
+            None => Ok(self.rest_frame()),
         }
+    }
+
+    /// Samples and blends clip layers ([`anim::LayerStack::evaluate`]) over the rest frame
+    /// (so morph weights no layer animates keep the meshes' defaults), with world matrices.
+    /// No layers: the rest frame.
+    ///
+    /// # Errors
+    /// A layer the stack refuses (clip out of range, non-finite time, weight out of range)
+    /// or a result that is not finite.
+    pub fn evaluate_layers(&self, layers: &[anim::Layer<'_>]) -> Result<Frame, ModelError> {
+        let mut frame = self.rest_frame();
+        if layers.is_empty() {
+            return Ok(frame);
+        }
+        let mut stack = self.layers.lock().unwrap_or_else(PoisonError::into_inner);
+        stack
+            .evaluate(layers, &mut frame.local, &mut frame.weights)
+            .map_err(|source| ModelError::Layers {
+                file: self.asset.source.clone(),
+                source,
+            })?;
+        rig::local_to_model(&self.asset.skeleton, &frame.local, &mut frame.world);
         Ok(frame)
     }
 

@@ -462,14 +462,16 @@ impl Running {
         };
         let window_shot = options.window_screenshot.is_some()
             && self.frame + 1 >= u64::from(options.after_frames.max(1));
-        let capture = window_shot.then(|| {
-            WindowCapture::new(
-                &device,
-                self.config.format,
-                self.config.width,
-                self.config.height,
-            )
-        });
+        let capture = window_shot
+            .then(|| {
+                WindowCapture::new(
+                    &device,
+                    self.config.format,
+                    self.config.width,
+                    self.config.height,
+                )
+            })
+            .transpose()?;
         if let Some(st) = &surface_texture {
             let target = st
                 .texture
@@ -477,7 +479,7 @@ impl Running {
             self.egui_pass(&mut encoder, &target, &prims, &sd);
         }
         if let Some(c) = &capture {
-            self.egui_pass(&mut encoder, &c.view, &prims, &sd);
+            self.egui_pass(&mut encoder, c.view(), &prims, &sd);
             c.encode_copy(&mut encoder);
         }
         cmds.push(encoder.finish());

@@ -108,56 +108,11 @@ pub fn zoom(cam: &mut Camera, steps: f32) {
     }
 }
 
-/// Frames `bounds` along the camera's current direction and up (the same fit as
-/// [`Camera::framing`]: every corner inside with a 10 % margin). `Camera::framing` takes
-/// its direction from a preset only, so the perspective fit is written here a second time
-/// until the renderer offers a framing along any direction.
+/// Frames `bounds` along the camera's current direction and up ([`Camera::framing_along`]:
+/// the fit of the presets, every corner inside with a 10 % margin).
 #[must_use]
 pub fn frame_along(cam: &Camera, bounds: Aabb, aspect: f32) -> Camera {
-    let dir = (cam.eye - cam.target).try_normalize().unwrap_or(Vec3::Z);
-    let bounds = bounds.or_unit();
-    let center = bounds.center();
-    let aspect = if aspect.is_finite() && aspect > 0.0 {
-        aspect
-    } else {
-        1.0
-    };
-    let up = if dir.cross(cam.up).length_squared() < 1e-8 {
-        dir.any_orthonormal_vector()
-    } else {
-        cam.up
-    };
-    let z = dir;
-    let x = up.cross(z).normalize();
-    let y = z.cross(x);
-    let margin = 1.1;
-    match cam.projection {
-        Projection::Perspective { fov_y_degrees } => {
-            let tan_y = (fov_y_degrees.clamp(1.0, 170.0).to_radians() * 0.5).tan();
-            let tan_x = tan_y * aspect;
-            let d = bounds
-                .corners()
-                .iter()
-                .map(|c| {
-                    let r = *c - center;
-                    let (cx, cy, cz) = (r.dot(x), r.dot(y), r.dot(z));
-                    (cz + cx.abs() * margin / tan_x).max(cz + cy.abs() * margin / tan_y)
-                })
-                .fold(0.0f32, f32::max);
-            Camera {
-                eye: center + dir * d.max(bounds.radius() * 1e-3),
-                target: center,
-                up,
-                projection: cam.projection,
-            }
-        }
-        Projection::Orthographic { .. } => {
-            let mut c = Camera::framing(bounds, CameraPreset::Front, cam.projection, aspect);
-            c.eye = center + dir * (bounds.radius() * 2.0);
-            c.up = up;
-            c
-        }
-    }
+    Camera::framing_along(bounds, cam.eye - cam.target, cam.up, cam.projection, aspect)
 }
 
 /// The preset bound to keys 1–6: front, back, left, right, top, three-quarter.

@@ -7,19 +7,20 @@
 //!  Scene::evaluate_at(t):
 //!     rest pose?  ── Model::rest_frame ──────────────────────────────────────┐
 //!     script?     ── Model::evaluate_script(t) ───────────────────────────────┤
-//!     else        ── LayerStack::evaluate(one layer per clip with a weight) ──┤ Frame
+//!     else        ── Model::evaluate_layers(one layer per clip with a weight) ┤ Frame
 //!                                                                             ▼
 //!     viewer chains ── Model::ik_problem (the pose spec's solver settings) ─▶ Model::solve_ik
 //!                   ─▶ Evaluated { frame, chains: the viewer's, then the script's }
 //! ```
-//! One clip at weight 1 is sampled straight (the layer stack's lone layer), and IK runs
+//! The clips blend in the model's one clip-layer stack (`anim::LayerStack`, as for `pose`,
+//! `render` and scripts); one clip at weight 1 is sampled straight, and IK runs
 //! through the session's `Model`, so a frame at the same clip, time and targets is the pose
 //! `puppetry pose` and `puppetry render` compute.
 
 use glam::{Mat4, Vec3};
-use puppetry_anim::{Layer, LayerError, LayerStack, LayerStackError};
+use puppetry_anim::Layer;
 use puppetry_ik::{SolveReport, Solver};
-use puppetry_rig::{JointIndex, local_to_model};
+use puppetry_rig::JointIndex;
 use puppetry_script::{ChainFrame, ScriptedCharacter};
 use puppetry_session::spec::SolverName;
 use puppetry_session::{ChainRef, Frame, IkSpec, Model, ModelError, ModelSpec, PoseSpec};
@@ -33,22 +34,6 @@ pub enum SceneError {
     /// The model, rig, clip, chain or script is bad, or IK refused its input.
     #[error(transparent)]
     Model(#[from] ModelError),
-    /// A clip cannot be prepared for blending.
-    #[error("{file}: {source}")]
-    Layers {
-        /// The model file.
-        file: PathBuf,
-        /// What is wrong.
-        source: LayerStackError,
-    },
-    /// Sampling or blending the clip layers failed.
-    #[error("{file}: {source}")]
-    Blend {
-        /// The model file.
-        file: PathBuf,
-        /// What is wrong.
-        source: LayerError,
-    },
 }
 
 /// The playhead.
@@ -152,7 +137,6 @@ pub struct Scene {
     pub ik_settings: PoseSpec,
     /// The script, if any.
     pub script: Option<ScriptState>,
-    layers: LayerStack,
 }
 
 /// Modification time of a file, for reload polling (`None` when it cannot be read).
@@ -179,13 +163,6 @@ impl Scene {
         ik_settings: &PoseSpec,
     ) -> Result<Self, SceneError> {
         let model = Model::open(model_path.as_deref(), &model_spec)?;
-        let layers =
-            LayerStack::new(&model.asset.skeleton, &model.asset.clips).map_err(|source| {
-                SceneError::Layers {
-                    file: model.asset.source.clone(),
-                    source,
-                }
-            })?;
         let clips = model.asset.clips.len();
         Ok(Self {
             model_path,
@@ -207,7 +184,6 @@ impl Scene {
                 ..ik_settings.clone()
             },
             script: None,
-            layers,
             model,
         })
     }
@@ -337,8 +313,7 @@ impl Scene {
     }
 
     /// The clips with a weight at `time`, blended (one at weight 1: sampled straight).
-    fn sample_clips(&mut self, time: f32) -> Result<Frame, SceneError> {
-        let mut frame = self.model.rest_frame();
+    fn sample_clips(&self, time: f32) -> Result<Frame, SceneError> {
         let layers: Vec<Layer<'_>> = self
             .clip_weights
             .iter()
@@ -346,17 +321,7 @@ impl Scene {
             .filter(|(_, w)| **w > 0.0)
             .map(|(i, w)| Layer::new(i, w.clamp(0.0, 1.0), time))
             .collect();
-        if layers.is_empty() {
-            return Ok(frame);
-        }
-        self.layers
-            .evaluate(&layers, &mut frame.local, &mut frame.weights)
-            .map_err(|source| SceneError::Blend {
-                file: self.model.asset.source.clone(),
-                source,
-            })?;
-        local_to_model(&self.model.asset.skeleton, &frame.local, &mut frame.world);
-        Ok(frame)
+        Ok(self.model.evaluate_layers(&layers)?)
     }
 
     /// Evaluates the frame at the playhead.
