@@ -55,6 +55,9 @@ struct Frame {
     // x: 1 when the target format is not sRGB and the shader must encode;
     // y: 1 when the shadow map is used; z: overlay pass (0 visible, 1 occluded)
     flags: vec4<u32>,
+    // x: tone curve (ToneMapping::shader_code: 0 narkowicz, 1 aces, 2 neutral, 3 agx,
+    // 4 none); y: shading view (ShadingView::shader_code, 0 lit); zw: unused
+    modes: vec4<u32>,
 }
 
 // A texture slot of a material: the UV transform rows (KHR_texture_transform) and which
@@ -71,7 +74,8 @@ struct Material {
     emissive: vec4<f32>,
     // x: metallic, y: roughness, z: normal scale, w: occlusion strength
     params: vec4<f32>,
-    // x: alpha mode (0 opaque, 1 mask, 2 blend), y: alpha cutoff, z: double-sided, w: unused
+    // x: alpha mode (0 opaque, 1 mask, 2 blend), y: alpha cutoff, z: double-sided,
+    // w: 1 for KHR_materials_unlit
     alpha: vec4<f32>,
     base_color_tex: TextureSlot,
     metallic_roughness_tex: TextureSlot,
@@ -97,10 +101,99 @@ fn linear_to_srgb(c: vec3<f32>) -> vec3<f32> {
     return select(hi, lo, c <= vec3<f32>(0.0031308));
 }
 
-// ACES filmic tone mapping (Narkowicz's fit), after exposure, linear in and out.
-fn tonemap_aces(c: vec3<f32>, exposure: f32) -> vec3<f32> {
+// sRGB encoding to linear (data views write their value through an sRGB target).
+fn srgb_to_linear(c: vec3<f32>) -> vec3<f32> {
+    let lo = c / 12.92;
+    let hi = pow((max(c, vec3<f32>(0.0)) + 0.055) / 1.055, vec3<f32>(2.4));
+    return select(hi, lo, c <= vec3<f32>(0.04045));
+}
+
+// Tone curves, linear sRGB in and out, exposure applied first. All but the first follow
+// three.js r187 (tonemapping_pars_fragment); matrices are column by column, as there.
+
+// Krzysztof Narkowicz's ACES fit (puppetry's default curve).
+fn tonemap_narkowicz(x: vec3<f32>) -> vec3<f32> {
+    return saturate((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14));
+}
+
+// three.js ACESFilmicToneMapping: Stephen Hill's RRT + ODT fit, exposure over 0.6.
+fn tonemap_aces(c: vec3<f32>) -> vec3<f32> {
+    // sRGB -> XYZ -> D65 to D60 -> AP1 -> RRT saturation
+    let to_ap1 = mat3x3<f32>(
+        vec3<f32>(0.59719, 0.07600, 0.02840),
+        vec3<f32>(0.35458, 0.90834, 0.13383),
+        vec3<f32>(0.04823, 0.01566, 0.83777));
+    // ODT saturation -> XYZ -> D60 to D65 -> sRGB
+    let from_ap1 = mat3x3<f32>(
+        vec3<f32>(1.60475, -0.10208, -0.00327),
+        vec3<f32>(-0.53108, 1.10813, -0.07276),
+        vec3<f32>(-0.07367, -0.00605, 1.07602));
+    let v = to_ap1 * (c / 0.6);
+    let a = v * (v + 0.0245786) - 0.000090537;
+    let b = v * (0.983729 * v + 0.4329510) + 0.238081;
+    return saturate(from_ap1 * (a / b));
+}
+
+// three.js NeutralToneMapping (Khronos PBR Neutral).
+fn tonemap_neutral(c: vec3<f32>) -> vec3<f32> {
+    let start = 0.8 - 0.04;
+    let desaturation = 0.15;
+    let x = min(c.r, min(c.g, c.b));
+    let offset = select(0.04, x - 6.25 * x * x, x < 0.08);
+    var color = c - offset;
+    let peak = max(color.r, max(color.g, color.b));
+    if (peak < start) {
+        return color;
+    }
+    let d = 1.0 - start;
+    let new_peak = 1.0 - d * d / (peak + d - start);
+    color *= new_peak / peak;
+    let g = 1.0 - 1.0 / (desaturation * (peak - new_peak) + 1.0);
+    return mix(color, vec3<f32>(new_peak), g);
+}
+
+// three.js AgXToneMapping: Filament's AgX in Rec. 2020 primaries, no look, clipped.
+fn tonemap_agx(c: vec3<f32>) -> vec3<f32> {
+    let srgb_to_rec2020 = mat3x3<f32>(
+        vec3<f32>(0.6274, 0.0691, 0.0164),
+        vec3<f32>(0.3293, 0.9195, 0.0880),
+        vec3<f32>(0.0433, 0.0113, 0.8956));
+    let rec2020_to_srgb = mat3x3<f32>(
+        vec3<f32>(1.6605, -0.1246, -0.0182),
+        vec3<f32>(-0.5876, 1.1329, -0.1006),
+        vec3<f32>(-0.0728, -0.0083, 1.1187));
+    let inset = mat3x3<f32>(
+        vec3<f32>(0.856627153315983, 0.137318972929847, 0.11189821299995),
+        vec3<f32>(0.0951212405381588, 0.761241990602591, 0.0767994186031903),
+        vec3<f32>(0.0482516061458583, 0.101439036467562, 0.811302368396859));
+    let outset = mat3x3<f32>(
+        vec3<f32>(1.1271005818144368, -0.1413297634984383, -0.14132976349843826),
+        vec3<f32>(-0.11060664309660323, 1.157823702216272, -0.11060664309660294),
+        vec3<f32>(-0.016493938717834573, -0.016493938717834257, 1.2519364065950405));
+    // log2(2^-10 * 0.18) and log2(2^6.5 * 0.18)
+    let min_ev = -12.47393;
+    let max_ev = 4.026069;
+    var v = inset * (srgb_to_rec2020 * c);
+    v = saturate((log2(max(v, vec3<f32>(1e-10))) - min_ev) / (max_ev - min_ev));
+    // Sigmoid: a polynomial fit of AgX's default contrast curve.
+    let v2 = v * v;
+    let v4 = v2 * v2;
+    v = 15.5 * v4 * v2 - 40.14 * v4 * v + 31.96 * v4 - 6.868 * v2 * v + 0.4298 * v2
+        + 0.1191 * v - 0.00232;
+    v = pow(max(outset * v, vec3<f32>(0.0)), vec3<f32>(2.2));
+    return saturate(rec2020_to_srgb * v);
+}
+
+// The tone curve `curve` (Frame::modes.x) after `exposure`.
+fn tone_map(c: vec3<f32>, exposure: f32, curve: u32) -> vec3<f32> {
     let x = c * exposure;
-    return clamp((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14), vec3<f32>(0.0), vec3<f32>(1.0));
+    switch curve {
+        case 1u: { return tonemap_aces(x); }
+        case 2u: { return saturate(tonemap_neutral(x)); }
+        case 3u: { return tonemap_agx(x); }
+        case 4u: { return saturate(x); }
+        default: { return tonemap_narkowicz(x); }
+    }
 }
 
 // Fraction of key light reaching a world-space point: 3x3 PCF over the shadow map.
@@ -121,12 +214,27 @@ fn shadow_factor(map: texture_depth_2d, cmp: sampler_comparison, light_view_proj
     return select(1.0, lit / 9.0, inside);
 }
 
-// Final colour for the target: tone mapped, and sRGB-encoded here when the target format
-// does not do it.
+// Final colour for the target: exposed and tone mapped, and sRGB-encoded here when the
+// target format does not do it.
 fn output_color(linear: vec3<f32>, frame: Frame) -> vec3<f32> {
-    let mapped = tonemap_aces(linear, frame.floor.w);
+    return output_unmapped(tone_map(linear, frame.floor.w, frame.modes.x), frame);
+}
+
+// A linear colour for the target without exposure or tone curve, clipped to 0..=1.
+fn output_unmapped(linear: vec3<f32>, frame: Frame) -> vec3<f32> {
+    let c = saturate(linear);
     if (frame.flags.x == 1u) {
-        return linear_to_srgb(mapped);
+        return linear_to_srgb(c);
     }
-    return mapped;
+    return c;
+}
+
+// A 0..=1 value written into the image as is (byte = round(255 * value)), whatever the
+// target's encoding.
+fn output_data(value: vec3<f32>, frame: Frame) -> vec3<f32> {
+    let v = saturate(value);
+    if (frame.flags.x == 1u) {
+        return v;
+    }
+    return srgb_to_linear(v);
 }

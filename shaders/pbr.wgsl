@@ -1,6 +1,8 @@
 // PBR pass: glTF metallic-roughness shading (GGX distribution, height-correlated Smith
 // visibility, Schlick Fresnel) of skinned world-space vertices, lit by a shadowed key
-// light, a fill light and a hemisphere ambient, tone mapped with ACES.
+// light, a fill light and a hemisphere ambient, exposed and tone mapped (Frame::modes.x);
+// KHR_materials_unlit materials show their base colour, exposed and tone mapped. Or one
+// debug view (Frame::modes.y, ShadingView::shader_code) instead of the lighting.
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var shadow_map: texture_depth_2d;
@@ -49,6 +51,16 @@ fn vs_main(v: VertexIn) -> VertexOut {
     out.color = v.color;
     return out;
 }
+
+// Shading views (ShadingView::shader_code); 0 is lit.
+const VIEW_BASE_COLOR: u32 = 1u;
+const VIEW_NORMALS: u32 = 2u;
+const VIEW_TANGENTS: u32 = 3u;
+const VIEW_UV0: u32 = 4u;
+const VIEW_METALLIC: u32 = 5u;
+const VIEW_ROUGHNESS: u32 = 6u;
+const VIEW_OCCLUSION: u32 = 7u;
+const VIEW_EMISSIVE: u32 = 8u;
 
 fn slot_uv(s: TextureSlot, uv0: vec2<f32>, uv1: vec2<f32>) -> vec2<f32> {
     let uv = vec3<f32>(select(uv0, uv1, s.row0.w > 0.5), 1.0);
@@ -107,12 +119,25 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     } else if (mode == 0u) {
         alpha = 1.0;
     }
+    let view = frame.modes.y;
+    if (view == VIEW_BASE_COLOR) {
+        return vec4<f32>(output_unmapped(base.rgb, frame), alpha);
+    }
+    if (view == VIEW_UV0) {
+        return vec4<f32>(output_data(vec3<f32>(in.uv0, 0.0), frame), alpha);
+    }
 
     var metallic = material.params.x;
     var roughness = material.params.y;
     if (has(material.metallic_roughness_tex)) {
         metallic *= mr_tex.b;
         roughness *= mr_tex.g;
+    }
+    if (view == VIEW_METALLIC) {
+        return vec4<f32>(output_data(vec3<f32>(metallic), frame), alpha);
+    }
+    if (view == VIEW_ROUGHNESS) {
+        return vec4<f32>(output_data(vec3<f32>(roughness), frame), alpha);
     }
     roughness = clamp(roughness, 0.03, 1.0);
 
@@ -130,8 +155,9 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
         t = -t;
         handed = -handed;
     }
+    var shade_t = normalize_or_zero(t - n * dot(n, t));
     if (has(material.normal_tex)) {
-        var tt = normalize_or_zero(t - n * dot(n, t));
+        var tt = shade_t;
         var b = cross(n, tt) * handed;
         if (dot(tt, tt) == 0.0) {
             // No usable tangent: build the frame from screen-space derivatives.
@@ -140,12 +166,40 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
             tt = normalize_or_zero(tg - n * dot(n, tg));
             b = cross(n, tt);
         }
+        shade_t = tt;
         var tn = normal_tex.xyz * 2.0 - vec3<f32>(1.0);
         tn = vec3<f32>(tn.xy * material.params.z, tn.z);
         let mapped = normalize_or_zero(tt * tn.x + b * tn.y + n * tn.z);
         if (dot(mapped, mapped) > 0.0) {
             n = mapped;
         }
+    }
+
+    if (view == VIEW_NORMALS) {
+        return vec4<f32>(output_data(n * 0.5 + 0.5, frame), alpha);
+    }
+    if (view == VIEW_TANGENTS) {
+        let shown = select(shade_t * 0.5 + 0.5, vec3<f32>(0.0), dot(shade_t, shade_t) == 0.0);
+        return vec4<f32>(output_data(shown, frame), alpha);
+    }
+
+    var occlusion = 1.0;
+    if (has(material.occlusion_tex)) {
+        occlusion = 1.0 + material.params.w * (occlusion_tex.r - 1.0);
+    }
+    if (view == VIEW_OCCLUSION) {
+        return vec4<f32>(output_data(vec3<f32>(occlusion), frame), alpha);
+    }
+    var emissive = material.emissive.rgb;
+    if (has(material.emissive_tex)) {
+        emissive *= emissive_tex.rgb;
+    }
+    if (view == VIEW_EMISSIVE) {
+        return vec4<f32>(output_unmapped(emissive, frame), alpha);
+    }
+    if (material.alpha.w > 0.5) {
+        // KHR_materials_unlit
+        return vec4<f32>(output_color(base.rgb, frame), alpha);
     }
 
     var v: vec3<f32>;
@@ -167,19 +221,11 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     var color = brdf(n, v, frame.key_dir.xyz, diffuse, f0, a) * frame.key_color.rgb * frame.key_dir.w * shadow;
     color += brdf(n, v, frame.fill_dir.xyz, diffuse, f0, a) * frame.fill_color.rgb * frame.fill_dir.w;
 
-    var occlusion = 1.0;
-    if (has(material.occlusion_tex)) {
-        occlusion = 1.0 + material.params.w * (occlusion_tex.r - 1.0);
-    }
     let hemi = mix(frame.ground_color.rgb, frame.sky_color.rgb, n.y * 0.5 + 0.5);
     let n_v = max(dot(n, v), 0.0);
     let spec_ambient = f0 + (max(vec3<f32>(1.0 - roughness), f0) - f0) * pow(1.0 - n_v, 5.0);
     color += hemi * (diffuse + spec_ambient * (1.0 - 0.7 * roughness)) * occlusion;
 
-    var emissive = material.emissive.rgb;
-    if (has(material.emissive_tex)) {
-        emissive *= emissive_tex.rgb;
-    }
     color += emissive;
 
     return vec4<f32>(output_color(color, frame), alpha);

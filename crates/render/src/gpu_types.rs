@@ -73,6 +73,8 @@ pub struct GpuFrame {
     pub viewport: [f32; 4],
     /// Flags (see common.wgsl).
     pub flags: [u32; 4],
+    /// Tone curve and shading view codes (see common.wgsl).
+    pub modes: [u32; 4],
 }
 
 /// `TextureSlot`.
@@ -95,7 +97,7 @@ pub struct GpuMaterial {
     pub emissive: [f32; 4],
     /// Metallic, roughness, normal scale, occlusion strength.
     pub params: [f32; 4],
-    /// Alpha mode, cutoff, double-sided.
+    /// Alpha mode, cutoff, double-sided, unlit (`KHR_materials_unlit`).
     pub alpha: [f32; 4],
     /// Texture slots: base colour, metallic-roughness, normal, occlusion, emissive.
     pub slots: [GpuTextureSlot; 5],
@@ -110,7 +112,7 @@ mod tests {
         assert_eq!(size_of::<GpuVertex>(), 48);
         assert_eq!(size_of::<GpuInfluence>(), 8);
         assert_eq!(size_of::<GpuSkinParams>(), 80);
-        assert_eq!(size_of::<GpuFrame>(), 2 * 64 + 12 * 16);
+        assert_eq!(size_of::<GpuFrame>(), 2 * 64 + 13 * 16);
         assert_eq!(size_of::<GpuMaterial>(), 4 * 16 + 5 * 32);
     }
 }

@@ -7,7 +7,8 @@
 //!  renderer.upload(&asset) -> GpuModel            buffers, textures (mipmapped), bind groups
 //!  per frame:
 //!    Pose { joint_world, morph_weights }          world matrix per skeleton joint (FK output)
-//!    FrameSettings { camera, bounds, background, floor, shadows, exposure, overlay }
+//!    FrameSettings { camera, bounds, background, floor, shadows, exposure, tone_mapping,
+//!                    shading, overlay }
 //!    renderer.render(&mut model, &pose, &settings, &OffscreenTarget) -> RgbaImage
 //!      or renderer.encode(&mut encoder, .., &surface_view, w, h)   (window surfaces)
 //!  write_png(path, &image, &gpu.info, &[("puppetry:time", "0.5")])  adapter in tEXt chunks
@@ -33,6 +34,7 @@ mod pass;
 pub mod png_io;
 mod renderer;
 pub mod shaders;
+mod shading;
 mod skinning;
 pub mod target;
 mod texture;
@@ -47,6 +49,7 @@ pub use renderer::{
     Background, BackgroundParseError, FrameSettings, RenderError, Renderer, RendererOptions,
     default_pipeline_cache_dir,
 };
+pub use shading::{ShadingView, ToneMapping};
 pub use target::{Attachments, OffscreenTarget, RgbaImage, TargetError};
 pub use texture::mip_level_count;
 pub use wgpu;

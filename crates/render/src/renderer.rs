@@ -26,6 +26,7 @@ use crate::pass::lines::LinesPass;
 use crate::pass::overlay::OverlayPass;
 use crate::pass::pbr::PbrPass;
 use crate::pass::shadow::ShadowPass;
+use crate::shading::{ShadingView, ToneMapping};
 use crate::skinning::SkinningPipeline;
 use crate::target::{Attachments, OFFSCREEN_FORMAT, OffscreenTarget, RgbaImage, TargetError};
 use crate::texture::MipmapGenerator;
@@ -131,13 +132,17 @@ pub struct FrameSettings<'a> {
     pub shadows: bool,
     /// Exposure multiplier before tone mapping (1 = neutral).
     pub exposure: f32,
+    /// The tone curve after exposure.
+    pub tone_mapping: ToneMapping,
+    /// Lit colour or a debug view.
+    pub shading: ShadingView,
     /// The rig overlay.
     pub overlay: Overlay<'a>,
 }
 
 impl<'a> FrameSettings<'a> {
     /// Defaults for a camera and bounds: default background, floor and shadows on,
-    /// exposure 1, no overlay.
+    /// exposure 1, the default tone curve, lit, no overlay.
     #[must_use]
     pub fn new(camera: Camera, bounds: Aabb) -> Self {
         Self {
@@ -147,6 +152,8 @@ impl<'a> FrameSettings<'a> {
             floor: true,
             shadows: true,
             exposure: 1.0,
+            tone_mapping: ToneMapping::default(),
+            shading: ShadingView::default(),
             overlay: Overlay::default(),
         }
     }

@@ -60,7 +60,12 @@ pub(crate) fn material_constants(m: &Material) -> GpuMaterial {
             m.normal_texture.map_or(1.0, |t| t.scale),
             m.occlusion_texture.map_or(1.0, |t| t.scale),
         ],
-        alpha: [mode, cutoff, if m.double_sided { 1.0 } else { 0.0 }, 0.0],
+        alpha: [
+            mode,
+            cutoff,
+            if m.double_sided { 1.0 } else { 0.0 },
+            if m.unlit { 1.0 } else { 0.0 },
+        ],
         slots: [
             slot(m.base_color_texture.as_ref()),
             slot(m.metallic_roughness_texture.as_ref()),

@@ -157,5 +157,11 @@ pub(crate) fn constants(
             0,
             0,
         ],
+        modes: [
+            settings.tone_mapping.shader_code(),
+            settings.shading.shader_code(),
+            0,
+            0,
+        ],
     }
 }
