@@ -126,6 +126,13 @@ pub enum Command {
         after_help = "Examples:\n  puppetry view ../shared/models/Fox/Fox.glb --clip Walk\n  puppetry view --script assets/scripts/hand-circle.rhai\n  puppetry view ../shared/models/Fox/Fox.glb --clip 0 --time 1 --size 256x256 --floor off --screenshot out.png --after-frames 3"
     )]
     View(view::ViewArgs),
+    /// Lint a rig: weights, inverse bind matrices, joint scale, skin roots, keys, morph
+    /// targets and (with --rig) joint limits. Exit 0 clean, 1 errors (with --strict: any
+    /// finding), 2 unreadable.
+    #[command(
+        after_help = "Examples:\n  puppetry check ../shared/models/Fox/Fox.glb\n  puppetry check ../shared/models/greenman/greenman.glb --format sarif\n  puppetry check ../shared/models/SimpleSkin/SimpleSkin.gltf --json --strict"
+    )]
+    Check(check::CheckArgs),
 }
 
 /// Sets up logging to stderr from `-v` flags (and `RUST_LOG`).
@@ -153,6 +160,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Diff(args) => test::run_diff(args),
         Command::Bake(args) => bake::run(args),
         Command::View(args) => view::run(args),
+        Command::Check(args) => check::run(args),
     }
 }
 

@@ -18,10 +18,11 @@ pub(crate) fn run(ctx: &mut Ctx) {
             list.push(s);
         }
     }
-    let mut used: Vec<Vec<bool>> = asset
+    // Total positive weight per skin joint, over every vertex drawn with the skin.
+    let mut used: Vec<Vec<f32>> = asset
         .skins
         .iter()
-        .map(|s| vec![false; s.joints.len()])
+        .map(|s| vec![0.0; s.joints.len()])
         .collect();
     for (m, skins) in skins_of_mesh.iter().enumerate() {
         if skins.is_empty() {
@@ -39,7 +40,7 @@ pub(crate) fn run(ctx: &mut Ctx) {
     }
     for (s, used) in used.iter().enumerate() {
         unused_joints(ctx, s, used);
-        inverse_bind(ctx, s, &skins_of_mesh);
+        inverse_bind(ctx, s, used, &skins_of_mesh);
         roots(ctx, s);
     }
     scales(ctx);
@@ -167,8 +168,8 @@ fn weights(ctx: &mut Ctx, m: usize, p: usize) {
     }
 }
 
-/// Joint indices against skin `s`'s joint count; marks the joints that carry weight.
-fn joints(ctx: &mut Ctx, m: usize, p: usize, s: usize, used: &mut [bool]) {
+/// Joint indices against skin `s`'s joint count; adds up each joint's positive weight.
+fn joints(ctx: &mut Ctx, m: usize, p: usize, s: usize, used: &mut [f32]) {
     let Some(inf) = ctx
         .asset
         .meshes
@@ -195,7 +196,7 @@ fn joints(ctx: &mut Ctx, m: usize, p: usize, s: usize, used: &mut [bool]) {
                 continue;
             }
             match used.get_mut(usize::from(j)) {
-                Some(u) => *u |= w > 0.0,
+                Some(u) => *u += w.max(0.0),
                 None => bad = bad.or(Some((slot, j))),
             }
         }
@@ -231,18 +232,18 @@ fn joints(ctx: &mut Ctx, m: usize, p: usize, s: usize, used: &mut [bool]) {
     );
 }
 
-fn unused_joints(ctx: &mut Ctx, s: usize, used: &[bool]) {
+fn unused_joints(ctx: &mut Ctx, s: usize, used: &[f32]) {
     let Some(skin) = ctx.asset.skins.get(s) else {
         return;
     };
     // A skin no mesh is drawn with is not about deformation.
-    if used.iter().all(|u| !u) {
+    if used.iter().all(|&u| u <= 0.0) {
         return;
     }
     let mut span = Span::default();
     let mut names = Vec::new();
     for (k, (&u, &j)) in used.iter().zip(&skin.joints).enumerate() {
-        if !u {
+        if u <= 0.0 {
             span.add(k);
             let node = ctx.node(j);
             names.push(
@@ -299,7 +300,10 @@ fn skinned_size(ctx: &Ctx, s: usize, skins_of_mesh: &[Vec<usize>]) -> f32 {
     (hi - lo).max_element().max(1e-6)
 }
 
-fn inverse_bind(ctx: &mut Ctx, s: usize, skins_of_mesh: &[Vec<usize>]) {
+/// Singular inverse bind matrices; and, among the joints that carry weight, rest joint
+/// matrices (world × inverse bind) that differ from the one of the most weighted joint: a
+/// common transform only moves the mesh, a different one deforms it before any key.
+fn inverse_bind(ctx: &mut Ctx, s: usize, weight: &[f32], skins_of_mesh: &[Vec<usize>]) {
     let Some(skin) = ctx.asset.skins.get(s) else {
         return;
     };
@@ -308,26 +312,54 @@ fn inverse_bind(ctx: &mut Ctx, s: usize, skins_of_mesh: &[Vec<usize>]) {
         .raw
         .as_ref()
         .and_then(|r| r.inverse_bind_accessors.get(s).copied().flatten());
-    let size = skinned_size(ctx, s, skins_of_mesh);
-    let (mut singular, mut mismatch) = (Span::default(), Span::default());
+    let joint_matrix = |k: usize| {
+        let world = skin
+            .joints
+            .get(k)
+            .and_then(|j| ctx.world.get(j.get()))
+            .copied()
+            .unwrap_or(Mat4::IDENTITY);
+        world * skin.inverse_bind.get(k).copied().unwrap_or(Mat4::IDENTITY)
+    };
+    let mut singular = Span::default();
     let mut flattest = (0usize, f32::MAX);
-    let mut worst = (0usize, 0.0f32);
-    for (k, (&j, ibm)) in skin.joints.iter().zip(&skin.inverse_bind).enumerate() {
+    for (k, ibm) in skin.inverse_bind.iter().enumerate() {
         let volume = axis_volume(ibm);
         if volume < SINGULAR_TOLERANCE {
             if volume < flattest.1 {
                 flattest = (k, volume);
             }
             singular.add(k);
-            continue;
         }
-        let world = ctx.world.get(j.get()).copied().unwrap_or(Mat4::IDENTITY);
-        let off = bind_offset(world * *ibm, size);
-        if off > BIND_TOLERANCE {
-            if off > worst.1 {
-                worst = (k, off);
+    }
+    // The reference: the most weighted joint with an invertible rest joint matrix.
+    let reference = weight
+        .iter()
+        .enumerate()
+        .filter(|&(k, &w)| w > 0.0 && axis_volume(&joint_matrix(k)) >= SINGULAR_TOLERANCE)
+        .max_by(|a, b| a.1.total_cmp(b.1))
+        .map(|(k, _)| k);
+    let mut mismatch = Span::default();
+    let mut worst = (0usize, 0.0f32);
+    let size = skinned_size(ctx, s, skins_of_mesh);
+    if let Some(r) = reference {
+        let to_reference = joint_matrix(r).inverse();
+        for (k, &w) in weight.iter().enumerate() {
+            // Singular ones are reported as such.
+            let singular = skin
+                .inverse_bind
+                .get(k)
+                .is_none_or(|m| axis_volume(m) < SINGULAR_TOLERANCE);
+            if w <= 0.0 || k == r || singular {
+                continue;
             }
-            mismatch.add(k);
+            let off = bind_offset(to_reference * joint_matrix(k), size);
+            if off > BIND_TOLERANCE {
+                if off > worst.1 {
+                    worst = (k, off);
+                }
+                mismatch.add(k);
+            }
         }
     }
     let subject = |span: &Span| Subject {
@@ -357,15 +389,15 @@ fn inverse_bind(ctx: &mut Ctx, s: usize, skins_of_mesh: &[Vec<usize>]) {
     }
     if mismatch.count > 0 {
         let label = joint_label(ctx, worst.0);
+        let reference = joint_label(ctx, reference.unwrap_or_default());
         ctx.push(
             Code::InverseBindMismatch,
             format!("/skins/{s}/inverseBindMatrices"),
             subject(&mismatch),
             mismatch.count,
             format!(
-                "{} of the {} joints of skin {s}: world × inverse bind at the rest pose is not the identity (worst: joint {}, {label}, off by {:.4} relative to the mesh size {size:.4})",
+                "{} weighted joints of skin {s} have a rest joint matrix (world × inverse bind) unlike that of the most weighted joint, {reference}: the rest pose is not the bind pose (worst: joint {}, {label}, off by {:.4}; translation relative to the mesh size {size:.4})",
                 mismatch.count,
-                skin.joints.len(),
                 worst.0,
                 worst.1
             ),
