@@ -199,6 +199,33 @@ fn describe(model: &Model) -> Value {
         "materials": materials,
         "extensions_used": a.extensions_used,
         "extensions_required": a.extensions_required,
+        "compression": compression_json(a),
+    })
+}
+
+/// The compressed buffer views (EXT_/KHR_meshopt_compression) with stored and decoded
+/// sizes, and their totals.
+fn compression_json(a: &puppetry_session::gltf::Asset) -> Value {
+    let views: Vec<Value> = a
+        .compressed_views
+        .iter()
+        .map(|c| {
+            json!({"view": c.view, "extension": c.layout.extension.name(),
+            "mode": c.layout.mode.name(), "filter": c.layout.filter.name(),
+            "count": c.layout.count, "byte_stride": c.layout.byte_stride,
+            "stored_bytes": c.stored_bytes, "decoded_bytes": c.decoded_bytes,
+            "meshes": c.meshes, "used_by": c.used_by})
+        })
+        .collect();
+    let (stored, decoded) = compressed_totals(a.compressed_views.iter());
+    json!({"views": views, "stored_bytes": stored, "decoded_bytes": decoded})
+}
+
+fn compressed_totals<'a>(
+    views: impl Iterator<Item = &'a puppetry_session::gltf::meshopt::CompressedView>,
+) -> (u64, u64) {
+    views.fold((0, 0), |(s, d), c| {
+        (s + c.stored_bytes, d + c.decoded_bytes)
     })
 }
 
@@ -273,6 +300,19 @@ fn print_text(model: &Model) {
             };
             outln!("    {k}: {} vertices{infl}{morph}", p.positions.len());
         }
+        let views: Vec<_> = a
+            .compressed_views
+            .iter()
+            .filter(|c| c.meshes.contains(&i))
+            .collect();
+        if let Some(first) = views.first() {
+            let (stored, decoded) = compressed_totals(views.iter().copied());
+            outln!(
+                "    compressed ({}): {} buffer views, {stored} bytes stored, {decoded} decoded",
+                first.layout.extension.name(),
+                views.len()
+            );
+        }
     }
     outln!("\nclips ({}):", a.clips.len());
     for (i, c) in a.clips.iter().enumerate() {
@@ -288,6 +328,33 @@ fn print_text(model: &Model) {
     outln!("\nmaterials ({}):", a.materials.len());
     for (i, m) in a.materials.iter().enumerate() {
         outln!("  {i} {:?}", m.name);
+    }
+    if !a.compressed_views.is_empty() {
+        let (stored, decoded) = compressed_totals(a.compressed_views.iter());
+        outln!(
+            "\ncompressed buffer views ({}): {stored} bytes stored, {decoded} decoded ({:.2}x)",
+            a.compressed_views.len(),
+            decoded as f64 / stored.max(1) as f64
+        );
+        for c in &a.compressed_views {
+            let l = &c.layout;
+            outln!(
+                "  view {}: {} {} {}, {} x {} B, {} -> {} bytes: {}",
+                c.view,
+                l.extension.name(),
+                l.mode.name(),
+                l.filter.name(),
+                l.count,
+                l.byte_stride,
+                c.stored_bytes,
+                c.decoded_bytes,
+                if c.used_by.is_empty() {
+                    "(unused)".to_owned()
+                } else {
+                    c.used_by.join(", ")
+                }
+            );
+        }
     }
     if !a.extensions_used.is_empty() {
         outln!("\nextensions used: {}", a.extensions_used.join(", "));

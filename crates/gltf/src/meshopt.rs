@@ -466,4 +466,6 @@ pub struct CompressedView {
     /// What reads it, in file order: `mesh 0 "Body" primitive 0 POSITION`,
     /// `skin 0 inverseBindMatrices`, `animation 1 sampler 3 output`, `image 0`.
     pub used_by: Vec<String>,
+    /// The glTF meshes that read it (ascending, each once).
+    pub meshes: Vec<usize>,
 }

@@ -311,22 +311,40 @@ impl<'a> Ctx<'a> {
             stored_bytes: m.byte_length,
             decoded_bytes: decoded_len,
             used_by: users_of(self.doc, index),
+            meshes: meshes_of(self.doc, index),
         });
         Ok(())
     }
 }
 
+/// Whether accessor `a` reads buffer view `view` (directly or as sparse data).
+fn reads_view(doc: &json::Root, a: usize, view: usize) -> bool {
+    doc.accessors.get(a).is_some_and(|acc| {
+        acc.buffer_view == Some(view)
+            || acc
+                .sparse
+                .as_ref()
+                .is_some_and(|s| s.indices.buffer_view == view || s.values.buffer_view == view)
+    })
+}
+
+/// The meshes with a primitive that reads buffer view `view`.
+fn meshes_of(doc: &json::Root, view: usize) -> Vec<usize> {
+    let reads = |a: usize| reads_view(doc, a, view);
+    (0..doc.meshes.len())
+        .filter(|&m| {
+            doc.meshes[m].primitives.iter().any(|p| {
+                p.attributes.values().any(|&a| reads(a))
+                    || p.indices.is_some_and(reads)
+                    || p.targets.iter().any(|t| t.values().any(|&a| reads(a)))
+            })
+        })
+        .collect()
+}
+
 /// What reads buffer view `view`, in file order (for `info`).
 fn users_of(doc: &json::Root, view: usize) -> Vec<String> {
-    let reads = |a: usize| {
-        doc.accessors.get(a).is_some_and(|acc| {
-            acc.buffer_view == Some(view)
-                || acc
-                    .sparse
-                    .as_ref()
-                    .is_some_and(|s| s.indices.buffer_view == view || s.values.buffer_view == view)
-        })
-    };
+    let reads = |a: usize| reads_view(doc, a, view);
     let mut out = Vec::new();
     for (mi, mesh) in doc.meshes.iter().enumerate() {
         for (pi, p) in mesh.primitives.iter().enumerate() {

@@ -1,0 +1,37 @@
+// Compresses shared sample models with gltfpack (the npm package: meshoptimizer's own
+// WebAssembly build) into tests/fixtures/compressed/, for puppetry's meshopt tests.
+// Run from this folder after `npm ci`: `node compress.mjs`. Deterministic: the same
+// gltfpack and inputs give the same bytes.
+import { execFileSync } from "node:child_process";
+import { mkdirSync, readFileSync } from "node:fs";
+import { dirname, join, resolve } from "node:path";
+import { fileURLToPath } from "node:url";
+
+const here = dirname(fileURLToPath(import.meta.url));
+const models = resolve(here, "../../../shared/models");
+const out = resolve(here, "../../tests/fixtures/compressed");
+const gltfpack = join(here, "node_modules/gltfpack/cli.js");
+
+// -af 0: keep the clips' own keys (gltfpack resamples at 30 Hz by default);
+// -kn: keep named nodes, so joints keep their names for the pose comparison.
+const common = ["-af", "0", "-kn"];
+// (output, input under shared/models, options): -c = meshopt v0 streams without filters,
+// -cc = filters (octahedral normals, quaternion rotations, exponential translations);
+// -ce picks EXT_ or KHR_meshopt_compression (KHR with -cc writes version-1 streams);
+// -cf keeps an uncompressed fallback buffer in an external .bin.
+const cases = [
+  ["CesiumMan.khr.glb", "CesiumMan/CesiumMan.glb", ["-cc", "-ce", "khr"]],
+  ["Fox.khr.glb", "Fox/Fox.glb", ["-cc", "-ce", "khr"]],
+  ["RiggedFigure.ext.glb", "RiggedFigure/RiggedFigure.glb", ["-cc", "-ce", "ext"]],
+  ["RiggedSimple.ext.glb", "RiggedSimple/RiggedSimple.glb", ["-c", "-ce", "ext"]],
+  ["RiggedSimple.fallback.glb", "RiggedSimple/RiggedSimple.glb", ["-c", "-cf", "-ce", "ext"]],
+  ["AnimatedMorphCube.khr.glb", "AnimatedMorphCube/AnimatedMorphCube.glb", ["-cc", "-ce", "khr"]],
+];
+
+mkdirSync(out, { recursive: true });
+const version = JSON.parse(readFileSync(join(here, "node_modules/gltfpack/package.json"))).version;
+for (const [name, input, options] of cases) {
+  const args = [gltfpack, "-i", join(models, input), "-o", join(out, name), ...common, ...options];
+  execFileSync(process.execPath, args, { stdio: "inherit" });
+  console.log(`gltfpack ${version} ${options.join(" ")} ${input} -> ${name}`);
+}
