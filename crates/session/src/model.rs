@@ -6,6 +6,7 @@ use puppetry_anim as anim;
 use puppetry_gltf as gltf;
 use puppetry_ik as ik;
 use puppetry_rig as rig;
+use rig::skinning::SkinningMethod;
 use rig::{JointIndex, JointKind, Transform};
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, PoisonError};
@@ -336,6 +337,21 @@ impl Model {
         instance: usize,
         primitive: usize,
     ) -> Result<Vec<Vec3>, ModelError> {
+        self.posed_positions_with(frame, instance, primitive, SkinningMethod::Linear)
+    }
+
+    /// [`Self::posed_positions`] skinned with `skinning` (`pose --skinning`): linear blend
+    /// skinning, or dual quaternions (`rig::skinning::dual_quaternion`).
+    ///
+    /// # Errors
+    /// A position that is not finite (joint matrices that overflow), naming the skin.
+    pub fn posed_positions_with(
+        &self,
+        frame: &Frame,
+        instance: usize,
+        primitive: usize,
+        skinning: SkinningMethod,
+    ) -> Result<Vec<Vec3>, ModelError> {
         let inst = &self.asset.instances[instance];
         let prim = &self.asset.meshes[inst.mesh].primitives[primitive];
         let weights = self.instance_weights(frame, instance);
@@ -364,9 +380,18 @@ impl Model {
                     });
                 }
                 let mut out = vec![Vec3::ZERO; morphed.len()];
-                rig::skinning::skin(
-                    &matrices, influences, &morphed, None, None, &mut out, None, None,
-                );
+                match skinning {
+                    SkinningMethod::Linear => rig::skinning::skin(
+                        &matrices, influences, &morphed, None, None, &mut out, None, None,
+                    ),
+                    SkinningMethod::DualQuaternion => {
+                        let mut dqs = vec![rig::skinning::JointDq::IDENTITY; matrices.len()];
+                        rig::skinning::joint_dual_quaternions(&matrices, &mut dqs);
+                        rig::skinning::skin_dual_quaternion(
+                            &dqs, influences, &morphed, None, None, &mut out, None, None,
+                        );
+                    }
+                }
                 if let Some(v) = out.iter().position(|p| !p.is_finite()) {
                     return Err(ModelError::NonFinite {
                         file: self.asset.source.clone(),

@@ -449,3 +449,32 @@ impl<'de> Deserialize<'de> for BackgroundArg {
         s.parse().map_err(de::Error::custom)
     }
 }
+
+/// How a vertex's joint transforms are blended: `linear` (linear blend skinning, the
+/// default) or `dual-quaternion` (see `puppetry_rig::skinning::dual_quaternion`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Skinning(pub puppetry_rig::skinning::SkinningMethod);
+
+impl FromStr for Skinning {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        use puppetry_rig::skinning::SkinningMethod as M;
+        M::ALL
+            .into_iter()
+            .find(|m| m.name() == s.trim())
+            .map(Self)
+            .ok_or_else(|| format!("bad skinning {s:?}: expected linear or dual-quaternion"))
+    }
+}
+
+impl fmt::Display for Skinning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.0.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for Skinning {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        from_text(d)
+    }
+}
