@@ -630,3 +630,77 @@ fn unreadable_input_exits_2_with_the_file_named() {
         assert!(out.stdout.is_empty(), "{argv:?}");
     }
 }
+
+/// The README's table of what `check` finds in the shared models: model path (relative to
+/// `../shared/models`) → codes. Models without a row have no finding.
+fn readme_table() -> Vec<(String, BTreeSet<String>)> {
+    let readme = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md"))
+        .expect("README.md");
+    let begin = readme
+        .find("<!-- check-table:begin -->")
+        .expect("table start marker");
+    let end = readme
+        .find("<!-- check-table:end -->")
+        .expect("table end marker");
+    readme[begin..end]
+        .lines()
+        .filter(|l| l.starts_with("| `"))
+        .map(|l| {
+            let cells: Vec<&str> = l.trim_matches('|').split('|').map(str::trim).collect();
+            let model = cells[0].trim_matches('`').to_owned();
+            let codes = cells[1].split(',').map(|c| c.trim().to_owned()).collect();
+            (model, codes)
+        })
+        .collect()
+}
+
+#[test]
+fn every_shared_model_finds_what_the_readme_table_says() {
+    let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/models");
+    let table = readme_table();
+    assert!(table.len() >= 5, "{table:?}");
+    let mut checked = 0;
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(&models)
+        .expect("../shared/models beside the checkout")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| p.is_dir())
+        .collect();
+    dirs.sort();
+    let mut listed_and_found = BTreeSet::new();
+    for dir in dirs {
+        let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+            .expect("model folder")
+            .map(|e| e.expect("entry").path())
+            .filter(|f| matches!(f.extension().and_then(|e| e.to_str()), Some("glb" | "gltf")))
+            .collect();
+        files.sort();
+        for file in files {
+            let rel = file
+                .strip_prefix(&models)
+                .expect("under models")
+                .to_str()
+                .expect("utf-8")
+                .to_owned();
+            let (exit, report) = check_json(&file, &[]);
+            let found = codes(&report);
+            let expected = table
+                .iter()
+                .find(|(m, _)| *m == rel)
+                .map(|(_, c)| c.clone())
+                .unwrap_or_default();
+            assert_eq!(found, expected, "{rel}: README table vs {report:#}");
+            let errors = report["summary"]["error"].as_u64().expect("summary");
+            assert_eq!(exit, i32::from(errors > 0), "{rel}");
+            if !expected.is_empty() {
+                listed_and_found.insert(rel);
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked >= 23, "only {checked} shared models");
+    let listed: BTreeSet<String> = table.into_iter().map(|(m, _)| m).collect();
+    assert_eq!(
+        listed, listed_and_found,
+        "every row of the table is a shared model"
+    );
+}
