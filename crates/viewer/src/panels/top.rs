@@ -62,8 +62,9 @@ pub fn show(
 pub fn browse(current: Option<&Path>) -> Option<PathBuf> {
     let mut dialog = rfd::FileDialog::new()
         .set_title("Open a model, rig file or script")
-        .add_filter("puppetry files", &["glb", "gltf", "toml", "rhai"])
+        .add_filter("puppetry files", &["glb", "gltf", "bvh", "toml", "rhai"])
         .add_filter("glTF models", &["glb", "gltf"])
+        .add_filter("BVH motion capture", &["bvh"])
         .add_filter("rig files", &["toml"])
         .add_filter("scripts", &["rhai"]);
     if let Some(dir) = current.and_then(Path::parent) {
