@@ -445,8 +445,10 @@ fn rotation_key_not_unit() {
 
 #[test]
 fn key_times_not_increasing() {
-    let mut rig = Rig::default();
-    rig.times = vec![0.0, 1.0, 1.0];
+    let mut rig = Rig {
+        times: vec![0.0, 1.0, 1.0],
+        ..Rig::default()
+    };
     rig.rotations.push([0.0, 0.0, 0.0, 1.0]);
     let f = only("same-time", &rig, "key-times-not-increasing", "error", &[]);
     assert_eq!(f["items"], json!([2, 2]));

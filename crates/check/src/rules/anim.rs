@@ -75,7 +75,7 @@ fn raw_keys(ctx: &mut Ctx) {
                     continue;
                 }
                 let len = q.length();
-                if !((len - 1.0).abs() <= UNIT_QUATERNION_TOLERANCE) {
+                if len.is_nan() || (len - 1.0).abs() > UNIT_QUATERNION_TOLERANCE {
                     if span.count == 0 || (len - 1.0).abs() > (worst.1 - 1.0).abs() {
                         worst = (k / per_key, len);
                     }

@@ -410,7 +410,7 @@ fn inverse_bind(ctx: &mut Ctx, s: usize, weight: &[f32], skins_of_mesh: &[Vec<us
 fn axis_volume(m: &Mat4) -> f32 {
     let m3 = Mat3::from_mat4(*m);
     let lengths = m3.x_axis.length() * m3.y_axis.length() * m3.z_axis.length();
-    if !(lengths > 0.0) {
+    if lengths.is_nan() || lengths <= 0.0 {
         return 0.0;
     }
     (m3.determinant().abs() / lengths).min(1.0)
@@ -631,5 +631,5 @@ fn non_uniform(s: Vec3) -> bool {
     let a = s.abs();
     let (lo, hi) = (a.min_element(), a.max_element());
     // A zero scale (a hidden part) is uniform.
-    hi > 0.0 && (!(lo > 0.0) || hi / lo - 1.0 > UNIFORM_SCALE_TOLERANCE)
+    hi > 0.0 && (lo.is_nan() || lo <= 0.0 || hi / lo - 1.0 > UNIFORM_SCALE_TOLERANCE)
 }
