@@ -1,6 +1,6 @@
 //! BVH models through the command line, as users type it: `info`, `pose` (world positions
 //! against closed forms), `render` with the skeleton overlay (bone pixels counted), a suite
-//! case with a `.bvh` model, and bad files failing with exit code 2 and `file:line`.
+//! case with a `.bvh` model, `bake` into a GLB that poses the same, and bad files failing with exit code 2 and `file:line`.
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -233,6 +233,44 @@ fn a_suite_case_renders_a_bvh_model() {
         .count();
     assert_eq!(goldens, 1, "one shot, one golden");
     ok(&puppetry(&["test", s, "--out", o]));
+}
+
+#[test]
+fn bake_turns_the_motion_into_a_glb_that_poses_the_same() {
+    let dir = temp("bake");
+    let glb = dir.join("wave.glb");
+    let g = glb.to_str().expect("utf-8");
+    ok(&puppetry(&[
+        "bake",
+        "assets/bvh/wave.bvh",
+        "--script",
+        "assets/bvh/play-wave.rhai",
+        "--fps",
+        "24",
+        "--range",
+        "0..1",
+        "-o",
+        g,
+    ]));
+    for t in ["0", "0.3", "0.5", "0.77", "1"] {
+        let pose = |args: &[&str]| -> Vec<[f64; 3]> {
+            positions(&serde_json::from_str(&ok(&puppetry(args))).expect("JSON"))
+        };
+        let baked = pose(&["pose", g, "--clip", "baked", "--time", t, "--json"]);
+        let bvh = pose(&[
+            "pose",
+            "assets/bvh/wave.bvh",
+            "--clip",
+            "wave",
+            "--time",
+            t,
+            "--json",
+        ]);
+        assert_eq!(baked.len(), 4);
+        for (j, (b, w)) in baked.iter().zip(&bvh).enumerate() {
+            assert_near(*b, *w, &format!("joint {j} at t = {t}"));
+        }
+    }
 }
 
 #[test]
