@@ -424,9 +424,9 @@ fn broken_compressed_views_are_clean_errors() {
 fn a_buffer_without_uri_past_buffer_0_is_still_an_error_without_meshopt() {
     let mut doc = base();
     doc.json["buffers"] = json!([{"byteLength": doc.bin.len()}, {"byteLength": 4}]);
-    let e = import_slice(&to_glb(&doc), None, Path::new(NAME), &options())
-        .err()
-        .expect("error");
+    let Err(e) = import_slice(&to_glb(&doc), None, Path::new(NAME), &options()) else {
+        panic!("a buffer without uri past buffer 0 imported");
+    };
     assert_eq!(e.pointer, "/buffers/1");
     assert!(e.to_string().contains("buffer has no uri"), "{e}");
 }
