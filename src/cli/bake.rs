@@ -10,7 +10,7 @@ use std::process::ExitCode;
 
 #[derive(Args, Debug)]
 pub struct BakeArgs {
-    /// The model (.glb or .gltf); without it, the built-in demo character.
+    /// The model (.glb, .gltf or .bvh motion capture); without it, the built-in demo character.
     pub model: Option<PathBuf>,
     #[command(flatten)]
     pub model_spec: ModelSpec,

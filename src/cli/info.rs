@@ -9,7 +9,7 @@ use std::process::ExitCode;
 
 #[derive(Args, Debug)]
 pub struct InfoArgs {
-    /// The model (.glb or .gltf).
+    /// The model (.glb, .gltf or .bvh motion capture).
     pub model: PathBuf,
     #[command(flatten)]
     pub model_spec: ModelSpec,

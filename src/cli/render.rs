@@ -16,7 +16,7 @@ pub const MAX_FPS: f32 = 1000.0;
 
 #[derive(Args, Debug)]
 pub struct RenderArgs {
-    /// The model (.glb or .gltf); without it, the built-in demo character.
+    /// The model (.glb, .gltf or .bvh motion capture); without it, the built-in demo character.
     pub model: Option<PathBuf>,
     #[command(flatten)]
     pub model_spec: ModelSpec,

@@ -9,7 +9,7 @@ use std::process::ExitCode;
 
 #[derive(Args, Debug)]
 pub struct ViewArgs {
-    /// The model (.glb or .gltf); without one, the built-in demo character.
+    /// The model (.glb, .gltf or .bvh motion capture); without one, the built-in demo character.
     pub model: Option<PathBuf>,
     #[command(flatten)]
     pub model_spec: ModelSpec,

@@ -3,7 +3,7 @@
 //! value, one set of defaults and rules.
 //!
 //! ```text
-//!  ModelSpec  { scene, rig }                                      info pose render bake view suite
+//!  ModelSpec  { scene, rig, bvh_scale }                           info pose render bake view suite
 //!  PoseSpec   { clip, ik[], solver, ik_weight, ik_tolerance,      pose render bake view suite
 //!               ik_iterations, script, skinning }
 //!  RenderSpec { size, camera, eye, look_at, up, fov, ortho,       render view suite
