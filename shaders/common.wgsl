@@ -25,6 +25,16 @@ struct SkinParams {
     influences_per_vertex: u32,
     target_count: u32,
     joint_count: u32,
+    // 0: linear blend skinning; 1: dual quaternions (joint_dqs).
+    skinning: u32,
+}
+
+// One joint's transform split for dual-quaternion skinning: M = T(t) * R(real) * scale,
+// dual = 0.5 * (t, 0) * real (quaternions x, y, z, w).
+struct JointDq {
+    real: vec4<f32>,
+    dual: vec4<f32>,
+    scale: mat3x3<f32>,
 }
 
 // Per-frame constants of the draw passes.

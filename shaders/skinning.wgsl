@@ -1,10 +1,14 @@
-// Skinning pass: morph targets, then linear blend skinning with any number of influences,
-// one invocation per vertex. Rigid instances (influences_per_vertex == 0) are moved by
+// Skinning pass: morph targets, then linear blend skinning or (params.skinning == 1)
+// dual-quaternion skinning with any number of influences, one invocation per vertex. Rigid instances (influences_per_vertex == 0) are moved by
 // `params.model` instead. Output is world space, read by the draw passes as a vertex buffer.
 //
 // Matches puppetry_rig::skinning::{apply_morph, skin}: weights that do not sum to 1 are
 // renormalised; a vertex whose weights are all zero, or that names a joint past the skin,
 // keeps its (morphed) input; normals use the inverse-transpose of the blended matrix.
+// The dual-quaternion path matches puppetry_rig::skinning::skin_dual_quaternion: each
+// joint's rotation is flipped to the hemisphere of the vertex's first influence, the dual
+// quaternions are blended and normalised, and the linearly blended scale/shear part of the
+// joints is applied first.
 
 @group(0) @binding(0) var<uniform> params: SkinParams;
 @group(0) @binding(1) var<storage, read> base_vertices: array<Vertex>;
@@ -16,6 +20,70 @@
 // world-space joint matrices: world[joint] * inverse_bind
 @group(0) @binding(5) var<storage, read> joint_matrices: array<mat4x4<f32>>;
 @group(0) @binding(6) var<storage, read_write> out_vertices: array<Vertex>;
+// the same joints split for dual-quaternion skinning (written only when params.skinning == 1)
+@group(0) @binding(7) var<storage, read> joint_dqs: array<JointDq>;
+
+// q v q^-1 for a unit quaternion q.
+fn quat_rotate(q: vec4<f32>, v: vec3<f32>) -> vec3<f32> {
+    let t = 2.0 * cross(q.xyz, v);
+    return v + q.w * t + cross(q.xyz, t);
+}
+
+// A vertex's dual-quaternion blend, applied to p, n and t.xyz: the one skinned vertex.
+struct DqResult {
+    moved: bool,
+    position: vec3<f32>,
+    normal: vec3<f32>,
+    tangent: vec3<f32>,
+}
+
+fn skin_dual_quaternion(v: u32, p: vec3<f32>, n: vec3<f32>, t: vec3<f32>) -> DqResult {
+    var r = DqResult(false, p, n, t);
+    let k = params.influences_per_vertex;
+    var real = vec4<f32>(0.0);
+    var dual = vec4<f32>(0.0);
+    var scale = mat3x3<f32>(vec3<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0));
+    var pivot = vec4<f32>(0.0);
+    var have_pivot = false;
+    var sum = 0.0;
+    for (var s = 0u; s < k; s++) {
+        let inf = influences[v * k + s];
+        if (inf.weight != 0.0) {
+            if (inf.joint >= params.joint_count) {
+                return r;
+            }
+            let dq = joint_dqs[inf.joint];
+            if (!have_pivot) {
+                pivot = dq.real;
+                have_pivot = true;
+            }
+            var w = inf.weight;
+            if (dot(dq.real, pivot) < 0.0) {
+                w = -w;
+            }
+            real += dq.real * w;
+            dual += dq.dual * w;
+            scale += dq.scale * inf.weight;
+            sum += inf.weight;
+        }
+    }
+    let len = length(real);
+    if (!(sum > 0.0) || !(len > 0.0)) {
+        return r;
+    }
+    if (abs(sum - 1.0) > 1e-6) {
+        scale = scale * (1.0 / sum);
+    }
+    real = real / len;
+    dual = dual / len;
+    // t = 2 (d r^-1).xyz
+    let translation = 2.0 * (dual.xyz * real.w - real.xyz * dual.w + cross(real.xyz, dual.xyz));
+    r.moved = true;
+    r.position = quat_rotate(real, scale * p) + translation;
+    r.normal = normalize_or_zero(quat_rotate(real, inverse_transpose(scale) * n));
+    r.tangent = normalize_or_zero(quat_rotate(real, scale * t));
+    return r;
+}
 
 // (M^-1)^T of a 3x3 matrix, or zero when M is singular.
 fn inverse_transpose(m: mat3x3<f32>) -> mat3x3<f32> {
@@ -50,6 +118,22 @@ fn skin_main(@builtin(global_invocation_id) id: vec3<u32>) {
         }
     }
 
+    var out: Vertex;
+    if (params.influences_per_vertex > 0u && params.skinning == 1u) {
+        let dq = skin_dual_quaternion(v, p, n, t.xyz);
+        if (dq.moved) {
+            out.position = vec4<f32>(dq.position, 1.0);
+            out.normal = vec4<f32>(dq.normal, 0.0);
+            out.tangent = vec4<f32>(dq.tangent, t.w);
+        } else {
+            out.position = vec4<f32>(p, 1.0);
+            out.normal = vec4<f32>(n, 0.0);
+            out.tangent = t;
+        }
+        out_vertices[v] = out;
+        return;
+    }
+
     var m = params.model;
     var moved = true;
     let k = params.influences_per_vertex;
@@ -76,7 +160,6 @@ fn skin_main(@builtin(global_invocation_id) id: vec3<u32>) {
         m = acc;
     }
 
-    var out: Vertex;
     if (moved) {
         let linear = mat3x3<f32>(m[0].xyz, m[1].xyz, m[2].xyz);
         out.position = vec4<f32>((m * vec4<f32>(p, 1.0)).xyz, 1.0);

@@ -25,7 +25,7 @@ pub struct GpuInfluence {
     pub weight: f32,
 }
 
-/// `SkinParams`. 80 bytes.
+/// `SkinParams`. 96 bytes.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct GpuSkinParams {
@@ -39,6 +39,37 @@ pub struct GpuSkinParams {
     pub target_count: u32,
     /// Skin joint count.
     pub joint_count: u32,
+    /// 0 = linear blend skinning, 1 = dual quaternions ([`SKINNING_DUAL_QUATERNION`]).
+    pub skinning: u32,
+    /// Padding to the struct's 16-byte alignment.
+    pub _pad: [u32; 3],
+}
+
+/// `SkinParams::skinning` for dual-quaternion skinning.
+pub const SKINNING_DUAL_QUATERNION: u32 = 1;
+
+/// `JointDq`: one joint's transform split for dual-quaternion skinning
+/// (`puppetry_rig::skinning::JointDq`). 80 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuJointDq {
+    /// Rotation, a unit quaternion (x, y, z, w).
+    pub real: [f32; 4],
+    /// Dual part `½ (t, 0) · real` (x, y, z, w).
+    pub dual: [f32; 4],
+    /// Scale/shear, applied first: three columns, w unused.
+    pub scale: [[f32; 4]; 3],
+}
+
+impl From<&puppetry_rig::skinning::JointDq> for GpuJointDq {
+    fn from(d: &puppetry_rig::skinning::JointDq) -> Self {
+        let c = |v: glam::Vec3| v.extend(0.0).to_array();
+        Self {
+            real: d.real.to_array(),
+            dual: d.dual.to_array(),
+            scale: [c(d.scale.x_axis), c(d.scale.y_axis), c(d.scale.z_axis)],
+        }
+    }
 }
 
 /// `Frame`: per-frame constants of the draw passes.
@@ -111,7 +142,8 @@ mod tests {
     fn sizes_match_wgsl_layout() {
         assert_eq!(size_of::<GpuVertex>(), 48);
         assert_eq!(size_of::<GpuInfluence>(), 8);
-        assert_eq!(size_of::<GpuSkinParams>(), 80);
+        assert_eq!(size_of::<GpuSkinParams>(), 96);
+        assert_eq!(size_of::<GpuJointDq>(), 80);
         assert_eq!(size_of::<GpuFrame>(), 2 * 64 + 13 * 16);
         assert_eq!(size_of::<GpuMaterial>(), 4 * 16 + 5 * 32);
     }

@@ -8,6 +8,7 @@
 //!        ─▶ instances (joint and weight buffers)
 //!        ─▶ primitives (triangulate, tangents, upload) ──▶ GpuModel
 //!  Pose (world matrix per joint, morph weights per instance) ──write_pose──▶ joint/morph buffers
+//!       (and, with set_skinning(DualQuaternion), the joints' dual quaternions)
 //!  encode_skinning ──▶ one dispatch per primitive ──▶ skinned vertex buffers (world space)
 //! ```
 //!
@@ -26,12 +27,14 @@ pub use pose::{Pose, PoseError};
 pub(crate) use primitives::{GpuInstance, GpuPrimitive, StaticAttributes};
 pub use validate::UploadError;
 
+use crate::gpu_types::GpuJointDq;
 use crate::mesh_lines::MeshLines;
 use crate::skinning::{self, SkinningPipeline};
 use crate::texture::MipmapGenerator;
 use glam::Mat4;
 use puppetry_gltf::Asset;
 use puppetry_rig::Skeleton;
+use puppetry_rig::skinning::{JointDq, SkinningMethod};
 
 /// An [`Asset`] uploaded to the GPU, ready to be posed and drawn by a
 /// [`crate::Renderer`]. Immutable apart from the per-frame pose buffers.
@@ -46,6 +49,12 @@ pub struct GpuModel {
     pub(crate) materials: Vec<GpuMaterialState>,
     scratch_joints: Vec<Mat4>,
     scratch_weights: Vec<f32>,
+    scratch_dqs: Vec<JointDq>,
+    scratch_gpu_dqs: Vec<GpuJointDq>,
+    /// How the skinning pass blends joints ([`Self::set_skinning`]).
+    skinning: SkinningMethod,
+    /// The method the primitives' parameters hold now (written by `write_pose`).
+    params_skinning: SkinningMethod,
 }
 
 /// The shared GPU objects an upload needs from the renderer.
@@ -116,6 +125,10 @@ impl GpuModel {
             materials,
             scratch_joints: Vec::with_capacity(max_joints),
             scratch_weights: Vec::with_capacity(max_targets),
+            scratch_dqs: Vec::with_capacity(max_joints),
+            scratch_gpu_dqs: Vec::with_capacity(max_joints),
+            skinning: SkinningMethod::Linear,
+            params_skinning: SkinningMethod::Linear,
         })
     }
 
@@ -135,6 +148,20 @@ impl GpuModel {
     #[must_use]
     pub fn skeleton(&self) -> &Skeleton {
         &self.skeleton
+    }
+
+    /// Chooses how the skinning pass blends each vertex's joints from the next frame on:
+    /// linear blend skinning (the default) or dual quaternions (as
+    /// `puppetry_rig::skinning::skin_dual_quaternion`, scale and shear blended linearly
+    /// first).
+    pub fn set_skinning(&mut self, method: SkinningMethod) {
+        self.skinning = method;
+    }
+
+    /// How the skinning pass blends joints.
+    #[must_use]
+    pub fn skinning(&self) -> SkinningMethod {
+        self.skinning
     }
 
     /// Records the skinning compute pass for every primitive.

@@ -1,12 +1,15 @@
 //! The skinning pass: a compute pipeline (`shaders/skinning.wgsl`) that applies morph
-//! targets and then linear blend skinning to each primitive, writing world-space vertices
-//! into a buffer the draw passes bind as a vertex buffer.
+//! targets and then linear blend skinning or dual-quaternion skinning (chosen per model by
+//! [`crate::GpuModel::set_skinning`], a flag in each primitive's parameters) to each
+//! primitive, writing world-space vertices into a buffer the draw passes bind as a vertex
+//! buffer.
 //!
 //! ```text
 //!  base vertices ─┐
 //!  morph deltas ──┼─▶ skin_main (64 vertices / workgroup) ─▶ skinned vertices (VERTEX|STORAGE)
 //!  influences ────┤
-//!  joint matrices ┘  (world[joint] · inverse_bind, uploaded per frame)
+//!  joint matrices ┤  (world[joint] · inverse_bind, uploaded per frame)
+//!  joint dual quaternions ┘  (the same split by puppetry_rig's JointDq; dual-quaternion only)
 //! ```
 
 use crate::shaders;
@@ -55,6 +58,7 @@ impl SkinningPipeline {
                 storage(4, true),
                 storage(5, true),
                 storage(6, false),
+                storage(7, true),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {

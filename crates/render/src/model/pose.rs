@@ -5,10 +5,14 @@
 //! ```text
 //!  Pose { joint_world, morph_weights } ──write_pose──▶ joint buffers, weight buffers,
 //!                                                      skin params (rigid primitives)
+//!  + GpuModel::set_skinning(DualQuaternion) ──────────▶ joint dual-quaternion buffers,
+//!                                                      the skinning flag of skin params
 //! ```
 
 use super::GpuModel;
+use crate::gpu_types::{GpuJointDq, GpuSkinParams, SKINNING_DUAL_QUATERNION};
 use glam::{Mat4, Vec3};
+use puppetry_rig::skinning::{JointDq, SkinningMethod, joint_dual_quaternions};
 use thiserror::Error;
 
 /// Why a frame's pose does not fit the model.
@@ -83,6 +87,19 @@ impl GpuModel {
                     0,
                     bytemuck::cast_slice(&self.scratch_joints),
                 );
+                if self.skinning == SkinningMethod::DualQuaternion {
+                    self.scratch_dqs
+                        .resize(self.scratch_joints.len(), JointDq::IDENTITY);
+                    joint_dual_quaternions(&self.scratch_joints, &mut self.scratch_dqs);
+                    self.scratch_gpu_dqs.clear();
+                    self.scratch_gpu_dqs
+                        .extend(self.scratch_dqs.iter().map(GpuJointDq::from));
+                    queue.write_buffer(
+                        &inst.joint_dq_buffer,
+                        0,
+                        bytemuck::cast_slice(&self.scratch_gpu_dqs),
+                    );
+                }
                 let n = skin.joints.len().max(1) as f32;
                 inst.world_center = skin
                     .joints
@@ -108,6 +125,20 @@ impl GpuModel {
                     bytemuck::cast_slice(&self.scratch_weights),
                 );
             }
+        }
+        if self.params_skinning != self.skinning {
+            let flag = match self.skinning {
+                SkinningMethod::Linear => 0,
+                SkinningMethod::DualQuaternion => SKINNING_DUAL_QUATERNION,
+            };
+            for p in self.primitives.iter().filter(|p| p.skinned_by_joints) {
+                queue.write_buffer(
+                    &p.params,
+                    std::mem::offset_of!(GpuSkinParams, skinning) as u64,
+                    bytemuck::bytes_of(&flag),
+                );
+            }
+            self.params_skinning = self.skinning;
         }
         for p in &self.primitives {
             if !p.skinned_by_joints {

@@ -14,7 +14,7 @@
 
 use super::geometry::{generate_tangents, triangle_indices};
 use super::{UploadContext, UploadError};
-use crate::gpu_types::{GpuInfluence, GpuSkinParams, GpuVertex};
+use crate::gpu_types::{GpuInfluence, GpuJointDq, GpuSkinParams, GpuVertex};
 use glam::{Mat4, Vec3, Vec4};
 use puppetry_gltf::{Asset, MeshInstance, Primitive};
 use wgpu::util::DeviceExt;
@@ -25,6 +25,9 @@ pub(crate) struct GpuInstance {
     pub joint: usize,
     pub skin: Option<usize>,
     pub joint_buffer: wgpu::Buffer,
+    /// The joints split for dual-quaternion skinning (`GpuJointDq`), written per frame
+    /// only while the model skins with dual quaternions.
+    pub joint_dq_buffer: wgpu::Buffer,
     pub weight_buffer: wgpu::Buffer,
     pub target_count: usize,
     /// Rigid instance whose world matrix mirrors (winding flips). Updated per frame.
@@ -82,6 +85,12 @@ pub(super) fn upload_instance(
         usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
+    let joint_dq_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("joint dual quaternions"),
+        size: (joints * size_of::<GpuJointDq>()) as u64,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
     let weight_buffer = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("morph weights"),
         size: (target_count.max(1) * 4).next_multiple_of(16) as u64,
@@ -105,6 +114,7 @@ pub(super) fn upload_instance(
         joint: inst.joint.get(),
         skin: inst.skin,
         joint_buffer,
+        joint_dq_buffer,
         weight_buffer,
         target_count,
         mirrored: false,
@@ -197,6 +207,7 @@ pub(super) fn upload_primitive(
         influences_per_vertex: k,
         target_count: p.targets.len() as u32,
         joint_count: skin.map_or(0, |s| asset.skins[s].joints.len() as u32),
+        ..GpuSkinParams::default()
     };
     cx.queue.write_buffer(&params, 0, bytemuck::bytes_of(&sp));
     let index_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -325,7 +336,8 @@ fn storage_or_dummy(
 }
 
 /// The skinning pass's group 0 for one primitive: `params`, the `[base, influences,
-/// deltas]` inputs, the instance's morph weights and joint matrices, the output.
+/// deltas]` inputs, the instance's morph weights and joint matrices, the output, the
+/// instance's joint dual quaternions.
 fn skinning_bind_group(
     cx: &UploadContext<'_>,
     params: &wgpu::Buffer,
@@ -341,6 +353,7 @@ fn skinning_bind_group(
         &instance.weight_buffer,
         &instance.joint_buffer,
         skinned,
+        &instance.joint_dq_buffer,
     ];
     let entries: Vec<wgpu::BindGroupEntry<'_>> = resources
         .iter()

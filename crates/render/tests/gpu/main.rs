@@ -28,6 +28,10 @@ const CASES: &[Case] = &[
         "skinning::gpu_skinning_matches_cpu_reference_on_every_shared_model",
         skinning::gpu_skinning_matches_cpu_reference_on_every_shared_model,
     ),
+    (
+        "skinning::gpu_dual_quaternion_skinning_matches_cpu_reference_on_every_shared_model",
+        skinning::gpu_dual_quaternion_skinning_matches_cpu_reference_on_every_shared_model,
+    ),
     ("images::cesium_man_walking", images::cesium_man_walking),
     ("images::cesium_man_overlay", images::cesium_man_overlay),
     ("images::fox_survey", images::fox_survey),

@@ -1,11 +1,15 @@
 //! GPU skinning (shaders/skinning.wgsl) against the CPU reference
-//! (`puppetry_rig::skinning::{apply_morph, skin}`) on every skinned or morphed shared model,
-//! in a bent pose with every morph weight at 0.5; positions to 1e-4 of the model's size.
+//! (`puppetry_rig::skinning::{apply_morph, skin, skin_dual_quaternion}`) on every skinned or
+//! morphed shared model, in a bent pose with every morph weight at 0.5; positions to 1e-4
+//! of the model's size. Linear blend skinning and dual quaternions alike.
 
 use glam::{Mat4, Vec3, Vec4};
 use puppetry_gltf::{Asset, Topology};
 use puppetry_render::{Gpu, Pose, Renderer, RendererOptions};
-use puppetry_rig::skinning::{apply_morph, joint_matrices, skin};
+use puppetry_rig::skinning::{
+    JointDq, SkinningMethod, apply_morph, joint_dual_quaternions, joint_matrices, skin,
+    skin_dual_quaternion,
+};
 
 /// CPU reference of what the GPU writes for one instance's primitive.
 fn cpu_reference(
@@ -14,6 +18,7 @@ fn cpu_reference(
     prim: usize,
     world: &[Mat4],
     weights: &[f32],
+    method: SkinningMethod,
 ) -> (Vec<Vec3>, Vec<Vec3>, Vec<Vec4>) {
     let mi = &asset.instances[inst];
     let p = &asset.meshes[mi.mesh].primitives[prim];
@@ -53,16 +58,31 @@ fn cpu_reference(
             let skin_ = &asset.skins[s];
             let mut mats = vec![Mat4::IDENTITY; skin_.joints.len()];
             joint_matrices(world, &skin_.joints, &skin_.inverse_bind, &mut mats);
-            skin(
-                &mats,
-                inf,
-                &pos,
-                Some(&nrm),
-                Some(&tan),
-                &mut op,
-                Some(&mut on),
-                Some(&mut ot),
-            );
+            if method == SkinningMethod::DualQuaternion {
+                let mut dqs = vec![JointDq::IDENTITY; mats.len()];
+                joint_dual_quaternions(&mats, &mut dqs);
+                skin_dual_quaternion(
+                    &dqs,
+                    inf,
+                    &pos,
+                    Some(&nrm),
+                    Some(&tan),
+                    &mut op,
+                    Some(&mut on),
+                    Some(&mut ot),
+                );
+            } else {
+                skin(
+                    &mats,
+                    inf,
+                    &pos,
+                    Some(&nrm),
+                    Some(&tan),
+                    &mut op,
+                    Some(&mut on),
+                    Some(&mut ot),
+                );
+            }
         }
         _ => {
             let m = world[mi.joint.get()];
@@ -87,8 +107,26 @@ fn cpu_reference(
 }
 
 pub fn gpu_skinning_matches_cpu_reference_on_every_shared_model(gpu: &Gpu) {
+    every_shared_model(gpu, SkinningMethod::Linear);
+}
+
+/// The dual-quaternion path of the same pass against `skin_dual_quaternion`; and, so that
+/// a GPU still blending linearly cannot pass, the two CPU methods differ by far more than
+/// the tolerance on some model.
+pub fn gpu_dual_quaternion_skinning_matches_cpu_reference_on_every_shared_model(gpu: &Gpu) {
+    let apart = every_shared_model(gpu, SkinningMethod::DualQuaternion);
+    assert!(
+        apart > 100.0,
+        "linear and dual-quaternion skinning differ by at most {apart} tolerances"
+    );
+}
+
+/// Checks every shared model skinned with `method`; returns the largest distance
+/// between the two CPU methods on any model, in that model's tolerances.
+fn every_shared_model(gpu: &Gpu, method: SkinningMethod) -> f32 {
     let mut renderer = Renderer::new(gpu, &RendererOptions::default()).unwrap();
     let mut checked = Vec::new();
+    let mut apart = 0.0f32;
     for file in crate::common::model_files() {
         let asset =
             puppetry_gltf::import(&file, &Default::default()).unwrap_or_else(|e| panic!("{e}"));
@@ -121,6 +159,7 @@ pub fn gpu_skinning_matches_cpu_reference_on_every_shared_model(gpu: &Gpu) {
         let mut model = renderer
             .upload(&asset)
             .unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+        model.set_skinning(method);
         let gpu_out = renderer
             .skin_to_cpu(
                 &mut model,
@@ -133,6 +172,7 @@ pub fn gpu_skinning_matches_cpu_reference_on_every_shared_model(gpu: &Gpu) {
         // Same order as GpuModel: instances, then their triangle primitives.
         let mut k = 0;
         let mut size = 0.0f32;
+        let mut model_apart = 0.0f32;
         let mut worst = (0.0f32, 0.0f32, String::new());
         for (ii, inst) in asset.instances.iter().enumerate() {
             for (pi, p) in asset.meshes[inst.mesh].primitives.iter().enumerate() {
@@ -144,7 +184,15 @@ pub fn gpu_skinning_matches_cpu_reference_on_every_shared_model(gpu: &Gpu) {
                 if !drawn {
                     continue;
                 }
-                let (cp, cn, ct) = cpu_reference(&asset, ii, pi, &world, &weights[ii]);
+                let (cp, cn, ct) = cpu_reference(&asset, ii, pi, &world, &weights[ii], method);
+                let other = match method {
+                    SkinningMethod::Linear => SkinningMethod::DualQuaternion,
+                    SkinningMethod::DualQuaternion => SkinningMethod::Linear,
+                };
+                let (op, _, _) = cpu_reference(&asset, ii, pi, &world, &weights[ii], other);
+                for v in 0..cp.len() {
+                    model_apart = model_apart.max((op[v] - cp[v]).length());
+                }
                 let g = &gpu_out[k];
                 k += 1;
                 assert_eq!(g.len(), cp.len());
@@ -170,8 +218,9 @@ pub fn gpu_skinning_matches_cpu_reference_on_every_shared_model(gpu: &Gpu) {
         }
         assert_eq!(k, gpu_out.len(), "{}", file.display());
         let tol = 1e-4 * size.max(1e-3);
+        apart = apart.max(model_apart / tol);
         eprintln!(
-            "{}: size {size}, position error {}, normal/tangent error {}",
+            "{} ({method}): size {size}, position error {}, normal/tangent error {}",
             file.display(),
             worst.0,
             worst.1
@@ -207,4 +256,5 @@ pub fn gpu_skinning_matches_cpu_reference_on_every_shared_model(gpu: &Gpu) {
             "{must} not checked; checked {checked:?}"
         );
     }
+    apart
 }
