@@ -256,6 +256,34 @@ mod tests {
     }
 
     #[test]
+    fn every_check_format_parses_and_json_is_format_json() {
+        use super::check::Format;
+        let check = |extra: &[&str]| {
+            let mut a = vec!["check", "m.glb"];
+            a.extend_from_slice(extra);
+            match parse(&a).command {
+                Command::Check(c) => c,
+                other => panic!("{other:?}"),
+            }
+        };
+        assert_eq!(check(&[]).format, Format::Human, "default");
+        for (name, format) in [
+            ("human", Format::Human),
+            ("json", Format::Json),
+            ("sarif", Format::Sarif),
+        ] {
+            assert_eq!(check(&["--format", name]).format, format);
+        }
+        assert!(check(&["--json"]).json);
+        assert!(check(&["--strict", "--rig", "r.toml"]).strict);
+        assert!(Cli::try_parse_from(["puppetry", "check", "m.glb", "--format", "xml"]).is_err());
+        assert!(
+            Cli::try_parse_from(["puppetry", "check", "m.glb", "--json", "--format", "sarif"])
+                .is_err()
+        );
+    }
+
+    #[test]
     fn every_camera_preset_msaa_solver_and_adapter_parses() {
         for (name, preset) in [
             ("front", CameraPreset::Front),
