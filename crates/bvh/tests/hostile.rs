@@ -226,7 +226,8 @@ fn wrong_value_counts_per_frame_line() {
 
 #[test]
 fn bad_hierarchies() {
-    let cases: [(&str, &str, fn(&BvhErrorKind) -> bool); 12] = [
+    type Check = fn(&BvhErrorKind) -> bool;
+    let cases: [(&str, &str, Check); 12] = [
         ("CHANNELS 3 Z", "CHANNELS 7 Z", |k| {
             matches!(k, BvhErrorKind::TooManyChannels { count: 7, .. })
         }),
