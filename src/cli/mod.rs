@@ -26,6 +26,7 @@ pub fn emit_line(line: &str) {
 }
 
 mod bake;
+mod check;
 mod info;
 mod pose;
 mod render;
