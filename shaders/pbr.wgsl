@@ -143,10 +143,12 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
 
     // Geometric normal: the interpolated one, or flat from derivatives when the mesh has
     // none; facing the viewer on back faces of double-sided materials.
-    let flat_n = normalize(cross(dp_dx, dp_dy));
+    // Framebuffer y points down, so this cross product faces the viewer; it is turned
+    // away on back faces so that the flip below turns it back.
+    let flat_n = normalize(cross(dp_dy, dp_dx));
     var n = normalize_or_zero(in.normal);
     if (dot(n, n) == 0.0) {
-        n = flat_n;
+        n = select(-flat_n, flat_n, front);
     }
     var t = in.tangent.xyz;
     var handed = select(1.0, -1.0, in.tangent.w < 0.0);

@@ -59,6 +59,9 @@ pub fn frame_settings<'a>(
     let mut settings = FrameSettings::new(camera, bounds);
     settings.background = render.background();
     settings.floor = render.floor.0;
+    settings.exposure = render.exposure.0;
+    settings.tone_mapping = render.tone_mapping.0;
+    settings.shading = render.shading.0;
     settings.overlay = Overlay {
         layers: render.overlay.0,
         chains,

@@ -19,10 +19,29 @@ use puppetry_gltf::AlphaMode;
 use std::collections::HashMap;
 use wgpu::util::DeviceExt;
 
+/// The skinning pass's `Vertex` (three vec4s): position, normal and tangent each start on
+/// a 16-byte boundary (`vertex_attr_array!` would pack them at 0, 12 and 24, reading the
+/// normal from position.w onwards).
 const SKINNED_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
     array_stride: 48,
     step_mode: wgpu::VertexStepMode::Vertex,
-    attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4],
+    attributes: &[
+        wgpu::VertexAttribute {
+            format: wgpu::VertexFormat::Float32x3,
+            offset: 0,
+            shader_location: 0,
+        },
+        wgpu::VertexAttribute {
+            format: wgpu::VertexFormat::Float32x3,
+            offset: 16,
+            shader_location: 1,
+        },
+        wgpu::VertexAttribute {
+            format: wgpu::VertexFormat::Float32x4,
+            offset: 32,
+            shader_location: 2,
+        },
+    ],
 };
 
 const STATIC_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
@@ -255,5 +274,26 @@ impl PbrPass {
         for &(_, i) in &self.blend_order {
             self.draw(pass, model, i);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SKINNED_LAYOUT;
+    use crate::gpu_types::GpuVertex;
+    use std::mem::offset_of;
+
+    #[test]
+    fn skinned_layout_reads_the_skinning_pass_vertex() {
+        assert_eq!(SKINNED_LAYOUT.array_stride, size_of::<GpuVertex>() as u64);
+        let offsets: Vec<u64> = SKINNED_LAYOUT.attributes.iter().map(|a| a.offset).collect();
+        assert_eq!(
+            offsets,
+            [
+                offset_of!(GpuVertex, position) as u64,
+                offset_of!(GpuVertex, normal) as u64,
+                offset_of!(GpuVertex, tangent) as u64,
+            ]
+        );
     }
 }

@@ -7,7 +7,8 @@
 //!  PoseSpec   { clip, ik[], solver, ik_weight, ik_tolerance,      pose render bake view suite
 //!               ik_iterations, script, skinning }
 //!  RenderSpec { size, camera, eye, look_at, up, fov, ortho,       render view suite
-//!               overlay, background, floor, msaa, adapter }
+//!               overlay, background, floor, msaa, tone_mapping,
+//!               exposure, shading, adapter }
 //! ```
 
 mod case;
@@ -19,6 +20,7 @@ pub use case::{CaseSpec, field_names};
 pub use pose::{ChainRef, ClipRef, IkSpec, IkSpecError, MAX_IK_ITERATIONS, ModelSpec, PoseSpec};
 pub use render::RenderSpec;
 pub use value::{
-    Adapter, BackgroundArg, Grid, MAX_IMAGE_SIDE, Msaa, OnOff, Overlays, Preset, Size, Skinning,
-    SolverName, Vec3Arg, from_text, numbers_or_text, parse_floats,
+    Adapter, BackgroundArg, Exposure, Grid, MAX_EXPOSURE, MAX_IMAGE_SIDE, Msaa, OnOff, Overlays,
+    Preset, ShadingArg, Size, Skinning, SolverName, ToneMappingArg, Vec3Arg, from_text,
+    numbers_or_text, parse_floats,
 };

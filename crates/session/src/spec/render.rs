@@ -1,7 +1,11 @@
-//! How the picture is made: image size, camera, overlay, background, floor, multisampling
-//! and the adapter. Shared by `render`, `view` and suite cases; the one camera framing.
+//! How the picture is made: image size, camera, overlay, background, floor, multisampling,
+//! tone curve, exposure, shading view and the adapter. Shared by `render`, `view` and
+//! suite cases; the one camera framing.
 
-use super::value::{Adapter, BackgroundArg, Msaa, OnOff, Overlays, Preset, Size, Vec3Arg};
+use super::value::{
+    Adapter, BackgroundArg, Exposure, Msaa, OnOff, Overlays, Preset, ShadingArg, Size,
+    ToneMappingArg, Vec3Arg,
+};
 use glam::Vec3;
 use puppetry_render::{Aabb, Background, Camera, CameraPreset, OverlayLayers, Projection};
 use serde::Deserialize;
@@ -46,6 +50,23 @@ pub struct RenderSpec {
     /// Multisampling: 1 or 4.
     #[arg(long, default_value_t = RenderSpec::default().msaa, value_name = "1|4")]
     pub msaa: Msaa,
+    /// Tone curve after exposure: narkowicz (puppetry's ACES fit), or three.js r187's aces
+    /// (ACESFilmic), neutral (Khronos PBR Neutral), agx; none clips.
+    #[arg(long, default_value_t = RenderSpec::default().tone_mapping, value_name = "CURVE")]
+    pub tone_mapping: ToneMappingArg,
+    /// Exposure: linear multiplier of lit colour before the tone curve, in (0, 1024]
+    /// (three.js's toneMappingExposure).
+    #[arg(
+        long,
+        default_value_t = RenderSpec::default().exposure,
+        value_name = "E",
+        allow_hyphen_values = true
+    )]
+    pub exposure: Exposure,
+    /// Shading: lit, or a debug view: base-color (unlit, not tone mapped), normals,
+    /// tangents, uv0, metallic, roughness, occlusion, emissive.
+    #[arg(long, default_value_t = RenderSpec::default().shading, value_name = "VIEW")]
+    pub shading: ShadingArg,
     /// Adapter: auto, vulkan, gl, or part of an adapter name (e.g. llvmpipe).
     #[arg(long, default_value_t = RenderSpec::default().adapter)]
     pub adapter: Adapter,
@@ -116,6 +137,9 @@ impl Default for RenderSpec {
             background: BackgroundArg(Background::default()),
             floor: OnOff(true),
             msaa: Msaa::X1,
+            tone_mapping: ToneMappingArg::default(),
+            exposure: Exposure::default(),
+            shading: ShadingArg::default(),
             adapter: Adapter(puppetry_render::AdapterChoice::Auto),
         }
     }

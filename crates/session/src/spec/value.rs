@@ -450,6 +450,140 @@ impl<'de> Deserialize<'de> for BackgroundArg {
     }
 }
 
+/// Largest `--exposure`: 2^10, ten stops above neutral.
+pub const MAX_EXPOSURE: f32 = 1024.0;
+
+/// An exposure: the linear multiplier of lit colour before the tone curve (three.js's
+/// `toneMappingExposure`), finite and in (0, [`MAX_EXPOSURE`]]; a number or text in TOML.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Exposure(pub f32);
+
+impl Default for Exposure {
+    fn default() -> Self {
+        Self(1.0)
+    }
+}
+
+impl Exposure {
+    /// An exposure; the message names the rule when `v` breaks it.
+    ///
+    /// # Errors
+    /// `v` is not finite or outside (0, [`MAX_EXPOSURE`]].
+    pub fn new(v: f32) -> Result<Self, String> {
+        if v.is_finite() && v > 0.0 && v <= MAX_EXPOSURE {
+            Ok(Self(v))
+        } else {
+            Err(format!(
+                "bad exposure {v}: expected a linear multiplier > 0 and <= {MAX_EXPOSURE}"
+            ))
+        }
+    }
+}
+
+impl FromStr for Exposure {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let v: f32 = s
+            .trim()
+            .parse()
+            .map_err(|_| format!("bad exposure {s:?}: not a number"))?;
+        Self::new(v)
+    }
+}
+
+impl fmt::Display for Exposure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.0)
+    }
+}
+
+impl<'de> Deserialize<'de> for Exposure {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let text = numbers_or_text(d)?;
+        text.parse().map_err(de::Error::custom)
+    }
+}
+
+/// A tone curve by name: `narkowicz` (the default), `aces`, `neutral`, `agx` or `none`
+/// (see [`puppetry_render::ToneMapping`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ToneMappingArg(pub puppetry_render::ToneMapping);
+
+impl FromStr for ToneMappingArg {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        use puppetry_render::ToneMapping as T;
+        let name = s.trim();
+        T::ALL
+            .into_iter()
+            .find(|t| t.name().eq_ignore_ascii_case(name))
+            .map(Self)
+            .ok_or_else(|| {
+                let names: Vec<&str> = T::ALL.iter().map(|t| t.name()).collect();
+                format!("bad tone mapping {s:?}: expected {}", names.join(", "))
+            })
+    }
+}
+
+impl fmt::Display for ToneMappingArg {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.0.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for ToneMappingArg {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        from_text(d)
+    }
+}
+
+/// What the PBR pass shows: `lit` (the default) or a debug view by name (see
+/// [`puppetry_render::ShadingView`]).
+///
+/// Written `VIEW` or `VIEW=ARGUMENT`: no view takes an argument yet, but the form is parsed
+/// here so views over one joint (`weights=JOINT`, a name resolved once the model is known)
+/// can join without a second syntax.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ShadingArg(pub puppetry_render::ShadingView);
+
+impl FromStr for ShadingArg {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        use puppetry_render::ShadingView as V;
+        let text = s.trim();
+        let (name, argument) = match text.split_once('=') {
+            Some((n, a)) => (n.trim(), Some(a.trim())),
+            None => (text, None),
+        };
+        let view = V::ALL
+            .into_iter()
+            .find(|v| v.name().eq_ignore_ascii_case(name))
+            .ok_or_else(|| {
+                let names: Vec<&str> = V::ALL.iter().map(|v| v.name()).collect();
+                format!("bad shading {s:?}: expected {}", names.join(", "))
+            })?;
+        if let Some(a) = argument {
+            return Err(format!(
+                "bad shading {s:?}: the view {} takes no argument (got {a:?})",
+                view.name()
+            ));
+        }
+        Ok(Self(view))
+    }
+}
+
+impl fmt::Display for ShadingArg {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.0.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for ShadingArg {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        from_text(d)
+    }
+}
+
 /// How a vertex's joint transforms are blended: `linear` (linear blend skinning, the
 /// default) or `dual-quaternion` (see `puppetry_rig::skinning::dual_quaternion`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

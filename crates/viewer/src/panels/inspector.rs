@@ -1,7 +1,7 @@
 //! The right panel, one collapsing section each: clips (play, loop, bind pose, speed,
 //! blend weights), IK chains (add, solver, weight, the last report; a script's chains and
-//! their pins), overlay layers and floor, camera (presets, frame, where it is) and
-//! statistics.
+//! their pins), overlay layers and floor, picture (tone curve, exposure, shading view),
+//! camera (presets, frame, where it is) and statistics.
 
 use super::{PanelState, v3};
 use crate::camera::preset_for_key;
@@ -29,6 +29,9 @@ pub fn show(ui: &mut egui::Ui, v: &mut Viewer, commands: &mut Vec<Command>) {
                 .show(ui, |ui| {
                     overlay(ui, &mut v.scene, &mut v.shown, &mut v.view)
                 });
+            egui::CollapsingHeader::new("Picture")
+                .default_open(true)
+                .show(ui, |ui| picture(ui, &mut v.shown));
             egui::CollapsingHeader::new("Camera")
                 .default_open(false)
                 .show(ui, |ui| camera(ui, &v.view, commands));
@@ -181,6 +184,45 @@ fn overlay(ui: &mut egui::Ui, scene: &mut Scene, shown: &mut Shown, view: &mut V
     ui.checkbox(&mut settings.floor.0, "Floor");
     ui.checkbox(&mut view.show_gizmos, "Target gizmos (UI only)");
     ui.checkbox(&mut scene.rest_pose, "Bind (rest) pose");
+    // `--skinning`: a field of the viewer's pose spec, read by every frame's upload.
+    let skinning = &mut scene.ik_settings.skinning.0;
+    egui::ComboBox::from_label("Skinning")
+        .selected_text(skinning.name())
+        .show_ui(ui, |ui| {
+            for m in puppetry_rig::skinning::SkinningMethod::ALL {
+                ui.selectable_value(skinning, m, m.name());
+            }
+        });
+}
+
+/// Tone curve, exposure and shading view: the `--tone-mapping`, `--exposure` and
+/// `--shading` fields of the shown [`puppetry_session::RenderSpec`].
+fn picture(ui: &mut egui::Ui, shown: &mut Shown) {
+    use puppetry_session::gpu::{ShadingView, ToneMapping};
+    let settings = &mut shown.settings;
+    egui::ComboBox::from_label("Tone mapping")
+        .selected_text(settings.tone_mapping.0.name())
+        .show_ui(ui, |ui| {
+            for t in ToneMapping::ALL {
+                ui.selectable_value(&mut settings.tone_mapping.0, t, t.name());
+            }
+        });
+    let mut exposure = settings.exposure.0;
+    let slider = egui::Slider::new(&mut exposure, 1.0 / 64.0..=64.0)
+        .logarithmic(true)
+        .text("exposure");
+    if ui.add(slider).changed()
+        && let Ok(e) = puppetry_session::spec::Exposure::new(exposure)
+    {
+        settings.exposure = e;
+    }
+    egui::ComboBox::from_label("Shading")
+        .selected_text(settings.shading.0.name())
+        .show_ui(ui, |ui| {
+            for v in ShadingView::ALL {
+                ui.selectable_value(&mut settings.shading.0, v, v.name());
+            }
+        });
 }
 
 fn camera(ui: &mut egui::Ui, view: &View3d, commands: &mut Vec<Command>) {
