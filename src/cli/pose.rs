@@ -41,7 +41,7 @@ pub fn run(args: PoseArgs) -> Result<ExitCode> {
     for (i, inst) in a.instances.iter().enumerate() {
         for p in 0..a.meshes[inst.mesh].primitives.len() {
             let positions: Vec<[f32; 3]> = model
-                .posed_positions(&frame, i, p)
+                .posed_positions_with(&frame, i, p, args.pose.skinning.0)
                 .map_err(super::bad_input)?
                 .iter()
                 .map(|v| v.to_array())

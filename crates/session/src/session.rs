@@ -238,12 +238,13 @@ impl RenderSession {
         // in ~0.4 s without), and concurrent test processes sharing one cache file are a
         // risk not worth taking.
         let renderer = Renderer::new(&gpu, &crate::picture::renderer_options(render))?;
-        let gpu_model = renderer.upload(&animator.model.asset).map_err(|source| {
+        let mut gpu_model = renderer.upload(&animator.model.asset).map_err(|source| {
             RenderSessionError::Upload {
                 file: animator.model.asset.source.display().to_string(),
                 source,
             }
         })?;
+        gpu_model.set_skinning(pose.skinning.0);
         let target =
             OffscreenTarget::new(renderer.device(), render.size.width, render.size.height)?;
         let bounds = animator.animated_bounds(bound_times)?;

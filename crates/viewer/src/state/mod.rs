@@ -322,6 +322,7 @@ impl Viewer {
             joint_world: &shown.eval.frame.world,
             morph_weights: &morph,
         };
+        model.set_skinning(self.scene.ik_settings.skinning.0);
         let settings = puppetry_session::frame_settings(
             &shown.settings,
             self.view.camera,
@@ -352,6 +353,7 @@ impl Viewer {
             joint_world: &shown.eval.frame.world,
             morph_weights: &morph,
         };
+        model.set_skinning(self.scene.ik_settings.skinning.0);
         let settings = puppetry_session::frame_settings(
             &shown.settings,
             camera,
