@@ -43,18 +43,33 @@ fn run(args: &[&str], capped: bool, deadline: Duration) -> Output {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
+    // Drain both pipes while waiting: a child whose output outgrows the pipe buffer would
+    // otherwise block on its write and look like a hang.
+    let drain = |mut r: Box<dyn std::io::Read + Send>| {
+        std::thread::spawn(move || {
+            let mut buf = Vec::new();
+            let _ = r.read_to_end(&mut buf);
+            buf
+        })
+    };
+    let stdout = drain(Box::new(child.stdout.take().unwrap()));
+    let stderr = drain(Box::new(child.stderr.take().unwrap()));
     let started = Instant::now();
-    loop {
-        if child.try_wait().unwrap().is_some() {
-            break;
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
         }
         if started.elapsed() > deadline {
             let _ = child.kill();
             panic!("puppetry {args:?} still running after {deadline:?}");
         }
         std::thread::sleep(Duration::from_millis(20));
+    };
+    Output {
+        status,
+        stdout: stdout.join().unwrap(),
+        stderr: stderr.join().unwrap(),
     }
-    child.wait_with_output().unwrap()
 }
 
 fn expect_exit(args: &[&str], capped: bool, code: i32, needle: &str) -> String {
@@ -289,4 +304,40 @@ fn info_on_a_200000_deep_chain_prints_linear_output() {
         text.contains("(depth 199999)"),
         "the deepest node names its depth"
     );
+}
+
+/// `pose --json` on a legal million-node file (9.9 MB) took 3.3 GB when the document was
+/// built as a `serde_json::Value` tree before printing; streamed, it stays under a 1 GiB
+/// address-space cap (563 MB peak RSS measured), every node printed.
+#[test]
+fn pose_json_on_a_million_nodes_streams_under_1_gib() {
+    let d = temp("million");
+    let n = 1_000_000;
+    let list: Vec<String> = (0..n).map(|i| i.to_string()).collect();
+    let gltf = format!(
+        "{{\"asset\":{{\"version\":\"2.0\"}},\"scene\":0,\"scenes\":[{{\"nodes\":[{}]}}],\"nodes\":[{}]}}",
+        list.join(","),
+        vec!["{}"; n].join(",")
+    );
+    let path = d.join("flat.gltf");
+    std::fs::write(&path, gltf).unwrap();
+    let mut cmd = Command::new("sh");
+    cmd.arg("-c")
+        .arg("ulimit -v 1048576 && exec \"$0\" \"$@\"")
+        .arg(BIN)
+        .args(["pose", &path.display().to_string(), "--json"]);
+    let out = cmd.output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::str::from_utf8(&out.stdout).unwrap();
+    assert_eq!(text.matches("\"world\":").count(), n);
+    assert!(
+        text.starts_with("{\"clip\":null,\"nodes\":[{\"name\":"),
+        "{}",
+        &text[..80]
+    );
+    assert!(text.ends_with("],\"primitives\":[],\"time\":0.0}\n"));
 }

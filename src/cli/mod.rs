@@ -25,6 +25,25 @@ pub fn emit_line(line: &str) {
     }
 }
 
+/// Writes one JSON document and a newline to stdout, serialised straight into the stream
+/// (nothing the size of the document is built in memory); a closed pipe ends the program
+/// quietly, as for [`emit_line`].
+pub fn emit_json<T: serde::Serialize>(value: &T) {
+    use std::io::Write;
+    let mut out = std::io::BufWriter::with_capacity(1 << 16, std::io::stdout().lock());
+    let written = serde_json::to_writer(&mut out, value)
+        .map_err(std::io::Error::from)
+        .and_then(|()| writeln!(out))
+        .and_then(|()| out.flush());
+    if let Err(e) = written {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("error: cannot write to stdout: {e}");
+        std::process::exit(1);
+    }
+}
+
 mod bake;
 mod check;
 mod info;
