@@ -9,6 +9,7 @@ use crate::finding::{Code, Finding, Subject};
 use glam::Mat4;
 use puppetry_gltf::{Asset, RawChannel};
 use puppetry_rig::{JointIndex, local_to_model};
+use std::collections::HashMap;
 
 /// What every rule reads, and where findings go.
 pub(crate) struct Ctx<'a> {
@@ -16,16 +17,27 @@ pub(crate) struct Ctx<'a> {
     /// Rest-pose world matrix per skeleton joint.
     pub(crate) world: Vec<Mat4>,
     pub(crate) findings: Vec<Finding>,
+    /// Imported channels by (animation, node, path): one look-up per finding, not a scan.
+    channels: HashMap<(usize, usize, &'a str), &'a RawChannel>,
 }
 
 impl<'a> Ctx<'a> {
     pub(crate) fn new(asset: &'a Asset) -> Self {
         let mut world = vec![Mat4::IDENTITY; asset.skeleton.len()];
         local_to_model(&asset.skeleton, asset.skeleton.rest_pose(), &mut world);
+        let mut channels = HashMap::new();
+        for c in asset.raw.iter().flat_map(|r| &r.channels) {
+            if c.imported {
+                channels
+                    .entry((c.animation, c.node, c.path.as_str()))
+                    .or_insert(c);
+            }
+        }
         Self {
             asset,
             world,
             findings: Vec::new(),
+            channels,
         }
     }
 
@@ -106,9 +118,7 @@ impl<'a> Ctx<'a> {
         node: usize,
         path: &str,
     ) -> Option<&'a RawChannel> {
-        self.raw_channels()
-            .iter()
-            .find(|c| c.animation == animation && c.node == node && c.path == path && c.imported)
+        self.channels.get(&(animation, node, path)).copied()
     }
 }
 
