@@ -7,10 +7,18 @@
 //! caches before each call (`clflush`), so that it reads and writes DRAM: the worst case,
 //! and what a VM whose neighbours have taken the shared L3 sees. It and `stream` run the
 //! family `KernelFamily::active()` picks (`PUPPETRY_SIMD` to choose).
+//!
+//! `skin100k/kK/P-dq/scalar` and `.../PN-dq/scalar` are dual-quaternion skinning of the
+//! same mesh (`skin_dual_quaternion_fixed`, scalar on every family), with the joints split
+//! into dual quaternions once before timing (`joint_dual_quaternions`: 64 joints, a
+//! per-frame cost, not per vertex).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::{Mat4, Quat, Vec3, Vec4};
-use puppetry_rig::skinning::{KernelFamily, skin_fixed, skin_positions_fixed};
+use puppetry_rig::skinning::{
+    JointDq, KernelFamily, joint_dual_quaternions, skin_dual_quaternion_fixed, skin_fixed,
+    skin_positions_fixed,
+};
 use std::hint::black_box;
 #[cfg(target_arch = "x86_64")]
 use std::time::{Duration, Instant};
@@ -146,6 +154,40 @@ fn bench_k<const K: usize>(c: &mut Criterion) {
             });
         });
     }
+    let mut dqs = vec![JointDq::IDENTITY; JOINTS];
+    joint_dual_quaternions(&m.matrices, &mut dqs);
+    group.bench_function("P-dq/scalar", |b| {
+        b.iter(|| {
+            skin_dual_quaternion_fixed::<K>(
+                &dqs,
+                &m.joints,
+                &m.weights,
+                &m.positions,
+                None,
+                None,
+                &mut p,
+                None,
+                None,
+            );
+            black_box(&p);
+        });
+    });
+    group.bench_function("PN-dq/scalar", |b| {
+        b.iter(|| {
+            skin_dual_quaternion_fixed::<K>(
+                &dqs,
+                &m.joints,
+                &m.weights,
+                &m.positions,
+                Some(&m.normals),
+                None,
+                &mut p,
+                Some(&mut n),
+                None,
+            );
+            black_box((&p, &n));
+        });
+    });
     group.finish();
 }
 
