@@ -499,8 +499,26 @@ impl fmt::Display for Exposure {
 
 impl<'de> Deserialize<'de> for Exposure {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        let text = numbers_or_text(d)?;
-        text.parse().map_err(de::Error::custom)
+        struct V;
+        impl Visitor<'_> for V {
+            type Value = Exposure;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("a number > 0 (or the same as text)")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<Exposure, E> {
+                Exposure::new(v as f32).map_err(E::custom)
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Exposure, E> {
+                Exposure::new(v as f32).map_err(E::custom)
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Exposure, E> {
+                Exposure::new(v as f32).map_err(E::custom)
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<Exposure, E> {
+                v.parse().map_err(E::custom)
+            }
+        }
+        d.deserialize_any(V)
     }
 }
 
