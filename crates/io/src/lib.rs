@@ -140,7 +140,7 @@ pub fn read_limited(path: &Path, limit: u64) -> Result<Vec<u8>, ReadError> {
         path: path.to_path_buf(),
         source,
     };
-    let file = std::fs::File::open(path).map_err(io)?;
+    let file = open_for_reading(path).map_err(io)?;
     let meta = file.metadata().map_err(io)?;
     if !meta.is_file() {
         return Err(ReadError::NotRegular {
@@ -169,6 +169,21 @@ pub fn read_limited(path: &Path, limit: u64) -> Result<Vec<u8>, ReadError> {
         });
     }
     Ok(out)
+}
+
+/// Opens `path` for reading without waiting: on Unix with `O_NONBLOCK`, so a path that became
+/// a FIFO after [`check_regular`] looked at it (a swap between the check and the open) is
+/// opened at once and then refused by the check on the open handle, instead of blocking in
+/// `open` until a writer appears. Reads of a regular file ignore the flag.
+fn open_for_reading(path: &Path) -> std::io::Result<std::fs::File> {
+    let mut options = std::fs::OpenOptions::new();
+    options.read(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        options.custom_flags(libc::O_NONBLOCK);
+    }
+    options.open(path)
 }
 
 /// [`read_limited`] for UTF-8 text.
@@ -242,6 +257,34 @@ mod tests {
                 panic!("mkfifo is needed for this test");
             }
         }
+    }
+
+    /// The open itself never waits on a FIFO (what a path swapped to one between the check
+    /// and the open would do): a plain `File::open` of a FIFO blocks until a writer comes.
+    #[cfg(unix)]
+    #[test]
+    fn opening_a_fifo_does_not_block() {
+        let fifo = tmp("swapped-pipe");
+        let _ = std::fs::remove_file(&fifo);
+        let ok = std::process::Command::new("mkfifo").arg(&fifo).status();
+        assert!(
+            ok.map(|s| s.success()).unwrap_or(false),
+            "mkfifo is needed for this test"
+        );
+        let (tx, rx) = std::sync::mpsc::channel();
+        let path = fifo.clone();
+        std::thread::spawn(move || {
+            let opened = open_for_reading(&path).and_then(|f| f.metadata());
+            let _ = tx.send(opened.map(|m| m.file_type().is_file()));
+        });
+        let opened = rx
+            .recv_timeout(std::time::Duration::from_secs(10))
+            .expect("opening a FIFO blocked");
+        assert_eq!(
+            opened.ok(),
+            Some(false),
+            "the open handle is seen as not a file"
+        );
     }
 
     #[test]
