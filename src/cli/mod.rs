@@ -341,6 +341,46 @@ mod tests {
     }
 
     #[test]
+    fn every_tone_curve_shading_view_and_exposure_parses() {
+        use puppetry_session::gpu::{ShadingView, ToneMapping};
+        for (name, curve) in [
+            ("narkowicz", ToneMapping::Narkowicz),
+            ("aces", ToneMapping::Aces),
+            ("neutral", ToneMapping::Neutral),
+            ("agx", ToneMapping::Agx),
+            ("none", ToneMapping::None),
+        ] {
+            assert_eq!(render(&["--tone-mapping", name]).render.tone_mapping.0, curve);
+            assert_eq!(view(&["--tone-mapping", name]).render.tone_mapping.0, curve);
+        }
+        assert_eq!(render(&[]).render.tone_mapping.0, ToneMapping::Narkowicz);
+        for (name, shading) in [
+            ("lit", ShadingView::Lit),
+            ("base-color", ShadingView::BaseColor),
+            ("normals", ShadingView::Normals),
+            ("tangents", ShadingView::Tangents),
+            ("uv0", ShadingView::Uv0),
+            ("metallic", ShadingView::Metallic),
+            ("roughness", ShadingView::Roughness),
+            ("occlusion", ShadingView::Occlusion),
+            ("emissive", ShadingView::Emissive),
+        ] {
+            assert_eq!(render(&["--shading", name]).render.shading.0, shading);
+            assert_eq!(view(&["--shading", name]).render.shading.0, shading);
+        }
+        assert_eq!(render(&[]).render.shading.0, ShadingView::Lit);
+        assert_eq!(render(&[]).render.exposure.0, 1.0);
+        assert_eq!(render(&["--exposure", "0.25"]).render.exposure.0, 0.25);
+        assert_eq!(view(&["--exposure", "1024"]).render.exposure.0, 1024.0);
+        for bad in ["0", "-2", "nan", "1024.5"] {
+            assert!(
+                Cli::try_parse_from(["puppetry", "render", "-o", "x", "--exposure", bad]).is_err(),
+                "{bad}"
+            );
+        }
+    }
+
+    #[test]
     fn backgrounds_sizes_and_ik_settings_parse() {
         assert_eq!(
             render(&["--background", "transparent"]).render.background.0,
