@@ -46,6 +46,7 @@
 pub mod compare;
 pub mod diff;
 pub mod pngio;
+pub mod pose;
 pub mod report;
 pub mod runner;
 pub mod suite;
@@ -58,6 +59,10 @@ pub use diff::{DiffError, DiffOutcome, diff};
 pub use pngio::{
     ADAPTER_KEY, DRIVER_KEY, PngError, PngMetadata, ReadPngError, WritePngError, read_png,
     write_png,
+};
+pub use pose::{
+    DEFAULT_POSE_TOLERANCE, MAX_POSE_GOLDEN, PoseComparison, PoseDocument, PoseError,
+    PoseReadError, compare_poses, read_pose_golden,
 };
 pub use runner::{
     Artefacts, CaseRenderer, ProgressMode, RenderError, Rendered, RunError, RunOptions, Shard,

@@ -71,6 +71,16 @@ fn stats_text(s: &ShotResult) -> String {
         t.push_str(&c.summary());
         t.push('\n');
     }
+    if let Some(p) = &s.pose {
+        let _ = writeln!(
+            t,
+            "pose: max error {:.3e} m, tolerance {:.3e} m ({:e} x size {:.4} m), {} node(s) and {} vertex(es) off",
+            p.max_error, p.tolerance, p.relative_tolerance, p.size, p.nodes_off, p.vertices_off
+        );
+        for (off, line) in p.worst_lines() {
+            let _ = writeln!(t, "  {} {line}", if off { "OFF" } else { "ok " });
+        }
+    }
     let _ = writeln!(
         t,
         "adapter: {} / driver: {}",
@@ -258,6 +268,9 @@ fn shot_html(h: &mut String, s: &ShotResult) {
             );
         }
     }
+    if let Some(p) = &s.pose {
+        pose_html(h, p);
+    }
     let _ = writeln!(
         h,
         "<p>rendered by <b>{}</b> / {}; golden by <b>{}</b> / {}{}</p>",
@@ -282,4 +295,46 @@ fn shot_html(h: &mut String, s: &ShotResult) {
         );
     }
     h.push_str("</div>\n");
+}
+
+/// The pose comparison: the tolerance, then the worst nodes and vertices with the expected
+/// and actual values (rows over the tolerance marked).
+fn pose_html(h: &mut String, p: &crate::PoseComparison) {
+    let _ = writeln!(
+        h,
+        "<p>pose: max error {:.3e} m, tolerance {:.3e} m ({:e} &times; size {:.4} m); {} node(s) and {} vertex(es) off</p>",
+        p.max_error, p.tolerance, p.relative_tolerance, p.size, p.nodes_off, p.vertices_off
+    );
+    for problem in &p.problems {
+        let _ = writeln!(h, "<p class=\"warn\">{}</p>", html_escape(problem));
+    }
+    h.push_str("<table class=\"pose\"><tr><th></th><th>node / vertex</th><th>index</th><th>expected</th><th>got</th><th>error (m)</th></tr>\n");
+    let fmt = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x:.6}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    for e in p.worst_nodes.iter().chain(&p.worst_vertices) {
+        let off = e.error > p.tolerance;
+        let name = match e.element {
+            Some(el) => format!("{} world[{el}]", e.name),
+            None => e.name.clone(),
+        };
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.3e}</td></tr>",
+            if off {
+                "<span class=\"warn\">OFF</span>"
+            } else {
+                ""
+            },
+            html_escape(&name),
+            e.index,
+            fmt(&e.expected),
+            fmt(&e.actual),
+            e.error
+        );
+    }
+    h.push_str("</table>\n");
 }

@@ -19,6 +19,7 @@ use serde::Serialize;
 
 use crate::compare::{Comparison, compare, side_by_side};
 use crate::pngio::{ADAPTER_KEY, DRIVER_KEY, PngMetadata, encode_png, read_png, write_png};
+use crate::pose::{PoseComparison, PoseDocument, compare_poses, read_pose_golden};
 use crate::report;
 use crate::suite::{Case, Suite};
 
@@ -82,6 +83,17 @@ impl From<String> for RenderError {
 pub trait CaseRenderer<O>: Sync {
     /// Renders `case` at clip time `time` (seconds) with `case.options`.
     fn render(&self, case: &Case<O>, time: f32) -> Result<Rendered, RenderError>;
+
+    /// The pose of `case` at `time` as a pose document's JSON bytes (see [`crate::pose`]),
+    /// for cases with `pose = true`; written verbatim as the pose golden on `--update`.
+    ///
+    /// The default has no poses: such cases fail with a render error.
+    fn pose(&self, case: &Case<O>, time: f32) -> Result<Vec<u8>, RenderError> {
+        let _ = (case, time);
+        Err(RenderError::Failed(
+            "this renderer gives no pose documents (pose = true)".to_owned(),
+        ))
+    }
 }
 
 /// Run only shard `index` of `count` (1-based, written `"I/N"`).
@@ -311,6 +323,10 @@ pub struct ShotResult {
     pub message: String,
     /// The comparison with the golden, when both images were there.
     pub comparison: Option<Comparison>,
+    /// The pose comparison, for `pose = true` cases whose pose golden was there.
+    pub pose: Option<PoseComparison>,
+    /// The pose golden's path, for `pose = true` cases.
+    pub pose_golden: Option<PathBuf>,
     /// The golden's path.
     pub golden: PathBuf,
     /// Adapter and driver recorded in the golden.
@@ -640,6 +656,8 @@ impl<O> ShotContext<'_, O> {
             status: Status::Passed,
             message: String::new(),
             comparison: None,
+            pose: None,
+            pose_golden: None,
             golden: golden.clone(),
             golden_meta: PngMetadata::default(),
             adapter: None,
@@ -704,38 +722,53 @@ impl<O> ShotContext<'_, O> {
             }
         }
 
+        let image_failed = r.status.is_failure();
+        let pose_bytes = if shot.case.pose {
+            match self.pose_check(shot, &mut r) {
+                Ok(bytes) => Some(bytes),
+                Err(e) => {
+                    r.status = match e {
+                        RenderError::Input(_) => Status::InputError,
+                        RenderError::Failed(_) => Status::RenderFailed,
+                    };
+                    r.message = e.to_string();
+                    r.seconds = start.elapsed().as_secs_f64();
+                    return Ok(r);
+                }
+            }
+        } else {
+            None
+        };
+        let pose_failed = r.pose_golden.is_some() && r.pose.as_ref().is_none_or(|c| !c.passed);
+
         let may_update = match self.update {
             None => false,
             Some(None) => true,
             Some(Some(m)) => matches(m, shot.case, &shot.id),
         };
         if r.status.is_failure() && may_update {
-            write_png(
-                &golden,
-                &rendered.image,
-                &[
-                    (ADAPTER_KEY, &rendered.adapter),
-                    (DRIVER_KEY, &rendered.driver),
-                ],
-            )
-            .map_err(|e| RunError::Write {
-                path: golden.clone(),
-                message: e.to_string(),
-            })?;
             let was = if r.status == Status::Missing {
                 "was missing".to_owned()
             } else {
                 format!("was failing: {}", r.message)
             };
-            r.message = format!("wrote golden {} ({was})", golden.display());
+            let mut wrote = Vec::new();
+            if let (true, Some(bytes), Some(path)) = (pose_failed, &pose_bytes, &r.pose_golden) {
+                write_file(path, bytes)?;
+                wrote.push(format!("pose golden {}", path.display()));
+            }
+            if image_failed {
+                write_golden_png(&golden, &rendered)?;
+                wrote.push(format!("golden {}", golden.display()));
+                r.golden_meta = PngMetadata {
+                    adapter: Some(rendered.adapter.clone()),
+                    driver: Some(rendered.driver.clone()),
+                };
+                r.adapter_mismatch = false;
+            }
+            r.message = format!("wrote {} ({was})", wrote.join(" and "));
             r.status = Status::Updated;
-            r.golden_meta = PngMetadata {
-                adapter: Some(rendered.adapter.clone()),
-                driver: Some(rendered.driver.clone()),
-            };
-            r.adapter_mismatch = false;
         }
-
         if r.status.is_failure() {
             self.write_artefacts(&mut r, &rendered.image, expected.as_ref())?;
         } else {
@@ -747,6 +780,49 @@ impl<O> ShotContext<'_, O> {
         }
         r.seconds = start.elapsed().as_secs_f64();
         Ok(r)
+    }
+
+    /// Gets the shot's pose, reads its pose golden and compares them; records the
+    /// outcome in `r` (status, message, comparison) and returns the pose's bytes.
+    fn pose_check(&self, shot: &Shot<'_, O>, r: &mut ShotResult) -> Result<Vec<u8>, RenderError> {
+        let bytes = self.renderer.pose(shot.case, shot.time)?;
+        let actual = PoseDocument::from_json(&bytes, "the renderer's pose")
+            .map_err(|e| RenderError::Failed(e.to_string()))?;
+        let path = self.suite.pose_golden_path(shot.case, shot.time);
+        r.pose_golden = Some(path.clone());
+        let mut add = |status: Status, message: String| {
+            if status.rank() < r.status.rank() {
+                r.status = status;
+            }
+            if r.message.is_empty() {
+                r.message = message;
+            } else {
+                r.message = format!("{}; {message}", r.message);
+            }
+        };
+        if !path.exists() {
+            add(
+                Status::Missing,
+                format!(
+                    "no pose golden {}; create it with: puppetry test {} --update='{}'",
+                    path.display(),
+                    self.suite.path.display(),
+                    shot.case.name
+                ),
+            );
+            return Ok(bytes);
+        }
+        match read_pose_golden(&path) {
+            Err(e) => add(Status::Failed, format!("cannot read pose golden: {e}")),
+            Ok(expected) => {
+                let c = compare_poses(&expected, &actual, shot.case.pose_tolerance);
+                if !c.passed {
+                    add(Status::Failed, c.failure_reasons().join("; "));
+                }
+                r.pose = Some(c);
+            }
+        }
+        Ok(bytes)
     }
 
     fn write_artefacts(
@@ -809,4 +885,30 @@ impl<O> ShotContext<'_, O> {
         }
         Ok(())
     }
+}
+
+fn write_file(path: &Path, bytes: &[u8]) -> Result<(), RunError> {
+    let err = |e: std::io::Error| RunError::Write {
+        path: path.to_owned(),
+        message: e.to_string(),
+    };
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).map_err(err)?;
+    }
+    std::fs::write(path, bytes).map_err(err)
+}
+
+fn write_golden_png(golden: &Path, rendered: &Rendered) -> Result<(), RunError> {
+    write_png(
+        golden,
+        &rendered.image,
+        &[
+            (ADAPTER_KEY, &rendered.adapter),
+            (DRIVER_KEY, &rendered.driver),
+        ],
+    )
+    .map_err(|e| RunError::Write {
+        path: golden.to_owned(),
+        message: e.to_string(),
+    })
 }

@@ -16,7 +16,7 @@
 //! ```
 //!
 //! This module owns the keys every suite has (`name`, `golden_dir`, `model`, `times`,
-//! `threshold`); every other key of `[defaults]` and `[[case]]` belongs to the caller's
+//! `threshold`, `pose`, `pose_tolerance`); every other key of `[defaults]` and `[[case]]` belongs to the caller's
 //! options type ([`CaseOptions`]: puppetry's is `puppetry_session::CaseSpec`, the same types
 //! the command line parses), read from the case's table merged over `[defaults]`, with the
 //! spans kept.
@@ -222,6 +222,8 @@ struct RawCommon<'a> {
     model: Option<Spanned<DeValue<'a>>>,
     times: Option<Spanned<DeValue<'a>>>,
     threshold: Option<Spanned<DeValue<'a>>>,
+    pose: Option<Spanned<DeValue<'a>>>,
+    pose_tolerance: Option<Spanned<DeValue<'a>>>,
     rest: DeTable<'a>,
 }
 
@@ -231,6 +233,8 @@ fn split_common(table: DeTable<'_>) -> RawCommon<'_> {
         model: None,
         times: None,
         threshold: None,
+        pose: None,
+        pose_tolerance: None,
         rest: DeTable::new(),
     };
     for (k, v) in table {
@@ -239,6 +243,8 @@ fn split_common(table: DeTable<'_>) -> RawCommon<'_> {
             "model" => out.model = Some(v),
             "times" => out.times = Some(v),
             "threshold" => out.threshold = Some(v),
+            "pose" => out.pose = Some(v),
+            "pose_tolerance" => out.pose_tolerance = Some(v),
             _ => {
                 out.rest.insert(k, v);
             }
@@ -254,6 +260,19 @@ type SpannedError = (OptionsError, std::ops::Range<usize>);
 fn value<'a, T: Deserialize<'a>>(v: Spanned<DeValue<'a>>) -> Result<T, SpannedError> {
     let span = v.span();
     T::deserialize(toml::de::ValueDeserializer::from(v)).map_err(|e| (e.into(), span))
+}
+
+struct PoseTolerance(f64);
+impl<'de> Deserialize<'de> for PoseTolerance {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = f64::deserialize(d)?;
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(de::Error::custom(format!(
+                "bad pose_tolerance {v}: a finite fraction of the model's size >= 0, e.g. 1e-5"
+            )));
+        }
+        Ok(Self(v))
+    }
 }
 
 struct Times(Vec<f32>);
@@ -277,6 +296,12 @@ pub struct Case<O> {
     pub options: O,
     /// FLIP thresholds: the case's over `[defaults]` over [`Thresholds::default`].
     pub thresholds: Thresholds,
+    /// `pose = true`: also compare the posed numbers with a pose golden
+    /// (`<golden_dir>/<case>@<time>.pose.json`, see [`crate::pose`]).
+    pub pose: bool,
+    /// `pose_tolerance`: a fraction of the model's size (default
+    /// [`crate::DEFAULT_POSE_TOLERANCE`]).
+    pub pose_tolerance: f64,
     /// 1-based line of the case's `name` key in the suite file.
     pub line: usize,
 }
@@ -442,6 +467,18 @@ impl<O: CaseOptions> Suite<O> {
             .transpose()
             .map_err(|e| parse_error(e, None))?
             .unwrap_or_default();
+        let default_pose: Option<bool> = defaults
+            .pose
+            .clone()
+            .map(value)
+            .transpose()
+            .map_err(|e| parse_error(e, None))?;
+        let default_pose_tolerance: Option<f64> = defaults
+            .pose_tolerance
+            .clone()
+            .map(|v| value::<PoseTolerance>(v).map(|t| t.0))
+            .transpose()
+            .map_err(|e| parse_error(e, None))?;
         // `[defaults]` must read on its own too, so a bad default is reported once, at its
         // line, even in a suite with no cases.
         O::from_table(Spanned::new(default_span.clone(), defaults.rest.clone()))
@@ -512,6 +549,16 @@ impl<O: CaseOptions> Suite<O> {
                 .transpose()
                 .map_err(|e| parse_error(e, None))?
                 .unwrap_or_default();
+            let pose: Option<bool> = c
+                .pose
+                .map(value)
+                .transpose()
+                .map_err(|e| parse_error(e, None))?;
+            let pose_tolerance: Option<f64> = c
+                .pose_tolerance
+                .map(|v| value::<PoseTolerance>(v).map(|t| t.0))
+                .transpose()
+                .map_err(|e| parse_error(e, None))?;
             let mut merged = defaults.rest.clone();
             for (k, v) in c.rest {
                 merged.insert(k, v);
@@ -569,6 +616,10 @@ impl<O: CaseOptions> Suite<O> {
                 times,
                 options,
                 thresholds: threshold.over(default_threshold).resolve(),
+                pose: pose.or(default_pose).unwrap_or(false),
+                pose_tolerance: pose_tolerance
+                    .or(default_pose_tolerance)
+                    .unwrap_or(crate::pose::DEFAULT_POSE_TOLERANCE),
                 line,
             });
         }
@@ -587,6 +638,14 @@ impl<O> Suite<O> {
     #[must_use]
     pub fn golden_path(&self, case: &Case<O>, time: f32) -> PathBuf {
         self.golden_dir.join(format!("{}.png", case.shot_id(time)))
+    }
+
+    /// Where the pose golden of `case` at `time` lives (cases with `pose = true`):
+    /// `<golden_dir>/<name>@<time>.pose.json`.
+    #[must_use]
+    pub fn pose_golden_path(&self, case: &Case<O>, time: f32) -> PathBuf {
+        self.golden_dir
+            .join(format!("{}.pose.json", case.shot_id(time)))
     }
 }
 
