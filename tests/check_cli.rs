@@ -456,6 +456,24 @@ fn key_times_not_increasing() {
     assert_eq!(f["pointer"], "/accessors/5");
 }
 
+/// The importer's warnings are findings too (issue 18: "a warning on stderr, and a finding
+/// of `puppetry check`"): a negative key time is accepted leniently, as three.js does.
+#[test]
+fn import_warnings_are_findings() {
+    let mut rig = Rig {
+        times: vec![-1.0, 0.0, 1.0],
+        ..Rig::default()
+    };
+    rig.rotations.push([0.0, 0.0, 0.0, 1.0]);
+    let f = only("negative-time", &rig, "import-warning", "warning", &[]);
+    let message = f["message"].as_str().unwrap();
+    assert!(message.starts_with("[negative-key-time]"), "{message}");
+    assert!(
+        f["pointer"].as_str().unwrap().starts_with("/accessors/"),
+        "{f}"
+    );
+}
+
 #[test]
 fn clip_animates_non_joint() {
     let rig = Rig {
@@ -572,7 +590,7 @@ fn sarif_names_every_rule_and_locates_each_result() {
     );
     let run = &sarif["runs"][0];
     let rules = run["tool"]["driver"]["rules"].as_array().expect("rules");
-    assert_eq!(rules.len(), 17, "one rule per code");
+    assert_eq!(rules.len(), 18, "one rule per code");
     let results = run["results"].as_array().expect("results");
     assert_eq!(results.len(), 2);
     for r in results {

@@ -130,6 +130,10 @@ codes! {
     /// A clip's keys take a joint past the limits of the rig file (`--rig`).
     RigLimitViolated = "rig-limit-violated", Warning,
         "a clip's keys take a joint outside the rig file's limits";
+    /// The importer repaired, dropped or ignored something (one of its warning codes, which
+    /// `puppetry info` and every command print on stderr too).
+    ImportWarning = "import-warning", Warning,
+        "the importer repaired or ignored something the glTF spec forbids or leaves undefined";
 }
 
 impl fmt::Display for Code {

@@ -85,6 +85,15 @@ pub fn check(asset: &Asset, constraints: Option<&[JointKind]>) -> Report {
     let mut ctx = rules::Ctx::new(asset);
     rules::skin::run(&mut ctx);
     rules::anim::run(&mut ctx, constraints);
+    for w in asset.warnings.iter().filter(|w| !covered_by_a_rule(w.code)) {
+        ctx.push(
+            Code::ImportWarning,
+            w.pointer.clone(),
+            Subject::default(),
+            1,
+            format!("[{}] {}", w.code, w.message),
+        );
+    }
     let mut findings = ctx.findings;
     findings.sort_by(|a, b| {
         (a.severity(), a.code, &a.subject, &a.pointer).cmp(&(
@@ -98,6 +107,13 @@ pub fn check(asset: &Asset, constraints: Option<&[JointKind]>) -> Report {
         file: asset.source.clone(),
         findings,
     }
+}
+
+/// Importer warnings that a rule of its own reports in more detail (so they are not found
+/// twice).
+fn covered_by_a_rule(code: puppetry_gltf::WarningCode) -> bool {
+    use puppetry_gltf::WarningCode as W;
+    matches!(code, W::NegativeWeight | W::SkinSkeletonNotCommonRoot)
 }
 
 /// `path` as written in reports: forward slashes, as given (not made absolute).
