@@ -86,7 +86,7 @@ fn write_squares(dir: &Path, squares: &[Square]) -> PathBuf {
         |bytes: &[u8], count: usize, kind: &str, component: u32, minmax: Option<Value>| {
             let offset = bin.len();
             bin.extend_from_slice(bytes);
-            while bin.len() % 4 != 0 {
+            while !bin.len().is_multiple_of(4) {
                 bin.push(0);
             }
             views.push(json!({"buffer": 0, "byteOffset": offset, "byteLength": bytes.len()}));
