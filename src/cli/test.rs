@@ -3,7 +3,7 @@
 use anyhow::Result;
 use clap::Args;
 use puppetry_regress as regress;
-use puppetry_session::{CaseSpec, Model, RenderSession};
+use puppetry_session::{CaseSpec, Model, PoseJson, RenderSession};
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -172,5 +172,23 @@ impl regress::CaseRenderer<CaseSpec> for SuiteRenderer {
             info.name.clone(),
             info.driver.clone(),
         )
+    }
+
+    /// `pose --json`'s document of the case's animator at `time` (the same frame the image
+    /// shows: the animator evaluates clip, script and IK again).
+    fn pose(&self, case: &Case, time: f32) -> Result<Vec<u8>, regress::RenderError> {
+        let session = self.session(case)?;
+        let mut session = session.lock().map_err(|_| failed("session"))?;
+        let bad = |e: puppetry_session::ModelError| regress::RenderError::Failed(format!("{e:#}"));
+        let (frame, reports) = session.animator.frame_at(time).map_err(bad)?;
+        let doc = PoseJson::new(
+            &session.animator,
+            &frame,
+            &reports,
+            time,
+            case.options.pose.skinning.0,
+        )
+        .map_err(bad)?;
+        serde_json::to_vec(&doc).map_err(|e| regress::RenderError::Failed(e.to_string()))
     }
 }

@@ -12,10 +12,12 @@
 
 pub mod demo;
 mod model;
+pub mod pose_json;
 mod session;
 pub mod spec;
 
 pub use model::{DEMO_SOURCE, Frame, Model, ModelError, read_rig};
+pub use pose_json::PoseJson;
 pub use session::{Aabb, Animator, RenderSession, RenderSessionError, dof_axes, frame_bounds};
 pub use spec::{CaseSpec, ChainRef, ClipRef, IkSpec, IkSpecError, ModelSpec, PoseSpec, RenderSpec};
 
