@@ -341,6 +341,33 @@ mod tests {
     }
 
     #[test]
+    fn every_skinning_method_parses_in_pose_render_and_view() {
+        use puppetry_session::rig::skinning::SkinningMethod;
+        for (name, method) in [
+            ("linear", SkinningMethod::Linear),
+            ("dual-quaternion", SkinningMethod::DualQuaternion),
+        ] {
+            assert_eq!(render(&["--skinning", name]).pose.skinning.0, method);
+            assert_eq!(view(&["--skinning", name]).pose.skinning.0, method);
+            match parse(&["pose", "m.glb", "--skinning", name]).command {
+                Command::Pose(p) => assert_eq!(p.pose.skinning.0, method),
+                other => panic!("{other:?}"),
+            }
+        }
+        assert_eq!(
+            render(&[]).pose.skinning.0,
+            SkinningMethod::Linear,
+            "default"
+        );
+        for bad in ["dq", "Linear", "dual_quaternion", ""] {
+            assert!(
+                Cli::try_parse_from(["puppetry", "render", "-o", "x", "--skinning", bad]).is_err(),
+                "{bad:?} accepted"
+            );
+        }
+    }
+
+    #[test]
     fn every_tone_curve_shading_view_and_exposure_parses() {
         use puppetry_session::gpu::{ShadingView, ToneMapping};
         for (name, curve) in [
