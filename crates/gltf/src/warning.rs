@@ -74,6 +74,9 @@ pub enum WarningCode {
     /// `0xa1`), which only `KHR_meshopt_compression` defines. It is decoded anyway, as
     /// meshoptimizer's decoder (and so three.js) does.
     MeshoptVersion1InExt,
+    /// `extensionsUsed` lists an extension the importer does not read (and the file does not
+    /// require it): what it adds — a material property, a light — is ignored.
+    ExtensionNotSupported,
 }
 
 impl WarningCode {
@@ -104,6 +107,7 @@ impl WarningCode {
             Self::BufferLongerThanByteLength => "buffer-longer-than-byte-length",
             Self::ImageDownscaled => "image-downscaled",
             Self::MeshoptVersion1InExt => "meshopt-version-1-in-ext",
+            Self::ExtensionNotSupported => "extension-not-supported",
         }
     }
 }

@@ -32,7 +32,7 @@ mod skins;
 
 use crate::asset::{Asset, RawData, RawPrimitive, SceneInfo};
 use crate::error::{ImportError, ImportErrorKind as K};
-use crate::warning::Warnings;
+use crate::warning::{WarningCode, Warnings};
 use crate::{glb, json};
 use materials::{material, texture};
 use meshes::check_skinned_influences;
@@ -340,6 +340,15 @@ fn build(
         warnings: Warnings::new(source_name),
         raw: options.keep_raw.then(RawData::default),
     };
+    for (i, ext) in doc.extensions_used.iter().enumerate() {
+        if !SUPPORTED_EXTENSIONS.contains(&ext.as_str()) {
+            ctx.warnings.push(
+                WarningCode::ExtensionNotSupported,
+                format!("/extensionsUsed/{i}"),
+                format!("optional extension {ext} is not supported; what it adds is ignored"),
+            );
+        }
+    }
     ctx.load_buffers(bin)?;
     ctx.check_views()?;
 
