@@ -148,10 +148,15 @@ fn suite_images() -> &'static Path {
     })
 }
 
+/// The suite's golden of `case`, named as the suite runner names it (`format_time`: the
+/// shortest form of the time, so `times = [0.0]` writes `@0`).
 fn golden(case: &Case) -> PathBuf {
-    suite_images()
-        .join("golden")
-        .join(format!("{}@{}.png", case.name, case.time))
+    let time: f32 = case.time.parse().expect("a case time is a number");
+    suite_images().join("golden").join(format!(
+        "{}@{}.png",
+        case.name,
+        puppetry_regress::format_time(time)
+    ))
 }
 
 #[test]
