@@ -393,7 +393,10 @@ fn compare_ik(expected: &PoseDocument, actual: &PoseDocument, c: &mut PoseCompar
         ));
         return;
     }
-    let off = |e: f64, a: f64, tol: f64| !((e - a).abs() <= tol);
+    let off = |e: f64, a: f64, tol: f64| {
+        let d = (e - a).abs();
+        d.is_nan() || d > tol
+    };
     for (e, a) in expected.ik.iter().zip(&actual.ik) {
         let mut bad = Vec::new();
         if e.reached != a.reached {
