@@ -139,6 +139,10 @@ fn one_millimetre_on_one_joint_fails_naming_it_in_output_and_reports() {
     );
     let junit = std::fs::read_to_string(dir.join("out/junit.xml")).unwrap();
     assert!(junit.contains("<failure") && junit.contains("Bone.001 (node 4) world[13]"));
+    assert!(
+        dir.join("out/cases/rigged-simple@0.5/actual.pose.json")
+            .is_file()
+    );
 
     // --update puts the golden back (the image passed, so only the pose golden is written).
     let o = test(&dir, &["--update"]);

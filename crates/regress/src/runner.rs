@@ -294,6 +294,8 @@ pub struct Artefacts {
     pub flip: Option<PathBuf>,
     /// Expected | actual | heat map.
     pub side_by_side: Option<PathBuf>,
+    /// This run's pose document (`pose = true` shots that failed or are missing).
+    pub pose: Option<PathBuf>,
 }
 
 /// An image kept for the HTML report, PNG-encoded.
@@ -771,6 +773,11 @@ impl<O> ShotContext<'_, O> {
         }
         if r.status.is_failure() {
             self.write_artefacts(&mut r, &rendered.image, expected.as_ref())?;
+            if let Some(bytes) = &pose_bytes {
+                let rel = PathBuf::from("cases").join(&r.id).join("actual.pose.json");
+                write_file(&self.out_dir.join(&rel), bytes)?;
+                r.artefacts.pose = Some(rel);
+            }
         } else {
             r.images.push(ReportImage {
                 label: "actual",
