@@ -5,8 +5,8 @@
 //! stopped.)
 //!
 //! The commands run in a scratch checkout (`target/doc-commands/root/main`) holding copies of
-//! `assets/` and `tests/render/` and `../shared` beside it, so nothing they write lands in
-//! the repository. They run in document order, so a command may use a file an earlier one
+//! `assets/`, `tests/render/`, `tests/fixtures/`, `tests/pose/` and `../shared` beside it, so
+//! nothing they write lands in the repository. They run in document order, so a command may use a file an earlier one
 //! wrote (`puppetry rig … -o arm.glb`, then `puppetry info arm.glb`).
 
 use std::os::unix::process::CommandExt;
@@ -167,10 +167,9 @@ fn scratch() -> PathBuf {
     let _ = std::fs::remove_dir_all(&root);
     let main = root.join("main");
     copy_dir(&Path::new(REPO).join("assets"), &main.join("assets"));
-    copy_dir(
-        &Path::new(REPO).join("tests/render"),
-        &main.join("tests/render"),
-    );
+    for dir in ["tests/render", "tests/fixtures", "tests/pose"] {
+        copy_dir(&Path::new(REPO).join(dir), &main.join(dir));
+    }
     std::fs::create_dir_all(main.join("docs")).unwrap();
     let shared = Path::new(REPO).join("../shared").canonicalize().unwrap();
     std::os::unix::fs::symlink(shared, root.join("shared")).unwrap();

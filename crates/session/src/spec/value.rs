@@ -176,12 +176,10 @@ impl<'de> Deserialize<'de> for OnOff {
 pub fn parse_floats(s: &str, n: usize) -> Result<Vec<f32>, String> {
     let v: Vec<f32> = s
         .split(',')
-        .map(|t| {
-            t.trim()
-                .parse::<f32>()
-                .ok()
-                .filter(|x| x.is_finite())
-                .ok_or_else(|| format!("bad number {:?} in {s:?}", t.trim()))
+        .map(|t| match t.trim().parse::<f32>() {
+            Ok(x) if x.is_finite() => Ok(x),
+            Ok(_) => Err(format!("{:?} in {s:?} is not a finite number", t.trim())),
+            Err(_) => Err(format!("bad number {:?} in {s:?}", t.trim())),
         })
         .collect::<Result<_, _>>()?;
     if v.len() != n {
