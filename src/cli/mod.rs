@@ -377,7 +377,10 @@ mod tests {
             ("agx", ToneMapping::Agx),
             ("none", ToneMapping::None),
         ] {
-            assert_eq!(render(&["--tone-mapping", name]).render.tone_mapping.0, curve);
+            assert_eq!(
+                render(&["--tone-mapping", name]).render.tone_mapping.0,
+                curve
+            );
             assert_eq!(view(&["--tone-mapping", name]).render.tone_mapping.0, curve);
         }
         assert_eq!(render(&[]).render.tone_mapping.0, ToneMapping::Narkowicz);

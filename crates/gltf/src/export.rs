@@ -723,10 +723,7 @@ fn material(
         if let Some(Value::Object(e)) = o.get_mut("extensions") {
             e.insert("KHR_materials_unlit".into(), json!({}));
         } else {
-            o.insert(
-                "extensions".into(),
-                json!({ "KHR_materials_unlit": {} }),
-            );
+            o.insert("extensions".into(), json!({ "KHR_materials_unlit": {} }));
         }
         exts.push("KHR_materials_unlit");
     }

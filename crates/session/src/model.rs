@@ -17,10 +17,10 @@ use thiserror::Error;
 pub enum ModelError {
     /// The glTF file is bad.
     #[error(transparent)]
-    Import(#[from] gltf::ImportError),
+    Import(Box<gltf::ImportError>),
     /// The BVH file is bad.
     #[error(transparent)]
-    Bvh(#[from] puppetry_bvh::BvhError),
+    Bvh(Box<puppetry_bvh::BvhError>),
     /// Skinning made a non-finite position from finite input (e.g. inverse bind matrices so
     /// large that the joint matrices overflow).
     #[error(
@@ -39,7 +39,7 @@ pub enum ModelError {
     Spec(String),
     /// The rig file is bad or does not fit the model.
     #[error(transparent)]
-    Rig(#[from] rig::RigFileError),
+    Rig(Box<rig::RigFileError>),
     /// A clip name or index that the model does not have.
     #[error("{file}: no clip {wanted}; the model has {available}")]
     NoSuchClip {
@@ -83,7 +83,7 @@ pub enum ModelError {
     },
     /// The script could not be loaded, or failed.
     #[error(transparent)]
-    Script(#[from] puppetry_script::ScriptError),
+    Script(Box<puppetry_script::ScriptError>),
     /// Sampling or blending the clip layers failed (a clip index out of range, a bad
     /// weight, a result that overflowed).
     #[error("{file}: {source}")]
@@ -93,6 +93,25 @@ pub enum ModelError {
         /// What is wrong.
         source: anim::LayerError,
     },
+}
+
+// The file errors are boxed: each is over 100 bytes, and every result of the session and the
+// front ends carries this type (clippy's result_large_err).
+macro_rules! boxed_from {
+    ($($source:ty => $variant:ident),* $(,)?) => {
+        $(impl From<$source> for ModelError {
+            fn from(e: $source) -> Self {
+                Self::$variant(Box::new(e))
+            }
+        })*
+    };
+}
+
+boxed_from! {
+    gltf::ImportError => Import,
+    puppetry_bvh::BvhError => Bvh,
+    rig::RigFileError => Rig,
+    puppetry_script::ScriptError => Script,
 }
 
 /// An imported model, its joint kinds (from a rig file, `Free` elsewhere) and its clips
