@@ -43,6 +43,7 @@
 mod animation;
 mod blend;
 mod clip;
+mod frame;
 mod layers;
 mod quat;
 mod sample_blend;
@@ -56,6 +57,7 @@ pub use blend::{
     PoseLengthError, additive_delta, lerp_poses, set_subtree_weight, subtree_mask,
 };
 pub use clip::{Clip, Interpolation, Track, WeightsTrack};
+pub use frame::Frame;
 pub use layers::{Layer, LayerError, LayerStack, LayerStackError, SubtreeWeight};
 pub use quat::{normalize_or, slerp};
 pub use sample_blend::{SampleBlendError, SampleBlendJob, SampledLayer};

@@ -214,8 +214,8 @@ pub fn bake(
         let frame = character
             .evaluate(t)
             .map_err(|source| BakeError::Script { time: t, source })?;
-        poses.push(frame.local);
-        weights.push(frame.weights);
+        poses.push(frame.pose.local);
+        weights.push(frame.pose.weights);
     }
     let key_times: Vec<f32> = times.iter().map(|t| t - options.start).collect();
     let frames = Frames {

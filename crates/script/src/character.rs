@@ -27,15 +27,13 @@
 
 use crate::controls::{ChainControl, LookAtControl};
 use crate::error::ScriptError;
-use crate::fk::Pose;
 use crate::host::lock;
 use crate::script::Script;
 use crate::solve::{ChainSolver, SolveReport};
 use glam::{Mat4, Quat, Vec3};
 use puppetry_anim::Clip;
-use puppetry_rig::{
-    JointIndex, JointKind, Skeleton, Transform, local_to_model, local_to_model_subtree,
-};
+use puppetry_anim::Frame;
+use puppetry_rig::{JointIndex, JointKind, Skeleton, local_to_model, local_to_model_subtree};
 
 /// One IK chain in an evaluated frame.
 #[derive(Clone, Debug, PartialEq)]
@@ -81,12 +79,9 @@ pub struct LookAtFrame {
 pub struct EvaluatedFrame {
     /// Script time, seconds.
     pub time: f32,
-    /// Joint-local transforms (parent space, metres), by skeleton joint.
-    pub local: Vec<Transform>,
-    /// World matrices (the scene's model space, metres), by skeleton joint.
-    pub world: Vec<Mat4>,
-    /// Morph weights by skeleton joint: empty unless a playing clip animates them.
-    pub weights: Vec<Vec<f32>>,
+    /// The final pose (after IK and look-at): joint-local transforms, world matrices and the
+    /// morph weights a playing clip gives (empty elsewhere), by skeleton joint.
+    pub pose: Frame,
     /// World matrices of the keyframe (FK) pose, before IK and look-at.
     pub fk_world: Vec<Mat4>,
     /// Every declared chain, in declaration order.
@@ -99,7 +94,7 @@ impl EvaluatedFrame {
     /// The world position of a joint, metres.
     #[must_use]
     pub fn joint_position(&self, joint: JointIndex) -> Vec3 {
-        self.world[joint.get()].w_axis.truncate()
+        self.pose.world[joint.get()].w_axis.truncate()
     }
 
     /// The chain called `name`.
@@ -117,7 +112,7 @@ pub struct ScriptedCharacter {
     rig_constraints: Vec<JointKind>,
     constraints: Vec<JointKind>,
     solver: ChainSolver,
-    pose: Pose,
+    pose: Frame,
     /// Targets the host has pinned by chain name (a viewer's dragged gizmo), replacing the
     /// script's own target for that chain.
     target_overrides: Vec<(String, Vec3)>,
@@ -155,7 +150,7 @@ impl ScriptedCharacter {
             constraints: rig_constraints.clone(),
             rig_constraints,
             solver: ChainSolver::default(),
-            pose: Pose::rest(skeleton),
+            pose: Frame::rest(skeleton),
             skeleton: skeleton.clone(),
             script,
             target_overrides: Vec::new(),
@@ -319,9 +314,7 @@ impl ScriptedCharacter {
             let pose = host
                 .fk_pose()
                 .map_err(|e| ScriptError::from_eval(&file, &e, None, rhai::Position::NONE))?;
-            self.pose.local.clone_from(&pose.local);
-            self.pose.world.clone_from(&pose.world);
-            self.pose.weights.clone_from(&pose.weights);
+            self.pose.clone_from(pose);
             self.constraints.clone_from(&self.rig_constraints);
             for &(j, kind) in &host.controls.limits {
                 self.constraints[j.get()] = kind;
@@ -356,9 +349,7 @@ impl ScriptedCharacter {
         // One final full pass, so every matrix reflects every correction.
         local_to_model(&self.skeleton, &self.pose.local, &mut self.pose.world);
 
-        frame.local.clone_from(&self.pose.local);
-        frame.world.clone_from(&self.pose.world);
-        frame.weights.clone_from(&self.pose.weights);
+        frame.pose.clone_from(&self.pose);
         frame.chains = chains
             .iter()
             .zip(reports)
@@ -415,7 +406,7 @@ fn apply_look_at(
     skeleton: &Skeleton,
     constraints: &[JointKind],
     look: &LookAtControl,
-    pose: &mut Pose,
+    pose: &mut Frame,
 ) {
     let j = look.joint.get();
     let m = pose.world[j];

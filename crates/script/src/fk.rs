@@ -12,34 +12,10 @@
 //! ```
 
 use crate::controls::Layer;
-use glam::Mat4;
-use puppetry_anim::{AnimationError, Clip, LayerStack, LayerStackError, SubtreeWeight, Wrap};
-use puppetry_rig::{Skeleton, Transform, local_to_model};
-
-/// A pose: joint-local transforms, world matrices and morph weights by joint.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Pose {
-    /// Joint-local transforms (parent space, metres), by skeleton joint.
-    pub local: Vec<Transform>,
-    /// World matrices (model space of the scene, metres), by skeleton joint.
-    pub world: Vec<Mat4>,
-    /// Morph weights by skeleton joint: empty unless a playing clip animates them.
-    pub weights: Vec<Vec<f32>>,
-}
-
-impl Pose {
-    /// The rest pose of `skeleton`.
-    pub(crate) fn rest(skeleton: &Skeleton) -> Self {
-        let local = skeleton.rest_pose().to_vec();
-        let mut world = vec![Mat4::IDENTITY; skeleton.len()];
-        local_to_model(skeleton, &local, &mut world);
-        Self {
-            local,
-            world,
-            weights: vec![Vec::new(); skeleton.len()],
-        }
-    }
-}
+use puppetry_anim::{
+    AnimationError, Clip, Frame, LayerStack, LayerStackError, SubtreeWeight, Wrap,
+};
+use puppetry_rig::{Skeleton, local_to_model};
 
 /// The script's layers on the anim crate's layer stack; owns every buffer, so a frame
 /// allocates only when the set of layers grows.
@@ -51,7 +27,7 @@ pub(crate) struct FkEvaluator {
     /// The allocation of the plain layer list, kept between frames.
     spare: Vec<puppetry_anim::Layer<'static>>,
     /// The pose of the last evaluation.
-    pub pose: Pose,
+    pub pose: Frame,
 }
 
 impl FkEvaluator {
@@ -63,7 +39,7 @@ impl FkEvaluator {
             stack,
             masks: Vec::new(),
             spare: Vec::new(),
-            pose: Pose::rest(skeleton),
+            pose: Frame::rest(skeleton),
         })
     }
 

@@ -8,7 +8,7 @@
 //!                           ▼ runs top level + setup() at t = 0
 //!  t ──▶ ScriptedCharacter::evaluate(t):
 //!         frame(t) ─ queries see the FK pose ─▶ FK (sample + blend layers) ─▶ IK chains
-//!         ─▶ look-at ─▶ EvaluatedFrame { local, world, weights, chains (reports), … }
+//!         ─▶ look-at ─▶ EvaluatedFrame { pose: anim::Frame, chains (reports), … }
 //!  bake(&mut character, &BakeOptions) ──▶ (Clip, BakeStats)
 //! ```
 //!
@@ -32,8 +32,8 @@ pub use bake::{BakeError, BakeOptions, BakeStats, bake};
 pub use character::{ChainFrame, EvaluatedFrame, LookAtFrame, ScriptedCharacter};
 pub use engine::{Limits, sandboxed_engine};
 pub use error::{Limit, Location, ScriptError};
-pub use fk::Pose;
 pub use host::{MAX_CHAINS, MAX_IK_ITERATIONS};
 pub use meter::MAX_NESTING;
+pub use puppetry_anim::Frame;
 pub use script::Script;
 pub use solve::SolveReport;

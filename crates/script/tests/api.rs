@@ -84,27 +84,27 @@ fn crossfade_blends_weights_linearly_over_its_duration() {
     // rest (0) → 0.25. Turn (started at 0) turns A by 45°, Lift leaves A at rest → 22.5°.
     let f = c.evaluate(0.5).unwrap();
     assert!(
-        (f.local[0].translation.y - 0.25).abs() < 1e-6,
+        (f.pose.local[0].translation.y - 0.25).abs() < 1e-6,
         "{}",
-        f.local[0].translation
+        f.pose.local[0].translation
     );
-    let angle = f.local[1]
+    let angle = f.pose.local[1]
         .rotation
         .angle_between(Quat::IDENTITY)
         .to_degrees();
     assert!((angle - 22.5).abs() < 1e-3, "{angle}");
     // Finished: only Turn, which loops (clip time 2.25 mod 1 = 0.25 → 22.5°).
     let f = c.evaluate(2.25).unwrap();
-    assert!(f.local[0].translation.y.abs() < 1e-6);
-    let angle = f.local[1]
+    assert!(f.pose.local[0].translation.y.abs() < 1e-6);
+    let angle = f.pose.local[1]
         .rotation
         .angle_between(Quat::IDENTITY)
         .to_degrees();
     assert!((angle - 22.5).abs() < 1e-3, "{angle}");
     // Before the fade: Lift alone.
     let f = c.evaluate(0.0).unwrap();
-    assert!(f.local[0].translation.y.abs() < 1e-6);
-    assert!(f.local[1].rotation.angle_between(Quat::IDENTITY) < 1e-6);
+    assert!(f.pose.local[0].translation.y.abs() < 1e-6);
+    assert!(f.pose.local[1].rotation.angle_between(Quat::IDENTITY) < 1e-6);
 }
 
 #[test]
@@ -120,7 +120,7 @@ fn crossfade_called_every_frame_starts_once() {
     for k in 0..=30 {
         let t = k as f32 * 0.1;
         let f = c.evaluate(t).unwrap();
-        last = f.local[0].translation.y;
+        last = f.pose.local[0].translation.y;
         if t < 1.0 {
             assert!((last - t).abs() < 1e-5, "t {t}: {last}");
         }
@@ -130,9 +130,9 @@ fn crossfade_called_every_frame_starts_once() {
     let f = c.evaluate(1.5).unwrap();
     // A quarter in: Lift (y = 1.5) at weight 0.75, Turn (root at rest) at 0.25.
     assert!(
-        (f.local[0].translation.y - 1.125).abs() < 1e-5,
+        (f.pose.local[0].translation.y - 1.125).abs() < 1e-5,
         "{}",
-        f.local[0].translation.y
+        f.pose.local[0].translation.y
     );
 }
 
@@ -151,10 +151,10 @@ fn set_weight_and_masks_layer_clips() {
     // Root is outside Turn's mask: Lift alone. A: Turn at weight 3 against Lift (rest
     // rotation) at 1 → weight 0.75 of 90° by normalized sum.
     let f = c.evaluate(1.0).unwrap();
-    assert!((f.local[0].translation.y - 1.0).abs() < 1e-6);
+    assert!((f.pose.local[0].translation.y - 1.0).abs() < 1e-6);
     let q90 = Quat::from_rotation_z(std::f32::consts::FRAC_PI_2);
     let expected = (Quat::IDENTITY * 0.25 + q90 * 0.75).normalize();
-    assert!(f.local[1].rotation.angle_between(expected) < 1e-5);
+    assert!(f.pose.local[1].rotation.angle_between(expected) < 1e-5);
 }
 
 #[test]
@@ -169,8 +169,8 @@ fn additive_layers_add_their_delta_from_time_zero() {
     // Turn at 0.5 s is 45° from its t=0 pose; at weight 0.5 → nlerp(identity, 45°, 0.5).
     let q45 = Quat::from_rotation_z(std::f32::consts::FRAC_PI_4);
     let expected = (Quat::IDENTITY * 0.5 + q45 * 0.5).normalize();
-    assert!(f.local[1].rotation.angle_between(expected) < 1e-5);
-    assert!((f.local[0].translation.y - 0.5).abs() < 1e-6);
+    assert!(f.pose.local[1].rotation.angle_between(expected) < 1e-5);
+    assert!((f.pose.local[0].translation.y - 0.5).abs() < 1e-6);
 }
 
 #[test]
@@ -190,7 +190,7 @@ fn look_at_points_the_chosen_axis_at_the_target() {
         for l in &f.look_ats {
             assert!(l.error_degrees < 1e-3, "t {t}: {l:?}");
         }
-        let b = f.world[2];
+        let b = f.pose.world[2];
         let z = b.transform_vector3(Vec3::Z).normalize();
         let to = (Vec3::new(3.0 * t.cos(), 2.0, 3.0 * t.sin()) - b.w_axis.truncate()).normalize();
         assert_vec3_near(z, to, 1e-5);
@@ -211,7 +211,7 @@ fn look_at_weight_and_limits_apply() {
     .unwrap();
     let f = c.evaluate(0.0).unwrap();
     // B wants +Z turned 90° about +Y to +X; the hinge stops it at 30°.
-    let angle = f.local[2]
+    let angle = f.pose.local[2]
         .rotation
         .angle_between(Quat::IDENTITY)
         .to_degrees();
@@ -221,7 +221,7 @@ fn look_at_weight_and_limits_apply() {
     let mut c =
         character(r#"fn frame(t) { look_at("B", vec3(5, 2, 0), #{ weight: 0.5 }); }"#).unwrap();
     let f = c.evaluate(0.0).unwrap();
-    let angle = f.local[2]
+    let angle = f.pose.local[2]
         .rotation
         .angle_between(Quat::IDENTITY)
         .to_degrees();
@@ -429,8 +429,8 @@ fn evaluation_is_deterministic_and_independent_of_history() {
     }
     let fa = a.evaluate(1.3).unwrap();
     let fb = b.evaluate(1.3).unwrap();
-    assert_eq!(fa.local, fb.local);
-    assert_eq!(fa.world, fb.world);
+    assert_eq!(fa.pose.local, fb.pose.local);
+    assert_eq!(fa.pose.world, fb.pose.world);
 }
 
 #[test]
@@ -467,7 +467,7 @@ fn the_host_can_add_a_base_clip() {
     let mut c = character("fn frame(t) { }").unwrap();
     c.play(0, 1.0).unwrap();
     let f = c.evaluate(0.5).unwrap();
-    assert!((f.local[0].translation.y - 0.5).abs() < 1e-6);
+    assert!((f.pose.local[0].translation.y - 0.5).abs() < 1e-6);
     assert!(c.play(5, 1.0).is_err());
     assert!(c.play(0, -1.0).is_err());
 }

@@ -75,7 +75,7 @@ fn round_trip(script: &str, start: f32, end: f32) -> puppetry_script::BakeStats 
             .unwrap();
         local_to_model(skeleton, &local, &mut world);
         for (j, &b) in map.iter().enumerate() {
-            let (want, got) = (f.local[j], local[b]);
+            let (want, got) = (f.pose.local[j], local[b]);
             worst_t = worst_t.max(want.translation.distance(got.translation));
             let q = if want.rotation.dot(got.rotation) < 0.0 {
                 -got.rotation
@@ -88,7 +88,7 @@ fn round_trip(script: &str, start: f32, end: f32) -> puppetry_script::BakeStats 
                     .max_element()
                     .max((want.rotation.w - q.w).abs()),
             );
-            worst_p = worst_p.max(f.world[j].w_axis.distance(world[b].w_axis));
+            worst_p = worst_p.max(f.pose.world[j].w_axis.distance(world[b].w_axis));
         }
     }
     assert!(worst_t <= 1e-4, "translation off by {worst_t}");

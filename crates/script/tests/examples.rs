@@ -76,7 +76,7 @@ fn planar_arm_traces_the_figure_eight_with_the_closed_form_angles() {
         let cos2 = (x * x + y * y - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
         let theta2 = cos2.clamp(-1.0, 1.0).acos();
         let rest = c.skeleton().rest_pose()[elbow.get()].rotation;
-        let bend = rest.angle_between(f.local[elbow.get()].rotation);
+        let bend = rest.angle_between(f.pose.local[elbow.get()].rotation);
         assert!(
             (bend - theta2).abs() < 1e-3,
             "t {t}: elbow {bend} vs {theta2}"
@@ -105,7 +105,7 @@ fn hand_traces_a_circle_while_walking() {
         }
         if t == 0.0 {
             // Weight 0: the walk alone.
-            assert_eq!(f.world, f.fk_world);
+            assert_eq!(f.pose.world, f.fk_world);
         }
     }
 }
@@ -130,7 +130,7 @@ fn a_pinned_target_replaces_the_scripts_until_released() {
     c.clear_target_overrides();
     let back = c.evaluate(1.5).unwrap();
     assert_eq!(back.chain("left_arm").unwrap().target, Some(circle));
-    assert_eq!(back.world, scripted.world);
+    assert_eq!(back.pose.world, scripted.pose.world);
 }
 
 #[test]

@@ -72,7 +72,7 @@ fn script_limits_bound_the_solution() {
     let mut c = character(src).unwrap();
     for t in [0.0f32, 1.0, 2.0] {
         let f = c.evaluate(t).unwrap();
-        let q = f.local[2].rotation;
+        let q = f.pose.local[2].rotation;
         let (axis, angle) = q.to_axis_angle();
         let signed = if axis.z < 0.0 { -angle } else { angle };
         let signed = if signed > std::f32::consts::PI {

@@ -7,7 +7,7 @@ use puppetry_gltf as gltf;
 use puppetry_ik as ik;
 use puppetry_rig as rig;
 use rig::skinning::SkinningMethod;
-use rig::{JointIndex, JointKind, Transform};
+use rig::{JointIndex, JointKind};
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, PoisonError};
 use thiserror::Error;
@@ -130,16 +130,8 @@ pub struct Model {
 }
 
 /// One evaluated frame: joint-local pose, world matrices of every node, morph weights of
-/// every node that animates them.
-#[derive(Clone, Debug, Default)]
-pub struct Frame {
-    /// Joint-local transforms (parent space), by skeleton joint.
-    pub local: Vec<Transform>,
-    /// World (model) matrices, by skeleton joint.
-    pub world: Vec<Mat4>,
-    /// Morph weights per skeleton joint, when a clip animates them (else empty).
-    pub weights: Vec<Vec<f32>>,
-}
+/// every node that animates them — the anim crate's one frame type.
+pub use anim::Frame;
 
 impl Model {
     /// Loads a model and, optionally, a rig file for it.
@@ -527,9 +519,9 @@ impl Model {
     ) -> Result<(Frame, Vec<puppetry_script::ChainFrame>), ModelError> {
         let evaluated = character.evaluate(time)?;
         let mut frame = self.rest_frame();
-        frame.local = evaluated.local;
-        frame.world = evaluated.world;
-        for (j, w) in evaluated.weights.into_iter().enumerate() {
+        frame.local = evaluated.pose.local;
+        frame.world = evaluated.pose.world;
+        for (j, w) in evaluated.pose.weights.into_iter().enumerate() {
             if !w.is_empty() && j < frame.weights.len() {
                 frame.weights[j] = w;
             }

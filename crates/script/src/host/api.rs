@@ -302,7 +302,7 @@ pub(crate) fn register(engine: &mut Engine, host: &SharedHost) {
         let j = s.joint(&joint, "rest_position")?;
         // The whole rest pose is computed for one joint.
         s.charge(s.skeleton.len() / 2);
-        let rest = crate::fk::Pose::rest(&s.skeleton);
+        let rest = puppetry_anim::Frame::rest(&s.skeleton);
         Ok(rest.world[j.get()].w_axis.truncate())
     });
 }

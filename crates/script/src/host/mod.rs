@@ -24,11 +24,12 @@ mod limit;
 pub(crate) use api::register;
 
 use crate::controls::{ChainControl, Controls};
-use crate::fk::{FkEvaluator, Pose};
+use crate::fk::FkEvaluator;
 use crate::meter::Meter;
 use crate::types::{NativeResult, runtime_error};
 use args::string_arg;
 use puppetry_anim::Clip;
+use puppetry_anim::Frame;
 use puppetry_rig::{JointIndex, Skeleton};
 use rhai::Dynamic;
 use std::collections::HashMap;
@@ -191,7 +192,7 @@ impl Host {
     }
 
     /// The FK pose for the current layers at the current time, computed on demand.
-    pub fn fk_pose(&mut self) -> NativeResult<&Pose> {
+    pub fn fk_pose(&mut self) -> NativeResult<&Frame> {
         let Some(fk) = self.fk.as_mut() else {
             return Err(runtime_error("the script is not bound to a character"));
         };
