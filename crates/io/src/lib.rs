@@ -111,10 +111,16 @@ pub fn check_regular(path: &Path, limit: u64) -> Result<u64, ReadError> {
         source,
     };
     let meta = std::fs::metadata(path).map_err(io)?;
+    regular_within(path, &meta, limit)
+}
+
+/// The one rule of [`check_regular`], on metadata already read (of the path, or of the open
+/// handle): a regular file of at most `limit` bytes; its size.
+fn regular_within(path: &Path, meta: &std::fs::Metadata, limit: u64) -> Result<u64, ReadError> {
     if !meta.is_file() {
         return Err(ReadError::NotRegular {
             path: path.to_path_buf(),
-            kind: kind_of(&meta),
+            kind: kind_of(meta),
         });
     }
     let size = meta.len();
@@ -141,21 +147,7 @@ pub fn read_limited(path: &Path, limit: u64) -> Result<Vec<u8>, ReadError> {
         source,
     };
     let file = open_for_reading(path).map_err(io)?;
-    let meta = file.metadata().map_err(io)?;
-    if !meta.is_file() {
-        return Err(ReadError::NotRegular {
-            path: path.to_path_buf(),
-            kind: kind_of(&meta),
-        });
-    }
-    let size = meta.len();
-    if size > limit {
-        return Err(ReadError::TooLarge {
-            path: path.to_path_buf(),
-            size,
-            limit,
-        });
-    }
+    let size = regular_within(path, &file.metadata().map_err(io)?, limit)?;
     let mut out = Vec::with_capacity(usize::try_from(size).unwrap_or(0));
     // One byte past the limit tells a file that grew from one that did not.
     file.take(limit.saturating_add(1))

@@ -282,23 +282,50 @@ pub fn skin_dual_quaternion(
             &influences.joints[range.clone()],
             &influences.weights[range],
         );
-        let Some((r, d, s)) = blended else {
-            out_positions[v] = positions[v];
-            if let (Some(n), Some(o)) = (normals, out_normals.as_deref_mut()) {
-                o[v] = n[v];
-            }
-            if let (Some(t), Some(o)) = (tangents, out_tangents.as_deref_mut()) {
-                o[v] = t[v];
-            }
-            continue;
-        };
-        out_positions[v] = move_point(r, d, s, positions[v]);
-        if let (Some(n), Some(o)) = (normals, out_normals.as_deref_mut()) {
-            o[v] = move_normal(r, s, n[v]);
+        let inputs = (positions, normals, tangents);
+        let outputs = (
+            &mut *out_positions,
+            out_normals.as_deref_mut(),
+            out_tangents.as_deref_mut(),
+        );
+        write_vertex(v, blended, inputs, outputs);
+    }
+}
+
+/// Inputs of one skinning call: positions, normals, tangents.
+type Inputs<'a> = (&'a [Vec3], Option<&'a [Vec3]>, Option<&'a [Vec4]>);
+/// Outputs of one skinning call, as the kernels hold them.
+type Outputs<'a> = (
+    &'a mut [Vec3],
+    Option<&'a mut [Vec3]>,
+    Option<&'a mut [Vec4]>,
+);
+
+/// Writes vertex `v` moved by its blended transform, or its input unchanged when there is
+/// none (all weights zero, or a joint outside the skin): the one per-vertex step of both
+/// dual-quaternion kernels.
+fn write_vertex(
+    v: usize,
+    blended: Option<(Quat, Quat, Mat3)>,
+    (positions, normals, tangents): Inputs<'_>,
+    (out_positions, out_normals, out_tangents): Outputs<'_>,
+) {
+    let Some((r, d, s)) = blended else {
+        out_positions[v] = positions[v];
+        if let (Some(n), Some(o)) = (normals, out_normals) {
+            o[v] = n[v];
         }
-        if let (Some(t), Some(o)) = (tangents, out_tangents.as_deref_mut()) {
-            o[v] = move_tangent(r, s, t[v]);
+        if let (Some(t), Some(o)) = (tangents, out_tangents) {
+            o[v] = t[v];
         }
+        return;
+    };
+    out_positions[v] = move_point(r, d, s, positions[v]);
+    if let (Some(n), Some(o)) = (normals, out_normals) {
+        o[v] = move_normal(r, s, n[v]);
+    }
+    if let (Some(t), Some(o)) = (tangents, out_tangents) {
+        o[v] = move_tangent(r, s, t[v]);
     }
 }
 
@@ -340,22 +367,12 @@ pub fn skin_dual_quaternion_fixed<const K: usize>(
         assert!(i.len() >= n && o.len() >= n);
     }
     for v in 0..n {
-        let Some((r, d, s)) = blend(dqs, &joints[v], &weights[v]) else {
-            out_positions[v] = positions[v];
-            if let (Some(i), Some(o)) = (normals, out_normals.as_deref_mut()) {
-                o[v] = i[v];
-            }
-            if let (Some(i), Some(o)) = (tangents, out_tangents.as_deref_mut()) {
-                o[v] = i[v];
-            }
-            continue;
-        };
-        out_positions[v] = move_point(r, d, s, positions[v]);
-        if let (Some(i), Some(o)) = (normals, out_normals.as_deref_mut()) {
-            o[v] = move_normal(r, s, i[v]);
-        }
-        if let (Some(i), Some(o)) = (tangents, out_tangents.as_deref_mut()) {
-            o[v] = move_tangent(r, s, i[v]);
-        }
+        let inputs = (positions, normals, tangents);
+        let outputs = (
+            &mut *out_positions,
+            out_normals.as_deref_mut(),
+            out_tangents.as_deref_mut(),
+        );
+        write_vertex(v, blend(dqs, &joints[v], &weights[v]), inputs, outputs);
     }
 }
