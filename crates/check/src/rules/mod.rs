@@ -58,6 +58,19 @@ impl<'a> Ctx<'a> {
         });
     }
 
+    /// The skin influences of primitive `p` of mesh `m`, if it has any.
+    pub(crate) fn influences(
+        &self,
+        m: usize,
+        p: usize,
+    ) -> Option<&'a puppetry_rig::skinning::Influences> {
+        self.asset
+            .meshes
+            .get(m)
+            .and_then(|mesh| mesh.primitives.get(p))
+            .and_then(|prim| prim.influences.as_ref())
+    }
+
     /// glTF node index of a skeleton joint.
     pub(crate) fn node(&self, joint: JointIndex) -> usize {
         self.asset

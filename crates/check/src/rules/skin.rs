@@ -65,13 +65,7 @@ fn accessor(ctx: &Ctx, mesh: usize, primitive: usize, set: usize, joints: bool) 
 
 /// Sums, negative weights and slots past four, per vertex.
 fn weights(ctx: &mut Ctx, m: usize, p: usize) {
-    let Some(inf) = ctx
-        .asset
-        .meshes
-        .get(m)
-        .and_then(|mesh| mesh.primitives.get(p))
-        .and_then(|prim| prim.influences.as_ref())
-    else {
+    let Some(inf) = ctx.influences(m, p) else {
         return;
     };
     let per = inf.per_vertex.max(1);
@@ -170,13 +164,7 @@ fn weights(ctx: &mut Ctx, m: usize, p: usize) {
 
 /// Joint indices against skin `s`'s joint count; adds up each joint's positive weight.
 fn joints(ctx: &mut Ctx, m: usize, p: usize, s: usize, used: &mut [f32]) {
-    let Some(inf) = ctx
-        .asset
-        .meshes
-        .get(m)
-        .and_then(|mesh| mesh.primitives.get(p))
-        .and_then(|prim| prim.influences.as_ref())
-    else {
+    let Some(inf) = ctx.influences(m, p) else {
         return;
     };
     let count = used.len();
