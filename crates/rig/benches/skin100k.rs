@@ -8,10 +8,10 @@
 //! and what a VM whose neighbours have taken the shared L3 sees. It and `stream` run the
 //! family `KernelFamily::active()` picks (`PUPPETRY_SIMD` to choose).
 //!
-//! `skin100k/kK/P-dq/scalar` and `.../PN-dq/scalar` are dual-quaternion skinning of the
-//! same mesh (`skin_dual_quaternion_fixed`, scalar on every family), with the joints split
-//! into dual quaternions once before timing (`joint_dual_quaternions`: 64 joints, a
-//! per-frame cost, not per vertex).
+//! `skin100k/kK/P-dq/FAMILY`, `.../PN-dq/FAMILY` and `.../PNT-dq/FAMILY` are
+//! dual-quaternion skinning of the same mesh (`skin_dual_quaternion_fixed`, one row per
+//! family as above), with the joints split into dual quaternions once before timing
+//! (`joint_dual_quaternions`: 64 joints, a per-frame cost, not per vertex).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::{Mat4, Quat, Vec3, Vec4};
@@ -156,38 +156,46 @@ fn bench_k<const K: usize>(c: &mut Criterion) {
     }
     let mut dqs = vec![JointDq::IDENTITY; JOINTS];
     joint_dual_quaternions(&m.matrices, &mut dqs);
-    group.bench_function("P-dq/scalar", |b| {
-        b.iter(|| {
+    for family in families() {
+        let forced = |f: &mut dyn FnMut()| {
+            family
+                .force_on_this_thread(f)
+                .expect("families() lists supported families only");
+        };
+        let dq = |p: &mut [Vec3], n: Option<&mut [Vec3]>, t: Option<&mut [Vec4]>| {
+            let normals = n.is_some().then_some(&m.normals[..]);
+            let tangents = t.is_some().then_some(&m.tangents[..]);
             skin_dual_quaternion_fixed::<K>(
                 &dqs,
                 &m.joints,
                 &m.weights,
                 &m.positions,
-                None,
-                None,
-                &mut p,
-                None,
-                None,
+                normals,
+                tangents,
+                p,
+                n,
+                t,
             );
-            black_box(&p);
+        };
+        group.bench_function(format!("P-dq/{family}"), |b| {
+            b.iter(|| {
+                forced(&mut || dq(&mut p, None, None));
+                black_box(&p);
+            });
         });
-    });
-    group.bench_function("PN-dq/scalar", |b| {
-        b.iter(|| {
-            skin_dual_quaternion_fixed::<K>(
-                &dqs,
-                &m.joints,
-                &m.weights,
-                &m.positions,
-                Some(&m.normals),
-                None,
-                &mut p,
-                Some(&mut n),
-                None,
-            );
-            black_box((&p, &n));
+        group.bench_function(format!("PN-dq/{family}"), |b| {
+            b.iter(|| {
+                forced(&mut || dq(&mut p, Some(&mut n), None));
+                black_box((&p, &n));
+            });
         });
-    });
+        group.bench_function(format!("PNT-dq/{family}"), |b| {
+            b.iter(|| {
+                forced(&mut || dq(&mut p, Some(&mut n), Some(&mut t)));
+                black_box((&p, &n, &t));
+            });
+        });
+    }
     group.finish();
 }
 

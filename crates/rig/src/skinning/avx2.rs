@@ -9,6 +9,8 @@
 //! The last `n % 8` vertices go one at a time, and so do positions alone with one or two
 //! influences.
 
+pub(super) mod dual_quaternion;
+
 use super::Skin;
 use super::x86::{floats3, floats3_mut, floats4, floats4_mut, halves, joint_out_of_range};
 use glam::{Mat4, Vec3, Vec3A};

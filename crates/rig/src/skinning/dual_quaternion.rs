@@ -25,10 +25,15 @@
 //! exactly `M_j` (to rounding), as with linear blending. A joint whose 3×3 part is
 //! singular (zero scale) gets `R_j = I` and `K_j = M_j₃ₓ₃`.
 //!
-//! The kernels here are scalar on every [`KernelFamily`](super::KernelFamily):
-//! `PUPPETRY_SIMD` does not change their results or speed.
+//! The kernels run the [`KernelFamily::active`] family: on `avx2` and `avx512` the
+//! AVX2 + FMA kernel (`skinning/avx2/dual_quaternion.rs`, eight vertices a block, the
+//! same arithmetic lane-wise) takes the whole blocks of 8 vertices and the scalar code
+//! here the rest; the scalar family runs the scalar code for every vertex. Only
+//! [`skin_dual_quaternion`] with 4 or 8 slots per vertex and
+//! [`skin_dual_quaternion_fixed`] use the vector kernel, and only for a palette that is
+//! not empty and all finite (anything else is the scalar code's).
 
-use super::Influences;
+use super::{Influences, KernelFamily, Skin};
 use glam::{Mat3, Mat4, Quat, Vec3, Vec4};
 
 /// Which blend the skinning kernels make of a vertex's joint transforms.
@@ -62,8 +67,10 @@ impl std::fmt::Display for SkinningMethod {
 }
 
 /// One joint's skinning transform split for dual-quaternion blending: `M = T(t) · R(real)
-/// · K` with `dual = ½ (t, 0) · real`.
+/// · K` with `dual = ½ (t, 0) · real`. `repr(C)`: the vector kernels read `real` and
+/// `dual` as one 256-bit row and `scale` as 9 floats from offset 32.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
 pub struct JointDq {
     /// The rotation, a unit quaternion (the polar decomposition's rotation of `M₃ₓ₃`).
     pub real: Quat,
@@ -187,7 +194,11 @@ fn polar_rotation(a: Mat3) -> Option<Quat> {
 /// One vertex's blend: the unit dual quaternion and the blended scale, or `None` when all
 /// weights are zero, they do not sum to a positive number, or a joint is outside `dqs`.
 #[inline]
-fn blend(dqs: &[JointDq], joints: &[u16], weights: &[f32]) -> Option<(Quat, Quat, Mat3)> {
+pub(super) fn blend(
+    dqs: &[JointDq],
+    joints: &[u16],
+    weights: &[f32],
+) -> Option<(Quat, Quat, Mat3)> {
     let mut pivot = None;
     let (mut real, mut dual) = (Vec4::ZERO, Vec4::ZERO);
     let mut scale = Mat3::ZERO;
@@ -275,6 +286,45 @@ pub fn skin_dual_quaternion(
 ) {
     let k = influences.per_vertex;
     assert!(influences.vertex_count() >= positions.len() && out_positions.len() >= positions.len());
+    if k == 4 || k == 8 {
+        // The fixed-width kernels (and with them the kernel family) for glTF's layouts;
+        // a normal or tangent input without its output is not used, as below.
+        let (normals, out_normals) = match (normals, out_normals) {
+            (Some(i), Some(o)) => (Some(i), Some(o)),
+            _ => (None, None),
+        };
+        let (tangents, out_tangents) = match (tangents, out_tangents) {
+            (Some(i), Some(o)) => (Some(i), Some(o)),
+            _ => (None, None),
+        };
+        let (joints, weights) = (&influences.joints[..], &influences.weights[..]);
+        if k == 4 {
+            skin_dual_quaternion_fixed::<4>(
+                dqs,
+                joints.as_chunks().0,
+                weights.as_chunks().0,
+                positions,
+                normals,
+                tangents,
+                out_positions,
+                out_normals,
+                out_tangents,
+            );
+        } else {
+            skin_dual_quaternion_fixed::<8>(
+                dqs,
+                joints.as_chunks().0,
+                weights.as_chunks().0,
+                positions,
+                normals,
+                tangents,
+                out_positions,
+                out_normals,
+                out_tangents,
+            );
+        }
+        return;
+    }
     for v in 0..positions.len() {
         let range = v * k..(v + 1) * k;
         let blended = blend(
@@ -293,9 +343,9 @@ pub fn skin_dual_quaternion(
 }
 
 /// Inputs of one skinning call: positions, normals, tangents.
-type Inputs<'a> = (&'a [Vec3], Option<&'a [Vec3]>, Option<&'a [Vec4]>);
+pub(super) type Inputs<'a> = (&'a [Vec3], Option<&'a [Vec3]>, Option<&'a [Vec4]>);
 /// Outputs of one skinning call, as the kernels hold them.
-type Outputs<'a> = (
+pub(super) type Outputs<'a> = (
     &'a mut [Vec3],
     Option<&'a mut [Vec3]>,
     Option<&'a mut [Vec4]>,
@@ -304,7 +354,7 @@ type Outputs<'a> = (
 /// Writes vertex `v` moved by its blended transform, or its input unchanged when there is
 /// none (all weights zero, or a joint outside the skin): the one per-vertex step of both
 /// dual-quaternion kernels.
-fn write_vertex(
+pub(super) fn write_vertex(
     v: usize,
     blended: Option<(Quat, Quat, Mat3)>,
     (positions, normals, tangents): Inputs<'_>,
@@ -331,7 +381,9 @@ fn write_vertex(
 
 /// [`skin_dual_quaternion`] with exactly `K` influences per vertex (the layout of
 /// [`super::skin_fixed`]), for the benchmarks and callers with fixed-width data. The
-/// same arithmetic, scalar on every kernel family.
+/// same arithmetic; on the `avx2` and `avx512` families whole blocks of 8 vertices run
+/// the AVX2 + FMA kernel (see the [module docs](self)), which agrees with the scalar
+/// code to rounding (about 1e-6 relative).
 ///
 /// # Panics
 /// When a slice is too short, or a normal (tangent) input is given without its output or
@@ -366,7 +418,32 @@ pub fn skin_dual_quaternion_fixed<const K: usize>(
     if let (Some(i), Some(o)) = (tangents, out_tangents.as_deref()) {
         assert!(i.len() >= n && o.len() >= n);
     }
-    for v in 0..n {
+    let mut done = 0;
+    #[cfg(target_arch = "x86_64")]
+    if n >= 8
+        && KernelFamily::active() >= KernelFamily::Avx2
+        && !dqs.is_empty()
+        && dqs.iter().all(JointDq::is_finite)
+    {
+        let blocks = n / 8 * 8;
+        let mut job = Skin {
+            matrices: dqs,
+            joints: &joints[..blocks],
+            weights: &weights[..blocks],
+            positions: &positions[..blocks],
+            normals: normals.map(|x| &x[..blocks]),
+            tangents: tangents.map(|x| &x[..blocks]),
+            out_positions: &mut out_positions[..blocks],
+            out_normals: out_normals.as_deref_mut().map(|x| &mut x[..blocks]),
+            out_tangents: out_tangents.as_deref_mut().map(|x| &mut x[..blocks]),
+        };
+        // SAFETY: `active` returns only families the CPU supports (AVX2 and FMA for
+        // both); the job holds `blocks` vertices, a multiple of 8; the palette is not
+        // empty and finite.
+        unsafe { super::avx2::dual_quaternion::blocks::<K>(&mut job) };
+        done = blocks;
+    }
+    for v in done..n {
         let inputs = (positions, normals, tangents);
         let outputs = (
             &mut *out_positions,

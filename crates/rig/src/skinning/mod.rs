@@ -278,11 +278,12 @@ pub fn skin_fixed<const K: usize>(
     scalar::frames::<K>(&mut job);
 }
 
-/// One frames skinning job: the palette, the influences, the inputs and their outputs
-/// (normals and tangents each optional, with their output). Lengths are checked by
-/// [`skin_fixed`].
-struct Skin<'a, const K: usize> {
-    pub matrices: &'a [Mat4],
+/// One frames skinning job: the palette (joint matrices, or [`JointDq`]s for the
+/// dual-quaternion kernels), the influences, the inputs and their outputs (normals and
+/// tangents each optional, with their output). Lengths are checked by [`skin_fixed`]
+/// and [`skin_dual_quaternion_fixed`].
+struct Skin<'a, const K: usize, J = Mat4> {
+    pub matrices: &'a [J],
     pub joints: &'a [[u16; K]],
     pub weights: &'a [[f32; K]],
     pub positions: &'a [Vec3],
@@ -293,9 +294,9 @@ struct Skin<'a, const K: usize> {
     pub out_tangents: Option<&'a mut [Vec4]>,
 }
 
-impl<const K: usize> Skin<'_, K> {
+impl<const K: usize, J> Skin<'_, K, J> {
     /// The same job for vertices `from..` (reborrowed).
-    fn tail(&mut self, from: usize) -> Skin<'_, K> {
+    fn tail(&mut self, from: usize) -> Skin<'_, K, J> {
         Skin {
             matrices: self.matrices,
             joints: &self.joints[from..],
