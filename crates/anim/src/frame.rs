@@ -1,6 +1,7 @@
 //! One evaluated pose of a skeleton — joint-local transforms, world matrices and morph
-//! weights, by joint — as the layer stack, scripts and the session produce it: the one frame
-//! type every crate above `anim` passes around.
+//! weights, by joint, and the values of animated non-joint properties — as the layer
+//! stack, scripts and the session produce it: the one frame type every crate above `anim`
+//! passes around.
 
 use glam::Mat4;
 use puppetry_rig::{Skeleton, Transform, local_to_model};
@@ -14,6 +15,11 @@ pub struct Frame {
     pub world: Vec<Mat4>,
     /// Morph weights by skeleton joint: empty for a joint nothing gives weights to.
     pub weights: Vec<Vec<f32>>,
+    /// Values of animated non-joint properties (material factors, texture transforms), by
+    /// index into the model's property table (see [`crate::PropertyTrack`] and
+    /// [`crate::blend_properties`]): empty where nothing animates the property (the file's
+    /// value holds), and empty altogether for a model without such tracks.
+    pub properties: Vec<Vec<f32>>,
 }
 
 impl Frame {
@@ -27,6 +33,7 @@ impl Frame {
             local,
             world,
             weights: vec![Vec::new(); skeleton.len()],
+            properties: Vec::new(),
         }
     }
 }

@@ -45,6 +45,7 @@ mod blend;
 mod clip;
 mod frame;
 mod layers;
+mod property;
 mod quat;
 mod sample_blend;
 mod sampling;
@@ -59,6 +60,7 @@ pub use blend::{
 pub use clip::{Clip, Interpolation, Track, WeightsTrack};
 pub use frame::Frame;
 pub use layers::{Layer, LayerError, LayerStack, LayerStackError, SubtreeWeight};
+pub use property::{PropertyTrack, PropertyTrackError, blend_properties};
 pub use quat::{normalize_or, slerp};
 pub use sample_blend::{SampleBlendError, SampleBlendJob, SampledLayer};
 pub use sampling::{SamplingContext, SamplingError, SamplingJob, Wrap};

@@ -669,22 +669,44 @@ fn hermite_group<const FMA: bool, const P: u8>(
 }
 
 fn sample_weights(channel: &WeightsChannel, cursor: &mut u32, t: f32, out: &mut [Vec<f32>]) {
-    let (k0, k1, alpha) = locate(&channel.times, cursor, t);
+    let keys = locate(&channel.times, cursor, t);
     let w = channel.width;
     let Some(target) = out.get_mut(channel.joint as usize) else {
         return;
     };
-    let target = &mut target[..w];
-    let cubic = channel.interpolation == Interpolation::CubicSpline;
+    sample_floats(
+        channel.interpolation,
+        &channel.times,
+        w,
+        &channel.values,
+        keys,
+        &mut target[..w],
+    );
+}
+
+/// Interpolates `width`-float values between the keys [`locate`] found, per component
+/// (morph weights and [`crate::PropertyTrack`]s): `values` holds `width` floats per key
+/// entry, three entries per key for CUBICSPLINE (in-tangent, value, out-tangent).
+/// `target` is `width` long.
+pub(crate) fn sample_floats(
+    interpolation: Interpolation,
+    times: &[f32],
+    width: usize,
+    values: &[f32],
+    (k0, k1, alpha): (usize, usize, f32),
+    target: &mut [f32],
+) {
+    let w = width;
+    let cubic = interpolation == Interpolation::CubicSpline;
     let entries = if cubic { 3 } else { 1 };
     let entry = |key: usize, e: usize| {
         let start = (key * entries + e) * w;
-        &channel.values[start..start + w]
+        &values[start..start + w]
     };
-    if k0 == k1 || channel.interpolation == Interpolation::Step || alpha == 0.0 {
+    if k0 == k1 || interpolation == Interpolation::Step || alpha == 0.0 {
         target.copy_from_slice(entry(k0, usize::from(cubic)));
     } else if cubic {
-        let dt = channel.times[k1] - channel.times[k0];
+        let dt = times[k1] - times[k0];
         let [s0, s1, s2, s3] = hermite_weights(alpha, dt);
         let (v0, m0, v1, m1) = (entry(k0, 1), entry(k0, 2), entry(k1, 1), entry(k1, 0));
         for i in 0..w {
