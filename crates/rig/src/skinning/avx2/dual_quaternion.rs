@@ -121,37 +121,43 @@ unsafe fn weight_rows<const K: usize>(w: &[[f32; K]]) -> [__m256; K] {
     let flat = w.as_flattened();
     // SAFETY: AVX per the contract; every load is inside `flat`.
     unsafe {
+        let mut rows = [_mm256_setzero_ps(); K];
         if K == 4 {
-            let r = load4(flat);
-            return std::array::from_fn(|k| r[k]);
+            rows.copy_from_slice(&load4(flat));
+        } else if K == 1 {
+            rows[0] = _mm256_loadu_ps(flat.as_ptr());
+        } else if K == 8 {
+            let mut r = [_mm256_setzero_ps(); 8];
+            for (l, r) in r.iter_mut().enumerate() {
+                *r = _mm256_loadu_ps(flat.as_ptr().add(8 * l));
+            }
+            rows.copy_from_slice(&transpose8(&r));
+        } else {
+            for (k, row) in rows.iter_mut().enumerate() {
+                *row = _mm256_setr_ps(
+                    w[0][k], w[1][k], w[2][k], w[3][k], w[4][k], w[5][k], w[6][k], w[7][k],
+                );
+            }
         }
-        if K == 1 {
-            let r = _mm256_loadu_ps(flat.as_ptr());
-            return std::array::from_fn(|_| r);
-        }
-        if K == 8 {
-            let rows: [__m256; 8] =
-                std::array::from_fn(|l| _mm256_loadu_ps(flat.as_ptr().add(8 * l)));
-            let t = transpose8(&rows);
-            return std::array::from_fn(|k| t[k]);
-        }
-        std::array::from_fn(|k| {
-            _mm256_setr_ps(
-                w[0][k], w[1][k], w[2][k], w[3][k], w[4][k], w[5][k], w[6][k], w[7][k],
-            )
-        })
+        rows
     }
 }
+
+// No closures around intrinsics below: a closure does not get the kernel's target
+// features, and one that LLVM leaves out of line calls each intrinsic (it measured 2-3×
+// slower where that happened).
 
 /// `a × b` of rows (one vector per lane).
 #[inline(always)]
 unsafe fn cross8(a: &[__m256; 3], b: &[__m256; 3]) -> [__m256; 3] {
     // SAFETY: FMA per the caller's contract.
     unsafe {
-        std::array::from_fn(|i| {
+        let mut r = [_mm256_setzero_ps(); 3];
+        for (i, r) in r.iter_mut().enumerate() {
             let (j, k) = ((i + 1) % 3, (i + 2) % 3);
-            _mm256_fmsub_ps(a[j], b[k], _mm256_mul_ps(a[k], b[j]))
-        })
+            *r = _mm256_fmsub_ps(a[j], b[k], _mm256_mul_ps(a[k], b[j]));
+        }
+        r
     }
 }
 
@@ -162,9 +168,16 @@ unsafe fn rotate8(q: &[__m256; 4], v: &[__m256; 3]) -> [__m256; 3] {
     unsafe {
         let u = [q[0], q[1], q[2]];
         let two = _mm256_set1_ps(2.0);
-        let t = cross8(&u, v).map(|c| _mm256_mul_ps(c, two));
+        let mut t = cross8(&u, v);
+        for t in &mut t {
+            *t = _mm256_mul_ps(*t, two);
+        }
         let ut = cross8(&u, &t);
-        std::array::from_fn(|i| _mm256_add_ps(_mm256_fmadd_ps(q[3], t[i], v[i]), ut[i]))
+        let mut r = [_mm256_setzero_ps(); 3];
+        for (i, r) in r.iter_mut().enumerate() {
+            *r = _mm256_add_ps(_mm256_fmadd_ps(q[3], t[i], v[i]), ut[i]);
+        }
+        r
     }
 }
 
@@ -176,10 +189,12 @@ unsafe fn translation8(r: &[__m256; 4], d: &[__m256; 4]) -> [__m256; 3] {
         let (rv, dv) = ([r[0], r[1], r[2]], [d[0], d[1], d[2]]);
         let c = cross8(&rv, &dv);
         let two = _mm256_set1_ps(2.0);
-        std::array::from_fn(|i| {
+        let mut t = [_mm256_setzero_ps(); 3];
+        for (i, t) in t.iter_mut().enumerate() {
             let x = _mm256_fnmadd_ps(rv[i], d[3], _mm256_mul_ps(dv[i], r[3]));
-            _mm256_mul_ps(_mm256_add_ps(x, c[i]), two)
-        })
+            *t = _mm256_mul_ps(_mm256_add_ps(x, c[i]), two);
+        }
+        t
     }
 }
 
@@ -218,7 +233,10 @@ unsafe fn block8<const K: usize>(base: usize, job: &mut Skin<'_, K, JointDq>) {
         let (mut pivot, mut have) = ([zero; 4], zero);
         let mut sum = zero;
         for (k, &wk) in w.iter().enumerate() {
-            let rd: [__m256; 8] = std::array::from_fn(|l| _mm256_loadu_ps(at(l, k)));
+            let mut rd = [zero; 8];
+            for (l, rd) in rd.iter_mut().enumerate() {
+                *rd = _mm256_loadu_ps(at(l, k));
+            }
             let rd = transpose8(&rd);
             let nonzero = _mm256_cmp_ps::<_CMP_NEQ_UQ>(wk, zero);
             if k == 0 {
@@ -271,8 +289,11 @@ unsafe fn block8<const K: usize>(base: usize, job: &mut Skin<'_, K, JointDq>) {
             ),
         );
         let inv = _mm256_div_ps(_mm256_set1_ps(1.0), len);
-        let r = real.map(|x| _mm256_mul_ps(x, inv));
-        let d = dual.map(|x| _mm256_mul_ps(x, inv));
+        let (mut r, mut d) = ([zero; 4], [zero; 4]);
+        for i in 0..4 {
+            r[i] = _mm256_mul_ps(real[i], inv);
+            d[i] = _mm256_mul_ps(dual[i], inv);
+        }
         // K renormalised where the weights do not sum to 1 (within 1e-6).
         let one = _mm256_set1_ps(1.0);
         let off = _mm256_andnot_ps(_mm256_set1_ps(-0.0), _mm256_sub_ps(sum, one));
@@ -281,36 +302,40 @@ unsafe fn block8<const K: usize>(base: usize, job: &mut Skin<'_, K, JointDq>) {
             _mm256_div_ps(one, sum),
             _mm256_cmp_ps::<_CMP_GT_OQ>(off, _mm256_set1_ps(1e-6)),
         );
-        let s1 = _mm256_loadu_ps(s1.as_ptr());
-        let f = |x: __m256| _mm256_mul_ps(x, factor);
-        // Columns of K: (s0 s1 s2), (s3 s4 s5), (s6 s7 s8).
-        let kc = [
-            [f(s8[0]), f(s8[1]), f(s8[2])],
-            [f(s8[3]), f(s8[4]), f(s8[5])],
-            [f(s8[6]), f(s8[7]), f(s1)],
+        let s9 = _mm256_loadu_ps(s1.as_ptr());
+        // Columns of K: (s0 s1 s2), (s3 s4 s5), (s6 s7 s9).
+        let mut kc = [
+            [s8[0], s8[1], s8[2]],
+            [s8[3], s8[4], s8[5]],
+            [s8[6], s8[7], s9],
         ];
-        let keep = |input: __m256, moved: __m256| _mm256_blendv_ps(input, moved, ok);
+        for x in kc.as_flattened_mut() {
+            *x = _mm256_mul_ps(*x, factor);
+        }
 
         let p = load3(floats3(&job.positions[base..base + 8]));
-        let moved = rotate8(&r, &apply(&kc, &p, None));
+        let mut out = rotate8(&r, &apply(&kc, &p, None));
         let t = translation8(&r, &d);
-        let out: [__m256; 3] = std::array::from_fn(|i| keep(p[i], _mm256_add_ps(moved[i], t[i])));
+        for i in 0..3 {
+            // Lanes with no usable blend keep their input.
+            out[i] = _mm256_blendv_ps(p[i], _mm256_add_ps(out[i], t[i]), ok);
+        }
         store3(&out, floats3_mut(&mut job.out_positions[base..base + 8]));
         if let (Some(i), Some(o)) = (job.normals, job.out_normals.as_deref_mut()) {
             let n = load3(floats3(&i[base..base + 8]));
-            let moved = normalize8(rotate8(&r, &cofactor_times(&kc, &n)));
-            let out: [__m256; 3] = std::array::from_fn(|c| keep(n[c], moved[c]));
+            let mut out = normalize8(rotate8(&r, &cofactor_times(&kc, &n)));
+            for c in 0..3 {
+                out[c] = _mm256_blendv_ps(n[c], out[c], ok);
+            }
             store3(&out, floats3_mut(&mut o[base..base + 8]));
         }
         if let (Some(i), Some(o)) = (job.tangents, job.out_tangents.as_deref_mut()) {
             let t = load4(floats4(&i[base..base + 8]));
             let moved = normalize8(rotate8(&r, &apply(&kc, &[t[0], t[1], t[2]], None)));
-            let out = [
-                keep(t[0], moved[0]),
-                keep(t[1], moved[1]),
-                keep(t[2], moved[2]),
-                t[3],
-            ];
+            let mut out = t;
+            for c in 0..3 {
+                out[c] = _mm256_blendv_ps(t[c], moved[c], ok);
+            }
             store4(&out, floats4_mut(&mut o[base..base + 8]));
         }
     }
