@@ -5,7 +5,7 @@
 //! stopped.)
 //!
 //! The commands run in a scratch checkout (`target/doc-commands/root/main`) holding copies of
-//! `assets/`, `tests/render/`, `tests/fixtures/`, `tests/pose/` and `../shared` beside it, so
+//! `assets/`, `tests/render/`, `tests/fixtures/`, `tests/pose/`, `tests/reference/` and `../shared` beside it, so
 //! nothing they write lands in the repository. They run in document order, so a command may use a file an earlier one
 //! wrote (`puppetry rig … -o arm.glb`, then `puppetry info arm.glb`).
 
@@ -167,7 +167,7 @@ fn scratch() -> PathBuf {
     let _ = std::fs::remove_dir_all(&root);
     let main = root.join("main");
     copy_dir(&Path::new(REPO).join("assets"), &main.join("assets"));
-    for dir in ["tests/render", "tests/fixtures", "tests/pose"] {
+    for dir in ["tests/render", "tests/fixtures", "tests/pose", "tests/reference"] {
         copy_dir(&Path::new(REPO).join(dir), &main.join(dir));
     }
     std::fs::create_dir_all(main.join("docs")).unwrap();
