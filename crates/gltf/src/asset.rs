@@ -42,6 +42,16 @@ pub struct Asset {
     pub images: Vec<Image>,
     /// Animation clips.
     pub clips: Vec<Clip>,
+    /// `KHR_lights_punctual` light definitions, in file order (at most
+    /// [`crate::MAX_LIGHTS`]).
+    pub lights: Vec<Light>,
+    /// Nodes of the scene that place a light, in skeleton order (at most
+    /// [`crate::MAX_SCENE_LIGHTS`]; the importer drops the rest with a warning).
+    pub light_instances: Vec<LightInstance>,
+    /// `KHR_materials_variants` variant names, in file order (index = variant index).
+    pub variants: Vec<String>,
+    /// Primitives whose material depends on the variant (see [`Asset::apply_variant`]).
+    pub variant_mappings: Vec<PrimitiveVariants>,
     /// `extensionsUsed` of the file.
     pub extensions_used: Vec<String>,
     /// `extensionsRequired` of the file (all supported, or import fails).
@@ -104,6 +114,108 @@ pub struct RawChannel {
     /// times that do not increase, or a zero rotation key, which import without
     /// `keep_raw` refuses.
     pub imported: bool,
+}
+
+/// What kind of `KHR_lights_punctual` light, with the spot's cone.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LightKind {
+    /// Parallel rays along the node's -Z; intensity in lux (lm/m²).
+    Directional,
+    /// From the node's origin in all directions; intensity in candela (lm/sr).
+    Point,
+    /// From the node's origin in a cone around its -Z; intensity in candela.
+    Spot {
+        /// Angle from the axis where the falloff starts, radians; `0 <= inner < outer`.
+        inner_cone_angle: f32,
+        /// Angle from the axis where the light reaches zero, radians; `outer <= π/2`.
+        outer_cone_angle: f32,
+    },
+}
+
+impl LightKind {
+    /// The glTF `type`: `directional`, `point` or `spot`.
+    #[must_use]
+    pub const fn name(&self) -> &'static str {
+        match self {
+            Self::Directional => "directional",
+            Self::Point => "point",
+            Self::Spot { .. } => "spot",
+        }
+    }
+}
+
+/// A `KHR_lights_punctual` light definition (placed in the scene by
+/// [`LightInstance`]s).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Light {
+    /// Name (may be empty).
+    pub name: String,
+    /// Kind and cone.
+    pub kind: LightKind,
+    /// Linear RGB colour, each component finite and `>= 0` (the spec says 0..=1; larger
+    /// values are kept with a warning). Default white.
+    pub color: Vec3,
+    /// Brightness, finite and `>= 0`: candela for point and spot lights, lux for
+    /// directional ones. Default 1.
+    pub intensity: f32,
+    /// Distance in metres at which a point or spot light's contribution reaches zero
+    /// (finite, `> 0`); `None`: infinite (inverse-square falloff only). Directional lights
+    /// have none.
+    pub range: Option<f32>,
+}
+
+/// A node of the scene that carries a light. The light sits at the node's world origin
+/// and shines along the node's world -Z, so it follows the node's animation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LightInstance {
+    /// The node, as a skeleton joint.
+    pub joint: JointIndex,
+    /// Index into [`Asset::lights`].
+    pub light: usize,
+}
+
+/// The `KHR_materials_variants` mappings of one primitive.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct PrimitiveVariants {
+    /// Index into [`Asset::meshes`].
+    pub mesh: usize,
+    /// Index into that mesh's primitives.
+    pub primitive: usize,
+    /// The primitive's own `material` (used when no variant is chosen, or the chosen one
+    /// has no mapping here).
+    pub default_material: Option<usize>,
+    /// `(variant, material)` pairs: under variant `variant` (index into
+    /// [`Asset::variants`]) the primitive draws with `material` (index into
+    /// [`Asset::materials`]). Each variant appears at most once.
+    pub materials: Vec<(usize, usize)>,
+}
+
+impl Asset {
+    /// Index of the variant called `name` (exact match), if the file has one.
+    #[must_use]
+    pub fn variant_index(&self, name: &str) -> Option<usize> {
+        self.variants.iter().position(|v| v == name)
+    }
+
+    /// Sets every mapped primitive's material for `variant` (an index into
+    /// [`Asset::variants`]), or back to the file's own materials with `None`. A primitive
+    /// without a mapping for the variant keeps its own material, as the extension says.
+    /// Idempotent; an out-of-range variant acts as `None`.
+    pub fn apply_variant(&mut self, variant: Option<usize>) {
+        for m in &self.variant_mappings {
+            let chosen = variant
+                .and_then(|v| m.materials.iter().find(|(mv, _)| *mv == v))
+                .map(|&(_, material)| material)
+                .or(m.default_material);
+            if let Some(p) = self
+                .meshes
+                .get_mut(m.mesh)
+                .and_then(|mesh| mesh.primitives.get_mut(m.primitive))
+            {
+                p.material = chosen;
+            }
+        }
+    }
 }
 
 /// A scene of the file.

@@ -10,7 +10,7 @@
 //! same skeleton, joint for joint. Everything is validated before a byte is written.
 
 use crate::asset::{
-    AlphaMode, Asset, Filter, Material, Primitive, Sampler, TextureRef, TextureTransform, Topology,
+    AlphaMode, Asset, Filter, LightKind, Material, Primitive, Sampler, TextureRef, TextureTransform, Topology,
     Wrap,
 };
 use crate::error::ExportError;
@@ -113,6 +113,104 @@ impl Bin {
         }));
         self.accessors.len() - 1
     }
+}
+
+/// The `KHR_lights_punctual` lights (values checked as import checks them), each light
+/// instance's node given its `light`.
+fn lights(asset: &Asset, nodes: &mut [Map<String, Value>]) -> Result<Vec<Value>, ExportError> {
+    let mut out = Vec::with_capacity(asset.lights.len());
+    for (i, l) in asset.lights.iter().enumerate() {
+        let mut values = l.color.to_array().to_vec();
+        values.push(l.intensity);
+        values.extend(l.range);
+        finite_or(|| format!("light {i}"), &values)?;
+        let mut o = Map::new();
+        if !l.name.is_empty() {
+            o.insert("name".into(), json!(l.name));
+        }
+        o.insert("type".into(), json!(l.kind.name()));
+        o.insert("color".into(), json!(l.color.to_array()));
+        o.insert("intensity".into(), json!(l.intensity));
+        if let (Some(r), false) = (l.range, l.kind == LightKind::Directional) {
+            o.insert("range".into(), json!(r));
+        }
+        if let LightKind::Spot {
+            inner_cone_angle,
+            outer_cone_angle,
+        } = l.kind
+        {
+            finite_or(
+                || format!("light {i} cone angles"),
+                &[inner_cone_angle, outer_cone_angle],
+            )?;
+            o.insert(
+                "spot".into(),
+                json!({ "innerConeAngle": inner_cone_angle, "outerConeAngle": outer_cone_angle }),
+            );
+        }
+        out.push(Value::Object(o));
+    }
+    let (node_count, light_count) = (nodes.len(), out.len());
+    for inst in &asset.light_instances {
+        let light = index("light", inst.light, light_count)?;
+        let node = nodes.get_mut(inst.joint.get()).ok_or(ExportError::Index {
+            what: "joint",
+            index: inst.joint.get(),
+            count: node_count,
+        })?;
+        node.insert(
+            "extensions".into(),
+            json!({ "KHR_lights_punctual": { "light": light } }),
+        );
+    }
+    Ok(out)
+}
+
+/// Writes each mapped primitive's `KHR_materials_variants` mappings (one per material,
+/// listing its variants) and its own `material`, the default one.
+fn variant_mappings(asset: &Asset, meshes: &mut [Value]) -> Result<(), ExportError> {
+    for m in &asset.variant_mappings {
+        let mut by_material: Vec<(usize, Vec<usize>)> = Vec::new();
+        for &(variant, material) in &m.materials {
+            index("variant", variant, asset.variants.len())?;
+            index("material", material, asset.materials.len())?;
+            match by_material.iter_mut().find(|(mat, _)| *mat == material) {
+                Some((_, list)) => list.push(variant),
+                None => by_material.push((material, vec![variant])),
+            }
+        }
+        let mappings: Vec<Value> = by_material
+            .into_iter()
+            .map(|(material, variants)| json!({ "material": material, "variants": variants }))
+            .collect();
+        let mesh_count = meshes.len();
+        let prim = meshes
+            .get_mut(m.mesh)
+            .and_then(|mesh| mesh.get_mut("primitives"))
+            .and_then(|p| p.get_mut(m.primitive))
+            .and_then(Value::as_object_mut)
+            .ok_or(ExportError::Index {
+                what: "mesh primitive with variants",
+                index: m.mesh,
+                count: mesh_count,
+            })?;
+        match m.default_material {
+            Some(d) => {
+                prim.insert(
+                    "material".into(),
+                    json!(index("material", d, asset.materials.len())?),
+                );
+            }
+            None => {
+                prim.remove("material");
+            }
+        }
+        prim.insert(
+            "extensions".into(),
+            json!({ "KHR_materials_variants": { "mappings": mappings } }),
+        );
+    }
+    Ok(())
 }
 
 fn flat3(v: &[Vec3]) -> Vec<f32> {
@@ -275,6 +373,14 @@ pub fn export_glb(asset: &Asset, clips: &[Clip]) -> Result<Vec<u8>, ExportError>
     let roots: Vec<usize> = (0..joints)
         .filter(|&j| skel.parents().get(j).copied().flatten().is_none())
         .collect();
+    let lights_json = lights(asset, &mut nodes)?;
+    if !lights_json.is_empty() {
+        used_exts.push("KHR_lights_punctual");
+    }
+    if !asset.variants.is_empty() {
+        variant_mappings(asset, &mut meshes_json)?;
+        used_exts.push("KHR_materials_variants");
+    }
 
     // Images, textures, materials.
     let mut images_json = Vec::with_capacity(asset.images.len());
@@ -337,6 +443,23 @@ pub fn export_glb(asset: &Asset, clips: &[Clip]) -> Result<Vec<u8>, ExportError>
     used_exts.dedup();
     if !used_exts.is_empty() {
         root.insert("extensionsUsed".into(), json!(used_exts));
+    }
+    let mut root_extensions = Map::new();
+    if !lights_json.is_empty() {
+        root_extensions.insert(
+            "KHR_lights_punctual".into(),
+            json!({ "lights": lights_json }),
+        );
+    }
+    if !asset.variants.is_empty() {
+        let names: Vec<Value> = asset.variants.iter().map(|n| json!({ "name": n })).collect();
+        root_extensions.insert(
+            "KHR_materials_variants".into(),
+            json!({ "variants": names }),
+        );
+    }
+    if !root_extensions.is_empty() {
+        root.insert("extensions".into(), Value::Object(root_extensions));
     }
     root.insert("scene".into(), json!(0));
     root.insert("scenes".into(), json!([{ "nodes": roots }]));

@@ -37,6 +37,55 @@ pub struct Root {
     pub images: Vec<Image>,
     #[serde(default)]
     pub samplers: Vec<Sampler>,
+    pub extensions: Option<RootExtensions>,
+}
+
+/// The document-level extension objects puppetry reads.
+#[derive(Debug, Deserialize, Default)]
+pub struct RootExtensions {
+    #[serde(rename = "KHR_lights_punctual")]
+    pub lights_punctual: Option<LightsPunctual>,
+    #[serde(rename = "KHR_materials_variants")]
+    pub materials_variants: Option<MaterialsVariants>,
+}
+
+#[derive(Debug, Deserialize, Default)]
+pub struct LightsPunctual {
+    #[serde(default)]
+    pub lights: Vec<Light>,
+}
+
+/// A KHR_lights_punctual light; values are checked by the importer.
+#[derive(Debug, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Light {
+    #[serde(default)]
+    pub name: String,
+    #[serde(rename = "type")]
+    pub kind: String,
+    pub color: Option<[f32; 3]>,
+    pub intensity: Option<f32>,
+    pub range: Option<f32>,
+    pub spot: Option<Spot>,
+}
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(rename_all = "camelCase")]
+pub struct Spot {
+    pub inner_cone_angle: Option<f32>,
+    pub outer_cone_angle: Option<f32>,
+}
+
+#[derive(Debug, Deserialize, Default)]
+pub struct MaterialsVariants {
+    #[serde(default)]
+    pub variants: Vec<Variant>,
+}
+
+#[derive(Debug, Deserialize, Default)]
+pub struct Variant {
+    #[serde(default)]
+    pub name: String,
 }
 
 #[derive(Debug, Deserialize)]
@@ -67,6 +116,19 @@ pub struct Node {
     pub mesh: Option<usize>,
     pub skin: Option<usize>,
     pub weights: Option<Vec<f32>>,
+    pub extensions: Option<NodeExtensions>,
+}
+
+#[derive(Debug, Deserialize, Default)]
+pub struct NodeExtensions {
+    #[serde(rename = "KHR_lights_punctual")]
+    pub lights_punctual: Option<NodeLight>,
+}
+
+/// A node's light: an index into the document's KHR_lights_punctual lights.
+#[derive(Debug, Deserialize)]
+pub struct NodeLight {
+    pub light: usize,
 }
 
 #[derive(Debug, Deserialize)]
@@ -86,6 +148,26 @@ pub struct Primitive {
     pub mode: Option<u32>,
     #[serde(default)]
     pub targets: Vec<BTreeMap<String, usize>>,
+    pub extensions: Option<PrimitiveExtensions>,
+}
+
+#[derive(Debug, Deserialize, Default)]
+pub struct PrimitiveExtensions {
+    #[serde(rename = "KHR_materials_variants")]
+    pub materials_variants: Option<PrimitiveVariants>,
+}
+
+#[derive(Debug, Deserialize, Default)]
+pub struct PrimitiveVariants {
+    #[serde(default)]
+    pub mappings: Vec<VariantMapping>,
+}
+
+/// One mapping of a primitive: `material` under each of `variants`.
+#[derive(Debug, Deserialize)]
+pub struct VariantMapping {
+    pub material: usize,
+    pub variants: Vec<usize>,
 }
 
 #[derive(Debug, Deserialize)]

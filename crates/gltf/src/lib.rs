@@ -2,7 +2,8 @@
 //!
 //! ```text
 //!  .gltf / .glb ──import──▶ Asset { Skeleton (every node of the scene), skins, meshes,
-//!                                   materials, textures, images, clips }
+//!                                   materials, textures, images, clips, lights,
+//!                                   material variants }
 //!  Asset + clips ──export_glb──▶ .glb bytes
 //! ```
 //!
@@ -28,7 +29,7 @@ pub use asset::*;
 pub use error::{ExportError, ImportError, ImportErrorKind};
 pub use export::export_glb;
 pub use import::{
-    DEFAULT_MAX_TEXTURE_DIMENSION, ImportOptions, MAX_TRANSFORM_MAGNITUDE, SUPPORTED_EXTENSIONS,
-    import, import_slice,
+    DEFAULT_MAX_TEXTURE_DIMENSION, ImportOptions, MAX_LIGHTS, MAX_SCENE_LIGHTS,
+    MAX_TRANSFORM_MAGNITUDE, MAX_VARIANTS, SUPPORTED_EXTENSIONS, import, import_slice,
 };
 pub use warning::{ImportWarning, WarningCode};

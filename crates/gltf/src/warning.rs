@@ -77,6 +77,13 @@ pub enum WarningCode {
     /// `extensionsUsed` lists an extension the importer does not read (and the file does not
     /// require it): what it adds — a material property, a light — is ignored.
     ExtensionNotSupported,
+    /// A `KHR_lights_punctual` light's colour is above 1 (the spec's range is 0..=1; used
+    /// as given), or a directional light has a `range` (only point and spot lights have
+    /// one; ignored).
+    LightValueOutOfRange,
+    /// The scene places more lights than [`crate::MAX_SCENE_LIGHTS`]; the first ones in
+    /// node order (parents first) are kept, the rest dropped.
+    LightsOverLimit,
 }
 
 impl WarningCode {
@@ -108,6 +115,8 @@ impl WarningCode {
             Self::ImageDownscaled => "image-downscaled",
             Self::MeshoptVersion1InExt => "meshopt-version-1-in-ext",
             Self::ExtensionNotSupported => "extension-not-supported",
+            Self::LightValueOutOfRange => "light-value-out-of-range",
+            Self::LightsOverLimit => "lights-over-limit",
         }
     }
 }

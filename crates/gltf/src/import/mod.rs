@@ -25,6 +25,7 @@ mod animations;
 mod buffers;
 mod downscale;
 mod images;
+mod lights;
 mod materials;
 mod meshes;
 mod scene;
@@ -38,11 +39,15 @@ use materials::{material, texture};
 use meshes::check_skinned_influences;
 use scene::{SceneGraph, instances, scene_graph};
 use skins::check_rest_pose;
+
+pub use lights::{MAX_LIGHTS, MAX_SCENE_LIGHTS, MAX_VARIANTS};
 use std::path::{Path, PathBuf};
 
 /// Extensions whose presence in `extensionsRequired` is accepted.
-pub const SUPPORTED_EXTENSIONS: [&str; 6] = [
+pub const SUPPORTED_EXTENSIONS: [&str; 8] = [
     "KHR_mesh_quantization",
+    "KHR_lights_punctual",
+    "KHR_materials_variants",
     "KHR_texture_transform",
     "KHR_materials_emissive_strength",
     "KHR_materials_unlit",
@@ -380,6 +385,10 @@ fn build(
         .enumerate()
         .map(|(i, m)| material(i, m, textures.len(), &mut ctx.warnings))
         .collect::<R<Vec<_>>>()?;
+    let lights = lights::lights(&doc, &mut ctx.warnings)?;
+    let light_instances =
+        lights::light_instances(&doc, &graph.node_of_joint, lights.len(), &mut ctx.warnings)?;
+    let (variants, variant_mappings) = lights::variants(&doc, materials.len())?;
     let mut clips = Vec::with_capacity(doc.animations.len());
     for a in 0..doc.animations.len() {
         clips.push(ctx.animation(a, &graph.joint_of_node, &meshes)?);
@@ -435,6 +444,10 @@ fn build(
         textures,
         images,
         clips,
+        lights,
+        light_instances,
+        variants,
+        variant_mappings,
         extensions_used,
         extensions_required,
         compressed_views: compressed,
