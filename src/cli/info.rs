@@ -200,7 +200,57 @@ fn describe(model: &Model) -> Value {
         "extensions_used": a.extensions_used,
         "extensions_required": a.extensions_required,
         "compression": compression_json(a),
+        "animation_pointers": pointers_json(a),
     })
+}
+
+/// Every KHR_animation_pointer channel and what import made of it.
+fn pointers_json(a: &puppetry_session::gltf::Asset) -> Value {
+    use puppetry_session::gltf::PointerUse;
+    let pa = &a.property_animation;
+    let list: Vec<Value> = pa
+        .channels
+        .iter()
+        .map(|c| {
+            let mut v = json!({"animation": c.animation, "channel": c.channel, "pointer": c.pointer});
+            match &c.used {
+                PointerUse::Node { node, path } => {
+                    v["node"] = json!(node);
+                    v["path"] = json!(path);
+                }
+                PointerUse::Property(p) => {
+                    let (material, field, interpolation) = pointer_property(a, c.animation, *p);
+                    v["material"] = json!(material);
+                    v["field"] = json!(field);
+                    v["interpolation"] = json!(interpolation);
+                }
+                PointerUse::Skipped(why) => v["skipped"] = json!(why),
+            }
+            v
+        })
+        .collect();
+    json!(list)
+}
+
+/// The material, field name and interpolation of animated property `p` in clip `clip`.
+fn pointer_property(
+    a: &puppetry_session::gltf::Asset,
+    clip: usize,
+    p: usize,
+) -> (Option<usize>, String, &'static str) {
+    use puppetry_session::gltf::PropertyTarget;
+    let pa = &a.property_animation;
+    let interpolation = pa
+        .tracks
+        .get(clip)
+        .and_then(|tracks| tracks.iter().find(|t| t.property == p))
+        .map_or("", |t| t.interpolation.as_str());
+    match pa.properties.get(p).map(|p| p.target) {
+        Some(PropertyTarget::Material { material, field }) => {
+            (Some(material), field.name(), interpolation)
+        }
+        None => (None, String::new(), interpolation),
+    }
 }
 
 /// The compressed buffer views (EXT_/KHR_meshopt_compression) with stored and decoded
@@ -353,6 +403,28 @@ fn print_text(model: &Model) {
                 } else {
                     c.used_by.join(", ")
                 }
+            );
+        }
+    }
+    let pointers = &a.property_animation.channels;
+    if !pointers.is_empty() {
+        outln!("\nanimation pointers ({}):", pointers.len());
+        for c in pointers {
+            let what = match &c.used {
+                puppetry_session::gltf::PointerUse::Node { node, path } => {
+                    format!("node {node} {path}")
+                }
+                puppetry_session::gltf::PointerUse::Property(p) => {
+                    let (m, field, interpolation) = pointer_property(a, c.animation, *p);
+                    format!("material {} {field} ({interpolation})", m.unwrap_or(0))
+                }
+                puppetry_session::gltf::PointerUse::Skipped(why) => format!("skipped: {why}"),
+            };
+            outln!(
+                "  clip {} channel {}: {} -> {what}",
+                c.animation,
+                c.channel,
+                c.pointer
             );
         }
     }

@@ -42,6 +42,9 @@ pub struct Asset {
     pub images: Vec<Image>,
     /// Animation clips.
     pub clips: Vec<Clip>,
+    /// `KHR_animation_pointer`: the animated material properties, their tracks per clip
+    /// and every pointer channel with what import made of it (empty for other files).
+    pub property_animation: crate::PropertyAnimation,
     /// `KHR_lights_punctual` light definitions, in file order (at most
     /// [`crate::MAX_LIGHTS`]).
     pub lights: Vec<Light>,

@@ -294,6 +294,19 @@ pub struct Channel {
 pub struct ChannelTarget {
     pub node: Option<usize>,
     pub path: String,
+    pub extensions: Option<ChannelTargetExtensions>,
+}
+
+#[derive(Debug, Deserialize, Default)]
+pub struct ChannelTargetExtensions {
+    #[serde(rename = "KHR_animation_pointer")]
+    pub animation_pointer: Option<AnimationPointer>,
+}
+
+/// `KHR_animation_pointer`'s target: a JSON pointer into the document.
+#[derive(Debug, Deserialize)]
+pub struct AnimationPointer {
+    pub pointer: String,
 }
 
 #[derive(Debug, Deserialize)]

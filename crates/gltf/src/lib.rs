@@ -22,11 +22,16 @@ mod glb;
 mod import;
 mod json;
 pub mod meshopt;
+mod property;
 mod uri;
 mod warning;
 
 pub use asset::*;
 pub use error::{ExportError, ImportError, ImportErrorKind};
+pub use property::{
+    AnimatedProperty, MAX_POINTER_LEN, MaterialField, PointerChannel, PointerUse, PropertyAnimation,
+    PropertyTarget, TextureSlot,
+};
 pub use export::export_glb;
 pub use import::{
     DEFAULT_MAX_TEXTURE_DIMENSION, ImportOptions, MAX_LIGHTS, MAX_SCENE_LIGHTS,

@@ -84,6 +84,11 @@ pub enum WarningCode {
     /// The scene places more lights than [`crate::MAX_SCENE_LIGHTS`]; the first ones in
     /// node order (parents first) are kept, the rest dropped.
     LightsOverLimit,
+    /// A `KHR_animation_pointer` channel targets a property puppetry does not animate (a
+    /// camera, a light, an extension's material property, a texture the material lacks), or
+    /// one an earlier channel of the same animation animates. The channel is skipped and
+    /// listed in `PropertyAnimation::channels` (`puppetry info`).
+    AnimationPointerNotSupported,
 }
 
 impl WarningCode {
@@ -117,6 +122,7 @@ impl WarningCode {
             Self::ExtensionNotSupported => "extension-not-supported",
             Self::LightValueOutOfRange => "light-value-out-of-range",
             Self::LightsOverLimit => "lights-over-limit",
+            Self::AnimationPointerNotSupported => "animation-pointer-not-supported",
         }
     }
 }

@@ -282,6 +282,7 @@ impl Model {
             local,
             world,
             weights,
+            properties: Vec::new(),
         }
     }
 
@@ -321,7 +322,30 @@ impl Model {
                 source,
             })?;
         rig::local_to_model(&self.asset.skeleton, &frame.local, &mut frame.world);
+        // KHR_animation_pointer: the layers' material values, blended as morph weights.
+        let animated = &self.asset.property_animation;
+        if !animated.is_empty() {
+            let durations: Vec<f32> = (0..stack.clip_count())
+                .map(|c| stack.animation(c).map_or(0.0, anim::Animation::duration))
+                .collect();
+            frame.properties = vec![Vec::new(); animated.properties.len()];
+            anim::blend_properties(layers, &animated.tracks, &durations, &mut frame.properties);
+        }
         Ok(frame)
+    }
+
+    /// The materials a frame is drawn with: the file's, with the frame's animated values
+    /// (`KHR_animation_pointer`) written in; empty when the frame animates none (draw the
+    /// file's own).
+    #[must_use]
+    pub fn frame_materials(&self, frame: &Frame) -> Vec<gltf::Material> {
+        let animated = &self.asset.property_animation;
+        if animated.is_empty() || frame.properties.iter().all(Vec::is_empty) {
+            return Vec::new();
+        }
+        let mut materials = self.asset.materials.clone();
+        animated.apply(&frame.properties, &mut materials);
+        materials
     }
 
     /// Morph weights that apply to a mesh instance in a frame.
@@ -499,6 +523,12 @@ impl Model {
         path: &Path,
     ) -> Result<puppetry_script::ScriptedCharacter, ModelError> {
         let script = puppetry_script::Script::from_file(path)?;
+        if !self.asset.property_animation.is_empty() {
+            log::warn!(
+                "{}: its KHR_animation_pointer material animation plays with --clip and suites' clip, not under --script (scripted frames keep the file's materials)",
+                self.asset.source.display()
+            );
+        }
         Ok(puppetry_script::ScriptedCharacter::new(
             &self.asset.skeleton,
             &self.asset.clips,

@@ -299,6 +299,9 @@ impl RenderSession {
             joint_world: &frame.world,
             morph_weights: &morph,
         };
+        self.gpu_model
+            .set_materials(&self.animator.model.frame_materials(frame))
+            .map_err(puppetry_render::RenderError::from)?;
         let image = self
             .renderer
             .render(&mut self.gpu_model, &pose, &settings, &self.target)?;

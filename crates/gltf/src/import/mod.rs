@@ -28,6 +28,7 @@ mod images;
 mod lights;
 mod materials;
 mod meshes;
+mod pointers;
 mod scene;
 mod skins;
 
@@ -44,8 +45,9 @@ pub use lights::{MAX_LIGHTS, MAX_SCENE_LIGHTS, MAX_VARIANTS};
 use std::path::{Path, PathBuf};
 
 /// Extensions whose presence in `extensionsRequired` is accepted.
-pub const SUPPORTED_EXTENSIONS: [&str; 8] = [
+pub const SUPPORTED_EXTENSIONS: [&str; 9] = [
     "KHR_mesh_quantization",
+    "KHR_animation_pointer",
     "KHR_lights_punctual",
     "KHR_materials_variants",
     "KHR_texture_transform",
@@ -390,9 +392,14 @@ fn build(
         lights::light_instances(&doc, &graph.node_of_joint, lights.len(), &mut ctx.warnings)?;
     let (variants, variant_mappings) = lights::variants(&doc, materials.len())?;
     let mut clips = Vec::with_capacity(doc.animations.len());
+    let mut pointer_cx = animations::PointerContext {
+        materials: &materials,
+        animation: crate::PropertyAnimation::default(),
+    };
     for a in 0..doc.animations.len() {
-        clips.push(ctx.animation(a, &graph.joint_of_node, &meshes)?);
+        clips.push(ctx.animation(a, &graph.joint_of_node, &meshes, &mut pointer_cx)?);
     }
+    let property_animation = animations::finish(pointer_cx.animation, &doc);
     let SceneGraph {
         index: scene_index,
         skeleton,
@@ -444,6 +451,7 @@ fn build(
         textures,
         images,
         clips,
+        property_animation,
         lights,
         light_instances,
         variants,

@@ -6,9 +6,11 @@
 //!  Material ─▶ material_constants ─▶ uniform ─┐
 //!  TextureRef ─▶ image (sRGB or linear view, mipmapped) + sampler ──┼─▶ bind group
 //!  none ─▶ white (flat normal for the normal slot) + default sampler ┘
+//!  a frame's materials (KHR_animation_pointer) ─▶ GpuModel::set_materials ─▶ constants
+//!     written to the uniform by the next write_pose, where they changed
 //! ```
 
-use super::UploadContext;
+use super::{GpuModel, PoseError, UploadContext};
 use crate::gpu_types::{GpuMaterial, GpuTextureSlot};
 use crate::texture;
 use puppetry_gltf::{AlphaMode, Asset, Material};
@@ -20,6 +22,57 @@ pub(crate) struct GpuMaterialState {
     pub bind_group: wgpu::BindGroup,
     pub alpha: AlphaMode,
     pub double_sided: bool,
+    /// The constants' uniform buffer.
+    uniform: wgpu::Buffer,
+    /// The constants of the uploaded material.
+    base: GpuMaterial,
+    /// The constants the next frame wants ([`GpuModel::set_materials`]).
+    wanted: GpuMaterial,
+    /// The constants in `uniform` now.
+    written: GpuMaterial,
+}
+
+impl GpuModel {
+    /// Draws the following frames with `materials` (the asset's materials with a frame's
+    /// animated values, `KHR_animation_pointer`), uploaded by the next frame's pose write;
+    /// empty: the uploaded materials again. Only factors, texture transforms, normal scale,
+    /// occlusion strength and the alpha cutoff change on the GPU: alpha mode, double-sided
+    /// and textures stay those of the upload.
+    ///
+    /// # Errors
+    /// `materials` neither empty nor one per material of the uploaded asset; nothing
+    /// changes then.
+    pub fn set_materials(&mut self, materials: &[Material]) -> Result<(), PoseError> {
+        // The last state is the default material, which no file material overrides.
+        let file_materials = self.materials.len().saturating_sub(1);
+        if materials.is_empty() {
+            for m in &mut self.materials {
+                m.wanted = m.base;
+            }
+            return Ok(());
+        }
+        if materials.len() != file_materials {
+            return Err(PoseError::MaterialCount {
+                got: materials.len(),
+                want: file_materials,
+            });
+        }
+        for (state, m) in self.materials.iter_mut().zip(materials) {
+            state.wanted = material_constants(m);
+        }
+        Ok(())
+    }
+
+    /// Writes the constants of every material whose wanted constants differ from the
+    /// uniform's (part of the pose write).
+    pub(super) fn write_materials(&mut self, queue: &wgpu::Queue) {
+        for m in &mut self.materials {
+            if bytemuck::bytes_of(&m.wanted) != bytemuck::bytes_of(&m.written) {
+                queue.write_buffer(&m.uniform, 0, bytemuck::bytes_of(&m.wanted));
+                m.written = m.wanted;
+            }
+        }
+    }
 }
 
 fn slot(r: Option<&puppetry_gltf::TextureRef>) -> GpuTextureSlot {
@@ -89,7 +142,7 @@ pub(super) fn upload_materials(cx: &UploadContext<'_>, asset: &Asset) -> Vec<Gpu
         let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("material constants"),
             contents: bytemuck::bytes_of(&constants),
-            usage: wgpu::BufferUsages::UNIFORM,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         });
         let refs = [
             (m.base_color_texture, true),
@@ -156,6 +209,10 @@ pub(super) fn upload_materials(cx: &UploadContext<'_>, asset: &Asset) -> Vec<Gpu
             }),
             alpha: m.alpha_mode,
             double_sided: m.double_sided,
+            uniform,
+            base: constants,
+            wanted: constants,
+            written: constants,
         });
     }
     out

@@ -7,6 +7,7 @@
 //!                                                      skin params (rigid primitives)
 //!  + GpuModel::set_skinning(DualQuaternion) ──────────▶ joint dual-quaternion buffers,
 //!                                                      the skinning flag of skin params
+//!  + GpuModel::set_materials(frame's materials) ──────▶ material constants that changed
 //! ```
 
 use super::GpuModel;
@@ -34,6 +35,14 @@ pub enum PoseError {
         /// Weight lists given.
         got: usize,
         /// Instances in the model.
+        want: usize,
+    },
+    /// Materials given for a different number of materials (`GpuModel::set_materials`).
+    #[error("{got} materials given, the model has {want} (pass none for the model's own)")]
+    MaterialCount {
+        /// Materials given.
+        got: usize,
+        /// Materials of the uploaded asset.
         want: usize,
     },
 }
@@ -146,6 +155,7 @@ impl GpuModel {
                 queue.write_buffer(&p.params, 0, bytemuck::cast_slice(&world.to_cols_array()));
             }
         }
+        self.write_materials(queue);
         Ok(())
     }
 }

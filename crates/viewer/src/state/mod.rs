@@ -323,6 +323,9 @@ impl Viewer {
             morph_weights: &morph,
         };
         model.set_skinning(self.scene.ik_settings.skinning.0);
+        model
+            .set_materials(&self.scene.model.frame_materials(&shown.eval.frame))
+            .map_err(RenderError::from)?;
         let settings = puppetry_session::frame_settings(
             &shown.settings,
             self.view.camera,
@@ -354,6 +357,9 @@ impl Viewer {
             morph_weights: &morph,
         };
         model.set_skinning(self.scene.ik_settings.skinning.0);
+        model
+            .set_materials(&self.scene.model.frame_materials(&shown.eval.frame))
+            .map_err(RenderError::from)?;
         let settings = puppetry_session::frame_settings(
             &shown.settings,
             camera,

@@ -1,0 +1,311 @@
+//! `KHR_animation_pointer`: what an imported file animates besides node transforms and
+//! morph weights, and how a frame's sampled values become the materials it is drawn with.
+//!
+//! ```text
+//!  channel { path: "pointer", extensions.KHR_animation_pointer.pointer: "/materials/0/…" }
+//!    ──import (parse, check the index, the accessor's type and count)──▶
+//!       PropertyAnimation { properties (one per pointer), tracks (per clip), channels }
+//!  frame: anim::blend_properties(layers, tracks) ──▶ values by property
+//!    ──PropertyAnimation::apply──▶ the asset's materials with those values ──▶ renderer
+//! ```
+//!
+//! Node pointers (`/nodes/N/translation|rotation|scale|weights`) become ordinary clip
+//! tracks at import; they are listed in [`PropertyAnimation::channels`] only. A pointer the
+//! importer cannot represent is listed there with the reason, and warned about
+//! ([`crate::WarningCode::AnimationPointerNotSupported`]), never dropped silently.
+
+use crate::asset::{AlphaMode, Material, TextureRef};
+use glam::{Vec2, Vec3, Vec4};
+use puppetry_anim::PropertyTrack;
+
+/// Longest JSON pointer import reads, in bytes; a longer one is refused.
+pub const MAX_POINTER_LEN: usize = 512;
+
+/// One of a material's five texture references.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum TextureSlot {
+    /// `pbrMetallicRoughness/baseColorTexture`.
+    BaseColor,
+    /// `pbrMetallicRoughness/metallicRoughnessTexture`.
+    MetallicRoughness,
+    /// `normalTexture`.
+    Normal,
+    /// `occlusionTexture`.
+    Occlusion,
+    /// `emissiveTexture`.
+    Emissive,
+}
+
+impl TextureSlot {
+    /// Every slot.
+    pub const ALL: [Self; 5] = [
+        Self::BaseColor,
+        Self::MetallicRoughness,
+        Self::Normal,
+        Self::Occlusion,
+        Self::Emissive,
+    ];
+
+    /// The JSON path of the texture info inside a material (`pbrMetallicRoughness/…`).
+    #[must_use]
+    pub const fn json_path(self) -> &'static str {
+        match self {
+            Self::BaseColor => "pbrMetallicRoughness/baseColorTexture",
+            Self::MetallicRoughness => "pbrMetallicRoughness/metallicRoughnessTexture",
+            Self::Normal => "normalTexture",
+            Self::Occlusion => "occlusionTexture",
+            Self::Emissive => "emissiveTexture",
+        }
+    }
+
+    /// The slot's reference in `m`.
+    #[must_use]
+    pub fn of(self, m: &Material) -> Option<&TextureRef> {
+        match self {
+            Self::BaseColor => m.base_color_texture.as_ref(),
+            Self::MetallicRoughness => m.metallic_roughness_texture.as_ref(),
+            Self::Normal => m.normal_texture.as_ref(),
+            Self::Occlusion => m.occlusion_texture.as_ref(),
+            Self::Emissive => m.emissive_texture.as_ref(),
+        }
+    }
+
+    fn of_mut(self, m: &mut Material) -> Option<&mut TextureRef> {
+        match self {
+            Self::BaseColor => m.base_color_texture.as_mut(),
+            Self::MetallicRoughness => m.metallic_roughness_texture.as_mut(),
+            Self::Normal => m.normal_texture.as_mut(),
+            Self::Occlusion => m.occlusion_texture.as_mut(),
+            Self::Emissive => m.emissive_texture.as_mut(),
+        }
+    }
+}
+
+/// An animatable field of a material.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum MaterialField {
+    /// `pbrMetallicRoughness/baseColorFactor`: linear RGBA (4 floats).
+    BaseColor,
+    /// `pbrMetallicRoughness/metallicFactor`.
+    Metallic,
+    /// `pbrMetallicRoughness/roughnessFactor`.
+    Roughness,
+    /// `emissiveFactor`: linear RGB (3 floats), multiplied by the emissive strength.
+    EmissiveFactor,
+    /// `extensions/KHR_materials_emissive_strength/emissiveStrength`.
+    EmissiveStrength,
+    /// `alphaCutoff` (used by `MASK` materials only).
+    AlphaCutoff,
+    /// `normalTexture/scale`.
+    NormalScale,
+    /// `occlusionTexture/strength`.
+    OcclusionStrength,
+    /// `…Texture/extensions/KHR_texture_transform/offset` (2 floats, UV units).
+    TextureOffset(TextureSlot),
+    /// `…Texture/extensions/KHR_texture_transform/rotation` (radians).
+    TextureRotation(TextureSlot),
+    /// `…Texture/extensions/KHR_texture_transform/scale` (2 floats).
+    TextureScale(TextureSlot),
+}
+
+impl MaterialField {
+    /// The property's glTF name, with the texture for texture transforms
+    /// (`baseColorFactor`, `normalTexture/scale`, `baseColorTexture offset`).
+    #[must_use]
+    pub fn name(self) -> String {
+        let texture = |slot: TextureSlot| {
+            let path = slot.json_path();
+            path.rsplit('/').next().unwrap_or(path)
+        };
+        match self {
+            Self::BaseColor => "baseColorFactor".into(),
+            Self::Metallic => "metallicFactor".into(),
+            Self::Roughness => "roughnessFactor".into(),
+            Self::EmissiveFactor => "emissiveFactor".into(),
+            Self::EmissiveStrength => "emissiveStrength".into(),
+            Self::AlphaCutoff => "alphaCutoff".into(),
+            Self::NormalScale => "normalTexture/scale".into(),
+            Self::OcclusionStrength => "occlusionTexture/strength".into(),
+            Self::TextureOffset(s) => format!("{} offset", texture(s)),
+            Self::TextureRotation(s) => format!("{} rotation", texture(s)),
+            Self::TextureScale(s) => format!("{} scale", texture(s)),
+        }
+    }
+
+    /// Floats per value: the accessor type is `SCALAR`, `VEC2`, `VEC3` or `VEC4` to match.
+    #[must_use]
+    pub const fn width(self) -> usize {
+        match self {
+            Self::BaseColor => 4,
+            Self::EmissiveFactor => 3,
+            Self::TextureOffset(_) | Self::TextureScale(_) => 2,
+            _ => 1,
+        }
+    }
+}
+
+/// What an animated property is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum PropertyTarget {
+    /// A field of `Asset::materials[material]`.
+    Material {
+        /// Index into `Asset::materials`.
+        material: usize,
+        /// The field.
+        field: MaterialField,
+    },
+}
+
+impl PropertyTarget {
+    /// Floats per value.
+    #[must_use]
+    pub const fn width(self) -> usize {
+        match self {
+            Self::Material { field, .. } => field.width(),
+        }
+    }
+}
+
+/// One animated property of the file: one pointer, whatever number of animations
+/// animate it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AnimatedProperty {
+    /// The JSON pointer, as the file spells it.
+    pub pointer: String,
+    /// What it animates.
+    pub target: PropertyTarget,
+}
+
+/// What import made of one `KHR_animation_pointer` channel.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum PointerUse {
+    /// A node's `translation`, `rotation`, `scale` or `weights`: an ordinary clip track.
+    Node {
+        /// glTF node index.
+        node: usize,
+        /// `translation`, `rotation`, `scale` or `weights`.
+        path: &'static str,
+    },
+    /// Index into [`PropertyAnimation::properties`]; its track is in
+    /// [`PropertyAnimation::tracks`].
+    Property(usize),
+    /// Not imported, and why (also an import warning).
+    Skipped(String),
+}
+
+/// One `KHR_animation_pointer` channel of the file.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct PointerChannel {
+    /// Animation (clip) index.
+    pub animation: usize,
+    /// Channel index in the animation.
+    pub channel: usize,
+    /// The pointer, as the file spells it.
+    pub pointer: String,
+    /// What import made of it.
+    pub used: PointerUse,
+}
+
+/// Everything `KHR_animation_pointer` animates beyond node tracks; empty for other files.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PropertyAnimation {
+    /// The animated properties, each pointer once; [`PropertyTrack::property`] and
+    /// `anim::Frame::properties` index this.
+    pub properties: Vec<AnimatedProperty>,
+    /// Property tracks per clip (`tracks[c]` belong to `Asset::clips[c]`); as long as the
+    /// clips when any property is animated, else empty.
+    pub tracks: Vec<Vec<PropertyTrack>>,
+    /// Every pointer channel of the file in file order, with what import made of it.
+    pub channels: Vec<PointerChannel>,
+    /// For each material whose emissive factor or strength is animated: the material, the
+    /// file's emissive factor and its strength (`Material::emissive` holds their product).
+    pub emissive_parts: Vec<(usize, Vec3, f32)>,
+}
+
+impl PropertyAnimation {
+    /// No animated properties.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.properties.is_empty()
+    }
+
+    /// Writes a frame's property `values` (by property index; an empty entry, or one
+    /// shorter than the property's width, keeps the material's value) into `materials`
+    /// (the asset's materials, or a copy of them). Emissive factor and strength multiply,
+    /// each the animated value or the file's. Properties naming a material or texture
+    /// `materials` lacks are skipped.
+    pub fn apply(&self, values: &[Vec<f32>], materials: &mut [Material]) {
+        let value = |p: usize, width: usize| values.get(p).filter(|v| v.len() >= width);
+        for (p, prop) in self.properties.iter().enumerate() {
+            let PropertyTarget::Material { material, field } = prop.target;
+            let (Some(v), Some(m)) = (value(p, field.width()), materials.get_mut(material)) else {
+                continue;
+            };
+            match field {
+                MaterialField::BaseColor => m.base_color = Vec4::new(v[0], v[1], v[2], v[3]),
+                MaterialField::Metallic => m.metallic = v[0],
+                MaterialField::Roughness => m.roughness = v[0],
+                // Multiplied below, with the strength.
+                MaterialField::EmissiveFactor | MaterialField::EmissiveStrength => {}
+                MaterialField::AlphaCutoff => {
+                    if let AlphaMode::Mask(c) = &mut m.alpha_mode {
+                        *c = v[0];
+                    }
+                }
+                MaterialField::NormalScale => {
+                    if let Some(t) = m.normal_texture.as_mut() {
+                        t.scale = v[0];
+                    }
+                }
+                MaterialField::OcclusionStrength => {
+                    if let Some(t) = m.occlusion_texture.as_mut() {
+                        t.scale = v[0];
+                    }
+                }
+                MaterialField::TextureOffset(slot) => {
+                    if let Some(t) = slot.of_mut(m) {
+                        t.transform.offset = Vec2::new(v[0], v[1]);
+                    }
+                }
+                MaterialField::TextureRotation(slot) => {
+                    if let Some(t) = slot.of_mut(m) {
+                        t.transform.rotation = v[0];
+                    }
+                }
+                MaterialField::TextureScale(slot) => {
+                    if let Some(t) = slot.of_mut(m) {
+                        t.transform.scale = Vec2::new(v[0], v[1]);
+                    }
+                }
+            }
+        }
+        for &(material, factor, strength) in &self.emissive_parts {
+            let mut factor = factor;
+            let mut strength = strength;
+            for (p, prop) in self.properties.iter().enumerate() {
+                match prop.target {
+                    PropertyTarget::Material {
+                        material: m,
+                        field: MaterialField::EmissiveFactor,
+                    } if m == material => {
+                        if let Some(v) = value(p, 3) {
+                            factor = Vec3::new(v[0], v[1], v[2]);
+                        }
+                    }
+                    PropertyTarget::Material {
+                        material: m,
+                        field: MaterialField::EmissiveStrength,
+                    } if m == material => {
+                        if let Some(v) = value(p, 1) {
+                            strength = v[0];
+                        }
+                    }
+                    PropertyTarget::Material { .. } => {}
+                }
+            }
+            if let Some(m) = materials.get_mut(material) {
+                m.emissive = factor * strength;
+            }
+        }
+    }
+}
