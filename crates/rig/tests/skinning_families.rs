@@ -564,6 +564,14 @@ fn every_family_the_cpu_has_matches_the_scalar_dual_quaternion_kernel() {
             check_family_dq::<8>(family, false),
         ];
         println!("dual-quaternion {family}: worst differences {worst:?}");
+        // The vector kernel really ran: it rounds differently from the scalar one (fused
+        // multiply-adds), so somewhere in these meshes its results are not the same bits.
+        if family >= KernelFamily::Avx2 {
+            assert!(
+                worst.iter().any(|w| w.position > 0.0 && w.normal > 0.0),
+                "{family}: bit-identical to the scalar kernel, so the vector kernel did not run"
+            );
+        }
         check_single_influence_is_linear(family);
         checked.push(family);
     }
