@@ -94,6 +94,51 @@ struct Material {
     emissive_tex: TextureSlot,
 }
 
+// One punctual light (KHR_lights_punctual) in world space; Rust twin GpuLight.
+struct Light {
+    // xyz: position (world, metres); w: kind (0 directional, 1 point, 2 spot)
+    position: vec4<f32>,
+    // xyz: unit direction the light shines along (world); w: range in metres (0: infinite)
+    direction: vec4<f32>,
+    // rgb: colour × intensity (candela for point and spot, lux for directional)
+    color: vec4<f32>,
+    // x: spot cone scale, y: spot cone offset (see light_at)
+    cone: vec4<f32>,
+}
+
+// The frame's punctual lights (group 0, binding 3): `count.x` of `lights` in use.
+struct Lights {
+    count: vec4<u32>,
+    lights: array<Light, 16>,
+}
+
+// Where light `l` comes from at world point `p`, and how much of it arrives: xyz the unit
+// direction towards the light, w the falloff to multiply `l.color` by (so `color * w` is
+// the illuminance on a surface facing the light: lux). As KHR_lights_punctual says:
+// point and spot lights fall off as 1/d², windowed to zero at `range` by
+// clamp(1 - (d/range)^4, 0, 1); a spot's cone is the spec's sample code,
+// saturate(cos_angle * scale + offset)², scale = 1 / max(0.001, cos inner - cos outer),
+// offset = -cos outer * scale. Directional lights do not fall off.
+fn light_at(l: Light, p: vec3<f32>) -> vec4<f32> {
+    let kind = u32(l.position.w + 0.5);
+    if (kind == 0u) {
+        return vec4<f32>(-l.direction.xyz, 1.0);
+    }
+    let to_light = l.position.xyz - p;
+    let d2 = max(dot(to_light, to_light), 1e-8);
+    let towards = to_light * inverseSqrt(d2);
+    var falloff = 1.0 / d2;
+    if (l.direction.w > 0.0) {
+        let r2 = d2 / (l.direction.w * l.direction.w);
+        falloff *= clamp(1.0 - r2 * r2, 0.0, 1.0);
+    }
+    if (kind == 2u) {
+        let cone = saturate(dot(l.direction.xyz, -towards) * l.cone.x + l.cone.y);
+        falloff *= cone * cone;
+    }
+    return vec4<f32>(towards, falloff);
+}
+
 const PI: f32 = 3.14159265358979;
 
 fn normalize_or_zero(v: vec3<f32>) -> vec3<f32> {

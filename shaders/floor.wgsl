@@ -1,10 +1,12 @@
 // Floor pass: a disc-shaped quad at the model's lowest point with a procedural grid, the
-// key light's shadow and a soft contact shadow under the model's footprint, fading out at
-// its rim. Drawn after opaque geometry, alpha blended.
+// key light's shadow (or the file's punctual lights, unshadowed) and a soft contact shadow
+// under the model's footprint, fading out at its rim. Drawn after opaque geometry, alpha
+// blended.
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var shadow_map: texture_depth_2d;
 @group(0) @binding(2) var shadow_sampler: sampler_comparison;
+@group(0) @binding(3) var<uniform> lights: Lights;
 
 struct FloorOut {
     @builtin(position) clip: vec4<f32>,
@@ -50,7 +52,12 @@ fn fs_floor(in: FloorOut) -> @location(0) vec4<f32> {
     let up = vec3<f32>(0.0, 1.0, 0.0);
     let key = max(dot(up, frame.key_dir.xyz), 0.0) * frame.key_dir.w * frame.key_color.rgb * shadow;
     let fill = max(dot(up, frame.fill_dir.xyz), 0.0) * frame.fill_dir.w * frame.fill_color.rgb;
-    let color = albedo / PI * (key + fill) + albedo * frame.sky_color.rgb;
+    var scene = vec3<f32>(0.0);
+    for (var i = 0u; i < min(lights.count.x, 16u); i++) {
+        let arriving = light_at(lights.lights[i], in.world);
+        scene += max(arriving.y, 0.0) * arriving.w * lights.lights[i].color.rgb;
+    }
+    let color = albedo / PI * (key + fill + scene) + albedo * frame.sky_color.rgb;
 
     let r = length(in.world.xz - frame.footprint.xy) / frame.floor.z;
     let fade = 1.0 - smoothstep(0.55, 1.0, r);

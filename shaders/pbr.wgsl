@@ -1,12 +1,16 @@
 // PBR pass: glTF metallic-roughness shading (GGX distribution, height-correlated Smith
 // visibility, Schlick Fresnel) of skinned world-space vertices, lit by a shadowed key
-// light, a fill light and a hemisphere ambient, exposed and tone mapped (Frame::modes.x);
+// light and a fill light (the studio rig) or the file's KHR_lights_punctual lights (Lights,
+// group 0 binding 3: light_at in common.wgsl), and a hemisphere ambient, exposed and tone
+// mapped (Frame::modes.x);
 // KHR_materials_unlit materials show their base colour, exposed and tone mapped. Or one
 // debug view (Frame::modes.y, ShadingView::shader_code) instead of the lighting.
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var shadow_map: texture_depth_2d;
 @group(0) @binding(2) var shadow_sampler: sampler_comparison;
+// The file's punctual lights (--lights scene); count 0 otherwise.
+@group(0) @binding(3) var<uniform> lights: Lights;
 
 @group(1) @binding(0) var<uniform> material: Material;
 @group(1) @binding(1) var base_color_texture: texture_2d<f32>;
@@ -222,6 +226,11 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     }
     var color = brdf(n, v, frame.key_dir.xyz, diffuse, f0, a) * frame.key_color.rgb * frame.key_dir.w * shadow;
     color += brdf(n, v, frame.fill_dir.xyz, diffuse, f0, a) * frame.fill_color.rgb * frame.fill_dir.w;
+    for (var i = 0u; i < min(lights.count.x, 16u); i++) {
+        let light = lights.lights[i];
+        let arriving = light_at(light, in.world);
+        color += brdf(n, v, arriving.xyz, diffuse, f0, a) * light.color.rgb * arriving.w;
+    }
 
     let hemi = mix(frame.ground_color.rgb, frame.sky_color.rgb, n.y * 0.5 + 0.5);
     let n_v = max(dot(n, v), 0.0);

@@ -108,6 +108,32 @@ pub struct GpuFrame {
     pub modes: [u32; 4],
 }
 
+/// `Light`: one punctual light in world space (see `crate::lights`). 64 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct GpuLight {
+    /// xyz: position (world, metres; point and spot); w: kind (0 directional, 1 point,
+    /// 2 spot).
+    pub position: [f32; 4],
+    /// xyz: unit direction the light shines along (world, the node's -Z); w: range in
+    /// metres (0: infinite).
+    pub direction: [f32; 4],
+    /// rgb: colour × intensity (candela for point and spot, lux for directional); w unused.
+    pub color: [f32; 4],
+    /// x: spot cone scale, y: spot cone offset (the extension's sample code); zw unused.
+    pub cone: [f32; 4],
+}
+
+/// `Lights`: the frame's punctual lights. 16 + 16 × 64 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct GpuLights {
+    /// x: number of lights in use; yzw unused.
+    pub count: [u32; 4],
+    /// The lights, `count` of them in use.
+    pub lights: [GpuLight; crate::lights::MAX_LIGHTS],
+}
+
 /// `TextureSlot`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
@@ -146,5 +172,7 @@ mod tests {
         assert_eq!(size_of::<GpuJointDq>(), 80);
         assert_eq!(size_of::<GpuFrame>(), 2 * 64 + 13 * 16);
         assert_eq!(size_of::<GpuMaterial>(), 4 * 16 + 5 * 32);
+        assert_eq!(size_of::<GpuLight>(), 64);
+        assert_eq!(size_of::<GpuLights>(), 16 + 16 * 64);
     }
 }

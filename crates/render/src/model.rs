@@ -47,6 +47,9 @@ pub struct GpuModel {
     pub(crate) instances: Vec<GpuInstance>,
     pub(crate) primitives: Vec<GpuPrimitive>,
     pub(crate) materials: Vec<GpuMaterialState>,
+    /// The model's punctual lights and the joints that carry them
+    /// (`crate::lights::placed_lights`).
+    pub(crate) lights: Vec<crate::lights::PlacedLight>,
     scratch_joints: Vec<Mat4>,
     scratch_weights: Vec<f32>,
     scratch_dqs: Vec<JointDq>,
@@ -123,6 +126,7 @@ impl GpuModel {
             instances,
             primitives,
             materials,
+            lights: crate::lights::placed_lights(asset),
             scratch_joints: Vec::with_capacity(max_joints),
             scratch_weights: Vec::with_capacity(max_targets),
             scratch_dqs: Vec::with_capacity(max_joints),

@@ -128,8 +128,10 @@ pub struct FrameSettings<'a> {
     pub background: Background,
     /// Draw the floor (grid and contact shadow) at the bottom of `bounds`.
     pub floor: bool,
-    /// Key-light shadows.
+    /// Key-light shadows (the studio rig's key light only).
     pub shadows: bool,
+    /// The direct lights: the studio key and fill, the file's punctual lights, or none.
+    pub lights: crate::LightRig,
     /// Exposure multiplier before tone mapping (1 = neutral).
     pub exposure: f32,
     /// The tone curve after exposure.
@@ -141,8 +143,8 @@ pub struct FrameSettings<'a> {
 }
 
 impl<'a> FrameSettings<'a> {
-    /// Defaults for a camera and bounds: default background, floor and shadows on,
-    /// exposure 1, the default tone curve, lit, no overlay.
+    /// Defaults for a camera and bounds: default background, floor and shadows on, the
+    /// studio lights, exposure 1, the default tone curve, lit, no overlay.
     #[must_use]
     pub fn new(camera: Camera, bounds: Aabb) -> Self {
         Self {
@@ -151,6 +153,7 @@ impl<'a> FrameSettings<'a> {
             background: Background::default(),
             floor: true,
             shadows: true,
+            lights: crate::LightRig::Studio,
             exposure: 1.0,
             tone_mapping: ToneMapping::default(),
             shading: ShadingView::default(),
@@ -394,6 +397,8 @@ impl Renderer {
         model.write_pose(queue, pose)?;
         let constants = frame::constants(settings, self.options.format, width, height);
         self.frame.write(queue, &constants);
+        let lights = crate::lights::gpu_lights(settings.lights, &model.lights, pose.joint_world);
+        self.frame.write_lights(queue, &lights);
         let view_proj = Mat4::from_cols_array_2d(&constants.view_proj);
         self.overlay.prepare(
             device,
@@ -411,7 +416,8 @@ impl Renderer {
             .prepare(device, queue, cache, layers, radius, height)?;
 
         model.encode_skinning(encoder, &self.skinning);
-        self.shadow.record(encoder, settings.shadows, model);
+        let key_shadows = settings.shadows && settings.lights.studio();
+        self.shadow.record(encoder, key_shadows, model);
 
         let att = self
             .attachments

@@ -1,17 +1,19 @@
 //! The frame's shared inputs: the constants uniform (`Frame` in `shaders/common.wgsl`:
-//! camera, lights, floor, viewport, flags) and bind group 0 of every main-pass pipeline,
-//! which adds the shadow map and its comparison sampler.
+//! camera, studio lights, floor, viewport, flags), the punctual lights uniform (`Lights`:
+//! the file's lights for `LightRig::Scene`, see `crate::lights`) and bind group 0 of
+//! every main-pass pipeline, which adds the shadow map and its comparison sampler.
 //!
 //! ```text
 //!  FrameSettings + target size ─▶ constants() ─▶ GpuFrame ─▶ write() ─▶ uniform
-//!  group 0 = { uniform, shadow map (depth), comparison sampler }
+//!  LightRig + placed lights + pose ─▶ lights::gpu_lights ─▶ GpuLights ─▶ write_lights()
+//!  group 0 = { uniform, shadow map (depth), comparison sampler, lights uniform }
 //! ```
 
 use super::floor::grid_cell;
 use super::shadow::ShadowPass;
 use super::{sampler_entry, texture_entry, uniform_entry};
 use crate::camera::Projection;
-use crate::gpu_types::GpuFrame;
+use crate::gpu_types::{GpuFrame, GpuLights};
 use crate::renderer::FrameSettings;
 use glam::{Mat4, Vec3};
 
@@ -22,6 +24,7 @@ pub(crate) struct FrameBindings {
     pub layout: wgpu::BindGroupLayout,
     pub bind_group: wgpu::BindGroup,
     buffer: wgpu::Buffer,
+    lights: wgpu::Buffer,
 }
 
 /// The constants uniform, made before the passes that bind it (the shadow pass binds it
@@ -45,7 +48,14 @@ impl FrameBindings {
                 uniform_entry(0, vf),
                 texture_entry(1, wgpu::TextureSampleType::Depth),
                 sampler_entry(2, wgpu::SamplerBindingType::Comparison),
+                uniform_entry(3, wgpu::ShaderStages::FRAGMENT),
             ],
+        });
+        let lights = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("punctual lights"),
+            size: size_of::<GpuLights>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
         });
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("frame bind group"),
@@ -63,13 +73,23 @@ impl FrameBindings {
                     binding: 2,
                     resource: wgpu::BindingResource::Sampler(&shadow.sampler),
                 },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: lights.as_entire_binding(),
+                },
             ],
         });
         Self {
             layout,
             bind_group,
             buffer,
+            lights,
         }
+    }
+
+    /// Uploads one frame's punctual lights.
+    pub fn write_lights(&self, queue: &wgpu::Queue, lights: &GpuLights) {
+        queue.write_buffer(&self.lights, 0, bytemuck::bytes_of(lights));
     }
 
     /// Uploads one frame's constants.
@@ -80,9 +100,10 @@ impl FrameBindings {
 
 /// The constants of one frame drawn into a `format` target of `width × height` pixels.
 ///
-/// Near and far planes fit the bounds (and the floor disc when it is drawn); the lights
-/// follow the camera around the vertical axis; the key light's orthographic frustum fits
-/// the bounds' sphere.
+/// Near and far planes fit the bounds (and the floor disc when it is drawn); the studio
+/// lights follow the camera around the vertical axis; the key light's orthographic
+/// frustum fits the bounds' sphere. Without the studio rig (`LightRig::Scene`, `None`)
+/// the key and fill intensities are 0 and the shadow map is off.
 pub(crate) fn constants(
     settings: &FrameSettings<'_>,
     format: wgpu::TextureFormat,
@@ -126,6 +147,8 @@ pub(crate) fn constants(
         1.0
     };
     let (ext, foot) = (bounds.max - bounds.min, center);
+    let studio = settings.lights.studio();
+    let (key, fill) = if studio { (2.8, 0.8) } else { (0.0, 0.0) };
     GpuFrame {
         view_proj: view_proj.to_cols_array_2d(),
         light_view_proj: (light_proj * light_view).to_cols_array_2d(),
@@ -137,9 +160,9 @@ pub(crate) fn constants(
             })
             .to_array(),
         view_dir: fwd.extend(0.0).to_array(),
-        key_dir: key_dir.extend(2.8).to_array(),
+        key_dir: key_dir.extend(key).to_array(),
         key_color: [1.0, 0.96, 0.9, 1.0],
-        fill_dir: fill_dir.extend(0.8).to_array(),
+        fill_dir: fill_dir.extend(fill).to_array(),
         fill_color: [0.8, 0.88, 1.0, 1.0],
         sky_color: [0.32, 0.35, 0.4, 1.0],
         ground_color: [0.16, 0.14, 0.12, 1.0],
@@ -153,7 +176,7 @@ pub(crate) fn constants(
         ],
         flags: [
             u32::from(!format.is_srgb()),
-            u32::from(settings.shadows),
+            u32::from(settings.shadows && studio),
             0,
             0,
         ],

@@ -25,7 +25,7 @@ fn golden_dir() -> PathBuf {
 }
 
 /// Compares with the golden (or writes it when updating); panics with the numbers.
-fn check_golden(name: &str, image: &RgbaImage, gpu: &Gpu) {
+pub fn check_golden(name: &str, image: &RgbaImage, gpu: &Gpu) {
     let path = golden_dir().join(format!("render-{name}.png"));
     if std::env::var_os("PUPPETRY_UPDATE_GOLDENS").is_some() {
         std::fs::create_dir_all(golden_dir()).unwrap();

@@ -8,6 +8,7 @@
 mod common;
 mod device;
 mod images;
+mod lights;
 mod skinning;
 
 use puppetry_render::{AdapterChoice, Gpu};
@@ -66,6 +67,23 @@ const CASES: &[Case] = &[
         "images::mirrored_node_flips_winding",
         images::mirrored_node_flips_winding,
     ),
+    (
+        "lights::point_light_falls_off_with_inverse_square_and_range",
+        lights::point_light_falls_off_with_inverse_square_and_range,
+    ),
+    (
+        "lights::spot_cone_edge_lands_where_the_angle_says",
+        lights::spot_cone_edge_lands_where_the_angle_says,
+    ),
+    (
+        "lights::directional_light_follows_n_dot_l_on_a_tilted_quad",
+        lights::directional_light_follows_n_dot_l_on_a_tilted_quad,
+    ),
+    (
+        "lights::studio_ignores_file_lights_and_none_is_ambient_only",
+        lights::studio_ignores_file_lights_and_none_is_ambient_only,
+    ),
+    ("lights::scene_lights_golden", lights::scene_lights_golden),
 ];
 
 fn main() {
