@@ -1,4 +1,5 @@
-//! Writes the built-in demo character: `assets/demo.glb` and `assets/demo.rig.toml`.
+//! Writes the built-in demo character (`assets/demo.glb`, `assets/demo.rig.toml`) and the
+//! lights-and-variants stage (`assets/stage.glb`).
 //!
 //! Usage: `cargo run -p puppetry-assets --bin gen-assets [OUT_DIR]` (default: the
 //! workspace's `assets/`). The output is deterministic; a test checks that the committed
@@ -20,6 +21,14 @@ fn main() -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
+    let stage = puppetry_assets::lights_stage();
+    let stage_glb = match puppetry_gltf::export_glb(&stage, &stage.clips) {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("gen-assets: cannot export the stage: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
     let rig = puppetry_assets::demo_rig_text();
     if let Err(e) = std::fs::create_dir_all(&dir) {
         eprintln!("gen-assets: cannot create {}: {e}", dir.display());
@@ -28,6 +37,7 @@ fn main() -> ExitCode {
     for (name, bytes) in [
         ("demo.glb", glb.as_slice()),
         ("demo.rig.toml", rig.as_bytes()),
+        ("stage.glb", stage_glb.as_slice()),
     ] {
         let path = dir.join(name);
         if let Err(e) = std::fs::write(&path, bytes) {
