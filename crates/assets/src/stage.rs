@@ -96,10 +96,7 @@ pub fn lights_stage() -> Asset {
             "spot",
             Transform::from_trs(Vec3::new(0.9, 2.0, 0.4), down, Vec3::ONE),
         ),
-        (
-            "sun",
-            Transform::from_rotation(Quat::from_rotation_x(-1.1)),
-        ),
+        ("sun", Transform::from_rotation(Quat::from_rotation_x(-1.1))),
     ];
     let n = joints.len();
     let (skeleton, _) = Skeleton::build(&RawSkeleton {

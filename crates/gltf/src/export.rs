@@ -10,8 +10,8 @@
 //! same skeleton, joint for joint. Everything is validated before a byte is written.
 
 use crate::asset::{
-    AlphaMode, Asset, Filter, LightKind, Material, Primitive, Sampler, TextureRef, TextureTransform, Topology,
-    Wrap,
+    AlphaMode, Asset, Filter, LightKind, Material, Primitive, Sampler, TextureRef,
+    TextureTransform, Topology, Wrap,
 };
 use crate::error::ExportError;
 use glam::Vec3;
@@ -452,7 +452,11 @@ pub fn export_glb(asset: &Asset, clips: &[Clip]) -> Result<Vec<u8>, ExportError>
         );
     }
     if !asset.variants.is_empty() {
-        let names: Vec<Value> = asset.variants.iter().map(|n| json!({ "name": n })).collect();
+        let names: Vec<Value> = asset
+            .variants
+            .iter()
+            .map(|n| json!({ "name": n }))
+            .collect();
         root_extensions.insert(
             "KHR_materials_variants".into(),
             json!({ "variants": names }),

@@ -6,9 +6,7 @@
 mod common;
 
 use common::{base, to_glb, to_gltf};
-use puppetry_gltf::{
-    Asset, ImportOptions, LightKind, MAX_SCENE_LIGHTS, WarningCode, import_slice,
-};
+use puppetry_gltf::{Asset, ImportOptions, LightKind, MAX_SCENE_LIGHTS, WarningCode, import_slice};
 use puppetry_rig::JointIndex;
 use serde_json::{Value, json};
 use std::f32::consts::{FRAC_PI_2, FRAC_PI_4};
@@ -111,9 +109,7 @@ fn spot_defaults_are_the_specs() {
 
 /// (lights, pointer, words the message must hold).
 fn bad_light_cases() -> Vec<(Value, &'static str, Vec<&'static str>)> {
-    let with = |second: Value| {
-        json!([{"type": "point"}, second, {"type": "directional"}])
-    };
+    let with = |second: Value| json!([{"type": "point"}, second, {"type": "directional"}]);
     vec![
         (
             with(json!({"type": "point", "intensity": -1.0})),
@@ -188,7 +184,10 @@ fn too_many_light_definitions_are_refused() {
     let msg = import(&light_doc(Value::Array(many)))
         .expect_err("over the limit")
         .to_string();
-    assert!(msg.contains("1025 lights, more than the limit of 1024"), "{msg}");
+    assert!(
+        msg.contains("1025 lights, more than the limit of 1024"),
+        "{msg}"
+    );
 }
 
 #[test]

@@ -74,7 +74,11 @@ fn light(i: usize, l: &json::Light, warnings: &mut Warnings) -> R<Light> {
         );
     }
     let intensity = l.intensity.unwrap_or(1.0);
-    finite(&ptr("intensity"), &format!("light {i} intensity"), &[intensity])?;
+    finite(
+        &ptr("intensity"),
+        &format!("light {i} intensity"),
+        &[intensity],
+    )?;
     if intensity < 0.0 {
         return Err(invalid(
             ptr("intensity"),
@@ -233,7 +237,12 @@ pub(super) fn variants(
             let mut materials: Vec<(usize, usize)> = Vec::new();
             for (k, m) in v.mappings.iter().enumerate() {
                 let ptr = format!("{base}/mappings/{k}");
-                check_index(format!("{ptr}/material"), "material", m.material, material_count)?;
+                check_index(
+                    format!("{ptr}/material"),
+                    "material",
+                    m.material,
+                    material_count,
+                )?;
                 for (q, &variant) in m.variants.iter().enumerate() {
                     check_index(
                         format!("{ptr}/variants/{q}"),

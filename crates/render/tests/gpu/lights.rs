@@ -66,7 +66,11 @@ fn white() -> Material {
 }
 
 /// Node 0 draws `primitives`; nodes 1.. carry `lights`, each at its transform.
-fn scene(primitives: Vec<Primitive>, materials: Vec<Material>, lights: Vec<(Light, Transform)>) -> Asset {
+fn scene(
+    primitives: Vec<Primitive>,
+    materials: Vec<Material>,
+    lights: Vec<(Light, Transform)>,
+) -> Asset {
     let mut joints = vec![RawJoint {
         name: "mesh".into(),
         parent: None,
@@ -231,7 +235,11 @@ fn assert_close(what: &str, got: f32, want: f32, rel: f32, abs: f32) {
 
 /// The ambient-only render of the floor (the same for every light of these tests).
 fn ambient(gpu: &Gpu) -> RgbaImage {
-    top_render(gpu, &scene(vec![floor(4.0)], vec![white()], vec![]), LightRig::None)
+    top_render(
+        gpu,
+        &scene(vec![floor(4.0)], vec![white()], vec![]),
+        LightRig::None,
+    )
 }
 
 pub fn point_light_falls_off_with_inverse_square_and_range(gpu: &Gpu) {
@@ -243,7 +251,10 @@ pub fn point_light_falls_off_with_inverse_square_and_range(gpu: &Gpu) {
         let asset = scene(
             vec![floor(4.0)],
             vec![white()],
-            vec![(light(LightKind::Point, intensity, range), Transform::from_translation(at))],
+            vec![(
+                light(LightKind::Point, intensity, range),
+                Transform::from_translation(at),
+            )],
         );
         let lit = top_render(gpu, &asset, LightRig::Scene);
         // Straight below, and 1 m and 1.5 m off to the side (+X, +Z).
@@ -269,7 +280,13 @@ pub fn point_light_falls_off_with_inverse_square_and_range(gpu: &Gpu) {
     }
     // Twice as high, a quarter of the light; the range window at d/range = 2/3 keeps
     // 1 - (2/3)^4.
-    assert_close("1/d² between 1 m and 2 m", below[1] / below[0], 0.25, 0.04, 0.0);
+    assert_close(
+        "1/d² between 1 m and 2 m",
+        below[1] / below[0],
+        0.25,
+        0.04,
+        0.0,
+    );
     assert_close(
         "range 1.5 m window at 1 m",
         below[2] / below[0],
@@ -367,19 +384,38 @@ pub fn directional_light_follows_n_dot_l_on_a_tilted_quad(gpu: &Gpu) {
         &scene(
             geometry(),
             vec![white()],
-            vec![(light(LightKind::Directional, lux, None), pointing_down(Vec3::Y * 5.0))],
+            vec![(
+                light(LightKind::Directional, lux, None),
+                pointing_down(Vec3::Y * 5.0),
+            )],
         ),
         LightRig::Scene,
     );
-    let none = top_render(gpu, &scene(geometry(), vec![white()], vec![]), LightRig::None);
+    let none = top_render(
+        gpu,
+        &scene(geometry(), vec![white()], vec![]),
+        LightRig::None,
+    );
     let flat_got = contribution(&lit, &none, pixel_at(-2.0, 0.0).0);
     let tilted_got = contribution(&lit, &none, pixel_at(2.0, 0.0).0);
     let flat_want = white_brdf(Vec3::Y, Vec3::Y) * lux * EXPOSURE;
     let tilted_want = white_brdf(turn * Vec3::Y, Vec3::Y) * lux * EXPOSURE;
     assert_close("sun on the flat quad", flat_got, flat_want, 0.03, 0.004);
-    assert_close("sun on the tilted quad", tilted_got, tilted_want, 0.03, 0.004);
+    assert_close(
+        "sun on the tilted quad",
+        tilted_got,
+        tilted_want,
+        0.03,
+        0.004,
+    );
     // The Lambert part: N·L = cos 50° ≈ 0.643 (the specular lobe moves it by under 2 %).
-    assert_close("tilted / flat", tilted_got / flat_got, tilt.cos(), 0.04, 0.0);
+    assert_close(
+        "tilted / flat",
+        tilted_got / flat_got,
+        tilt.cos(),
+        0.04,
+        0.0,
+    );
 }
 
 /// The studio rig ignores the file's lights; `none` leaves the ambient term alone, darker
@@ -401,9 +437,16 @@ pub fn studio_ignores_file_lights_and_none_is_ambient_only(gpu: &Gpu) {
         "studio: the file's lights change nothing"
     );
     let none = top_render(gpu, &with_light, LightRig::None);
-    assert_eq!(none.rgba8, ambient(gpu).rgba8, "none: the file's lights change nothing");
+    assert_eq!(
+        none.rgba8,
+        ambient(gpu).rgba8,
+        "none: the file's lights change nothing"
+    );
     let (s, n) = (studio.pixel(64, 64), none.pixel(64, 64));
-    assert!(s[0] > n[0] + 20, "studio {s:?} is brighter than ambient only {n:?}");
+    assert!(
+        s[0] > n[0] + 20,
+        "studio {s:?} is brighter than ambient only {n:?}"
+    );
 }
 
 /// A mixed scene in the default look (perspective, Narkowicz curve, floor pass): a warm
@@ -427,7 +470,12 @@ pub fn scene_lights_golden(gpu: &Gpu) {
         vec![
             floor(2.5),
             quad(
-                [corner(-0.6, -0.4), corner(-0.6, 0.4), corner(0.6, 0.4), corner(0.6, -0.4)],
+                [
+                    corner(-0.6, -0.4),
+                    corner(-0.6, 0.4),
+                    corner(0.6, 0.4),
+                    corner(0.6, -0.4),
+                ],
                 turn * Vec3::Y,
             ),
         ],
