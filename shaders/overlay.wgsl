@@ -12,7 +12,8 @@ struct SegmentIn {
     @location(1) b: vec3<f32>,
     @location(2) color: vec4<f32>,
     // y: 0 for a line (x: width in pixels), 1 for a dot (a == b; x: diameter), 2 for a
-    // screen rectangle anchored at a (b = x, y, width and style.x = height, pixels, y up)
+    // screen rectangle anchored at a (b = x, y, width and style.x = height, pixels, y up),
+    // 3 for the same anchored at the image's top-left corner, in front of everything
     @location(3) style: vec2<f32>,
 }
 
@@ -34,12 +35,19 @@ fn vs_overlay(@builtin(vertex_index) i: u32, s: SegmentIn) -> OverlayOut {
     let ca = frame.view_proj * vec4<f32>(s.a, 1.0);
     if (s.style.y > 1.5) {
         // Snap the anchor to a pixel corner so text stays crisp.
-        let w = max(ca.w, 1e-5);
-        let anchor = floor(ca.xy / w * frame.viewport.xy * 0.5);
+        var w = max(ca.w, 1e-5);
+        var anchor = floor(ca.xy / w * frame.viewport.xy * 0.5);
+        var z = ca.z;
+        let on_screen = s.style.y > 2.5;
+        if (on_screen) {
+            w = 1.0;
+            anchor = vec2<f32>(-0.5, 0.5) * frame.viewport.xy;
+            z = 0.0;
+        }
         let corner = anchor + vec2<f32>(s.b.x + end * s.b.z, s.b.y - (side * 0.5 + 0.5) * s.style.x);
         var rect: OverlayOut;
-        rect.clip = vec4<f32>(corner * frame.viewport.zw * 2.0 * w, ca.z, w);
-        if (ca.w <= 0.0) {
+        rect.clip = vec4<f32>(corner * frame.viewport.zw * 2.0 * w, z, w);
+        if (ca.w <= 0.0 && !on_screen) {
             rect.clip = vec4<f32>(2.0, 2.0, 2.0, 1.0); // behind the eye: outside the view
         }
         rect.color = s.color;

@@ -4,7 +4,9 @@
 // group 0 binding 3: light_at in common.wgsl), and a hemisphere ambient, exposed and tone
 // mapped (Frame::modes.x);
 // KHR_materials_unlit materials show their base colour, exposed and tone mapped. Or one
-// debug view (Frame::modes.y, ShadingView::shader_code) instead of the lighting.
+// debug view (Frame::modes.y, ShadingView::shader_code) instead of the lighting; the skin
+// views read the per-vertex skin data (weight of the shown joint, influence count, error
+// flag) that crates/render/src/model/diagnostics.rs writes from the skinning inputs.
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var shadow_map: texture_depth_2d;
@@ -31,6 +33,8 @@ struct VertexIn {
     @location(3) uv0: vec2<f32>,
     @location(4) uv1: vec2<f32>,
     @location(5) color: vec4<f32>,
+    // x: weight of the shown joint, y: non-zero influences, z: 1 for bad weights
+    @location(6) skin: vec4<f32>,
 }
 
 struct VertexOut {
@@ -41,6 +45,7 @@ struct VertexOut {
     @location(3) uv0: vec2<f32>,
     @location(4) uv1: vec2<f32>,
     @location(5) color: vec4<f32>,
+    @location(6) skin: vec4<f32>,
 }
 
 @vertex
@@ -53,6 +58,7 @@ fn vs_main(v: VertexIn) -> VertexOut {
     out.uv0 = v.uv0;
     out.uv1 = v.uv1;
     out.color = v.color;
+    out.skin = v.skin;
     return out;
 }
 
@@ -65,6 +71,47 @@ const VIEW_METALLIC: u32 = 5u;
 const VIEW_ROUGHNESS: u32 = 6u;
 const VIEW_OCCLUSION: u32 = 7u;
 const VIEW_EMISSIVE: u32 = 8u;
+const VIEW_WEIGHTS: u32 = 9u;
+const VIEW_INFLUENCES: u32 = 10u;
+const VIEW_WEIGHT_ERRORS: u32 = 11u;
+
+// The skin views' colours as written into the image; the same tables as
+// crates/render/src/shading.rs (WEIGHT_STOPS, INFLUENCE_COLORS, WEIGHT_ERROR_COLOR,
+// WEIGHT_OK_COLOR).
+const WEIGHT_STOPS = array<vec3<f32>, 5>(
+    vec3<f32>(0.05, 0.05, 0.45),
+    vec3<f32>(0.0, 0.45, 1.0),
+    vec3<f32>(0.1, 0.8, 0.25),
+    vec3<f32>(1.0, 0.85, 0.0),
+    vec3<f32>(0.9, 0.05, 0.05));
+const INFLUENCE_COLORS = array<vec3<f32>, 9>(
+    vec3<f32>(0.2, 0.2, 0.2),
+    vec3<f32>(0.0, 0.35, 1.0),
+    vec3<f32>(0.0, 0.75, 0.75),
+    vec3<f32>(0.15, 0.8, 0.15),
+    vec3<f32>(1.0, 0.85, 0.0),
+    vec3<f32>(1.0, 0.5, 0.0),
+    vec3<f32>(0.9, 0.05, 0.05),
+    vec3<f32>(0.85, 0.0, 0.85),
+    vec3<f32>(1.0, 1.0, 1.0));
+const WEIGHT_ERROR_COLOR = vec3<f32>(1.0, 0.0, 0.0);
+const WEIGHT_OK_COLOR = vec3<f32>(128.0 / 255.0);
+
+// The colour of a skin view (`view` one of VIEW_WEIGHTS, VIEW_INFLUENCES,
+// VIEW_WEIGHT_ERRORS) for the interpolated skin data.
+fn skin_view_color(view: u32, skin: vec4<f32>) -> vec3<f32> {
+    if (view == VIEW_WEIGHTS) {
+        let x = clamp(skin.x, 0.0, 1.0) * 4.0;
+        let i = min(u32(floor(x)), 3u);
+        var stops = WEIGHT_STOPS;
+        return mix(stops[i], stops[i + 1u], x - f32(i));
+    }
+    if (view == VIEW_INFLUENCES) {
+        var colors = INFLUENCE_COLORS;
+        return colors[min(u32(round(max(skin.y, 0.0))), 8u)];
+    }
+    return select(WEIGHT_OK_COLOR, WEIGHT_ERROR_COLOR, skin.z > 0.5);
+}
 
 fn slot_uv(s: TextureSlot, uv0: vec2<f32>, uv1: vec2<f32>) -> vec2<f32> {
     let uv = vec3<f32>(select(uv0, uv1, s.row0.w > 0.5), 1.0);
@@ -124,6 +171,9 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
         alpha = 1.0;
     }
     let view = frame.modes.y;
+    if (view >= VIEW_WEIGHTS && view <= VIEW_WEIGHT_ERRORS) {
+        return vec4<f32>(output_data(skin_view_color(view, in.skin), frame), 1.0);
+    }
     if (view == VIEW_BASE_COLOR) {
         return vec4<f32>(output_unmapped(base.rgb, frame), alpha);
     }

@@ -178,3 +178,106 @@ fn bad_model_exits_2_without_a_window() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/x.glb"));
 }
+
+/// `puppetry view --shading weights=JOINT`: the screenshot is `puppetry render`'s picture
+/// with the same shading; clicking another joint in the 3-D view (a replayed click on its
+/// dot: the same selection the joint tree sets) switches the heat map and the legend to it.
+#[test]
+fn weights_view_follows_the_picked_joint() {
+    let d = temp("weights-pick");
+    let m = model("CesiumMan/CesiumMan.glb");
+    let base = [
+        m.as_str(),
+        "--clip",
+        "0",
+        "--time",
+        "0.5",
+        "--size",
+        "192x192",
+    ];
+    let render = |joint: &str| {
+        let out = d.join(format!("render-{joint}.png"));
+        let shading = format!("weights={joint}");
+        let mut args = vec!["render"];
+        args.extend(base);
+        args.extend(["--shading", &shading, "-o", out.to_str().unwrap()]);
+        ok(&puppetry(&args, false));
+        read(&out)
+    };
+    let same = |a: &image::RgbaImage, b: &image::RgbaImage| {
+        let c = puppetry_regress::compare(a, b, puppetry_regress::Thresholds::default())
+            .expect("compare");
+        c.identical || (c.whole.mean <= 0.02 && c.foreground.mean <= 0.02)
+    };
+    let (first, picked) = ("Skeleton_torso_joint_2", "leg_joint_L_5");
+
+    // As started: the joint from --shading.
+    let view = d.join("view.png");
+    let mut args = vec!["view", "--paused"];
+    args.extend(base);
+    args.extend([
+        "--shading",
+        "weights=Skeleton_torso_joint_2",
+        "--screenshot",
+        view.to_str().unwrap(),
+        "--after-frames",
+        "3",
+    ]);
+    ok(&puppetry(&args, true));
+    let want_first = render(first);
+    assert!(same(&read(&view), &want_first), "view differs from render");
+
+    // A click on another joint's dot.
+    let replay = d.join("pick.jsonl");
+    let report = d.join("report.json");
+    std::fs::write(
+        &replay,
+        [
+            format!(r#"{{"frame": 2, "event": "move", "at": "joint:{picked}"}}"#),
+            r#"{"frame": 3, "event": "press", "button": "left"}"#.to_owned(),
+            r#"{"frame": 4, "event": "release", "button": "left"}"#.to_owned(),
+        ]
+        .join("\n"),
+    )
+    .unwrap();
+    let picked_png = d.join("picked.png");
+    let mut args = vec!["view", "--paused"];
+    args.extend(base);
+    args.extend([
+        "--shading",
+        "weights=Skeleton_torso_joint_2",
+        "--replay",
+        replay.to_str().unwrap(),
+        "--report",
+        report.to_str().unwrap(),
+        "--screenshot",
+        picked_png.to_str().unwrap(),
+        "--after-frames",
+        "8",
+    ]);
+    ok(&puppetry(&args, true));
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).expect("report")).expect("JSON");
+    assert_eq!(r["selected_joint"], picked, "{r}");
+    let shot = read(&picked_png);
+    assert!(
+        same(&shot, &render(picked)),
+        "the heat map did not follow the pick"
+    );
+    assert!(
+        !same(&shot, &want_first),
+        "the heat map still shows {first}"
+    );
+}
+
+#[test]
+fn unknown_weights_joint_exits_2_without_a_window() {
+    let m = model("CesiumMan/CesiumMan.glb");
+    let o = puppetry(&["view", &m, "--shading", "weights=leg_joint_L_9"], false);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("CesiumMan.glb") && err.contains("did you mean"),
+        "{err}"
+    );
+}

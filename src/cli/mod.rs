@@ -394,11 +394,26 @@ mod tests {
             ("roughness", ShadingView::Roughness),
             ("occlusion", ShadingView::Occlusion),
             ("emissive", ShadingView::Emissive),
+            ("influences", ShadingView::Influences),
+            ("weight-errors", ShadingView::WeightErrors),
         ] {
-            assert_eq!(render(&["--shading", name]).render.shading.0, shading);
-            assert_eq!(view(&["--shading", name]).render.shading.0, shading);
+            assert_eq!(render(&["--shading", name]).render.shading.view, shading);
+            assert_eq!(view(&["--shading", name]).render.shading.view, shading);
         }
-        assert_eq!(render(&[]).render.shading.0, ShadingView::Lit);
+        for cli in [
+            render(&["--shading", "weights=Bone.001"]),
+            view(&["--shading", "weights=Bone.001"]),
+        ] {
+            assert_eq!(cli.render.shading.view, ShadingView::Weights);
+            assert_eq!(cli.render.shading.joint.as_deref(), Some("Bone.001"));
+        }
+        for bad in ["weights", "weights=", "influences=3", "weight-errors=x"] {
+            assert!(
+                Cli::try_parse_from(["puppetry", "render", "-o", "x", "--shading", bad]).is_err(),
+                "{bad}"
+            );
+        }
+        assert_eq!(render(&[]).render.shading.view, ShadingView::Lit);
         assert_eq!(render(&[]).render.exposure.0, 1.0);
         assert_eq!(render(&["--exposure", "0.25"]).render.exposure.0, 0.25);
         assert_eq!(view(&["--exposure", "1024"]).render.exposure.0, 1024.0);

@@ -37,6 +37,17 @@ pub struct RenderArgs {
     /// Frames in one PNG as a COLSxROWS grid (with --frames).
     #[arg(long, value_name = "COLSxROWS")]
     pub contact_sheet: Option<Grid>,
+    /// The same frame under two values of one option, side by side in one labelled PNG:
+    /// OPTION=A,B (e.g. skinning=linear,dual-quaternion or shading=lit,normals; values
+    /// that contain commas are separated by `|`: background=0,0,0|1,1,1). Each value is
+    /// read as --OPTION would read it; both panels share one framing unless the option is
+    /// a camera one.
+    #[arg(
+        long,
+        value_name = "OPTION=A,B",
+        conflicts_with_all = ["frames", "contact_sheet"]
+    )]
+    pub compare: Option<Compare>,
     /// Print a JSON summary (adapter, files written, IK reports) on stdout.
     #[arg(long)]
     pub json: bool,
@@ -152,6 +163,9 @@ impl Output {
 }
 
 pub fn run(args: RenderArgs) -> Result<ExitCode> {
+    if let Some(compare) = &args.compare {
+        return run_compare(&args, compare);
+    }
     let started = std::time::Instant::now();
     let model = Model::open(args.model.as_deref(), &args.model_spec).map_err(super::bad_input)?;
     let mut pose = args.pose.clone();
@@ -447,4 +461,178 @@ impl Sink {
             }
         }
     }
+}
+
+/// Longest `--compare` value, in bytes.
+const MAX_COMPARE_LEN: usize = 4096;
+
+/// `--compare OPTION=A,B`: a render option's long name and two values for it, as written
+/// (each is read later by the option's own parser, see [`compare_variant`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Compare {
+    /// The option's long name, without `--`.
+    pub option: String,
+    /// The two values, as written.
+    pub values: [String; 2],
+}
+
+impl std::str::FromStr for Compare {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        if s.len() > MAX_COMPARE_LEN {
+            return Err(format!(
+                "bad compare: {} bytes; at most {MAX_COMPARE_LEN}",
+                s.len()
+            ));
+        }
+        let shape = || {
+            format!("bad compare {s:?}: expected OPTION=A,B (e.g. skinning=linear,dual-quaternion)")
+        };
+        let (option, values) = s.split_once('=').ok_or_else(shape)?;
+        let option = option.trim().trim_start_matches("--");
+        let separator = if values.contains('|') { '|' } else { ',' };
+        let parts: Vec<&str> = values.split(separator).map(str::trim).collect();
+        let [a, b] = parts.as_slice() else {
+            return Err(format!(
+                "bad compare {s:?}: expected two values for {option}, got {} (separate values that contain commas with `|`)",
+                parts.len()
+            ));
+        };
+        if option.is_empty() || a.is_empty() || b.is_empty() {
+            return Err(shape());
+        }
+        Ok(Self {
+            option: option.to_owned(),
+            values: [(*a).to_owned(), (*b).to_owned()],
+        })
+    }
+}
+
+/// Options `--compare` takes: every option of the pose and render specs, and `time`; not
+/// `size` (the panels share one size).
+fn comparable_options() -> Vec<String> {
+    use clap::Args as _;
+    let cmd = PoseSpec::augment_args(RenderSpec::augment_args(clap::Command::new("x")));
+    let mut names: Vec<String> = cmd
+        .get_arguments()
+        .filter_map(|a| a.get_long().map(str::to_owned))
+        .filter(|n| n != "size")
+        .collect();
+    names.push("time".to_owned());
+    names
+}
+
+/// Options whose values move the camera: with them each panel frames itself.
+const CAMERA_OPTIONS: [&str; 6] = ["camera", "eye", "look-at", "up", "fov", "ortho"];
+
+/// The render arguments with `--OPTION VALUE` added to this process's own command line,
+/// parsed again by the command line's own parser: the value means exactly what the
+/// option means.
+fn compare_variant(option: &str, value: &str) -> Result<RenderArgs> {
+    let mut argv: Vec<std::ffi::OsString> = std::env::args_os().collect();
+    argv.push(format!("--{option}").into());
+    argv.push(value.into());
+    let cli = <super::Cli as clap::Parser>::try_parse_from(argv).map_err(|e| {
+        // clap's own message (first line), without its usage block.
+        let text = e.to_string();
+        let first = text
+            .lines()
+            .next()
+            .unwrap_or_default()
+            .trim_start_matches("error: ");
+        anyhow!("--compare {option}={value}: {first}")
+    })?;
+    match cli.command {
+        super::Command::Render(r) => Ok(r),
+        _ => bail!("--compare is an option of render"),
+    }
+}
+
+/// Renders the frame under both values into one PNG, two panels side by side, each
+/// labelled `OPTION=VALUE` in its bottom-left corner.
+fn run_compare(args: &RenderArgs, compare: &Compare) -> Result<ExitCode> {
+    let option = compare.option.as_str();
+    let options = comparable_options();
+    if !options.iter().any(|o| o == option) {
+        return Err(super::bad_input(anyhow!(
+            "--compare {option}: not an option --compare takes; it takes {}",
+            options.join(", ")
+        )));
+    }
+    let given = std::env::args_os().any(|a| {
+        let a = a.to_string_lossy();
+        a == format!("--{option}") || a.starts_with(&format!("--{option}="))
+    });
+    if given {
+        return Err(super::bad_input(anyhow!(
+            "--compare {option}=… and --{option} both given: give its two values in --compare only"
+        )));
+    }
+    if args
+        .output
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        != Some("png".to_owned())
+    {
+        return Err(super::bad_input(anyhow!(
+            "{}: --compare writes one PNG: give -o NAME.png",
+            args.output.display()
+        )));
+    }
+    let mut panels = Vec::with_capacity(2);
+    for value in &compare.values {
+        let variant = compare_variant(option, value).map_err(super::bad_input)?;
+        let model =
+            Model::open(variant.model.as_deref(), &variant.model_spec).map_err(super::bad_input)?;
+        let mut pose = variant.pose.clone();
+        let mut render = variant.render.clone();
+        let demo_defaults = model.is_demo() && demo::apply_defaults(&mut pose, &mut render);
+        let time = variant
+            .time
+            .unwrap_or(if demo_defaults { demo::TIME } else { 0.0 });
+        if !time.is_finite() {
+            return Err(super::bad_input(anyhow!(
+                "--time must be a finite number of seconds"
+            )));
+        }
+        let session = RenderSession::new(model, &pose, &render, &[time]).map_err(classify)?;
+        panels.push((session, time, format!("{option}={value}")));
+    }
+    if !CAMERA_OPTIONS.contains(&option) {
+        let bounds = panels[0].0.bounds().union(panels[1].0.bounds());
+        for (session, _, _) in &mut panels {
+            session.set_bounds(bounds);
+        }
+    }
+    let output = Output::Sheet {
+        path: args.output.clone(),
+        cols: 2,
+        rows: 1,
+    };
+    let mut sink = Sink::open(&output, args, 2).map_err(super::bad_input)?;
+    let info = panels[0].0.adapter_info().clone();
+    let label_scale = (args.render.size.height / 256).max(1);
+    for (i, (session, time, label)) in panels.iter_mut().enumerate() {
+        let (mut image, _) = session.render(*time).map_err(classify)?;
+        let y = image.height.saturating_sub(12 * label_scale);
+        puppetry_session::gpu::stamp_label(&mut image, 2 * label_scale, y, label, label_scale);
+        sink.frame(i, *time, &image, &info)
+            .map_err(super::bad_input)?;
+    }
+    for p in sink.finish(&info).map_err(super::bad_input)? {
+        if args.json {
+            outln!(
+                "{}",
+                serde_json::to_string_pretty(&json!({
+                    "adapter": {"name": info.name, "backend": info.backend, "driver": info.driver},
+                    "compare": {"option": option, "values": compare.values},
+                    "files": [p.display().to_string()],
+                }))?
+            );
+        } else {
+            eprintln!("wrote {}", p.display());
+        }
+    }
+    Ok(ExitCode::SUCCESS)
 }

@@ -8,7 +8,7 @@
 //!  per frame:
 //!    Pose { joint_world, morph_weights }          world matrix per skeleton joint (FK output)
 //!    FrameSettings { camera, bounds, background, floor, shadows, exposure, tone_mapping,
-//!                    shading, overlay }
+//!                    shading, weight_joint, overlay }
 //!    renderer.render(&mut model, &pose, &settings, &OffscreenTarget) -> RgbaImage
 //!      or renderer.encode(&mut encoder, .., &surface_view, w, h)   (window surfaces)
 //!  write_png(path, &image, &gpu.info, &[("puppetry:time", "0.5")])  adapter in tEXt chunks
@@ -27,6 +27,7 @@ mod bounds;
 pub mod camera;
 pub mod device;
 pub mod gpu_types;
+mod legend;
 mod lights;
 mod mesh_lines;
 mod model;
@@ -44,6 +45,7 @@ pub use bounds::pose_bounds;
 pub use camera::{Aabb, Camera, CameraPreset, Projection};
 pub use device::{AdapterChoice, AdapterInfo, DeviceError, Gpu};
 pub use lights::{LightRig, MAX_LIGHTS};
+pub use legend::stamp_label;
 pub use model::{GpuModel, Pose, PoseError, UploadError, generate_tangents};
 pub use overlay::{IkChainOverlay, Overlay, OverlayLayers};
 pub use png_io::{PngError, PngImage, decode_png, encode_png, read_png, write_png};
@@ -51,7 +53,10 @@ pub use renderer::{
     Background, BackgroundParseError, FrameSettings, RenderError, Renderer, RendererOptions,
     default_pipeline_cache_dir,
 };
-pub use shading::{ShadingView, ToneMapping};
+pub use shading::{
+    INFLUENCE_COLORS, ShadingView, ToneMapping, WEIGHT_ERROR_COLOR, WEIGHT_OK_COLOR,
+    WEIGHT_STOPS, WEIGHT_SUM_TOLERANCE, influence_color, weight_color,
+};
 pub use target::{Attachments, OffscreenTarget, RgbaImage, TargetError};
 pub use texture::mip_level_count;
 pub use wgpu;

@@ -15,6 +15,7 @@
 //! The steps are the submodules: `validate`, `materials`, `primitives` (with `geometry`
 //! for indices and tangents) and `pose`.
 
+mod diagnostics;
 mod geometry;
 mod materials;
 mod pose;
@@ -58,6 +59,11 @@ pub struct GpuModel {
     skinning: SkinningMethod,
     /// The method the primitives' parameters hold now (written by `write_pose`).
     params_skinning: SkinningMethod,
+    /// The joint the primitives' diagnostic buffers show (`None` until first written; see
+    /// `diagnostics`).
+    diagnostic_joint: Option<Option<puppetry_rig::JointIndex>>,
+    /// The most non-zero weights on any vertex.
+    max_influences: u32,
 }
 
 /// The shared GPU objects an upload needs from the renderer.
@@ -111,6 +117,11 @@ impl GpuModel {
             .max()
             .unwrap_or(0);
         let max_targets = instances.iter().map(|i| i.target_count).max().unwrap_or(0);
+        let max_influences = primitives
+            .iter()
+            .map(|p| p.max_influences())
+            .max()
+            .unwrap_or(0);
         Ok(Self {
             skeleton: asset.skeleton.clone(),
             skins: asset.skins.clone(),
@@ -133,6 +144,8 @@ impl GpuModel {
             scratch_gpu_dqs: Vec::with_capacity(max_joints),
             skinning: SkinningMethod::Linear,
             params_skinning: SkinningMethod::Linear,
+            diagnostic_joint: None,
+            max_influences,
         })
     }
 

@@ -125,6 +125,8 @@ pub struct Overlay<'a> {
 /// - 1: a round dot at `a`, `style[0]` pixels across;
 /// - 2: a screen-aligned rectangle anchored at `a`: `b` = (x, y, width) and `style[0]` =
 ///   height, in pixels from the anchor's pixel (y up, `y` the top edge). Text is made of these.
+/// - 3: the same rectangle anchored at the image's top-left corner instead, in front of
+///   everything (the skin views' legend; `a` unused).
 ///
 /// Matches `SegmentIn` in overlay.wgsl.
 #[repr(C)]
@@ -146,13 +148,20 @@ const CHAIN: [f32; 4] = [1.0, 0.25, 0.05, 1.0];
 const TARGET: [f32; 4] = [1.0, 0.05, 0.6, 1.0];
 const BOUNDS: [f32; 4] = [0.5, 0.5, 0.5, 1.0];
 const DOF: [f32; 4] = [1.0, 1.0, 0.0, 1.0];
-const LABEL_BG: [f32; 4] = [0.0, 0.0, 0.0, 0.6];
-const LABEL_TEXT: [f32; 4] = [1.0, 1.0, 1.0, 1.0];
+pub(crate) const LABEL_BG: [f32; 4] = [0.0, 0.0, 0.0, 0.6];
+pub(crate) const LABEL_TEXT: [f32; 4] = [1.0, 1.0, 1.0, 1.0];
 
 /// Font glyph size in font pixels (font8x8: 8 × 8, bit 0 the leftmost pixel).
-const GLYPH: f32 = 8.0;
+pub(crate) const GLYPH: f32 = 8.0;
 
-fn rect(anchor: Vec3, x: f32, y: f32, w: f32, h: f32, color: [f32; 4]) -> OverlaySegment {
+pub(crate) fn rect(
+    anchor: Vec3,
+    x: f32,
+    y: f32,
+    w: f32,
+    h: f32,
+    color: [f32; 4],
+) -> OverlaySegment {
     OverlaySegment {
         a: anchor.to_array(),
         b: [x, y, w],
@@ -178,7 +187,27 @@ pub fn push_label(
     }
     let (w, h) = label_size(count, scale);
     out.push(rect(anchor, left, top, w, h, LABEL_BG));
-    let (x0, y0) = (left + scale, top - scale);
+    push_glyphs(
+        anchor,
+        text,
+        scale,
+        (left + scale, top - scale),
+        LABEL_TEXT,
+        out,
+    );
+}
+
+/// Pushes the glyphs of `text` (no box) as rectangles of `color`, the first glyph's top-left
+/// corner `(left, top)` pixels from the anchor's pixel (y up), `scale` screen pixels per
+/// font pixel; characters outside printable ASCII are drawn as `?`.
+pub(crate) fn push_glyphs(
+    anchor: Vec3,
+    text: &str,
+    scale: f32,
+    (x0, y0): (f32, f32),
+    color: [f32; 4],
+    out: &mut Vec<OverlaySegment>,
+) {
     for (i, c) in text.chars().enumerate() {
         let code = if c.is_ascii() && !c.is_ascii_control() {
             c as usize
@@ -205,7 +234,7 @@ pub fn push_label(
                     y,
                     (bit - start) as f32 * scale,
                     scale,
-                    LABEL_TEXT,
+                    color,
                 ));
             }
         }

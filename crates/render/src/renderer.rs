@@ -138,6 +138,9 @@ pub struct FrameSettings<'a> {
     pub tone_mapping: ToneMapping,
     /// Lit colour or a debug view.
     pub shading: ShadingView,
+    /// The joint [`ShadingView::Weights`] shows (a skeleton index; `None`: weight 0
+    /// everywhere). Ignored by the other views.
+    pub weight_joint: Option<puppetry_rig::JointIndex>,
     /// The rig overlay.
     pub overlay: Overlay<'a>,
 }
@@ -157,6 +160,7 @@ impl<'a> FrameSettings<'a> {
             exposure: 1.0,
             tone_mapping: ToneMapping::default(),
             shading: ShadingView::default(),
+            weight_joint: None,
             overlay: Overlay::default(),
         }
     }
@@ -395,6 +399,9 @@ impl Renderer {
 
         // Uploads, before any pass borrows the encoder.
         model.write_pose(queue, pose)?;
+        if settings.shading.is_skin_view() {
+            model.write_diagnostics(queue, settings.weight_joint);
+        }
         let constants = frame::constants(settings, self.options.format, width, height);
         self.frame.write(queue, &constants);
         let lights = crate::lights::gpu_lights(settings.lights, &model.lights, pose.joint_world);

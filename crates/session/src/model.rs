@@ -50,6 +50,20 @@ pub enum ModelError {
         /// The clips there are.
         available: String,
     },
+    /// A joint (`--shading weights=JOINT`) that the model does not have.
+    #[error("{file}: no joint {wanted:?} for shading {view}{hint}; {available}")]
+    NoSuchJoint {
+        /// The model file.
+        file: PathBuf,
+        /// What was asked for.
+        wanted: String,
+        /// The view that asked (`weights`).
+        view: &'static str,
+        /// `; did you mean "X"?`, or empty.
+        hint: String,
+        /// The skins' joints (the first few), or why there are none.
+        available: String,
+    },
     /// A non-finite time.
     #[error("time {0} is not a finite number of seconds")]
     BadTime(f32),
@@ -249,6 +263,80 @@ impl Model {
                     .collect::<Vec<_>>()
                     .join(", ")
             },
+        })
+    }
+
+    /// The joint a shading view shows (`weights=JOINT`): a node of the skeleton by name,
+    /// else by glTF node index, that some skin uses; `None` for views without a joint.
+    ///
+    /// # Errors
+    /// [`ModelError::NoSuchJoint`] for a name or index the model lacks, or a node no skin
+    /// uses (its weights are zero everywhere), with the closest name and the skins' joints.
+    pub fn shading_joint(
+        &self,
+        shading: &crate::spec::ShadingArg,
+    ) -> Result<Option<JointIndex>, ModelError> {
+        let Some(wanted) = shading.joint.as_deref() else {
+            return Ok(None);
+        };
+        let skeleton = &self.asset.skeleton;
+        let found = skeleton.find(wanted).or_else(|| {
+            wanted
+                .parse::<usize>()
+                .ok()
+                .and_then(|n| self.asset.joint_of_node.get(n).copied().flatten())
+        });
+        let in_skin = |j: JointIndex| self.asset.skins.iter().any(|s| s.joints.contains(&j));
+        if let Some(j) = found
+            && in_skin(j)
+        {
+            return Ok(Some(j));
+        }
+        // The skins' joints, each once, in skeleton order.
+        let mut joints: Vec<JointIndex> = self
+            .asset
+            .skins
+            .iter()
+            .flat_map(|s| s.joints.iter().copied())
+            .collect();
+        joints.sort_unstable();
+        joints.dedup();
+        let names: Vec<String> = joints
+            .iter()
+            .map(|&j| skeleton.name(j).to_owned())
+            .collect();
+        let hint = if found.is_some() {
+            String::new()
+        } else {
+            rig::rigfile::did_you_mean(wanted, &names)
+                .map_or(String::new(), |n| format!("; did you mean {n:?}?"))
+        };
+        const SHOWN: usize = 24;
+        let available = if names.is_empty() {
+            "the model has no skin".to_owned()
+        } else {
+            let mut list = names
+                .iter()
+                .take(SHOWN)
+                .map(|n| format!("{n:?}"))
+                .collect::<Vec<_>>()
+                .join(", ");
+            if names.len() > SHOWN {
+                list.push_str(&format!(" … and {} more", names.len() - SHOWN));
+            }
+            let what = if found.is_some() {
+                "that node is in no skin (its weights are 0 everywhere); "
+            } else {
+                ""
+            };
+            format!("{what}the skins' joints are {list}")
+        };
+        Err(ModelError::NoSuchJoint {
+            file: self.asset.source.clone(),
+            wanted: wanted.to_owned(),
+            view: shading.view.name(),
+            hint,
+            available,
         })
     }
 

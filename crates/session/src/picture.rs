@@ -61,7 +61,7 @@ pub fn frame_settings<'a>(
     settings.floor = render.floor.0;
     settings.exposure = render.exposure.0;
     settings.tone_mapping = render.tone_mapping.0;
-    settings.shading = render.shading.0;
+    settings.shading = render.shading.view;
     settings.overlay = Overlay {
         layers: render.overlay.0,
         chains,

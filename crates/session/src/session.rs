@@ -194,6 +194,8 @@ pub struct RenderSession {
     bounds: Aabb,
     camera: Camera,
     dof_axes: Vec<(rig::JointIndex, Vec3)>,
+    /// The joint of `--shading weights=JOINT`, resolved.
+    weight_joint: Option<rig::JointIndex>,
 }
 
 /// World-space bounds of a posed frame: every mesh vertex after morphing and skinning, or
@@ -232,6 +234,7 @@ impl RenderSession {
         bound_times: &[f32],
     ) -> Result<Self, RenderSessionError> {
         render.validate().map_err(RenderSessionError::Settings)?;
+        let weight_joint = model.shading_joint(&render.shading)?;
         let mut animator = Animator::new(model, pose)?;
         let gpu = Gpu::new(&render.adapter.0)?;
         // No on-disk pipeline cache: lavapipe gains nothing measurable from it (first PNG
@@ -260,6 +263,7 @@ impl RenderSession {
             bounds,
             camera,
             dof_axes,
+            weight_joint,
         })
     }
 
@@ -288,13 +292,14 @@ impl RenderSession {
     /// A GPU failure or a frame that does not fit the model.
     pub fn render_frame(&mut self, frame: &Frame) -> Result<RgbaImage, RenderSessionError> {
         let morph = crate::picture::morph_weights(&self.animator.model, frame);
-        let settings = crate::picture::frame_settings(
+        let mut settings = crate::picture::frame_settings(
             &self.render,
             self.camera,
             self.bounds,
             self.animator.chains(),
             &self.dof_axes,
         );
+        settings.weight_joint = self.weight_joint;
         let pose = Pose {
             joint_world: &frame.world,
             morph_weights: &morph,
@@ -318,6 +323,14 @@ impl RenderSession {
     #[must_use]
     pub fn bounds(&self) -> Aabb {
         self.bounds
+    }
+
+    /// Frames the camera, floor and shadow on `bounds` instead of the model's own animated
+    /// bounds (the camera as [`RenderSpec::camera_for`] places it): for pictures that must
+    /// share one framing, such as `render --compare`'s panels.
+    pub fn set_bounds(&mut self, bounds: Aabb) {
+        self.bounds = bounds;
+        self.camera = self.render.camera_for(bounds);
     }
 
     /// The camera in use.

@@ -44,6 +44,24 @@ fn keys_reach_the_frame_settings() {
             0.5,
             ShadingView::Occlusion,
         ),
+        (
+            "shading = \"influences\"",
+            ToneMapping::Narkowicz,
+            1.0,
+            ShadingView::Influences,
+        ),
+        (
+            "shading = \"weight-errors\"",
+            ToneMapping::Narkowicz,
+            1.0,
+            ShadingView::WeightErrors,
+        ),
+        (
+            "shading = \"weights=Hip\"",
+            ToneMapping::Narkowicz,
+            1.0,
+            ShadingView::Weights,
+        ),
     ] {
         let suite =
             load("good", &format!("{CASE}{keys}\n")).unwrap_or_else(|e| panic!("{keys}: {e}"));
@@ -54,6 +72,8 @@ fn keys_reach_the_frame_settings() {
         assert_eq!(settings.tone_mapping, curve, "{keys}");
         assert_eq!(settings.exposure, exposure, "{keys}");
         assert_eq!(settings.shading, view, "{keys}");
+        let joint = keys.contains("weights=Hip").then_some("Hip");
+        assert_eq!(render.shading.joint.as_deref(), joint, "{keys}");
     }
 }
 
@@ -68,7 +88,9 @@ fn bad_values_are_errors_at_their_line() {
         ("exposure = nan", "bad exposure"),
         ("exposure = \"lots\"", "not a number"),
         ("shading = \"normal\"", "bad shading"),
-        ("shading = \"weights=Hip\"", "bad shading"),
+        ("shading = \"weights\"", "needs a joint"),
+        ("shading = \"weights=\"", "needs a joint"),
+        ("shading = \"influences=2\"", "takes no argument"),
         ("shading = \"uv0=1\"", "takes no argument"),
     ] {
         let text = format!("{CASE}\n\n{key_value}\n");

@@ -10,6 +10,7 @@
 //!       instance joint matrices + morph weights ────────────────────┘      │
 //!    ─▶ skinned vertices (STORAGE | VERTEX) ◀──────────────────────────────┘
 //!    ─▶ static attributes (uv0, uv1, colour), indices (INDEX | STORAGE)
+//!    ─▶ diagnostic vec4 per vertex (zeros; the skin views write it, see `diagnostics`)
 //! ```
 
 use super::geometry::{generate_tangents, triangle_indices};
@@ -50,6 +51,13 @@ pub(crate) struct GpuPrimitive {
     pub indices: wgpu::Buffer,
     pub index_count: u32,
     pub material: usize,
+    /// The skin views' data per vertex (`diagnostics::VertexDiagnostic`), zeros until a
+    /// skin view is drawn.
+    pub diagnostic: wgpu::Buffer,
+    /// A CPU copy of the skinning pass's influences, for the skin views.
+    pub influences: Vec<GpuInfluence>,
+    /// Influence slots per vertex (0: rigid).
+    pub influences_per_vertex: u32,
     /// Skinned vertices and indices for the wireframe and normals layers, when the
     /// adapter can draw them.
     pub lines: Option<wgpu::BindGroup>,
@@ -218,6 +226,12 @@ pub(super) fn upload_primitive(
     let lines = cx.mesh_lines.and_then(|m| {
         m.primitive_bind_group(device, &skinned, n as u32, &index_buf, indices.len() as u32)
     });
+    let diagnostic = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("skin view data"),
+        size: (n * size_of::<super::diagnostics::VertexDiagnostic>()) as u64,
+        usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
     Ok(Some(GpuPrimitive {
         instance: inst.index,
         vertex_count: n as u32,
@@ -233,8 +247,26 @@ pub(super) fn upload_primitive(
         index_count: indices.len() as u32,
         indices: index_buf,
         material,
+        diagnostic,
+        influences,
+        influences_per_vertex: k,
         lines,
     }))
+}
+
+impl GpuPrimitive {
+    /// The most non-zero weights on one of its vertices.
+    pub fn max_influences(&self) -> u32 {
+        let k = self.influences_per_vertex as usize;
+        if k == 0 {
+            return 0;
+        }
+        self.influences
+            .chunks_exact(k)
+            .map(|s| s.iter().filter(|i| i.weight != 0.0).count() as u32)
+            .max()
+            .unwrap_or(0)
+    }
 }
 
 /// The file's tangents, else generated ones when `material` is normal-mapped and the

@@ -6,6 +6,7 @@
 //!  Overlay + pose ─▶ build_segments (CPU) ─▶ segment buffer (grown as needed)
 //!    ─▶ vs_overlay, depth Greater  (OCCLUDED = 1: faded)
 //!    ─▶ vs_overlay, depth LessEqual (OCCLUDED = 0)
+//!  a skin shading view ─▶ its legend (crate::legend), screen rectangles in front
 //! ```
 //!
 //! The overlay's data types and the CPU step live in [`crate::overlay`].
@@ -158,6 +159,17 @@ impl OverlayPass {
                 &mut self.segments,
             );
         }
+        let joint = settings
+            .weight_joint
+            .and_then(|j| model.skeleton.names().get(j.get()))
+            .map(String::as_str);
+        crate::legend::push_legend(
+            settings.shading,
+            joint,
+            model.max_influences(),
+            size,
+            &mut self.segments,
+        );
         let bytes = self.bytes();
         if bytes > self.buffer.size() {
             self.buffer = segment_buffer(device, bytes.next_power_of_two());

@@ -6,6 +6,7 @@
 //! ```text
 //!  slot 0: skinned vertices (position, normal, tangent)   group 0: frame
 //!  slot 1: static attributes (uv0, uv1, colour)           group 1: material
+//!  slot 2: skin view data (weight, influence count, error flag)
 //!  prepare: pipelines for every variant, blended draws sorted farthest first
 //!  record_opaque (opaque + mask) ─▶ [floor] ─▶ record_blended (back to front)
 //! ```
@@ -48,6 +49,13 @@ const STATIC_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayou
     array_stride: size_of::<StaticAttributes>() as u64,
     step_mode: wgpu::VertexStepMode::Vertex,
     attributes: &wgpu::vertex_attr_array![3 => Float32x2, 4 => Float32x2, 5 => Float32x4],
+};
+
+/// The skin views' per-vertex `vec4` (see `crate::model` diagnostics).
+const DIAGNOSTIC_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
+    array_stride: 16,
+    step_mode: wgpu::VertexStepMode::Vertex,
+    attributes: &wgpu::vertex_attr_array![6 => Float32x4],
 };
 
 /// What distinguishes one PBR pipeline from another.
@@ -188,7 +196,11 @@ impl PbrPass {
                 module: &self.module,
                 entry_point: Some("vs_main"),
                 compilation_options: Default::default(),
-                buffers: &[Some(SKINNED_LAYOUT), Some(STATIC_LAYOUT)],
+                buffers: &[
+                    Some(SKINNED_LAYOUT),
+                    Some(STATIC_LAYOUT),
+                    Some(DIAGNOSTIC_LAYOUT),
+                ],
             },
             primitive: wgpu::PrimitiveState {
                 topology: wgpu::PrimitiveTopology::TriangleList,
@@ -255,6 +267,7 @@ impl PbrPass {
         pass.set_bind_group(1, &model.materials[p.material].bind_group, &[]);
         pass.set_vertex_buffer(0, p.skinned.slice(..));
         pass.set_vertex_buffer(1, p.attributes.slice(..));
+        pass.set_vertex_buffer(2, p.diagnostic.slice(..));
         pass.set_index_buffer(p.indices.slice(..), wgpu::IndexFormat::Uint32);
         pass.draw_indexed(0..p.index_count, 0, 0..1);
     }

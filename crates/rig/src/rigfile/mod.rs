@@ -96,6 +96,7 @@ pub use crate::dh::{MAX_DH_LENGTH, MAX_DH_ROWS};
 use crate::{JointIndex, JointKind};
 pub use error::{RigFileError, RigFileProblem};
 pub use location::Location;
+pub use resolve::did_you_mean;
 use std::path::PathBuf;
 
 /// Most `[joints.NAME]` entries a rig file may have: 10,000 (a large character has a

@@ -138,7 +138,7 @@ impl RigFile {
 /// be many (a skeleton of a million joints) and long: names over 64 characters, and those
 /// whose length alone puts them too far, are skipped, and the search stops after about
 /// 20 million character comparisons.
-fn did_you_mean<'a>(name: &str, names: &'a [String]) -> Option<&'a String> {
+pub fn did_you_mean<'a>(name: &str, names: &'a [String]) -> Option<&'a String> {
     const LONGEST: usize = 64;
     const BUDGET: usize = 20_000_000;
     let want = name.to_lowercase();

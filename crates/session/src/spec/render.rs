@@ -64,7 +64,10 @@ pub struct RenderSpec {
     )]
     pub exposure: Exposure,
     /// Shading: lit, or a debug view: base-color (unlit, not tone mapped), normals,
-    /// tangents, uv0, metallic, roughness, occlusion, emissive.
+    /// tangents, uv0, metallic, roughness, occlusion, emissive; or a skin view with a
+    /// legend: weights=JOINT (that joint's weights, 0..1 heat map; a node name or index),
+    /// influences (non-zero weights per vertex), weight-errors (red where weights do not sum
+    /// to 1, are negative, or name a joint outside the skin).
     #[arg(long, default_value_t = RenderSpec::default().shading, value_name = "VIEW")]
     pub shading: ShadingArg,
     /// Adapter: auto, vulkan, gl, or part of an adapter name (e.g. llvmpipe).

@@ -554,13 +554,28 @@ impl<'de> Deserialize<'de> for ToneMappingArg {
 }
 
 /// What the PBR pass shows: `lit` (the default) or a debug view by name (see
-/// [`puppetry_render::ShadingView`]).
-///
-/// Written `VIEW` or `VIEW=ARGUMENT`: no view takes an argument yet, but the form is parsed
-/// here so views over one joint (`weights=JOINT`, a name resolved once the model is known)
-/// can join without a second syntax.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct ShadingArg(pub puppetry_render::ShadingView);
+/// [`puppetry_render::ShadingView`]), written `VIEW` or `VIEW=ARGUMENT`. Only `weights`
+/// takes an argument, and needs one: `weights=JOINT`, a node name or index, resolved once
+/// the model is known ([`crate::Model::shading_joint`]).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct ShadingArg {
+    /// The view.
+    pub view: puppetry_render::ShadingView,
+    /// The joint of `weights=JOINT`, as written (a node name, or a node index); `None` for
+    /// the other views.
+    pub joint: Option<String>,
+}
+
+/// Longest joint name `--shading weights=JOINT` takes, in bytes.
+pub const MAX_SHADING_JOINT_LEN: usize = 1024;
+
+impl ShadingArg {
+    /// A view without a joint.
+    #[must_use]
+    pub fn view(view: puppetry_render::ShadingView) -> Self {
+        Self { view, joint: None }
+    }
+}
 
 impl FromStr for ShadingArg {
     type Err = String;
@@ -575,22 +590,47 @@ impl FromStr for ShadingArg {
             .into_iter()
             .find(|v| v.name().eq_ignore_ascii_case(name))
             .ok_or_else(|| {
-                let names: Vec<&str> = V::ALL.iter().map(|v| v.name()).collect();
+                let names: Vec<String> = V::ALL
+                    .iter()
+                    .map(|v| {
+                        if v.takes_joint() {
+                            format!("{}=JOINT", v.name())
+                        } else {
+                            v.name().to_owned()
+                        }
+                    })
+                    .collect();
                 format!("bad shading {s:?}: expected {}", names.join(", "))
             })?;
-        if let Some(a) = argument {
-            return Err(format!(
+        match argument {
+            Some(a) if !view.takes_joint() => Err(format!(
                 "bad shading {s:?}: the view {} takes no argument (got {a:?})",
                 view.name()
-            ));
+            )),
+            Some("") | None if view.takes_joint() => Err(format!(
+                "bad shading {s:?}: the view {} needs a joint: {}=JOINT (a node name or index)",
+                view.name(),
+                view.name()
+            )),
+            Some(a) if a.len() > MAX_SHADING_JOINT_LEN => Err(format!(
+                "bad shading: the joint name is {} bytes long; at most {MAX_SHADING_JOINT_LEN}",
+                a.len()
+            )),
+            joint => Ok(Self {
+                view,
+                joint: joint.map(str::to_owned),
+            }),
         }
-        Ok(Self(view))
     }
 }
 
 impl fmt::Display for ShadingArg {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.0.name())
+        f.write_str(self.view.name())?;
+        if let Some(j) = &self.joint {
+            write!(f, "={j}")?;
+        }
+        Ok(())
     }
 }
 

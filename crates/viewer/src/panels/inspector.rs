@@ -1,6 +1,7 @@
 //! The right panel, one collapsing section each: clips (play, loop, bind pose, speed,
 //! blend weights), IK chains (add, solver, weight, the last report; a script's chains and
-//! their pins), overlay layers and floor, picture (tone curve, exposure, shading view),
+//! their pins), overlay layers and floor, morph targets (a slider per target of the selected
+//! mesh), picture (tone curve, exposure, shading view; the weights view follows the selection),
 //! camera (presets, frame, where it is) and statistics.
 
 use super::{PanelState, v3};
@@ -29,9 +30,21 @@ pub fn show(ui: &mut egui::Ui, v: &mut Viewer, commands: &mut Vec<Command>) {
                 .show(ui, |ui| {
                     overlay(ui, &mut v.scene, &mut v.shown, &mut v.view)
                 });
+            egui::CollapsingHeader::new("Morph targets")
+                .default_open(false)
+                .show(ui, |ui| morphs(ui, &mut v.scene, &v.shown));
             egui::CollapsingHeader::new("Picture")
                 .default_open(true)
-                .show(ui, |ui| picture(ui, &mut v.shown));
+                .show(ui, |ui| {
+                    picture(ui, &v.scene.model.asset.skeleton, &mut v.shown)
+                });
+            if !v.scene.model.asset.variants.is_empty() {
+                egui::CollapsingHeader::new("Material variant")
+                    .default_open(true)
+                    .show(ui, |ui| {
+                        variant(ui, &v.scene.model.asset.variants, &mut v.shown.settings)
+                    });
+            }
             egui::CollapsingHeader::new("Camera")
                 .default_open(false)
                 .show(ui, |ui| camera(ui, &v.view, commands));
@@ -196,8 +209,9 @@ fn overlay(ui: &mut egui::Ui, scene: &mut Scene, shown: &mut Shown, view: &mut V
 }
 
 /// Tone curve, exposure and shading view: the `--tone-mapping`, `--exposure` and
-/// `--shading` fields of the shown [`puppetry_session::RenderSpec`].
-fn picture(ui: &mut egui::Ui, shown: &mut Shown) {
+/// `--shading` fields of the shown [`puppetry_session::RenderSpec`]; the weights view shows
+/// the selected joint.
+fn picture(ui: &mut egui::Ui, skeleton: &puppetry_rig::Skeleton, shown: &mut Shown) {
     use puppetry_session::gpu::{ShadingView, ToneMapping};
     let settings = &mut shown.settings;
     egui::ComboBox::from_label("Tone mapping")
@@ -217,10 +231,98 @@ fn picture(ui: &mut egui::Ui, shown: &mut Shown) {
         settings.exposure = e;
     }
     egui::ComboBox::from_label("Shading")
-        .selected_text(settings.shading.0.name())
+        .selected_text(settings.shading.view.name())
         .show_ui(ui, |ui| {
             for v in ShadingView::ALL {
-                ui.selectable_value(&mut settings.shading.0, v, v.name());
+                ui.selectable_value(&mut settings.shading.view, v, v.name());
+            }
+        });
+    // The weights view shows the selected joint: keep the spec's JOINT in step with it.
+    if settings.shading.view.takes_joint() {
+        match shown.selected {
+            Some(j) => {
+                let name = skeleton.name(j).to_owned();
+                ui.label(format!("weights of {name}"));
+                settings.shading.joint = Some(name);
+            }
+            None => {
+                ui.label("pick a joint (tree or view) to see its weights");
+            }
+        }
+    } else {
+        settings.shading.joint = None;
+    }
+}
+
+/// One slider per morph target of the selected mesh (the mesh the selected node draws,
+/// else the first with targets). Moving one pins that mesh's weights (replacing the clip's)
+/// until "Back to the clip".
+fn morphs(ui: &mut egui::Ui, scene: &mut Scene, shown: &Shown) {
+    let Some(ii) = scene.morph_instance(shown.selected) else {
+        ui.label("no mesh with morph targets");
+        return;
+    };
+    let count = scene.morph_target_count(ii);
+    let asset = &scene.model.asset;
+    let inst = &asset.instances[ii];
+    let node = inst.joint;
+    let Some(mesh) = asset.meshes.get(inst.mesh) else {
+        return;
+    };
+    let mesh_name = if mesh.name.is_empty() {
+        format!("mesh {}", inst.mesh)
+    } else {
+        mesh.name.clone()
+    };
+    ui.label(format!("{mesh_name} on {}", asset.skeleton.name(node)));
+    let mut weights = scene
+        .morph_overrides
+        .get(&node)
+        .cloned()
+        .unwrap_or_else(|| {
+            let w = shown
+                .eval
+                .frame
+                .weights
+                .get(node.get())
+                .cloned()
+                .unwrap_or_default();
+            if w.is_empty() {
+                inst.weights.clone().unwrap_or_else(|| mesh.weights.clone())
+            } else {
+                w
+            }
+        });
+    weights.resize(count, 0.0);
+    let mut changed = false;
+    for (t, w) in weights.iter_mut().enumerate() {
+        let label = mesh
+            .target_names
+            .get(t)
+            .filter(|n| !n.is_empty())
+            .cloned()
+            .unwrap_or_else(|| format!("target {t}"));
+        changed |= ui
+            .add(egui::Slider::new(w, 0.0..=1.0).text(label))
+            .changed();
+    }
+    if changed {
+        scene.morph_overrides.insert(node, weights);
+    }
+    if scene.morph_overrides.contains_key(&node) && ui.button("Back to the clip").clicked() {
+        scene.morph_overrides.remove(&node);
+    }
+}
+
+/// `--variant`: the file's own materials or one of its KHR_materials_variants (the viewer
+/// applies a change and uploads the model again before the next frame).
+fn variant(ui: &mut egui::Ui, variants: &[String], settings: &mut puppetry_session::RenderSpec) {
+    egui::ComboBox::from_label("Variant")
+        .selected_text(settings.variant.as_deref().unwrap_or("(file's materials)"))
+        .show_ui(ui, |ui| {
+            ui.selectable_value(&mut settings.variant, None, "(file's materials)");
+            for name in variants {
+                ui.selectable_value(&mut settings.variant, Some(name.clone()), name);
             }
         });
 }

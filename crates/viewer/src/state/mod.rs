@@ -79,7 +79,7 @@ pub struct Shown {
     pub dof_axes: Vec<(JointIndex, Vec3)>,
     /// The chains as the renderer's overlay draws them.
     pub chain_overlays: Vec<IkChainOverlay>,
-    /// The selected joint.
+    /// The selected joint (also the joint the weights shading view shows).
     pub selected: Option<JointIndex>,
 }
 
@@ -179,6 +179,9 @@ impl Viewer {
             scene.add_chain_at_effector(chain.clone(), &first.frame)?;
         }
         let eval = scene.evaluate()?;
+        // `--shading weights=JOINT` selects that joint: the weights view shows the
+        // selection, so picking another joint (tree or view) switches the heat map.
+        let weight_joint = scene.model.shading_joint(&options.render.shading)?;
         let settings = options.render.clone();
         let size = settings.size;
         let mut v = Self {
@@ -190,7 +193,7 @@ impl Viewer {
                 settings,
                 dof_axes: puppetry_session::dof_axes(&scene.model.constraints),
                 chain_overlays: Vec::new(),
-                selected: None,
+                selected: weight_joint,
             },
             scene,
             view: View3d::new(size),
@@ -326,13 +329,14 @@ impl Viewer {
         model
             .set_materials(&self.scene.model.frame_materials(&shown.eval.frame))
             .map_err(RenderError::from)?;
-        let settings = puppetry_session::frame_settings(
+        let mut settings = puppetry_session::frame_settings(
             &shown.settings,
             self.view.camera,
             shown.bounds,
             &shown.chain_overlays,
             &shown.dof_axes,
         );
+        settings.weight_joint = shown.selected;
         renderer.encode(encoder, model, &pose, &settings, target, width, height)
     }
 
@@ -360,13 +364,14 @@ impl Viewer {
         model
             .set_materials(&self.scene.model.frame_materials(&shown.eval.frame))
             .map_err(RenderError::from)?;
-        let settings = puppetry_session::frame_settings(
+        let mut settings = puppetry_session::frame_settings(
             &shown.settings,
             camera,
             shown.bounds,
             &shown.chain_overlays,
             &shown.dof_axes,
         );
+        settings.weight_joint = shown.selected;
         let image = renderer.render(model, &pose, &settings, &target)?;
         puppetry_render::write_png(path, &image, &gpu.info, &[])?;
         self.screenshots.push(path.to_owned());

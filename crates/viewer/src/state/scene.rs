@@ -137,6 +137,9 @@ pub struct Scene {
     pub ik_settings: PoseSpec,
     /// The script, if any.
     pub script: Option<ScriptState>,
+    /// Morph weights set in the morph panel, by the node that draws the mesh: they replace
+    /// that node's weights from the clips (or the file's defaults) in every frame.
+    pub morph_overrides: std::collections::BTreeMap<JointIndex, Vec<f32>>,
 }
 
 /// Modification time of a file, for reload polling (`None` when it cannot be read).
@@ -184,6 +187,7 @@ impl Scene {
                 ..ik_settings.clone()
             },
             script: None,
+            morph_overrides: std::collections::BTreeMap::new(),
             model,
         })
     }
@@ -205,6 +209,36 @@ impl Scene {
                 .filter(|c| self.model.chain(&c.ik.chain).is_ok())
                 .cloned(),
         );
+    }
+
+    /// The morph targets of mesh instance `instance` (index into `Asset::instances`): the
+    /// most any of its primitives has, or its default weights' count.
+    #[must_use]
+    pub fn morph_target_count(&self, instance: usize) -> usize {
+        let asset = &self.model.asset;
+        asset
+            .instances
+            .get(instance)
+            .and_then(|i| asset.meshes.get(i.mesh))
+            .map_or(0, |m| {
+                m.primitives
+                    .iter()
+                    .map(|p| p.targets.len())
+                    .max()
+                    .unwrap_or(0)
+                    .max(m.weights.len())
+            })
+    }
+
+    /// The mesh instance the morph panel shows: the one the selected node draws, else the
+    /// first with morph targets.
+    #[must_use]
+    pub fn morph_instance(&self, selected: Option<JointIndex>) -> Option<usize> {
+        let instances = &self.model.asset.instances;
+        selected
+            .and_then(|j| instances.iter().position(|i| i.joint == j))
+            .filter(|&i| self.morph_target_count(i) > 0)
+            .or_else(|| (0..instances.len()).find(|&i| self.morph_target_count(i) > 0))
     }
 
     /// Makes `clip` the only one playing (weight 1, the others 0) and the timeline's clip.
@@ -332,7 +366,8 @@ impl Scene {
         self.evaluate_at(self.playback.time)
     }
 
-    /// Evaluates the frame at `time`: the script (or the clips), then the viewer's chains.
+    /// Evaluates the frame at `time`: the script (or the clips), the morph panel's weights,
+    /// then the viewer's chains.
     ///
     /// # Errors
     /// A failing script, sampling, or an IK solve that refuses its input.
@@ -347,6 +382,11 @@ impl Scene {
         } else {
             self.sample_clips(time)?
         };
+        for (node, weights) in &self.morph_overrides {
+            if let Some(w) = frame.weights.get_mut(node.get()) {
+                w.clone_from(weights);
+            }
+        }
         let reports = self.solve_chains(&mut frame)?;
         let chains = self.chain_states(&frame, &reports, script_chains);
         Ok(Evaluated { frame, chains })
@@ -517,5 +557,39 @@ impl Scene {
         v.extend(self.model_spec.rig.clone());
         v.extend(self.script.as_ref().map(|s| s.path.clone()));
         v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MORPH_CUBE: &str = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/models/AnimatedMorphCube/AnimatedMorphCube.glb"
+    );
+
+    #[test]
+    fn morph_panel_weights_replace_the_clips_until_removed() {
+        let path = PathBuf::from(MORPH_CUBE);
+        let mut scene =
+            Scene::load(Some(path), ModelSpec::default(), &PoseSpec::default()).expect("load");
+        let ii = scene.morph_instance(None).expect("a mesh with targets");
+        assert_eq!(scene.morph_target_count(ii), 2);
+        let node = scene.model.asset.instances[ii].joint;
+        // Selecting the mesh's own node picks it too; a node without a mesh falls back to it.
+        assert_eq!(scene.morph_instance(Some(node)), Some(ii));
+        scene.playback.time = 0.5;
+        let clip = scene.evaluate().expect("frame").frame.weights[node.get()].clone();
+        scene.morph_overrides.insert(node, vec![0.25, 0.75]);
+        let pinned = scene.evaluate().expect("frame").frame;
+        assert_eq!(pinned.weights[node.get()], [0.25, 0.75]);
+        // What the renderer gets for that instance.
+        let morph = puppetry_session::morph_weights(&scene.model, &pinned);
+        assert_eq!(morph[ii], [0.25, 0.75]);
+        scene.morph_overrides.remove(&node);
+        let back = scene.evaluate().expect("frame").frame;
+        assert_eq!(back.weights[node.get()], clip);
+        assert_ne!(clip, [0.25, 0.75]);
     }
 }
