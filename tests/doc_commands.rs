@@ -167,7 +167,12 @@ fn scratch() -> PathBuf {
     let _ = std::fs::remove_dir_all(&root);
     let main = root.join("main");
     copy_dir(&Path::new(REPO).join("assets"), &main.join("assets"));
-    for dir in ["tests/render", "tests/fixtures", "tests/pose", "tests/reference"] {
+    for dir in [
+        "tests/render",
+        "tests/fixtures",
+        "tests/pose",
+        "tests/reference",
+    ] {
         copy_dir(&Path::new(REPO).join(dir), &main.join(dir));
     }
     std::fs::create_dir_all(main.join("docs")).unwrap();
