@@ -400,12 +400,12 @@ mod tests {
             assert_eq!(render(&["--shading", name]).render.shading.view, shading);
             assert_eq!(view(&["--shading", name]).render.shading.view, shading);
         }
-        for cli in [
-            render(&["--shading", "weights=Bone.001"]),
-            view(&["--shading", "weights=Bone.001"]),
+        for shading in [
+            render(&["--shading", "weights=Bone.001"]).render.shading,
+            view(&["--shading", "weights=Bone.001"]).render.shading,
         ] {
-            assert_eq!(cli.render.shading.view, ShadingView::Weights);
-            assert_eq!(cli.render.shading.joint.as_deref(), Some("Bone.001"));
+            assert_eq!(shading.view, ShadingView::Weights);
+            assert_eq!(shading.joint.as_deref(), Some("Bone.001"));
         }
         for bad in ["weights", "weights=", "influences=3", "weight-errors=x"] {
             assert!(
