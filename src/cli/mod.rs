@@ -49,6 +49,7 @@ mod check;
 mod info;
 mod pose;
 mod render;
+mod retarget;
 mod rig;
 mod test;
 mod view;
@@ -140,6 +141,13 @@ pub enum Command {
         after_help = "Example:\n  puppetry bake --script assets/scripts/hand-circle.rhai --fps 30 --range 0..2 -o baked.glb\n  puppetry pose baked.glb --clip baked --time 0.5 --json"
     )]
     Bake(bake::BakeArgs),
+    /// Play one model's clip on another's skeleton (humanoid bones matched by name or a
+    /// map file, rest poses compensated, root scaled by leg length, feet kept planted) and
+    /// write the target's meshes and skins with the new clip.
+    #[command(
+        after_help = "Examples:\n  puppetry retarget --clip Walk --onto ../shared/models/RobotExpressive/RobotExpressive.glb -o robot-walk.glb\n  puppetry retarget --clip Walk --onto ../shared/models/CesiumMan/CesiumMan.glb --map assets/retarget/cesiumman.toml --root-motion in-place -o cesium-walk.glb"
+    )]
+    Retarget(retarget::RetargetArgs),
     /// Open the interactive previewer: play and scrub clips, inspect the joint hierarchy,
     /// drag IK targets, reload models and scripts live.
     #[command(
@@ -179,6 +187,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Test(args) => test::run_test(args),
         Command::Diff(args) => test::run_diff(args),
         Command::Bake(args) => bake::run(args),
+        Command::Retarget(args) => retarget::run(args),
         Command::View(args) => view::run(args),
         Command::Check(args) => check::run(args),
     }

@@ -13,6 +13,7 @@
 pub mod demo;
 mod model;
 pub mod pose_json;
+pub mod retarget;
 mod session;
 pub mod spec;
 

@@ -14,11 +14,13 @@
 mod case;
 mod pose;
 mod render;
+mod retarget;
 mod value;
 
 pub use case::{CaseSpec, field_names};
 pub use pose::{ChainRef, ClipRef, IkSpec, IkSpecError, MAX_IK_ITERATIONS, ModelSpec, PoseSpec};
 pub use render::RenderSpec;
+pub use retarget::{RetargetSpec, RootMotionArg};
 pub use value::{
     Adapter, BackgroundArg, Exposure, Grid, MAX_EXPOSURE, MAX_IMAGE_SIDE, MAX_SHADING_JOINT_LEN, Msaa,
     OnOff, Overlays,
