@@ -54,8 +54,8 @@ pub use renderer::{
     default_pipeline_cache_dir,
 };
 pub use shading::{
-    INFLUENCE_COLORS, ShadingView, ToneMapping, WEIGHT_ERROR_COLOR, WEIGHT_OK_COLOR,
-    WEIGHT_STOPS, WEIGHT_SUM_TOLERANCE, influence_color, weight_color,
+    INFLUENCE_COLORS, ShadingView, ToneMapping, WEIGHT_ERROR_COLOR, WEIGHT_OK_COLOR, WEIGHT_STOPS,
+    WEIGHT_SUM_TOLERANCE, influence_color, weight_color,
 };
 pub use target::{Attachments, OffscreenTarget, RgbaImage, TargetError};
 pub use texture::mip_level_count;

@@ -22,8 +22,7 @@ pub use pose::{ChainRef, ClipRef, IkSpec, IkSpecError, MAX_IK_ITERATIONS, ModelS
 pub use render::RenderSpec;
 pub use retarget::{RetargetSpec, RootMotionArg};
 pub use value::{
-    Adapter, BackgroundArg, Exposure, Grid, MAX_EXPOSURE, MAX_IMAGE_SIDE, MAX_SHADING_JOINT_LEN, Msaa,
-    OnOff, Overlays,
-    Preset, ShadingArg, Size, Skinning, SolverName, ToneMappingArg, Vec3Arg, from_text,
-    numbers_or_text, parse_floats,
+    Adapter, BackgroundArg, Exposure, Grid, MAX_EXPOSURE, MAX_IMAGE_SIDE, MAX_SHADING_JOINT_LEN,
+    Msaa, OnOff, Overlays, Preset, ShadingArg, Size, Skinning, SolverName, ToneMappingArg, Vec3Arg,
+    from_text, numbers_or_text, parse_floats,
 };
