@@ -2,6 +2,7 @@
 
 use anyhow::Result;
 use clap::Args;
+use puppetry_session::gltf::{Light, LightKind};
 use puppetry_session::{Model, ModelSpec, rig::JointKind};
 use serde_json::{Value, json};
 use std::path::PathBuf;
@@ -182,6 +183,25 @@ fn describe(model: &Model) -> Value {
             "double_sided": m.double_sided, "textures": textures})
         })
         .collect();
+    let lights: Vec<Value> = a
+        .lights
+        .iter()
+        .enumerate()
+        .map(|(i, l)| {
+            let mut v = json!({"index": i, "name": l.name, "type": l.kind.name(),
+                "color": l.color.to_array(), "intensity": l.intensity,
+                "unit": light_unit(l), "range": l.range, "nodes": light_nodes(a, i)});
+            if let LightKind::Spot {
+                inner_cone_angle,
+                outer_cone_angle,
+            } = l.kind
+            {
+                v["inner_cone_angle"] = json!(inner_cone_angle);
+                v["outer_cone_angle"] = json!(outer_cone_angle);
+            }
+            v
+        })
+        .collect();
     let scenes: Vec<Value> = a
         .scenes
         .iter()
@@ -197,6 +217,8 @@ fn describe(model: &Model) -> Value {
         "meshes": meshes,
         "clips": clips,
         "materials": materials,
+        "lights": lights,
+        "variants": a.variants,
         "extensions_used": a.extensions_used,
         "extensions_required": a.extensions_required,
         "compression": compression_json(a),
@@ -251,6 +273,23 @@ fn pointer_property(
         }
         None => (None, String::new(), interpolation),
     }
+}
+
+/// `cd` for point and spot lights, `lx` for directional ones.
+fn light_unit(l: &Light) -> &'static str {
+    match l.kind {
+        LightKind::Directional => "lx",
+        LightKind::Point | LightKind::Spot { .. } => "cd",
+    }
+}
+
+/// The glTF nodes of the scene that place light `light`.
+fn light_nodes(a: &puppetry_session::gltf::Asset, light: usize) -> Vec<usize> {
+    a.light_instances
+        .iter()
+        .filter(|l| l.light == light)
+        .filter_map(|l| a.node_of_joint.get(l.joint.get()).copied())
+        .collect()
 }
 
 /// The compressed buffer views (EXT_/KHR_meshopt_compression) with stored and decoded
@@ -378,6 +417,40 @@ fn print_text(model: &Model) {
     outln!("\nmaterials ({}):", a.materials.len());
     for (i, m) in a.materials.iter().enumerate() {
         outln!("  {i} {:?}", m.name);
+    }
+    if !a.lights.is_empty() {
+        outln!("\nlights ({}):", a.lights.len());
+        for (i, l) in a.lights.iter().enumerate() {
+            let c = l.color;
+            let range = l
+                .range
+                .map_or_else(|| "no range".to_owned(), |r| format!("range {r} m"));
+            let mut line = format!(
+                "  {i} {:?}: {} {} {}, colour {},{},{}, {range}, nodes {:?}",
+                l.name,
+                l.kind.name(),
+                l.intensity,
+                light_unit(l),
+                c.x,
+                c.y,
+                c.z,
+                light_nodes(a, i),
+            );
+            if let LightKind::Spot {
+                inner_cone_angle,
+                outer_cone_angle,
+            } = l.kind
+            {
+                line += &format!(", cone {inner_cone_angle}..{outer_cone_angle} rad");
+            }
+            outln!("{line}");
+        }
+    }
+    if !a.variants.is_empty() {
+        outln!("\nmaterial variants ({}):", a.variants.len());
+        for (i, v) in a.variants.iter().enumerate() {
+            outln!("  {i} {v:?}");
+        }
     }
     if !a.compressed_views.is_empty() {
         let (stored, decoded) = compressed_totals(a.compressed_views.iter());

@@ -377,6 +377,43 @@ mod tests {
     }
 
     #[test]
+    fn every_lights_rig_and_a_variant_parse_in_render_and_view() {
+        use puppetry_session::gpu::LightRig;
+        for (name, rig) in [
+            ("studio", LightRig::Studio),
+            ("scene", LightRig::Scene),
+            ("none", LightRig::None),
+        ] {
+            assert_eq!(render(&["--lights", name]).render.lights.0, rig);
+            assert_eq!(view(&["--lights", name]).render.lights.0, rig);
+        }
+        assert_eq!(render(&[]).render.lights.0, LightRig::Studio, "default");
+        for bad in ["sun", "", "scene,none", "all"] {
+            assert!(
+                Cli::try_parse_from(["puppetry", "render", "-o", "x", "--lights", bad]).is_err(),
+                "{bad:?} accepted"
+            );
+        }
+        assert_eq!(
+            render(&["--variant", "blue"]).render.variant.as_deref(),
+            Some("blue")
+        );
+        assert_eq!(
+            view(&["--variant", "red"]).render.variant.as_deref(),
+            Some("red")
+        );
+        assert_eq!(render(&[]).render.variant, None);
+        let long = "x".repeat(puppetry_session::spec::MAX_VARIANT_NAME_LEN + 1);
+        for bad in ["", long.as_str()] {
+            assert!(
+                Cli::try_parse_from(["puppetry", "render", "-o", "x", "--variant", bad]).is_err(),
+                "{} bytes accepted",
+                bad.len()
+            );
+        }
+    }
+
+    #[test]
     fn every_tone_curve_shading_view_and_exposure_parses() {
         use puppetry_session::gpu::{ShadingView, ToneMapping};
         for (name, curve) in [

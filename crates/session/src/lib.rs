@@ -31,4 +31,4 @@ pub use puppetry_rig as rig;
 pub use puppetry_script as script;
 
 pub mod picture;
-pub use picture::{bound_times, frame_settings, morph_weights, renderer_options};
+pub use picture::{bound_times, frame_settings, lights_note, morph_weights, renderer_options};

@@ -50,6 +50,16 @@ pub enum ModelError {
         /// The clips there are.
         available: String,
     },
+    /// A material variant (`--variant NAME`) that the model does not have.
+    #[error("{file}: no material variant {wanted:?}; {available}")]
+    NoSuchVariant {
+        /// The model file.
+        file: PathBuf,
+        /// What was asked for.
+        wanted: String,
+        /// The variants there are (quoted, comma-separated), or why there are none.
+        available: String,
+    },
     /// A joint (`--shading weights=JOINT`) that the model does not have.
     #[error("{file}: no joint {wanted:?} for shading {view}{hint}; {available}")]
     NoSuchJoint {
@@ -237,6 +247,43 @@ impl Model {
             constraints,
             layers: Mutex::new(layers),
         })
+    }
+
+    /// The index of material variant `name` (`--variant`, exact name); `None` for no
+    /// variant (the file's own materials).
+    ///
+    /// # Errors
+    /// [`ModelError::NoSuchVariant`] naming the variants the file has, or saying it has
+    /// none.
+    pub fn variant_index(&self, name: Option<&str>) -> Result<Option<usize>, ModelError> {
+        let Some(wanted) = name else {
+            return Ok(None);
+        };
+        if let Some(v) = self.asset.variant_index(wanted) {
+            return Ok(Some(v));
+        }
+        let names = &self.asset.variants;
+        Err(ModelError::NoSuchVariant {
+            file: self.asset.source.clone(),
+            wanted: wanted.to_owned(),
+            available: if names.is_empty() {
+                "the file has no KHR_materials_variants variants".into()
+            } else {
+                let list: Vec<String> = names.iter().map(|n| format!("{n:?}")).collect();
+                format!("the file has {}", list.join(", "))
+            },
+        })
+    }
+
+    /// Draws the model's materials for `render.variant` from now on (see
+    /// [`Model::variant_index`]; `None`: the file's own materials).
+    ///
+    /// # Errors
+    /// [`ModelError::NoSuchVariant`].
+    pub fn apply_variant(&mut self, name: Option<&str>) -> Result<(), ModelError> {
+        let v = self.variant_index(name)?;
+        self.asset.apply_variant(v);
+        Ok(())
     }
 
     /// Finds a clip.

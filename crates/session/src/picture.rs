@@ -60,6 +60,7 @@ pub fn frame_settings<'a>(
     settings.background = render.background();
     settings.floor = render.floor.0;
     settings.exposure = render.exposure.0;
+    settings.lights = render.lights.0;
     settings.tone_mapping = render.tone_mapping.0;
     settings.shading = render.shading.view;
     settings.overlay = Overlay {
@@ -69,6 +70,21 @@ pub fn frame_settings<'a>(
         ..Overlay::default()
     };
     settings
+}
+
+/// What `--lights scene` (suite `lights = "scene"`) on a model without
+/// `KHR_lights_punctual` lights in its scene means, for the front ends to show: it renders
+/// with the ambient term only, as `none` would. `None` for every other case.
+#[must_use]
+pub fn lights_note(render: &RenderSpec, model: &Model) -> Option<String> {
+    (render.lights.0 == puppetry_render::LightRig::Scene && model.asset.light_instances.is_empty())
+        .then(|| {
+            format!(
+                "{}: lights scene: the file places no KHR_lights_punctual lights; \
+                 only the ambient light remains (as with lights none)",
+                model.asset.source.display()
+            )
+        })
 }
 
 /// The times the animated bounds are taken at: `extra` (the times that will be shown),

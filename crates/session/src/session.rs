@@ -234,6 +234,11 @@ impl RenderSession {
         bound_times: &[f32],
     ) -> Result<Self, RenderSessionError> {
         render.validate().map_err(RenderSessionError::Settings)?;
+        if let Some(note) = crate::picture::lights_note(render, &model) {
+            log::warn!("{note}");
+        }
+        let mut model = model;
+        model.apply_variant(render.variant.as_deref())?;
         let weight_joint = model.shading_joint(&render.shading)?;
         let mut animator = Animator::new(model, pose)?;
         let gpu = Gpu::new(&render.adapter.0)?;

@@ -2,6 +2,7 @@
 //! tone curve, exposure, shading view and the adapter. Shared by `render`, `view` and
 //! suite cases; the one camera framing.
 
+use super::value::LightsArg;
 use super::value::{
     Adapter, BackgroundArg, Exposure, Msaa, OnOff, Overlays, Preset, ShadingArg, Size,
     ToneMappingArg, Vec3Arg,
@@ -63,6 +64,15 @@ pub struct RenderSpec {
         allow_hyphen_values = true
     )]
     pub exposure: Exposure,
+    /// Direct lights: studio (key with shadow map + fill), scene (the file's
+    /// KHR_lights_punctual lights, spec units: candela, lux), none (ambient only).
+    #[arg(long, default_value_t = RenderSpec::default().lights, value_name = "RIG")]
+    pub lights: LightsArg,
+    /// Material variant (KHR_materials_variants) by name, as `info` lists them (default:
+    /// the file's own materials).
+    #[arg(long, value_name = "NAME", value_parser = parse_variant)]
+    #[serde(deserialize_with = "de_variant")]
+    pub variant: Option<String>,
     /// Shading: lit, or a debug view: base-color (unlit, not tone mapped), normals,
     /// tangents, uv0, metallic, roughness, occlusion, emissive; or a skin view with a
     /// legend: weights=JOINT (that joint's weights, 0..1 heat map; a node name or index),
@@ -123,6 +133,34 @@ fn de_ortho<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<f32>, D::Er
     ortho_value(v).map(Some).map_err(serde::de::Error::custom)
 }
 
+/// Longest variant name `--variant` takes, in bytes.
+pub const MAX_VARIANT_NAME_LEN: usize = 1024;
+
+/// A variant name: not empty, at most [`MAX_VARIANT_NAME_LEN`] bytes. The one rule for
+/// `--variant` and `variant`; whether the model has it is checked once it is loaded
+/// ([`crate::Model::variant_index`]).
+fn variant_value(s: &str) -> Result<String, String> {
+    if s.is_empty() {
+        Err("bad variant \"\": give a variant name (`puppetry info` lists them)".into())
+    } else if s.len() > MAX_VARIANT_NAME_LEN {
+        Err(format!(
+            "bad variant: {} bytes, longer than the limit of {MAX_VARIANT_NAME_LEN}",
+            s.len()
+        ))
+    } else {
+        Ok(s.to_owned())
+    }
+}
+
+fn parse_variant(s: &str) -> Result<String, String> {
+    variant_value(s)
+}
+
+fn de_variant<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<String>, D::Error> {
+    let v = String::deserialize(d)?;
+    variant_value(&v).map(Some).map_err(serde::de::Error::custom)
+}
+
 impl Default for RenderSpec {
     fn default() -> Self {
         Self {
@@ -142,6 +180,8 @@ impl Default for RenderSpec {
             msaa: Msaa::X1,
             tone_mapping: ToneMappingArg::default(),
             exposure: Exposure::default(),
+            lights: LightsArg::default(),
+            variant: None,
             shading: ShadingArg::default(),
             adapter: Adapter(puppetry_render::AdapterChoice::Auto),
         }

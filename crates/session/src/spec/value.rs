@@ -553,6 +553,40 @@ impl<'de> Deserialize<'de> for ToneMappingArg {
     }
 }
 
+/// The direct lights: `studio` (the key light with its shadow map, and the fill; the
+/// default), `scene` (the file's `KHR_lights_punctual` lights) or `none` (the ambient
+/// term alone). See [`puppetry_render::LightRig`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LightsArg(pub puppetry_render::LightRig);
+
+impl FromStr for LightsArg {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        use puppetry_render::LightRig as L;
+        let name = s.trim();
+        L::ALL
+            .into_iter()
+            .find(|l| l.name().eq_ignore_ascii_case(name))
+            .map(Self)
+            .ok_or_else(|| {
+                let names: Vec<&str> = L::ALL.iter().map(|l| l.name()).collect();
+                format!("bad lights {s:?}: expected {}", names.join(", "))
+            })
+    }
+}
+
+impl fmt::Display for LightsArg {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.0.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for LightsArg {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        from_text(d)
+    }
+}
+
 /// What the PBR pass shows: `lit` (the default) or a debug view by name (see
 /// [`puppetry_render::ShadingView`]), written `VIEW` or `VIEW=ARGUMENT`. Only `weights`
 /// takes an argument, and needs one: `weights=JOINT`, a node name or index, resolved once

@@ -45,6 +45,13 @@ pub fn show(ui: &mut egui::Ui, v: &mut Viewer, commands: &mut Vec<Command>) {
                         variant(ui, &v.scene.model.asset.variants, &mut v.shown.settings)
                     });
             }
+            if !v.scene.model.asset.variants.is_empty() {
+                egui::CollapsingHeader::new("Material variant")
+                    .default_open(true)
+                    .show(ui, |ui| {
+                        variant(ui, &v.scene.model.asset.variants, &mut v.shown.settings)
+                    });
+            }
             egui::CollapsingHeader::new("Camera")
                 .default_open(false)
                 .show(ui, |ui| camera(ui, &v.view, commands));
@@ -221,6 +228,14 @@ fn picture(ui: &mut egui::Ui, skeleton: &puppetry_rig::Skeleton, shown: &mut Sho
                 ui.selectable_value(&mut settings.tone_mapping.0, t, t.name());
             }
         });
+    // `--lights`: studio, the file's punctual lights, or none.
+    egui::ComboBox::from_label("Lights")
+        .selected_text(settings.lights.0.name())
+        .show_ui(ui, |ui| {
+            for l in puppetry_session::gpu::LightRig::ALL {
+                ui.selectable_value(&mut settings.lights.0, l, l.name());
+            }
+        });
     let mut exposure = settings.exposure.0;
     let slider = egui::Slider::new(&mut exposure, 1.0 / 64.0..=64.0)
         .logarithmic(true)
@@ -312,6 +327,19 @@ fn morphs(ui: &mut egui::Ui, scene: &mut Scene, shown: &Shown) {
     if scene.morph_overrides.contains_key(&node) && ui.button("Back to the clip").clicked() {
         scene.morph_overrides.remove(&node);
     }
+}
+
+/// `--variant`: the file's own materials or one of its KHR_materials_variants (the viewer
+/// applies a change and uploads the model again before the next frame).
+fn variant(ui: &mut egui::Ui, variants: &[String], settings: &mut puppetry_session::RenderSpec) {
+    egui::ComboBox::from_label("Variant")
+        .selected_text(settings.variant.as_deref().unwrap_or("(file's materials)"))
+        .show_ui(ui, |ui| {
+            ui.selectable_value(&mut settings.variant, None, "(file's materials)");
+            for name in variants {
+                ui.selectable_value(&mut settings.variant, Some(name.clone()), name);
+            }
+        });
 }
 
 /// `--variant`: the file's own materials or one of its KHR_materials_variants (the viewer

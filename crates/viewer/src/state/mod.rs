@@ -144,6 +144,9 @@ pub struct Viewer {
     watched: Vec<(PathBuf, Option<SystemTime>)>,
     actions: Vec<Action>,
     reupload: bool,
+    /// The material variant the model's asset holds now (`shown.settings.variant` once
+    /// [`Viewer::take_reupload`] has applied it).
+    applied_variant: Option<String>,
     shots: u32,
     screenshots: Vec<PathBuf>,
 }
@@ -183,6 +186,8 @@ impl Viewer {
         // selection, so picking another joint (tree or view) switches the heat map.
         let weight_joint = scene.model.shading_joint(&options.render.shading)?;
         let settings = options.render.clone();
+        // `--variant`: an unknown name is an error here, as in `puppetry render`.
+        scene.model.apply_variant(settings.variant.as_deref())?;
         let size = settings.size;
         let mut v = Self {
             panels: PanelState::new(options.model.as_deref(), pose.solver.0),
@@ -202,9 +207,11 @@ impl Viewer {
             watched: Vec::new(),
             actions: Vec::new(),
             reupload: false,
+            applied_variant: None,
             shots: 0,
             screenshots: Vec::new(),
         };
+        v.applied_variant = v.shown.settings.variant.clone();
         v.shown.set_eval(eval);
         v.update_bounds();
         v.view.camera = v.shown.settings.camera_for(v.shown.bounds);
@@ -232,9 +239,33 @@ impl Viewer {
         std::mem::take(&mut self.actions)
     }
 
-    /// True once after the model changed (the GPU model must be uploaded again).
+    /// True once after the model changed (the GPU model must be uploaded again): a reload,
+    /// or another material variant chosen in the panel (applied here).
     pub fn take_reupload(&mut self) -> bool {
-        std::mem::take(&mut self.reupload)
+        let variant_changed = self.sync_variant();
+        std::mem::take(&mut self.reupload) || variant_changed
+    }
+
+    /// Applies `shown.settings.variant` to the model when it changed; an unknown name
+    /// (a reloaded model without it) is shown as an error and the file's materials stay.
+    fn sync_variant(&mut self) -> bool {
+        if self.applied_variant == self.shown.settings.variant {
+            return false;
+        }
+        let wanted = self.shown.settings.variant.clone();
+        match self.scene.model.apply_variant(wanted.as_deref()) {
+            Ok(()) => {
+                self.applied_variant = wanted;
+                true
+            }
+            Err(e) => {
+                self.error(e.to_string());
+                self.shown.settings.variant = None;
+                self.scene.model.asset.apply_variant(None);
+                self.applied_variant = None;
+                true
+            }
+        }
     }
 
     /// The 3-D view's size in pixels at this scale (the picture settings follow it).
@@ -433,6 +464,8 @@ impl Viewer {
         match loaded {
             Ok((s, e)) => {
                 self.scene = s;
+                // The new model has the file's own materials: apply the variant again.
+                self.applied_variant = None;
                 self.shown.set_eval(e);
                 self.shown.selected = None;
                 self.shown.dof_axes = puppetry_session::dof_axes(&self.scene.model.constraints);
