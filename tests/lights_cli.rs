@@ -210,15 +210,16 @@ fn variants_change_the_panels_base_colour() {
             );
         }
     }
-    // Lit, the colour stays the variant's.
+    // Lit (studio key and fill, and a white specular highlight on top: red measures
+    // [235, 118, 117]), the hue stays the variant's.
     let red = panel_pixel("lit-red", &["--variant", "red"]);
     assert!(
-        red[0] > 2 * red[1] && red[0] > 2 * red[2],
+        red[0] > red[1] + 80 && red[0] > red[2] + 80,
         "lit red {red:?}"
     );
     let blue = panel_pixel("lit-blue", &["--variant", "blue"]);
     assert!(
-        blue[2] > 2 * blue[0] && blue[2] > blue[1],
+        blue[2] > blue[0] + 60 && blue[2] > blue[1] + 30,
         "lit blue {blue:?}"
     );
 }
