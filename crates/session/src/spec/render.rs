@@ -158,7 +158,9 @@ fn parse_variant(s: &str) -> Result<String, String> {
 
 fn de_variant<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<String>, D::Error> {
     let v = String::deserialize(d)?;
-    variant_value(&v).map(Some).map_err(serde::de::Error::custom)
+    variant_value(&v)
+        .map(Some)
+        .map_err(serde::de::Error::custom)
 }
 
 impl Default for RenderSpec {

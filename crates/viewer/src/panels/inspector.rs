@@ -45,13 +45,6 @@ pub fn show(ui: &mut egui::Ui, v: &mut Viewer, commands: &mut Vec<Command>) {
                         variant(ui, &v.scene.model.asset.variants, &mut v.shown.settings)
                     });
             }
-            if !v.scene.model.asset.variants.is_empty() {
-                egui::CollapsingHeader::new("Material variant")
-                    .default_open(true)
-                    .show(ui, |ui| {
-                        variant(ui, &v.scene.model.asset.variants, &mut v.shown.settings)
-                    });
-            }
             egui::CollapsingHeader::new("Camera")
                 .default_open(false)
                 .show(ui, |ui| camera(ui, &v.view, commands));
@@ -327,19 +320,6 @@ fn morphs(ui: &mut egui::Ui, scene: &mut Scene, shown: &Shown) {
     if scene.morph_overrides.contains_key(&node) && ui.button("Back to the clip").clicked() {
         scene.morph_overrides.remove(&node);
     }
-}
-
-/// `--variant`: the file's own materials or one of its KHR_materials_variants (the viewer
-/// applies a change and uploads the model again before the next frame).
-fn variant(ui: &mut egui::Ui, variants: &[String], settings: &mut puppetry_session::RenderSpec) {
-    egui::ComboBox::from_label("Variant")
-        .selected_text(settings.variant.as_deref().unwrap_or("(file's materials)"))
-        .show_ui(ui, |ui| {
-            ui.selectable_value(&mut settings.variant, None, "(file's materials)");
-            for name in variants {
-                ui.selectable_value(&mut settings.variant, Some(name.clone()), name);
-            }
-        });
 }
 
 /// `--variant`: the file's own materials or one of its KHR_materials_variants (the viewer
