@@ -234,7 +234,8 @@ fn pointers_json(a: &puppetry_session::gltf::Asset) -> Value {
         .channels
         .iter()
         .map(|c| {
-            let mut v = json!({"animation": c.animation, "channel": c.channel, "pointer": c.pointer});
+            let mut v =
+                json!({"animation": c.animation, "channel": c.channel, "pointer": c.pointer});
             match &c.used {
                 PointerUse::Node { node, path } => {
                     v["node"] = json!(node);

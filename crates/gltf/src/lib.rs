@@ -28,13 +28,13 @@ mod warning;
 
 pub use asset::*;
 pub use error::{ExportError, ImportError, ImportErrorKind};
-pub use property::{
-    AnimatedProperty, MAX_POINTER_LEN, MaterialField, PointerChannel, PointerUse, PropertyAnimation,
-    PropertyTarget, TextureSlot,
-};
 pub use export::export_glb;
 pub use import::{
     DEFAULT_MAX_TEXTURE_DIMENSION, ImportOptions, MAX_LIGHTS, MAX_SCENE_LIGHTS,
     MAX_TRANSFORM_MAGNITUDE, MAX_VARIANTS, SUPPORTED_EXTENSIONS, import, import_slice,
+};
+pub use property::{
+    AnimatedProperty, MAX_POINTER_LEN, MaterialField, PointerChannel, PointerUse,
+    PropertyAnimation, PropertyTarget, TextureSlot,
 };
 pub use warning::{ImportWarning, WarningCode};
