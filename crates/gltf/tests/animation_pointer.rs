@@ -407,7 +407,16 @@ fn bad_pointers_and_accessors_are_errors_naming_the_place() {
         )],
     );
     d.json["animations"][1]["channels"][0]["target"] = json!({"path": "pointer"});
-    let e = load(&d).expect_err("no extension");
-    assert!(e.contains("no KHR_animation_pointer"), "{e}");
+    // Tolerated like any other unknown path: skipped with a warning at the path.
+    let a = load(&d).expect("path pointer without the extension is skipped");
+    assert!(
+        a.warnings
+            .iter()
+            .any(|w| w.code == puppetry_gltf::WarningCode::UnknownChannelPath
+                && w.pointer == "/animations/1/channels/0/target/path"
+                && w.message.contains("without a KHR_animation_pointer")),
+        "{:?}",
+        a.warnings
+    );
     let _: Value = d.json;
 }

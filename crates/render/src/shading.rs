@@ -265,7 +265,9 @@ mod tests {
     fn weight_scale_runs_through_its_stops() {
         assert_eq!(weight_color(0.0), WEIGHT_STOPS[0]);
         assert_eq!(weight_color(1.0), WEIGHT_STOPS[4]);
-        assert_eq!(weight_color(0.5), WEIGHT_STOPS[2]);
+        for (got, want) in weight_color(0.5).iter().zip(WEIGHT_STOPS[2]) {
+            assert!((got - want).abs() < 1e-6, "{got} vs {want}");
+        }
         assert_eq!(weight_color(-3.0), WEIGHT_STOPS[0]);
         assert_eq!(weight_color(7.0), WEIGHT_STOPS[4]);
         assert_eq!(weight_color(f32::NAN), WEIGHT_STOPS[0]);

@@ -73,10 +73,15 @@ impl<'a> Ctx<'a> {
                     .and_then(|e| e.animation_pointer.as_ref())
                     .map(|p| p.pointer.as_str())
                 else {
-                    return Err(invalid(
-                        format!("{cptr}/target"),
-                        "target path is \"pointer\" but the target has no KHR_animation_pointer extension with a pointer",
-                    ));
+                    // Tolerated like any other path this importer cannot follow.
+                    self.warnings.push(
+                        W::UnknownChannelPath,
+                        format!("{cptr}/target/path"),
+                        format!(
+                            "{label} channel {c}: target path \"pointer\" without a KHR_animation_pointer extension naming the pointer; the channel is skipped"
+                        ),
+                    );
+                    continue;
                 };
                 let target = pointers::parse(doc, pointer_cx.materials, pointer, &at)?;
                 let record = |used: PointerUse| PointerChannel {
