@@ -263,14 +263,20 @@ mod tests {
 
     #[test]
     fn weight_scale_runs_through_its_stops() {
-        assert_eq!(weight_color(0.0), WEIGHT_STOPS[0]);
-        assert_eq!(weight_color(1.0), WEIGHT_STOPS[4]);
-        for (got, want) in weight_color(0.5).iter().zip(WEIGHT_STOPS[2]) {
-            assert!((got - want).abs() < 1e-6, "{got} vs {want}");
-        }
-        assert_eq!(weight_color(-3.0), WEIGHT_STOPS[0]);
-        assert_eq!(weight_color(7.0), WEIGHT_STOPS[4]);
-        assert_eq!(weight_color(f32::NAN), WEIGHT_STOPS[0]);
+        // Interpolated in f32: a stop is hit to within rounding, not always bit for bit.
+        let near = |w: f32, want: [f32; 3]| {
+            let got = weight_color(w);
+            assert!(
+                got.iter().zip(want).all(|(g, x)| (g - x).abs() < 1e-6),
+                "weight {w}: {got:?} vs {want:?}"
+            );
+        };
+        near(0.0, WEIGHT_STOPS[0]);
+        near(1.0, WEIGHT_STOPS[4]);
+        near(0.5, WEIGHT_STOPS[2]);
+        near(-3.0, WEIGHT_STOPS[0]);
+        near(7.0, WEIGHT_STOPS[4]);
+        near(f32::NAN, WEIGHT_STOPS[0]);
         let mid = weight_color(0.125);
         for c in 0..3 {
             let want = 0.5 * (WEIGHT_STOPS[0][c] + WEIGHT_STOPS[1][c]);
