@@ -80,14 +80,18 @@ pub(super) fn frames<const K: usize>(job: &mut Skin<'_, K>) {
     each::<K>(blocks..n, job);
 }
 
-/// Panics unless every joint index in `joints` is at most `max`'s lanes, 16 at a time:
-/// AVX2 has no unsigned compare, but a saturating `index − max` is non-zero exactly for
-/// an index above `max`.
+/// Whether every joint index of these vertices is at most `limit` (`max` is `limit` in
+/// every 16-bit lane): a saturating `index − max` is non-zero exactly for an index above
+/// it (AVX2 has no unsigned compare).
 ///
 /// # Safety
 /// AVX2 must be available.
 #[inline(always)]
-unsafe fn check_indices<const K: usize>(joints: &[[u16; K]], max: __m256i, count: usize) {
+pub(super) unsafe fn indices_at_most<const K: usize>(
+    joints: &[[u16; K]],
+    max: __m256i,
+    limit: u16,
+) -> bool {
     let flat = joints.as_flattened();
     let (wide, rest) = flat.as_chunks::<16>();
     let (narrow, rest) = rest.as_chunks::<8>();
@@ -108,7 +112,20 @@ unsafe fn check_indices<const K: usize>(joints: &[[u16; K]], max: __m256i, count
         }
         _mm_testz_si128(bad, bad) == 0
     };
-    if bad || rest.iter().any(|&j| usize::from(j) >= count) {
+    !bad && rest.iter().all(|&j| j <= limit)
+}
+
+/// Panics unless every joint index in `joints` is at most `max`'s lanes, 16 at a time:
+/// AVX2 has no unsigned compare, but a saturating `index − max` is non-zero exactly for
+/// an index above `max`.
+///
+/// # Safety
+/// AVX2 must be available.
+#[inline(always)]
+unsafe fn check_indices<const K: usize>(joints: &[[u16; K]], max: __m256i, count: usize) {
+    let limit = u16::try_from(count.saturating_sub(1)).unwrap_or(u16::MAX);
+    // SAFETY: AVX2 per the contract.
+    if !unsafe { indices_at_most(joints, max, limit) } {
         joint_out_of_range(count);
     }
 }

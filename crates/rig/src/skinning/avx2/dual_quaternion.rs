@@ -23,7 +23,9 @@
 //! reciprocal square root estimate and a Newton step (about 1e-6 relative, zero below
 //! `|v|² = f32::MIN_POSITIVE`).
 
-use super::{apply, cofactor_times, load3, load4, normalize8, store3, store4, transpose8};
+use super::{
+    apply, cofactor_times, indices_at_most, load3, load4, normalize8, store3, store4, transpose8,
+};
 // Relative paths (not `crate::skinning`), so that a benchmark harness outside the
 // repository can include the skinning module by path.
 use super::super::Skin;
@@ -78,37 +80,6 @@ pub(in super::super) unsafe fn blocks<const K: usize>(job: &mut Skin<'_, K, Join
             }
         }
     }
-}
-
-/// Whether every joint index of these vertices is at most `limit` (`max` is `limit` in
-/// every 16-bit lane): a saturating `index − max` is non-zero exactly for an index above
-/// it (AVX2 has no unsigned compare).
-///
-/// # Safety
-/// AVX2 must be available.
-#[inline(always)]
-unsafe fn indices_at_most<const K: usize>(joints: &[[u16; K]], max: __m256i, limit: u16) -> bool {
-    let flat = joints.as_flattened();
-    let (wide, rest) = flat.as_chunks::<16>();
-    let (narrow, rest) = rest.as_chunks::<8>();
-    // SAFETY: each load reads one chunk; AVX2 per the contract.
-    let bad = unsafe {
-        let mut bad = _mm256_setzero_si256();
-        for c in wide {
-            let v = _mm256_loadu_si256(c.as_ptr().cast());
-            bad = _mm256_or_si256(bad, _mm256_subs_epu16(v, max));
-        }
-        let mut bad = _mm_or_si128(
-            _mm256_castsi256_si128(bad),
-            _mm256_extracti128_si256::<1>(bad),
-        );
-        for c in narrow {
-            let v = _mm_loadu_si128(c.as_ptr().cast());
-            bad = _mm_or_si128(bad, _mm_subs_epu16(v, _mm256_castsi256_si128(max)));
-        }
-        _mm_testz_si128(bad, bad) == 0
-    };
-    !bad && rest.iter().all(|&j| j <= limit)
 }
 
 /// The weights of 8 vertices as `K` rows, weight `k` of vertex `l` in lane `l` of row `k`.
