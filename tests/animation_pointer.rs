@@ -14,6 +14,9 @@ use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// One pointer channel: `(pointer, interpolation, times, accessor type, values)`.
+type Channel<'a> = (&'a str, &'a str, &'a [f32], &'a str, &'a [f32]);
+
 fn puppetry(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_puppetry"))
         .args(args)
@@ -120,7 +123,7 @@ impl Gltf {
     }
 
     /// An animation of `(pointer, interpolation, times, kind, values)` channels.
-    fn animate(&mut self, name: &str, channels: &[(&str, &str, &[f32], &str, &[f32])]) {
+    fn animate(&mut self, name: &str, channels: &[Channel<'_>]) {
         let mut chans = Vec::new();
         let mut samplers = Vec::new();
         for (i, (pointer, interpolation, times, kind, values)) in channels.iter().enumerate() {

@@ -14,6 +14,9 @@ use puppetry_gltf::{
 use serde_json::{Value, json};
 use std::path::Path;
 
+/// One pointer channel: `(pointer, interpolation, times, accessor type, values)`.
+type Channel<'a> = (&'a str, &'a str, &'a [f32], &'a str, &'a [f32]);
+
 fn f32s(v: &[f32]) -> Vec<u8> {
     v.iter().flat_map(|x| x.to_le_bytes()).collect()
 }
@@ -34,7 +37,7 @@ fn floats(d: &mut Doc, kind: &str, values: &[f32]) -> usize {
 }
 
 /// Adds an animation of pointer channels `(pointer, interpolation, times, kind, values)`.
-fn animate(d: &mut Doc, name: &str, channels: &[(&str, &str, &[f32], &str, &[f32])]) {
+fn animate(d: &mut Doc, name: &str, channels: &[Channel<'_>]) {
     let mut chans = Vec::new();
     let mut samplers = Vec::new();
     for (i, (pointer, interpolation, times, kind, values)) in channels.iter().enumerate() {

@@ -36,7 +36,7 @@ pub enum RetargetFailure {
         /// The target model.
         target_file: PathBuf,
         /// What is wrong.
-        error: RetargetError,
+        error: Box<RetargetError>,
     },
 }
 
@@ -114,7 +114,7 @@ pub fn retarget(
         source_file: source.asset.source.clone(),
         clip: clip.to_string(),
         target_file: target.asset.source.clone(),
-        error,
+        error: Box::new(error),
     };
     let retargeter = Retargeter::new(ss, ts, &joint_map).map_err(failed)?;
     let retargeted = retargeter

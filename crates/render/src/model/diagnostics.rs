@@ -51,7 +51,9 @@ pub(crate) fn vertex_diagnostics(
             }
             sum += s.weight;
         }
-        if !((sum - 1.0).abs() <= WEIGHT_SUM_TOLERANCE) {
+        // Written so that a NaN sum is not "within" and counts as bad.
+        let sum_within = (sum - 1.0).abs() <= WEIGHT_SUM_TOLERANCE;
+        if !sum_within {
             bad = true;
         }
         let weight = if weight.is_finite() {
