@@ -421,3 +421,167 @@ fn bad_input_exits_2_naming_the_problem() {
     );
     assert!(!o.exists(), "nothing written on failure");
 }
+
+/// Compares a `pose --json` document's numbers with golden `name` (1e-5).
+fn same_pose(got: &Value, name: &str) {
+    let golden = root().join(format!("tests/retarget/{name}.pose.json"));
+    let want: Value =
+        serde_json::from_slice(&std::fs::read(&golden).expect("golden")).expect("golden json");
+    let (a, b) = (numbers(got), numbers(&want));
+    assert_eq!(a.len(), b.len(), "{name}: a different pose document shape");
+    let worst = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-5, "{name}: pose differs by {worst}");
+}
+
+/// `--retarget-from` on `pose`, `render` and a suite case plays the same clip that
+/// `puppetry retarget` writes: the pose and image goldens of
+/// [`demo_walk_onto_cesiumman_and_back`] hold for the demo's walk retargeted on the fly onto
+/// CesiumMan, and CesiumMan's walk onto the demo.
+#[test]
+fn retarget_from_in_pose_render_and_suites_matches_the_retarget_command() {
+    let dir = temp("from");
+    let walk_on_cesium = [
+        CESIUM,
+        "--retarget-from",
+        "assets/demo.glb",
+        "--map",
+        CESIUM_MAP,
+        "--clip",
+        "Walk",
+        "--time",
+        "0.25",
+    ];
+    let out = puppetry(&[&["pose"][..], &walk_on_cesium, &["--json"]].concat());
+    let got: Value = serde_json::from_slice(&ok(&out).stdout).expect("pose json");
+    assert_eq!(got["clip"]["name"], "Walk (retargeted from demo.glb)");
+    assert_eq!(got["clip"]["index"], 1, "after CesiumMan's own clip");
+    same_pose(&got, "demo-walk-on-cesiumman@0.25");
+
+    // Onto the demo character: CesiumMan's walk.
+    let out = puppetry(&[
+        "pose",
+        "assets/demo.glb",
+        "--retarget-from",
+        CESIUM,
+        "--source-map",
+        CESIUM_MAP,
+        "--clip",
+        "0",
+        "--time",
+        "1",
+        "--json",
+    ]);
+    let got: Value = serde_json::from_slice(&ok(&out).stdout).expect("pose json");
+    same_pose(&got, "cesiumman-walk-on-demo@1");
+
+    let png = dir.join("render.png");
+    let size = ["--size", "128x128", "--camera", "front", "-o", s(&png)];
+    ok(&puppetry(
+        &[&["render"][..], &walk_on_cesium, &size].concat(),
+    ));
+    let golden = root().join("tests/retarget/demo-walk-on-cesiumman@0.25.png");
+    let diff =
+        |a: &Path, b: &Path| puppetry(&["diff", s(a), s(b), "--mean", "0.005", "--p99", "0.05"]);
+    ok(&diff(&golden, &png));
+
+    // A suite case: `retarget_from` and `map` relative to the suite file.
+    let suite_dir = dir.join("suite");
+    std::fs::create_dir_all(suite_dir.join("golden")).expect("dir");
+    std::fs::copy(root().join(CESIUM_MAP), suite_dir.join("cesium.toml")).expect("copy");
+    std::fs::copy(root().join("assets/demo.glb"), suite_dir.join("demo.glb")).expect("copy");
+    std::fs::copy(&golden, suite_dir.join("golden/walk-on-cesium@0.25.png")).expect("copy");
+    let cesium = root().join(CESIUM);
+    let suite = suite_dir.join("suite.toml");
+    std::fs::write(
+        &suite,
+        format!(
+            "[[case]]\nname = \"walk-on-cesium\"\nmodel = {:?}\nretarget_from = \"demo.glb\"\n\
+             map = \"cesium.toml\"\nclip = \"Walk\"\ntimes = [0.25]\nsize = \"128x128\"\n\
+             camera = \"front\"\nthreshold = {{ mean = 0.005, p99 = 0.05 }}\n",
+            s(&cesium)
+        ),
+    )
+    .expect("suite");
+    let out = puppetry(&["test", s(&suite), "--out", s(&dir.join("out"))]);
+    assert!(
+        out.status.success(),
+        "suite failed ({:?}): {}{}",
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+
+    // Bad input names the option and exits 2.
+    fails(
+        &puppetry(&[
+            "render",
+            CESIUM,
+            "--retarget-from",
+            "assets/demo.glb",
+            "-o",
+            s(&png),
+        ]),
+        2,
+        "retarget_from needs clip",
+    );
+    fails(
+        &puppetry(&[
+            "render",
+            CESIUM,
+            "--map",
+            CESIUM_MAP,
+            "--clip",
+            "0",
+            "-o",
+            s(&png),
+        ]),
+        2,
+        "map and source_map are joint maps for retarget_from",
+    );
+    fails(
+        &puppetry(&[
+            "render",
+            CESIUM,
+            "--retarget-from",
+            "no-such.bvh",
+            "--clip",
+            "0",
+            "-o",
+            s(&png),
+        ]),
+        2,
+        "no-such.bvh",
+    );
+    // CesiumMan has no Hips without its map file.
+    fails(
+        &puppetry(&[
+            "render",
+            CESIUM,
+            "--retarget-from",
+            "assets/demo.glb",
+            "--clip",
+            "Walk",
+            "-o",
+            s(&png),
+        ]),
+        2,
+        "the target skeleton has no Hips joint",
+    );
+    std::fs::write(
+        &suite,
+        format!(
+            "[[case]]\nname = \"x\"\nmodel = {:?}\nretarget_from = \"demo.glb\"\ntimes = [0]\n",
+            s(&cesium)
+        ),
+    )
+    .expect("suite");
+    fails(
+        &puppetry(&["test", s(&suite), "--out", s(&dir.join("out2"))]),
+        2,
+        "retarget_from needs clip",
+    );
+}

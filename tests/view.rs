@@ -70,11 +70,23 @@ fn read(path: &Path) -> image::RgbaImage {
 }
 
 fn assert_matches_render(model_path: &str, clip: &str, time: &str, size: &str) {
-    let d = temp(&format!("{clip}-{time}"));
+    assert_matches_render_with(model_path, clip, time, size, &[]);
+}
+
+/// As [`assert_matches_render`], with `extra` options given to both commands.
+fn assert_matches_render_with(
+    model_path: &str,
+    clip: &str,
+    time: &str,
+    size: &str,
+    extra: &[&str],
+) {
+    let d = temp(&format!("{clip}-{time}-{}", extra.len()));
     let view = d.join("view.png");
     let render = d.join("render.png");
-    let base = [model_path, "--clip", clip, "--time", time, "--size", size];
-    let mut args = base.to_vec();
+    let mut base = vec![model_path, "--clip", clip, "--time", time, "--size", size];
+    base.extend_from_slice(extra);
+    let mut args = base.clone();
     args.extend([
         "--screenshot",
         view.to_str().unwrap(),
@@ -82,7 +94,7 @@ fn assert_matches_render(model_path: &str, clip: &str, time: &str, size: &str) {
         "3",
     ]);
     ok(&puppetry(&[&["view"], args.as_slice()].concat(), true));
-    let mut args = base.to_vec();
+    let mut args = base.clone();
     args.extend(["-o", render.to_str().unwrap()]);
     ok(&puppetry(&[&["render"], args.as_slice()].concat(), false));
     let (a, b) = (read(&view), read(&render));
@@ -102,6 +114,23 @@ fn screenshot_matches_render_cesium_man() {
 #[test]
 fn screenshot_matches_render_fox_wide() {
     assert_matches_render(&model("Fox/Fox.glb"), "Walk", "0.3", "320x200");
+}
+
+/// `--retarget-from`: the demo's walk played on CesiumMan in the viewer, as `render` draws it.
+#[test]
+fn screenshot_matches_render_retargeted_walk() {
+    assert_matches_render_with(
+        &model("CesiumMan/CesiumMan.glb"),
+        "Walk",
+        "0.25",
+        "160x160",
+        &[
+            "--retarget-from",
+            "assets/demo.glb",
+            "--map",
+            "assets/retarget/cesiumman.toml",
+        ],
+    );
 }
 
 #[test]

@@ -189,7 +189,7 @@ pub enum RetargetError {
     },
     /// Too many frames or keys.
     #[error(
-        "{frames} frames × {joints} joints is over the limits ({MAX_FRAMES} frames, {MAX_KEYS} keys); lower --fps"
+        "{frames} frames × {joints} joints is over the limits ({MAX_FRAMES} frames, {MAX_KEYS} keys); lower the sampling rate (--retarget-fps)"
     )]
     TooLarge {
         /// Frames asked for.

@@ -108,6 +108,10 @@ pub enum ModelError {
     /// The script could not be loaded, or failed.
     #[error(transparent)]
     Script(Box<puppetry_script::ScriptError>),
+    /// `--retarget-from`: the source, its clip, a map file or the skeletons do not allow
+    /// retargeting.
+    #[error(transparent)]
+    Retarget(Box<crate::retarget::RetargetFailure>),
     /// Sampling or blending the clip layers failed (a clip index out of range, a bad
     /// weight, a result that overflowed).
     #[error("{file}: {source}")]
@@ -284,6 +288,62 @@ impl Model {
         let v = self.variant_index(name)?;
         self.asset.apply_variant(v);
         Ok(())
+    }
+
+    /// Adds `clip` to the model's clips (prepared for sampling like the file's own) and
+    /// returns its index.
+    ///
+    /// # Errors
+    /// [`ModelError::Animation`] for a clip that cannot be prepared (the model is unchanged).
+    pub fn add_clip(&mut self, clip: anim::Clip) -> Result<usize, ModelError> {
+        self.asset.clips.push(clip);
+        match anim::LayerStack::new(&self.asset.skeleton, &self.asset.clips) {
+            Ok(layers) => {
+                self.layers = Mutex::new(layers);
+                Ok(self.asset.clips.len() - 1)
+            }
+            Err(anim::LayerStackError::Animation { clip, source }) => {
+                self.asset.clips.pop();
+                Err(ModelError::Animation {
+                    file: self.asset.source.clone(),
+                    clip,
+                    source,
+                })
+            }
+        }
+    }
+
+    /// The clip `pose` plays, as an index: `pose.clip` of this model; or, with
+    /// `pose.retarget.retarget_from`, that clip of the source model retargeted onto this
+    /// one and added to its clips as `CLIP (retargeted from FILE)`. `None` without a clip.
+    ///
+    /// # Errors
+    /// No such clip; a bad source, map file or skeleton ([`ModelError::Retarget`]).
+    pub fn pose_clip(&mut self, pose: &PoseSpec) -> Result<Option<usize>, ModelError> {
+        let Some(clip) = &pose.clip else {
+            return Ok(None);
+        };
+        let Some(from) = pose.retarget.retarget_from.as_deref() else {
+            return self.clip_index(clip).map(Some);
+        };
+        let source = Self::load(from, &ModelSpec::default())?;
+        let clip_name = &source.asset.clips[source.clip_index(clip)?].name;
+        let file = from.file_name().map_or_else(
+            || from.display().to_string(),
+            |f| f.to_string_lossy().into_owned(),
+        );
+        let name = format!("{clip_name} (retargeted from {file})");
+        let result = crate::retarget::retarget(&source, clip, self, &pose.retarget, Some(name))
+            .map_err(|e| ModelError::Retarget(Box::new(e)))?;
+        log::info!(
+            "{}: clip {clip} of {} retargeted ({} frames, root scale {:.3}); {}",
+            self.asset.source.display(),
+            from.display(),
+            result.retargeted.frames,
+            result.scale,
+            result.unpaired_note()
+        );
+        self.add_clip(result.retargeted.clip).map(Some)
     }
 
     /// Finds a clip.

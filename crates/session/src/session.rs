@@ -77,13 +77,9 @@ impl Animator {
     /// # Errors
     /// A clip the model lacks, chains that do not fit it, a bad script, a spec that breaks
     /// [`PoseSpec::validate`].
-    pub fn new(model: Model, pose: &PoseSpec) -> Result<Self, ModelError> {
+    pub fn new(mut model: Model, pose: &PoseSpec) -> Result<Self, ModelError> {
         pose.validate().map_err(ModelError::Spec)?;
-        let clip = pose
-            .clip
-            .as_ref()
-            .map(|c| model.clip_index(c))
-            .transpose()?;
+        let clip = model.pose_clip(pose)?;
         let problems = model.ik_problems(pose)?;
         let mut script = pose
             .script

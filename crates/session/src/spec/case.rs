@@ -1,8 +1,9 @@
-//! A suite case's options: [`ModelSpec`], [`PoseSpec`] and [`RenderSpec`] read from one TOML
+//! A suite case's options: [`ModelSpec`], [`PoseSpec`] (with its [`RetargetSpec`]) and
+//! [`RenderSpec`] read from one TOML
 //! table, each key routed to the spec that declares it (a flatten that keeps every key's span
 //! and refuses unknown keys, which serde's own `flatten` does not).
 
-use super::{ModelSpec, PoseSpec, RenderSpec};
+use super::{ModelSpec, PoseSpec, RenderSpec, RetargetSpec};
 use puppetry_regress::OptionsError;
 use serde::Deserialize;
 use serde::de::{self, Visitor};
@@ -69,6 +70,7 @@ impl CaseSpec {
     pub fn keys() -> Vec<&'static str> {
         let mut k: Vec<&'static str> = field_names::<ModelSpec>().to_vec();
         k.extend(field_names::<PoseSpec>());
+        k.extend(field_names::<RetargetSpec>());
         k.extend(field_names::<RenderSpec>());
         k
     }
@@ -86,12 +88,18 @@ fn read<'a, T: Deserialize<'a>>(
 impl puppetry_regress::CaseOptions for CaseSpec {
     fn from_table(table: puppetry_regress::CaseTable<'_>) -> Result<Self, OptionsError> {
         let span = table.span();
-        let (model_keys, pose_keys, render_keys) = (
+        let (model_keys, pose_keys, retarget_keys, render_keys) = (
             field_names::<ModelSpec>(),
             field_names::<PoseSpec>(),
+            field_names::<RetargetSpec>(),
             field_names::<RenderSpec>(),
         );
-        let (mut m, mut p, mut r) = (DeTable::new(), DeTable::new(), DeTable::new());
+        let (mut m, mut p, mut t, mut r) = (
+            DeTable::new(),
+            DeTable::new(),
+            DeTable::new(),
+            DeTable::new(),
+        );
         let mut unknown = None;
         for (k, v) in table.into_inner() {
             let name: &str = k.get_ref().as_ref();
@@ -99,6 +107,8 @@ impl puppetry_regress::CaseOptions for CaseSpec {
                 m.insert(k, v);
             } else if pose_keys.contains(&name) {
                 p.insert(k, v);
+            } else if retarget_keys.contains(&name) {
+                t.insert(k, v);
             } else if render_keys.contains(&name) {
                 r.insert(k, v);
             } else if unknown.is_none() {
@@ -119,9 +129,11 @@ impl puppetry_regress::CaseOptions for CaseSpec {
                 span: Some(k.span()),
             });
         }
+        let mut pose: PoseSpec = read(span.clone(), p)?;
+        pose.retarget = read(span.clone(), t)?;
         Ok(Self {
             model: read(span.clone(), m)?,
-            pose: read(span.clone(), p)?,
+            pose,
             render: read(span, r)?,
         })
     }
@@ -133,6 +145,16 @@ impl puppetry_regress::CaseOptions for CaseSpec {
         }
         if let Some(s) = self.pose.script.as_mut() {
             out.push(("script", s));
+        }
+        let r = &mut self.pose.retarget;
+        if let Some(s) = r.retarget_from.as_mut() {
+            out.push(("retarget_from", s));
+        }
+        if let Some(s) = r.map.as_mut() {
+            out.push(("map", s));
+        }
+        if let Some(s) = r.source_map.as_mut() {
+            out.push(("source_map", s));
         }
         out
     }

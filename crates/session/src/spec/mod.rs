@@ -5,7 +5,9 @@
 //! ```text
 //!  ModelSpec  { scene, rig, bvh_scale }                           info pose render bake view suite
 //!  PoseSpec   { clip, ik[], solver, ik_weight, ik_tolerance,      pose render bake view suite
-//!               ik_iterations, script, skinning }
+//!               ik_iterations, script, skinning,
+//!               retarget: RetargetSpec { retarget_from, map,      pose render view suite
+//!                 source_map, root_motion, foot_ik, retarget_fps } (also `retarget`)
 //!  RenderSpec { size, camera, eye, look_at, up, fov, ortho,       render view suite
 //!               overlay, background, floor, msaa, tone_mapping,
 //!               exposure, shading, adapter }

@@ -2,6 +2,7 @@
 //! script on top of it ([`PoseSpec`]). Shared by `info`, `pose`, `render`, `bake`, `view`
 //! and suite cases.
 
+use super::RetargetSpec;
 use super::value::{Skinning, SolverName, from_text, parse_floats};
 use glam::{Quat, Vec3};
 use serde::{Deserialize, Deserializer};
@@ -252,7 +253,8 @@ pub use puppetry_script::MAX_IK_ITERATIONS;
 #[derive(Clone, Debug, PartialEq, clap::Args, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PoseSpec {
-    /// Clip to play, by name or index (default: the rest pose).
+    /// Clip to play, by name or index (default: the rest pose); with --retarget-from, the
+    /// source's clip.
     #[arg(long)]
     pub clip: Option<ClipRef>,
     /// IK chain and world-space target: ROOT..EFFECTOR=X,Y,Z[@QX,QY,QZ,QW] (repeatable).
@@ -282,6 +284,12 @@ pub struct PoseSpec {
     /// joints twist; scale and shear are blended linearly first).
     #[arg(long, default_value_t = PoseSpec::default().skinning, value_name = "linear|dual-quaternion")]
     pub skinning: Skinning,
+    /// `--clip` taken from another model and retargeted onto this one (`--retarget-from`,
+    /// the joint maps, root motion, foot IK). Suite cases set the same keys flat; the case
+    /// reader routes them here.
+    #[command(flatten)]
+    #[serde(skip)]
+    pub retarget: RetargetSpec,
 }
 
 impl Default for PoseSpec {
@@ -295,6 +303,7 @@ impl Default for PoseSpec {
             ik_iterations: 100,
             script: None,
             skinning: Skinning::default(),
+            retarget: RetargetSpec::default(),
         }
     }
 }
@@ -307,6 +316,23 @@ impl PoseSpec {
     pub fn validate(&self) -> Result<(), String> {
         if self.script.is_some() && (self.clip.is_some() || !self.ik.is_empty()) {
             return Err("script replaces clip and ik: give one or the other".into());
+        }
+        let r = &self.retarget;
+        if r.retarget_from.is_some() && self.clip.is_none() {
+            return Err("retarget_from needs clip: the source's clip to play on this model".into());
+        }
+        if r.retarget_from.is_none() && (r.map.is_some() || r.source_map.is_some()) {
+            return Err("map and source_map are joint maps for retarget_from: give it too".into());
+        }
+        if !(r.retarget_fps.is_finite()
+            && r.retarget_fps > 0.0
+            && r.retarget_fps <= puppetry_retarget::MAX_FPS)
+        {
+            return Err(format!(
+                "bad retarget_fps {}: expected frames per second in (0, {}]",
+                r.retarget_fps,
+                puppetry_retarget::MAX_FPS
+            ));
         }
         if !(0.0..=1.0).contains(&self.ik_weight) {
             return Err(format!(

@@ -162,7 +162,10 @@ impl Viewer {
         let pose = &options.pose;
         let mut scene = Scene::load(options.model.clone(), options.model_spec.clone(), pose)?;
         if let Some(c) = &pose.clip {
-            let i = scene.model.clip_index(c)?;
+            let i = match &scene.retargeted {
+                Some((_, i)) => *i,
+                None => scene.model.clip_index(c)?,
+            };
             scene.select_clip(i);
         }
         scene.playback.time = if options.time.is_finite() {
@@ -450,10 +453,20 @@ impl Viewer {
 
     /// Loads a model (`None`: the demo) with its scene and rig, keeping the playback
     /// state, chains and script; on failure shows the error and keeps the current model.
-    /// Returns true on success.
+    /// A reload of the same model retargets `--retarget-from`'s clip again; another model
+    /// plays its own clips. Returns true on success.
     pub fn open_model(&mut self, path: Option<PathBuf>, spec: ModelSpec) -> bool {
         let name = display_name(path.as_deref());
-        let loaded = Scene::load(path, spec, &self.scene.ik_settings).and_then(|mut s| {
+        let mut settings = self.scene.ik_settings.clone();
+        if path == self.scene.model_path {
+            settings.clip = self.scene.retargeted.as_ref().map(|(c, _)| c.clone());
+        } else if settings.retarget.retarget_from.take().is_some() {
+            settings.retarget = puppetry_session::spec::RetargetSpec::default();
+            self.message(format!(
+                "{name}: plays its own clips (--retarget-from applied to the first model only)"
+            ));
+        }
+        let loaded = Scene::load(path, spec, &settings).and_then(|mut s| {
             s.take_state_from(&self.scene);
             if let Some(old) = &self.scene.script {
                 s.script = Some(s.load_script(&old.path)?);

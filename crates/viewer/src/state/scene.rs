@@ -23,7 +23,7 @@ use puppetry_ik::{SolveReport, Solver};
 use puppetry_rig::JointIndex;
 use puppetry_script::{ChainFrame, ScriptedCharacter};
 use puppetry_session::spec::SolverName;
-use puppetry_session::{ChainRef, Frame, IkSpec, Model, ModelError, ModelSpec, PoseSpec};
+use puppetry_session::{ChainRef, ClipRef, Frame, IkSpec, Model, ModelError, ModelSpec, PoseSpec};
 use std::path::{Path, PathBuf};
 use std::time::SystemTime;
 use thiserror::Error;
@@ -137,6 +137,9 @@ pub struct Scene {
     pub ik_settings: PoseSpec,
     /// The script, if any.
     pub script: Option<ScriptState>,
+    /// `--retarget-from`: the source's clip, and the index of its retargeted copy among the
+    /// model's clips (the source and options are `ik_settings.retarget`).
+    pub retargeted: Option<(ClipRef, usize)>,
     /// Morph weights set in the morph panel, by the node that draws the mesh: they replace
     /// that node's weights from the clips (or the file's defaults) in every frame.
     pub morph_overrides: std::collections::BTreeMap<JointIndex, Vec<f32>>,
@@ -156,16 +159,22 @@ pub fn display_name(model_path: Option<&Path>) -> String {
 
 impl Scene {
     /// Loads a model (`None`: the built-in demo) with its scene and rig. Clip 0, if any,
-    /// plays at weight 1; time 0, paused; chains use `ik_settings`' solver settings.
+    /// plays at weight 1; time 0, paused; chains use `ik_settings`' solver settings. With
+    /// `ik_settings.retarget.retarget_from`, its `clip` of that source is retargeted onto
+    /// the model and added to its clips ([`Scene::retargeted`]).
     ///
     /// # Errors
-    /// A bad model or rig file.
+    /// A bad model or rig file; a source, clip or map that does not retarget.
     pub fn load(
         model_path: Option<PathBuf>,
         model_spec: ModelSpec,
         ik_settings: &PoseSpec,
     ) -> Result<Self, SceneError> {
-        let model = Model::open(model_path.as_deref(), &model_spec)?;
+        let mut model = Model::open(model_path.as_deref(), &model_spec)?;
+        let retargeted = match (&ik_settings.retarget.retarget_from, &ik_settings.clip) {
+            (Some(_), Some(c)) => model.pose_clip(ik_settings)?.map(|i| (c.clone(), i)),
+            _ => None,
+        };
         let clips = model.asset.clips.len();
         Ok(Self {
             model_path,
@@ -187,6 +196,7 @@ impl Scene {
                 ..ik_settings.clone()
             },
             script: None,
+            retargeted,
             morph_overrides: std::collections::BTreeMap::new(),
             model,
         })
@@ -197,7 +207,11 @@ impl Scene {
     pub fn take_state_from(&mut self, old: &Scene) {
         self.playback = old.playback.clone();
         self.rest_pose = old.rest_pose;
-        self.ik_settings = old.ik_settings.clone();
+        // The solver settings carry over; retargeting stays as this model was loaded.
+        self.ik_settings = PoseSpec {
+            retarget: std::mem::take(&mut self.ik_settings.retarget),
+            ..old.ik_settings.clone()
+        };
         if let Some(c) = old.current_clip.and_then(|c| old.model.asset.clips.get(c))
             && let Some(i) = self.model.asset.clips.iter().position(|n| n.name == c.name)
         {
@@ -556,6 +570,16 @@ impl Scene {
         let mut v: Vec<PathBuf> = self.model_path.iter().cloned().collect();
         v.extend(self.model_spec.rig.clone());
         v.extend(self.script.as_ref().map(|s| s.path.clone()));
+        if self.retargeted.is_some() {
+            let r = &self.ik_settings.retarget;
+            v.extend(
+                r.retarget_from
+                    .iter()
+                    .chain(&r.map)
+                    .chain(&r.source_map)
+                    .cloned(),
+            );
+        }
         v
     }
 }
