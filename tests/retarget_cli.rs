@@ -585,3 +585,28 @@ fn retarget_from_in_pose_render_and_suites_matches_the_retarget_command() {
         "retarget_from needs clip",
     );
 }
+
+/// A script's `retarget(...)` (assets/scripts/retarget-walk.rhai) plays the demo's walk on
+/// CesiumMan as `puppetry retarget` writes it: the same pose golden.
+#[test]
+fn script_retarget_plays_the_retargeted_walk() {
+    let out = puppetry(&[
+        "pose",
+        CESIUM,
+        "--script",
+        "assets/scripts/retarget-walk.rhai",
+        "--time",
+        "0.25",
+        "--json",
+    ]);
+    let got: Value = serde_json::from_slice(&ok(&out).stdout).expect("pose json");
+    same_pose(&got, "demo-walk-on-cesiumman@0.25");
+    let dir = temp("script");
+    let script = dir.join("bad.rhai");
+    std::fs::write(&script, "fn setup() { retarget(\"nowhere.glb\", 0); }\n").expect("write");
+    fails(
+        &puppetry(&["pose", CESIUM, "--script", s(&script), "--json"]),
+        2,
+        "nowhere.glb",
+    );
+}

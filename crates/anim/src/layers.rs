@@ -299,6 +299,31 @@ impl LayerStack {
         })
     }
 
+    /// Prepares one more clip for sampling; it is [`Layer::clip`] [`Self::clip_count`]
+    /// (before the call). The stack is unchanged on error.
+    ///
+    /// # Errors
+    /// A clip that does not fit the skeleton or is malformed, with the index it would have.
+    pub fn push_clip(&mut self, clip: &Clip) -> Result<usize, LayerStackError> {
+        let index = self.clips.len();
+        let animation = Animation::new(clip, self.skeleton.len()).map_err(|source| {
+            LayerStackError::Animation {
+                clip: index,
+                source,
+            }
+        })?;
+        self.clips.push(ClipState {
+            context: SamplingContext::for_animation(&animation),
+            morph_targets: animation
+                .weight_targets()
+                .map(|(joint, width)| (joint.get(), width))
+                .collect(),
+            animation,
+            reference: None,
+        });
+        Ok(index)
+    }
+
     /// The skeleton the stack was built for.
     #[must_use]
     pub fn skeleton(&self) -> &Skeleton {

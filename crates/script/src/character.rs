@@ -133,6 +133,31 @@ impl ScriptedCharacter {
         constraints: &[JointKind],
         script: Script,
     ) -> Result<Self, ScriptError> {
+        Self::bind(skeleton, clips, constraints, script, None)
+    }
+
+    /// [`ScriptedCharacter::new`] with `retargeter` carrying out the script's `retarget`
+    /// calls in `setup` (without one, `retarget` is an error).
+    ///
+    /// # Errors
+    /// As [`ScriptedCharacter::new`], and whatever `retargeter` refuses.
+    pub fn with_retargeter(
+        skeleton: &Skeleton,
+        clips: &[Clip],
+        constraints: &[JointKind],
+        script: Script,
+        retargeter: std::sync::Arc<dyn crate::ClipRetargeter>,
+    ) -> Result<Self, ScriptError> {
+        Self::bind(skeleton, clips, constraints, script, Some(retargeter))
+    }
+
+    fn bind(
+        skeleton: &Skeleton,
+        clips: &[Clip],
+        constraints: &[JointKind],
+        script: Script,
+        retargeter: Option<std::sync::Arc<dyn crate::ClipRetargeter>>,
+    ) -> Result<Self, ScriptError> {
         let file = script.file().to_owned();
         {
             let mut host = lock(&script.host);
@@ -141,6 +166,11 @@ impl ScriptedCharacter {
                     file: file.clone(),
                     message: format!("clip {clip} ({:?}): {e}", clips[clip].name),
                 })?;
+            host.retargeter = retargeter;
+            host.script_dir = std::path::Path::new(&file)
+                .parent()
+                .map(std::path::Path::to_path_buf)
+                .unwrap_or_default();
         }
         let mut rig_constraints = vec![JointKind::Free; skeleton.len()];
         for (c, k) in rig_constraints.iter_mut().zip(constraints) {
@@ -155,7 +185,15 @@ impl ScriptedCharacter {
             script,
             target_overrides: Vec::new(),
         };
-        character.script.run_setup()?;
+        lock(&character.script.host).in_setup = true;
+        let setup = character.script.run_setup();
+        {
+            // `retarget` loads files in setup only; the host keeps no file access after.
+            let mut host = lock(&character.script.host);
+            host.in_setup = false;
+            host.retargeter = None;
+        }
+        setup?;
         Ok(character)
     }
 

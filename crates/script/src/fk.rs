@@ -43,6 +43,13 @@ impl FkEvaluator {
         })
     }
 
+    /// Prepares one more clip (see [`LayerStack::push_clip`]); returns its index.
+    pub fn push_clip(&mut self, clip: &Clip) -> Result<usize, (usize, AnimationError)> {
+        self.stack
+            .push_clip(clip)
+            .map_err(|LayerStackError::Animation { clip, source }| (clip, source))
+    }
+
     /// Evaluates `layers` at script time `t` into [`Self::pose`].
     ///
     /// `t` must be finite (checked by the caller); layer clips index `clips` (checked when

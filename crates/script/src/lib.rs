@@ -32,7 +32,10 @@ pub use bake::{BakeError, BakeOptions, BakeStats, bake};
 pub use character::{ChainFrame, EvaluatedFrame, LookAtFrame, ScriptedCharacter};
 pub use engine::{Limits, sandboxed_engine};
 pub use error::{Limit, Location, ScriptError};
-pub use host::{MAX_CHAINS, MAX_IK_ITERATIONS};
+pub use host::{
+    ClipRetargeter, MAX_CHAINS, MAX_IK_ITERATIONS, MAX_RETARGETED_CLIPS, RetargetClip,
+    RetargetRequest,
+};
 pub use meter::MAX_NESTING;
 pub use puppetry_anim::Frame;
 pub use script::Script;

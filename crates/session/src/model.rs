@@ -296,21 +296,19 @@ impl Model {
     /// # Errors
     /// [`ModelError::Animation`] for a clip that cannot be prepared (the model is unchanged).
     pub fn add_clip(&mut self, clip: anim::Clip) -> Result<usize, ModelError> {
+        let layers = self
+            .layers
+            .get_mut()
+            .unwrap_or_else(PoisonError::into_inner);
+        let index = layers.push_clip(&clip).map_err(
+            |anim::LayerStackError::Animation { clip, source }| ModelError::Animation {
+                file: self.asset.source.clone(),
+                clip,
+                source,
+            },
+        )?;
         self.asset.clips.push(clip);
-        match anim::LayerStack::new(&self.asset.skeleton, &self.asset.clips) {
-            Ok(layers) => {
-                self.layers = Mutex::new(layers);
-                Ok(self.asset.clips.len() - 1)
-            }
-            Err(anim::LayerStackError::Animation { clip, source }) => {
-                self.asset.clips.pop();
-                Err(ModelError::Animation {
-                    file: self.asset.source.clone(),
-                    clip,
-                    source,
-                })
-            }
-        }
+        Ok(index)
     }
 
     /// The clip `pose` plays, as an index: `pose.clip` of this model; or, with
@@ -327,12 +325,7 @@ impl Model {
             return self.clip_index(clip).map(Some);
         };
         let source = Self::load(from, &ModelSpec::default())?;
-        let clip_name = &source.asset.clips[source.clip_index(clip)?].name;
-        let file = from.file_name().map_or_else(
-            || from.display().to_string(),
-            |f| f.to_string_lossy().into_owned(),
-        );
-        let name = format!("{clip_name} (retargeted from {file})");
+        let name = crate::retarget::retargeted_clip_name(&source, clip)?;
         let result = crate::retarget::retarget(&source, clip, self, &pose.retarget, Some(name))
             .map_err(|e| ModelError::Retarget(Box::new(e)))?;
         log::info!(
@@ -724,11 +717,14 @@ impl Model {
                 self.asset.source.display()
             );
         }
-        Ok(puppetry_script::ScriptedCharacter::new(
+        // The script's `retarget(...)` calls load their sources through the session's
+        // retargeting, onto this model's skeleton.
+        Ok(puppetry_script::ScriptedCharacter::with_retargeter(
             &self.asset.skeleton,
             &self.asset.clips,
             &self.constraints,
             script,
+            std::sync::Arc::new(crate::retarget::ScriptRetargeter::new(self)),
         )?)
     }
 

@@ -8,11 +8,14 @@
 //!                              ─▶ Retargeter ─▶ retarget_clip(RetargetSpec::options) ─▶ Clip
 //! ```
 
-use crate::spec::{ClipRef, RetargetSpec};
+use crate::spec::{ClipRef, ModelSpec, OnOff, RetargetSpec};
 use crate::{Model, ModelError};
 pub use puppetry_retarget::{
     Bone, HumanoidMap, JointMap, MapError, Pair, RetargetError, Retargeted, Retargeter, RootMotion,
 };
+use puppetry_rig::Skeleton;
+use puppetry_script::{ClipRetargeter, RetargetClip, RetargetRequest};
+use std::path::Path;
 use std::path::PathBuf;
 use thiserror::Error;
 
@@ -90,10 +93,46 @@ pub fn retarget(
     spec: &RetargetSpec,
     name: Option<String>,
 ) -> Result<RetargetResult, RetargetFailure> {
+    retarget_onto(
+        source,
+        clip,
+        &target.asset.skeleton,
+        &target.asset.source,
+        spec,
+        name,
+    )
+}
+
+/// The name a clip retargeted on the fly is added under: `CLIP (retargeted from FILE)`.
+///
+/// # Errors
+/// The source has no such clip.
+pub fn retargeted_clip_name(source: &Model, clip: &ClipRef) -> Result<String, ModelError> {
+    let from = &source.asset.source;
+    let file = from.file_name().map_or_else(
+        || from.display().to_string(),
+        |f| f.to_string_lossy().into_owned(),
+    );
+    let clip_name = &source.asset.clips[source.clip_index(clip)?].name;
+    Ok(format!("{clip_name} (retargeted from {file})"))
+}
+
+/// [`retarget`] onto a skeleton (`target`, of the model file `target_file`).
+///
+/// # Errors
+/// As [`retarget`].
+pub fn retarget_onto(
+    source: &Model,
+    clip: &ClipRef,
+    target: &Skeleton,
+    target_file: &Path,
+    spec: &RetargetSpec,
+    name: Option<String>,
+) -> Result<RetargetResult, RetargetFailure> {
     let index = source
         .clip_index(clip)
         .map_err(|e| RetargetFailure::Model(Box::new(e)))?;
-    let (ss, ts) = (&source.asset.skeleton, &target.asset.skeleton);
+    let (ss, ts) = (&source.asset.skeleton, target);
     let map = |skeleton, file: &Option<PathBuf>| -> Result<HumanoidMap, RetargetFailure> {
         let mut bones = HumanoidMap::auto(skeleton);
         if let Some(f) = file {
@@ -113,7 +152,7 @@ pub fn retarget(
     let failed = |error| RetargetFailure::Retarget {
         source_file: source.asset.source.clone(),
         clip: clip.to_string(),
-        target_file: target.asset.source.clone(),
+        target_file: target_file.to_path_buf(),
         error: Box::new(error),
     };
     let retargeter = Retargeter::new(ss, ts, &joint_map).map_err(failed)?;
@@ -140,4 +179,61 @@ pub fn retarget(
         map: joint_map,
         target_at_rest,
     })
+}
+
+/// Carries out a script's `retarget(source, clip, options)` calls onto one model's
+/// skeleton: the source loaded as `--retarget-from` loads it, the request's options over
+/// [`RetargetSpec`]'s defaults, the clip named by [`retargeted_clip_name`].
+#[derive(Debug)]
+pub struct ScriptRetargeter {
+    skeleton: Skeleton,
+    file: PathBuf,
+}
+
+impl ScriptRetargeter {
+    /// Retargets onto `model`'s skeleton.
+    #[must_use]
+    pub fn new(model: &Model) -> Self {
+        Self {
+            skeleton: model.asset.skeleton.clone(),
+            file: model.asset.source.clone(),
+        }
+    }
+}
+
+impl ClipRetargeter for ScriptRetargeter {
+    fn retarget(&self, request: &RetargetRequest) -> Result<puppetry_anim::Clip, String> {
+        let mut spec = RetargetSpec {
+            retarget_from: Some(request.source.clone()),
+            map: request.map.clone(),
+            source_map: request.source_map.clone(),
+            ..RetargetSpec::default()
+        };
+        if let Some(m) = &request.root_motion {
+            spec.root_motion = m.parse().map_err(|e| format!("option root_motion: {e}"))?;
+        }
+        if let Some(f) = request.foot_ik {
+            spec.foot_ik = OnOff(f);
+        }
+        if let Some(f) = request.fps {
+            spec.retarget_fps = f;
+        }
+        let clip = match &request.clip {
+            RetargetClip::Index(i) => ClipRef::Index(*i),
+            RetargetClip::Name(n) => ClipRef::Name(n.clone()),
+        };
+        let source =
+            Model::load(&request.source, &ModelSpec::default()).map_err(|e| e.to_string())?;
+        let name = retargeted_clip_name(&source, &clip).map_err(|e| e.to_string())?;
+        retarget_onto(
+            &source,
+            &clip,
+            &self.skeleton,
+            &self.file,
+            &spec,
+            Some(name),
+        )
+        .map(|r| r.retargeted.clip)
+        .map_err(|e| e.to_string())
+    }
 }

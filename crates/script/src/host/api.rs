@@ -79,6 +79,20 @@ pub(crate) fn register(engine: &mut Engine, host: &SharedHost) {
     }
     api!("play_additive", |s, clip, weight| s
         .play(&clip, &weight, None, true));
+    api!("retarget", |s, source, clip| s
+        .retarget(&source, &clip, None));
+    {
+        let h = host.clone();
+        engine.register_fn(
+            "retarget",
+            move |ctx: NativeCallContext, source: Dynamic, clip: Dynamic, opts: Map| {
+                in_function(&ctx, "retarget")?;
+                let mut s = lock(&h);
+                s.meter.charge(API_CALL_OPERATIONS);
+                s.retarget(&source, &clip, Some(&opts))
+            },
+        );
+    }
     api!("stop", |s, clip| -> NativeResult<()> {
         let c = s.clip(&clip, "stop")?;
         s.controls.layers.retain(|l| l.clip != c);

@@ -20,8 +20,10 @@ mod args;
 mod chains;
 mod layers;
 mod limit;
+mod retarget;
 
 pub(crate) use api::register;
+pub use retarget::{ClipRetargeter, MAX_RETARGETED_CLIPS, RetargetClip, RetargetRequest};
 
 use crate::controls::{ChainControl, Controls};
 use crate::fk::FkEvaluator;
@@ -66,6 +68,14 @@ pub(crate) struct Host {
     pub fk_valid: bool,
     /// The script's operation budget, charged for the work of each call.
     meter: Meter,
+    /// Carries out `retarget` calls; `None`: the host program offers none.
+    pub retargeter: Option<std::sync::Arc<dyn ClipRetargeter>>,
+    /// True while `setup` runs (the one place `retarget` may load files).
+    pub in_setup: bool,
+    /// The script file's folder, which `retarget` paths are relative to.
+    pub script_dir: std::path::PathBuf,
+    /// Clips `retarget` has added.
+    retargeted: usize,
 }
 
 /// Shared handle to the host.
@@ -111,6 +121,7 @@ impl Host {
         self.controls = Controls::default();
         self.time = 0.0;
         self.fk_valid = false;
+        self.retargeted = 0;
         Ok(())
     }
 

@@ -324,16 +324,6 @@ impl PoseSpec {
         if r.retarget_from.is_none() && (r.map.is_some() || r.source_map.is_some()) {
             return Err("map and source_map are joint maps for retarget_from: give it too".into());
         }
-        if !(r.retarget_fps.is_finite()
-            && r.retarget_fps > 0.0
-            && r.retarget_fps <= puppetry_retarget::MAX_FPS)
-        {
-            return Err(format!(
-                "bad retarget_fps {}: expected frames per second in (0, {}]",
-                r.retarget_fps,
-                puppetry_retarget::MAX_FPS
-            ));
-        }
         if !(0.0..=1.0).contains(&self.ik_weight) {
             return Err(format!(
                 "bad ik_weight {}: expected a number in 0..1",
