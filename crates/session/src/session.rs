@@ -15,7 +15,7 @@ use puppetry_ik as ik;
 use puppetry_render::{
     AdapterInfo, Camera, Gpu, GpuModel, IkChainOverlay, OffscreenTarget, Pose, Renderer, RgbaImage,
 };
-use puppetry_rig::{self as rig, JointKind};
+use puppetry_rig::{self as rig, JointKind, skinning::SkinningMethod};
 use thiserror::Error;
 
 pub use puppetry_render::Aabb;
@@ -69,6 +69,8 @@ pub struct Animator {
     script: Option<puppetry_script::ScriptedCharacter>,
     /// The chains of the last frame, with their targets (request or script).
     chains: Vec<IkChainOverlay>,
+    /// How the bounds skin the mesh (`--skinning`).
+    skinning: SkinningMethod,
 }
 
 impl Animator {
@@ -107,6 +109,7 @@ impl Animator {
             problems,
             script,
             chains,
+            skinning: pose.skinning.0,
         })
     }
 
@@ -172,7 +175,7 @@ impl Animator {
         let mut b = Aabb::EMPTY;
         for t in times {
             let (frame, _) = self.frame_at(t)?;
-            b = b.union(frame_bounds(&self.model, &frame)?);
+            b = b.union(frame_bounds(&self.model, &frame, self.skinning)?);
         }
         Ok(b.or_unit())
     }
@@ -194,16 +197,21 @@ pub struct RenderSession {
     weight_joint: Option<rig::JointIndex>,
 }
 
-/// World-space bounds of a posed frame: every mesh vertex after morphing and skinning, or
-/// the joints when the model has no mesh.
+/// World-space bounds of a posed frame: every mesh vertex after morphing and skinning with
+/// `skinning` (the method the picture uses, so dual-quaternion frames are bounded by their
+/// own vertices), or the joints when the model has no mesh.
 ///
 /// # Errors
 /// Skinning that overflows ([`ModelError::NonFinite`]).
-pub fn frame_bounds(model: &Model, frame: &Frame) -> Result<Aabb, ModelError> {
+pub fn frame_bounds(
+    model: &Model,
+    frame: &Frame,
+    skinning: SkinningMethod,
+) -> Result<Aabb, ModelError> {
     let mut b = Aabb::EMPTY;
     for (i, inst) in model.asset.instances.iter().enumerate() {
         for p in 0..model.asset.meshes[inst.mesh].primitives.len() {
-            for v in model.posed_positions(frame, i, p)? {
+            for v in model.posed_positions_with(frame, i, p, skinning)? {
                 b.add_point(v);
             }
         }

@@ -299,7 +299,7 @@ impl Viewer {
         let mut b = Aabb::EMPTY;
         for t in times {
             if let Ok(e) = s.evaluate_at(t)
-                && let Ok(fb) = frame_bounds(&s.model, &e.frame)
+                && let Ok(fb) = frame_bounds(&s.model, &e.frame, s.ik_settings.skinning.0)
             {
                 b = b.union(fb);
             }
@@ -575,7 +575,8 @@ impl Viewer {
                 self.view.auto = false;
             }
             Command::FrameModel => {
-                let b = frame_bounds(&self.scene.model, &self.shown.eval.frame)
+                let skinning = self.scene.ik_settings.skinning.0;
+                let b = frame_bounds(&self.scene.model, &self.shown.eval.frame, skinning)
                     .ok()
                     .filter(|b| !b.is_empty())
                     .unwrap_or(self.shown.bounds);
