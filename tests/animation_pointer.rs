@@ -448,3 +448,88 @@ background = "transparent"
         [srgb(0.5), 0, srgb(0.5), 255],
     );
 }
+
+/// The quad lit head-on by a directional light (node 1 shines along -Z) whose intensity
+/// goes 0 → 1 lux over a second; grey, rough, non-metallic.
+fn light_model(dir: &Path) -> PathBuf {
+    let mut g = Gltf::quad(json!({"name": "grey", "doubleSided": true,
+        "pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.5, 0.5, 1.0],
+            "metallicFactor": 0.0, "roughnessFactor": 1.0}}));
+    g.json["extensionsUsed"] = json!(["KHR_animation_pointer", "KHR_lights_punctual"]);
+    g.json["extensions"] = json!({"KHR_lights_punctual": {"lights": [
+        {"type": "directional", "intensity": 0.3}]}});
+    g.json["nodes"][1]["extensions"] = json!({"KHR_lights_punctual": {"light": 0}});
+    g.animate(
+        "dawn",
+        &[(
+            "/extensions/KHR_lights_punctual/lights/0/intensity",
+            "LINEAR",
+            &[0.0, 1.0],
+            "SCALAR",
+            &[0.0, 1.0],
+        )],
+    );
+    let path = dir.join("dawn.gltf");
+    g.save(&path);
+    path
+}
+
+/// The centre pixel's red channel, linear, of the light model lit at `time`.
+fn lit_centre(model: &Path, time: f32, png: &Path) -> f32 {
+    let t = time.to_string();
+    ok(&puppetry(&[
+        "render",
+        model.to_str().expect("utf-8"),
+        "--clip",
+        "0",
+        "--time",
+        &t,
+        "--size",
+        "64x64",
+        "--camera",
+        "front",
+        "--lights",
+        "scene",
+        "--tone-mapping",
+        "none",
+        "--floor",
+        "off",
+        "--output",
+        png.to_str().expect("utf-8"),
+    ]));
+    let img = image::open(png).expect("png").to_rgba8();
+    let v = f32::from(img.get_pixel(32, 32)[0]) / 255.0;
+    if v <= 0.04045 {
+        v / 12.92
+    } else {
+        ((v + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// An animated light intensity reaches every frame: the light's share of the centre pixel
+/// (over the ambient at intensity 0) grows linearly with the intensity, as the BRDF says —
+/// 0.5 of the way at 0.5 s, within 8-bit rounding; 0 s is the light switched off, so the
+/// file's static 0.3 lux is not drawn either.
+#[test]
+fn animated_light_intensity_reaches_the_render_at_each_time() {
+    let dir = temp();
+    let model = light_model(&dir);
+    let png = dir.join("lit.png");
+    let (off, half, full) = (
+        lit_centre(&model, 0.0, &png),
+        lit_centre(&model, 0.5, &png),
+        lit_centre(&model, 1.0, &png),
+    );
+    // Lambert: 0.5 albedo / π × 1 lux (the specular of a rough dielectric adds a little).
+    let share = full - off;
+    assert!(
+        (0.145..0.175).contains(&share),
+        "1 lux adds {share} (off {off}, full {full})"
+    );
+    let ratio = (half - off) / share;
+    eprintln!("light share: off {off} half {half} full {full} share {share} ratio {ratio}");
+    assert!(
+        (ratio - 0.5).abs() < 0.05,
+        "half the intensity gives {ratio} of the light's share (off {off}, half {half}, full {full})"
+    );
+}

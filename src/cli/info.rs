@@ -272,6 +272,11 @@ fn pointer_property(
         Some(PropertyTarget::Material { material, field }) => {
             (Some(material), field.name(), interpolation)
         }
+        Some(PropertyTarget::Light { light, field }) => (
+            None,
+            format!("light {light} {}", field.name()),
+            interpolation,
+        ),
         None => (None, String::new(), interpolation),
     }
 }

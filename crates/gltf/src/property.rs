@@ -14,7 +14,7 @@
 //! importer cannot represent is listed there with the reason, and warned about
 //! ([`crate::WarningCode::AnimationPointerNotSupported`]), never dropped silently.
 
-use crate::asset::{AlphaMode, Material, TextureRef};
+use crate::asset::{AlphaMode, Light, LightKind, Material, TextureRef};
 use glam::{Vec2, Vec3, Vec4};
 use puppetry_anim::PropertyTrack;
 
@@ -144,6 +144,44 @@ impl MaterialField {
     }
 }
 
+/// An animatable field of a `KHR_lights_punctual` light.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum LightField {
+    /// `color`: linear RGB (3 floats).
+    Color,
+    /// `intensity` (candela, or lux for directional lights).
+    Intensity,
+    /// `range` (metres; point and spot lights).
+    Range,
+    /// `spot/innerConeAngle` (radians).
+    InnerConeAngle,
+    /// `spot/outerConeAngle` (radians).
+    OuterConeAngle,
+}
+
+impl LightField {
+    /// The property's glTF name (`color`, `spot/outerConeAngle`).
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Color => "color",
+            Self::Intensity => "intensity",
+            Self::Range => "range",
+            Self::InnerConeAngle => "spot/innerConeAngle",
+            Self::OuterConeAngle => "spot/outerConeAngle",
+        }
+    }
+
+    /// Floats per value.
+    #[must_use]
+    pub const fn width(self) -> usize {
+        match self {
+            Self::Color => 3,
+            _ => 1,
+        }
+    }
+}
+
 /// What an animated property is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum PropertyTarget {
@@ -154,6 +192,13 @@ pub enum PropertyTarget {
         /// The field.
         field: MaterialField,
     },
+    /// A field of `Asset::lights[light]` (`/extensions/KHR_lights_punctual/lights/N/…`).
+    Light {
+        /// Index into `Asset::lights`.
+        light: usize,
+        /// The field.
+        field: LightField,
+    },
 }
 
 impl PropertyTarget {
@@ -162,6 +207,7 @@ impl PropertyTarget {
     pub const fn width(self) -> usize {
         match self {
             Self::Material { field, .. } => field.width(),
+            Self::Light { field, .. } => field.width(),
         }
     }
 }
@@ -229,6 +275,63 @@ impl PropertyAnimation {
         self.properties.is_empty()
     }
 
+    /// True when some light property is animated.
+    #[must_use]
+    pub fn animates_lights(&self) -> bool {
+        self.properties
+            .iter()
+            .any(|p| matches!(p.target, PropertyTarget::Light { .. }))
+    }
+
+    /// Writes a frame's light property `values` (as [`Self::apply`]) into `lights`, kept
+    /// inside what a light may be: colour and intensity `>= 0`, range `> 0`, cone angles
+    /// `0 <= inner < outer <= π/2` (an inner angle at or past the outer one sits just
+    /// inside it). A non-finite value keeps the file's.
+    pub fn apply_lights(&self, values: &[Vec<f32>], lights: &mut [Light]) {
+        const HALF_PI: f32 = std::f32::consts::FRAC_PI_2;
+        for (p, prop) in self.properties.iter().enumerate() {
+            let PropertyTarget::Light { light, field } = prop.target else {
+                continue;
+            };
+            let (Some(v), Some(l)) = (
+                values.get(p).filter(|v| v.len() >= field.width()),
+                lights.get_mut(light),
+            ) else {
+                continue;
+            };
+            if !v[..field.width()].iter().all(|x| x.is_finite()) {
+                continue;
+            }
+            match (field, &mut l.kind) {
+                (LightField::Color, _) => l.color = Vec3::new(v[0], v[1], v[2]).max(Vec3::ZERO),
+                (LightField::Intensity, _) => l.intensity = v[0].max(0.0),
+                (LightField::Range, LightKind::Point | LightKind::Spot { .. }) => {
+                    l.range = Some(v[0].max(f32::MIN_POSITIVE));
+                }
+                (
+                    LightField::OuterConeAngle,
+                    LightKind::Spot {
+                        outer_cone_angle, ..
+                    },
+                ) => *outer_cone_angle = v[0].clamp(1e-4, HALF_PI),
+                (
+                    LightField::InnerConeAngle,
+                    LightKind::Spot {
+                        inner_cone_angle, ..
+                    },
+                ) => *inner_cone_angle = v[0].max(0.0),
+                _ => {}
+            }
+            if let LightKind::Spot {
+                inner_cone_angle,
+                outer_cone_angle,
+            } = &mut l.kind
+            {
+                *inner_cone_angle = inner_cone_angle.min(*outer_cone_angle * 0.999);
+            }
+        }
+    }
+
     /// Writes a frame's property `values` (by property index; an empty entry, or one
     /// shorter than the property's width, keeps the material's value) into `materials`
     /// (the asset's materials, or a copy of them). Emissive factor and strength multiply,
@@ -237,7 +340,9 @@ impl PropertyAnimation {
     pub fn apply(&self, values: &[Vec<f32>], materials: &mut [Material]) {
         let value = |p: usize, width: usize| values.get(p).filter(|v| v.len() >= width);
         for (p, prop) in self.properties.iter().enumerate() {
-            let PropertyTarget::Material { material, field } = prop.target;
+            let PropertyTarget::Material { material, field } = prop.target else {
+                continue;
+            };
             let (Some(v), Some(m)) = (value(p, field.width()), materials.get_mut(material)) else {
                 continue;
             };
@@ -300,7 +405,7 @@ impl PropertyAnimation {
                             strength = v[0];
                         }
                     }
-                    PropertyTarget::Material { .. } => {}
+                    PropertyTarget::Material { .. } | PropertyTarget::Light { .. } => {}
                 }
             }
             if let Some(m) = materials.get_mut(material) {

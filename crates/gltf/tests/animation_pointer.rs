@@ -423,3 +423,118 @@ fn bad_pointers_and_accessors_are_errors_naming_the_place() {
     );
     let _: Value = d.json;
 }
+
+/// `/extensions/KHR_lights_punctual/lights/N/…`: colour, intensity, range and spot cone
+/// angles become light properties, sampled like material ones and written into a copy of
+/// the lights within what a light may be; a field the light's kind lacks is skipped with
+/// the reason, a light index out of range is an error.
+#[test]
+fn light_pointers_animate_colour_intensity_range_and_cone() {
+    use puppetry_gltf::{LightField, LightKind};
+    let mut d = base();
+    d.json["extensionsUsed"] = json!(["KHR_lights_punctual", "KHR_animation_pointer"]);
+    d.json["extensions"] = json!({"KHR_lights_punctual": {"lights": [
+        {"type": "spot", "intensity": 5.0, "range": 4.0,
+         "spot": {"innerConeAngle": 0.2, "outerConeAngle": 0.6}},
+        {"type": "directional"}]}});
+    d.json["nodes"][0]["extensions"] = json!({"KHR_lights_punctual": {"light": 0}});
+    let t: &[f32] = &[0.0, 1.0];
+    let l = "/extensions/KHR_lights_punctual/lights";
+    let (i, c, r, o, n, dr) = (
+        format!("{l}/0/intensity"),
+        format!("{l}/0/color"),
+        format!("{l}/0/range"),
+        format!("{l}/0/spot/outerConeAngle"),
+        format!("{l}/0/spot/innerConeAngle"),
+        format!("{l}/1/range"),
+    );
+    animate(
+        &mut d,
+        "lights",
+        &[
+            (&i, "LINEAR", t, "SCALAR", &[0.0, 10.0]),
+            (&c, "STEP", t, "VEC3", &[1.0, 0.0, 0.0, 0.0, 0.0, 1.0]),
+            (&r, "LINEAR", t, "SCALAR", &[2.0, 6.0]),
+            (&o, "LINEAR", t, "SCALAR", &[0.4, 2.0]),
+            (&n, "LINEAR", t, "SCALAR", &[0.1, 1.0]),
+            (&dr, "LINEAR", t, "SCALAR", &[1.0, 2.0]),
+        ],
+    );
+    let a = load(&d).expect("imports");
+    let pa = &a.property_animation;
+    assert!(pa.animates_lights());
+    let fields: Vec<(usize, LightField)> = pa
+        .properties
+        .iter()
+        .map(|p| match p.target {
+            PropertyTarget::Light { light, field } => (light, field),
+            other => panic!("{other:?}"),
+        })
+        .collect();
+    use LightField as F;
+    assert_eq!(
+        fields,
+        [
+            (0, F::Intensity),
+            (0, F::Color),
+            (0, F::Range),
+            (0, F::OuterConeAngle),
+            (0, F::InnerConeAngle)
+        ]
+    );
+    let why = pa
+        .channels
+        .iter()
+        .find_map(|ch| match &ch.used {
+            PointerUse::Skipped(why) => Some(why.clone()),
+            _ => None,
+        })
+        .expect("the directional range is skipped");
+    assert!(why.contains("directional light: it has no range"), "{why}");
+
+    let clip = a.clips.len() - 1;
+    let values = |t: f32| -> Vec<Vec<f32>> {
+        (0..pa.properties.len())
+            .map(|p| sample(&a, clip, p, t))
+            .collect()
+    };
+    let mut lights = a.lights.clone();
+    pa.apply_lights(&values(0.5), &mut lights);
+    assert_eq!(lights[0].intensity, 5.0);
+    assert_eq!(lights[0].color, glam::Vec3::X, "STEP holds the first key");
+    assert_eq!(lights[0].range, Some(4.0));
+    let LightKind::Spot {
+        inner_cone_angle,
+        outer_cone_angle,
+    } = lights[0].kind
+    else {
+        panic!("spot")
+    };
+    close(&[inner_cone_angle, outer_cone_angle], &[0.55, 1.2]);
+    // At 1 s the outer angle (2 rad) is held at π/2 and the inner (1 rad) stays inside it.
+    let mut lights = a.lights.clone();
+    pa.apply_lights(&values(1.0), &mut lights);
+    let LightKind::Spot {
+        inner_cone_angle,
+        outer_cone_angle,
+    } = lights[0].kind
+    else {
+        panic!("spot")
+    };
+    assert_eq!(outer_cone_angle, std::f32::consts::FRAC_PI_2);
+    assert!(inner_cone_angle < outer_cone_angle && inner_cone_angle == 1.0);
+    assert_eq!(lights[0].color, glam::Vec3::Z);
+    assert_eq!(
+        lights[1], a.lights[1],
+        "the directional light is not animated"
+    );
+
+    let mut bad = d;
+    animate(
+        &mut bad,
+        "bad",
+        &[(&format!("{l}/2/intensity"), "LINEAR", t, "SCALAR", t)],
+    );
+    let e = load(&bad).expect_err("light 2 does not exist");
+    assert!(e.contains("light"), "{e}");
+}

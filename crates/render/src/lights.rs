@@ -67,12 +67,13 @@ const KIND_SPOT: f32 = 2.0;
 /// One light of the model: the node that carries it and its definition.
 pub(crate) type PlacedLight = (JointIndex, Light);
 
-/// The model's lights, in the importer's order (skeleton order), at most [`MAX_LIGHTS`].
-pub(crate) fn placed_lights(asset: &puppetry_gltf::Asset) -> Vec<PlacedLight> {
+/// The model's lights, in the importer's order (skeleton order), at most [`MAX_LIGHTS`],
+/// each with its index into `Asset::lights`.
+pub(crate) fn placed_lights(asset: &puppetry_gltf::Asset) -> Vec<(PlacedLight, usize)> {
     asset
         .light_instances
         .iter()
-        .filter_map(|i| Some((i.joint, asset.lights.get(i.light)?.clone())))
+        .filter_map(|i| Some(((i.joint, asset.lights.get(i.light)?.clone()), i.light)))
         .take(MAX_LIGHTS)
         .collect()
 }

@@ -49,8 +49,10 @@ pub struct GpuModel {
     pub(crate) primitives: Vec<GpuPrimitive>,
     pub(crate) materials: Vec<GpuMaterialState>,
     /// The model's punctual lights and the joints that carry them
-    /// (`crate::lights::placed_lights`).
+    /// (`crate::lights::placed_lights`), as the frame draws them ([`Self::set_lights`]).
     pub(crate) lights: Vec<crate::lights::PlacedLight>,
+    /// Per placed light: its index into `Asset::lights`, and the file's definition.
+    light_sources: Vec<(usize, puppetry_gltf::Light)>,
     scratch_joints: Vec<Mat4>,
     scratch_weights: Vec<f32>,
     scratch_dqs: Vec<JointDq>,
@@ -80,6 +82,15 @@ pub(crate) struct UploadContext<'a> {
 }
 
 impl GpuModel {
+    /// Draws the punctual lights with `lights` (the asset's lights with a frame's animated
+    /// `KHR_animation_pointer` values, by `Asset::lights` index) from the next frame on;
+    /// an empty slice, or a light it lacks: the file's own definition.
+    pub fn set_lights(&mut self, lights: &[puppetry_gltf::Light]) {
+        for (placed, (source, file)) in self.lights.iter_mut().zip(&self.light_sources) {
+            placed.1 = lights.get(*source).unwrap_or(file).clone();
+        }
+    }
+
     pub(crate) fn new(cx: &UploadContext<'_>, asset: &Asset) -> Result<Self, UploadError> {
         validate::validate(asset)?;
 
@@ -122,6 +133,7 @@ impl GpuModel {
             .map(|p| p.max_influences())
             .max()
             .unwrap_or(0);
+        let placed = crate::lights::placed_lights(asset);
         Ok(Self {
             skeleton: asset.skeleton.clone(),
             skins: asset.skins.clone(),
@@ -137,7 +149,8 @@ impl GpuModel {
             instances,
             primitives,
             materials,
-            lights: crate::lights::placed_lights(asset),
+            lights: placed.iter().map(|(p, _)| p.clone()).collect(),
+            light_sources: placed.into_iter().map(|((_, l), i)| (i, l)).collect(),
             scratch_joints: Vec::with_capacity(max_joints),
             scratch_weights: Vec::with_capacity(max_targets),
             scratch_dqs: Vec::with_capacity(max_joints),

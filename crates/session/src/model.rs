@@ -536,6 +536,20 @@ impl Model {
         materials
     }
 
+    /// The punctual lights a frame is drawn with: the file's, with the frame's animated
+    /// values (`KHR_animation_pointer` on `KHR_lights_punctual`) written in; empty when the
+    /// frame animates none (draw the file's own).
+    #[must_use]
+    pub fn frame_lights(&self, frame: &Frame) -> Vec<gltf::Light> {
+        let animated = &self.asset.property_animation;
+        if !animated.animates_lights() || frame.properties.iter().all(Vec::is_empty) {
+            return Vec::new();
+        }
+        let mut lights = self.asset.lights.clone();
+        animated.apply_lights(&frame.properties, &mut lights);
+        lights
+    }
+
     /// Morph weights that apply to a mesh instance in a frame.
     #[must_use]
     pub fn instance_weights<'a>(&self, frame: &'a Frame, instance: usize) -> &'a [f32] {
@@ -713,7 +727,7 @@ impl Model {
         let script = puppetry_script::Script::from_file(path)?;
         if !self.asset.property_animation.is_empty() {
             log::warn!(
-                "{}: its KHR_animation_pointer material animation plays with --clip and suites' clip, not under --script (scripted frames keep the file's materials)",
+                "{}: its KHR_animation_pointer material animation plays with --clip and suites' clip, not under --script (scripted frames keep the file's materials and lights)",
                 self.asset.source.display()
             );
         }

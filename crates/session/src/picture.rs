@@ -6,7 +6,7 @@
 //!
 //! ```text
 //!  RenderSpec ─▶ renderer_options ─▶ Renderer::new
-//!  Frame ─▶ morph_weights ─┐
+//!  Frame ─▶ morph_weights ─┐   Frame ─▶ set_frame_properties (animated materials, lights)
 //!  RenderSpec + camera + bounds + chains + DOF axes ─▶ frame_settings ─▶ Renderer::encode / render
 //!  extra times + clip duration | script ─▶ bound_times ─▶ frame_bounds at each ─▶ union
 //! ```
@@ -14,7 +14,9 @@
 use crate::model::{Frame, Model};
 use crate::spec::RenderSpec;
 use glam::Vec3;
-use puppetry_render::{Aabb, Camera, FrameSettings, IkChainOverlay, Overlay, RendererOptions};
+use puppetry_render::{
+    Aabb, Camera, FrameSettings, GpuModel, IkChainOverlay, Overlay, PoseError, RendererOptions,
+};
 use puppetry_rig::JointIndex;
 
 /// Renderer options for `render`: its multisampling, the defaults otherwise (offscreen
@@ -119,4 +121,20 @@ mod tests {
         assert_eq!(bound_times(&[0.25], true, None)[16], 1.0);
         assert_eq!(bound_times(&[0.25], false, None), [0.25, 0.0]);
     }
+}
+
+/// Hands a frame's `KHR_animation_pointer` values to the uploaded model: its materials
+/// ([`Model::frame_materials`]) and punctual lights ([`Model::frame_lights`]); the file's
+/// own where the frame animates none.
+///
+/// # Errors
+/// A material list that does not fit the upload ([`PoseError`]).
+pub fn set_frame_properties(
+    gpu_model: &mut GpuModel,
+    model: &Model,
+    frame: &Frame,
+) -> Result<(), PoseError> {
+    gpu_model.set_materials(&model.frame_materials(frame))?;
+    gpu_model.set_lights(&model.frame_lights(frame));
+    Ok(())
 }

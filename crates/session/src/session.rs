@@ -313,8 +313,7 @@ impl RenderSession {
             joint_world: &frame.world,
             morph_weights: &morph,
         };
-        self.gpu_model
-            .set_materials(&self.animator.model.frame_materials(frame))
+        crate::picture::set_frame_properties(&mut self.gpu_model, &self.animator.model, frame)
             .map_err(puppetry_render::RenderError::from)?;
         let image = self
             .renderer

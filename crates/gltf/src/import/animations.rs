@@ -20,6 +20,7 @@ use puppetry_rig::JointIndex;
 /// The imported materials and the pointer animation being built, for pointer channels.
 pub(super) struct PointerContext<'m> {
     pub materials: &'m [Material],
+    pub lights: &'m [crate::asset::Light],
     pub animation: PropertyAnimation,
 }
 
@@ -83,7 +84,8 @@ impl<'a> Ctx<'a> {
                     );
                     continue;
                 };
-                let target = pointers::parse(doc, pointer_cx.materials, pointer, &at)?;
+                let target =
+                    pointers::parse(doc, pointer_cx.materials, pointer_cx.lights, pointer, &at)?;
                 let record = |used: PointerUse| PointerChannel {
                     animation: a,
                     channel: c,
@@ -486,7 +488,9 @@ pub(super) fn finish(mut animation: PropertyAnimation, doc: &json::Root) -> Prop
         return animation;
     }
     for p in &animation.properties {
-        let PropertyTarget::Material { material, field } = p.target;
+        let PropertyTarget::Material { material, field } = p.target else {
+            continue;
+        };
         if !matches!(field, F::EmissiveFactor | F::EmissiveStrength)
             || animation.emissive_parts.iter().any(|e| e.0 == material)
         {

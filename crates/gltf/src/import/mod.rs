@@ -394,6 +394,7 @@ fn build(
     let mut clips = Vec::with_capacity(doc.animations.len());
     let mut pointer_cx = animations::PointerContext {
         materials: &materials,
+        lights: &lights,
         animation: crate::PropertyAnimation::default(),
     };
     for a in 0..doc.animations.len() {

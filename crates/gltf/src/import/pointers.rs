@@ -11,9 +11,9 @@
 //! ```
 
 use super::{R, check_index, invalid};
-use crate::asset::Material;
+use crate::asset::{Light, LightKind, Material};
 use crate::json;
-use crate::property::{MAX_POINTER_LEN, MaterialField, PropertyTarget, TextureSlot};
+use crate::property::{LightField, MAX_POINTER_LEN, MaterialField, PropertyTarget, TextureSlot};
 
 /// What a pointer names.
 #[derive(Debug, PartialEq)]
@@ -46,10 +46,11 @@ fn index(token: &str) -> Option<usize> {
 }
 
 /// Parses `pointer` (found at `at`, a JSON pointer into the file) against `doc` and the
-/// imported `materials`.
+/// imported `materials` and `lights`.
 pub(super) fn parse(
     doc: &json::Root,
     materials: &[Material],
+    lights: &[Light],
     pointer: &str,
     at: &str,
 ) -> R<Target> {
@@ -106,8 +107,15 @@ pub(super) fn parse(
             };
             material_field(material, imported, rest)
         }
-        ["extensions", "KHR_lights_punctual", ..] => {
-            skipped("KHR_lights_punctual light properties are not animated by puppetry yet".into())
+        ["extensions", "KHR_lights_punctual", "lights", n, rest @ ..] => {
+            let Some(n) = index(n) else {
+                return Err(invalid(
+                    at,
+                    format!("pointer {pointer:?}: {n:?} is not a light index"),
+                ));
+            };
+            let light = check_index(at, "light", n, lights.len())?;
+            light_field(light, &lights[light], rest)
         }
         ["cameras", ..] => skipped("cameras are not imported".into()),
         ["meshes", ..] => skipped(
@@ -116,6 +124,39 @@ pub(super) fn parse(
         ),
         _ => skipped(format!("{pointer:?} is not a property puppetry animates")),
     }
+}
+
+/// The field of light `light` that the tokens after `/extensions/KHR_lights_punctual/lights/N`
+/// name.
+fn light_field(light: usize, l: &Light, rest: &[&str]) -> R<Target> {
+    let field = match rest {
+        ["color"] => LightField::Color,
+        ["intensity"] => LightField::Intensity,
+        ["range"] => LightField::Range,
+        ["spot", "innerConeAngle"] => LightField::InnerConeAngle,
+        ["spot", "outerConeAngle"] => LightField::OuterConeAngle,
+        _ => {
+            return Ok(Target::Skipped(format!(
+                "light property /{} is not one puppetry animates (color, intensity, range, spot cone angles)",
+                rest.join("/")
+            )));
+        }
+    };
+    let fits = match field {
+        LightField::Range => !matches!(l.kind, LightKind::Directional),
+        LightField::InnerConeAngle | LightField::OuterConeAngle => {
+            matches!(l.kind, LightKind::Spot { .. })
+        }
+        LightField::Color | LightField::Intensity => true,
+    };
+    if !fits {
+        return Ok(Target::Skipped(format!(
+            "light {light} is a {} light: it has no {}",
+            l.kind.name(),
+            field.name()
+        )));
+    }
+    Ok(Target::Property(PropertyTarget::Light { light, field }))
 }
 
 /// The field of material `material` that the tokens after `/materials/N` name.
@@ -211,7 +252,7 @@ mod tests {
             ..Material::default()
         };
         let mats = [Material::default(), textured];
-        let p = |s: &str| parse(&d, &mats, s, "/at");
+        let p = |s: &str| parse(&d, &mats, &[], s, "/at");
         assert_eq!(
             p("/nodes/1/rotation").ok(),
             Some(Target::Node {
@@ -242,7 +283,6 @@ mod tests {
             "/materials/0/pbrMetallicRoughness/baseColorTexture/extensions/KHR_texture_transform/offset",
             "/materials/0/normalTexture/scale",
             "/cameras/0/perspective/yfov",
-            "/extensions/KHR_lights_punctual/lights/0/intensity",
             "/materials/0/extensions/KHR_materials_ior/ior",
             "/nodes/0/extensions/KHR_node_visibility/visible",
         ] {
@@ -250,6 +290,7 @@ mod tests {
         }
         // Bad indices and malformed pointers are errors.
         for s in [
+            "/extensions/KHR_lights_punctual/lights/0/intensity",
             "/nodes/2/rotation",
             "/materials/2/alphaCutoff",
             "/materials/01/alphaCutoff",

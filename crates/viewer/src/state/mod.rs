@@ -360,9 +360,12 @@ impl Viewer {
             morph_weights: &morph,
         };
         model.set_skinning(self.scene.ik_settings.skinning.0);
-        model
-            .set_materials(&self.scene.model.frame_materials(&shown.eval.frame))
-            .map_err(RenderError::from)?;
+        puppetry_session::picture::set_frame_properties(
+            model,
+            &self.scene.model,
+            &shown.eval.frame,
+        )
+        .map_err(RenderError::from)?;
         let mut settings = puppetry_session::frame_settings(
             &shown.settings,
             self.view.camera,
@@ -395,9 +398,12 @@ impl Viewer {
             morph_weights: &morph,
         };
         model.set_skinning(self.scene.ik_settings.skinning.0);
-        model
-            .set_materials(&self.scene.model.frame_materials(&shown.eval.frame))
-            .map_err(RenderError::from)?;
+        puppetry_session::picture::set_frame_properties(
+            model,
+            &self.scene.model,
+            &shown.eval.frame,
+        )
+        .map_err(RenderError::from)?;
         let mut settings = puppetry_session::frame_settings(
             &shown.settings,
             camera,
