@@ -152,3 +152,36 @@ fn images_over_16384_pixels_on_a_side_are_refused() {
         "{msg}"
     );
 }
+
+/// An oversized JPEG decodes at the DCT's own 1/8 scale: a 2048² JPEG fitted to 256² goes
+/// through under a 4 MiB decode budget (its full-size pixels would need 12 MiB, which the
+/// whole-image decode refuses), with the colours of each quarter kept.
+#[test]
+fn an_oversized_jpeg_decodes_at_a_dct_scale_within_a_small_budget() {
+    let quarter = |x: u32, y: u32| match (x < 1024, y < 1024) {
+        (true, true) => [200u8, 40, 40, 255],
+        (false, true) => [40, 200, 40, 255],
+        (true, false) => [40, 40, 200, 255],
+        (false, false) => [220, 220, 220, 255],
+    };
+    let jpeg = encode_image(2048, 2048, image::ImageFormat::Jpeg, quarter);
+    let options = ImportOptions {
+        max_decoded_bytes: 4 << 20,
+        ..with_max(256)
+    };
+    let a = import_image(&jpeg, &options).unwrap_or_else(|e| panic!("{e}"));
+    let img = &a.images[0];
+    assert_eq!((img.width, img.height), (256, 256));
+    for (x, y) in [(60, 60), (200, 60), (60, 200), (200, 200)] {
+        let i = ((y * 256 + x) * 4) as usize;
+        let want = quarter(x * 8, y * 8);
+        for c in 0..3 {
+            assert!(
+                img.rgba8[i + c].abs_diff(want[c]) <= 6,
+                "pixel {x},{y}: {:?} vs {want:?}",
+                &img.rgba8[i..i + 4]
+            );
+        }
+    }
+    downscale_warning(&a, "2048×2048", "downscaled to 256×256");
+}

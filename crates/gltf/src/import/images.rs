@@ -5,12 +5,17 @@
 //!  uri / bufferView ─▶ bytes ─▶ header: format, size
 //!     fits ──────────────────────────▶ image crate decode (Limits) ─▶ RGBA8
 //!     too large, PNG (not interlaced) ▶ png rows, one at a time ─▶ AreaDownscaler ─▶ RGBA8
-//!     too large, JPEG / interlaced ──▶ image crate decode (Limits) ─▶ AreaDownscaler ─▶ RGBA8
+//!     too large, JPEG ───────────────▶ jpeg-decoder at 1/8, 1/4 or 1/2 scale (the DCT's own
+//!                                       downscale, ≥ the fitted size) ─▶ AreaDownscaler ─▶ RGBA8
+//!     too large, interlaced PNG, CMYK or 16-bit JPEG ─▶ image crate decode (Limits)
+//!                                       ─▶ AreaDownscaler ─▶ RGBA8
 //! ```
 //!
 //! Peak memory of decoding: an image that fits holds its decoded pixels once; an oversized
-//! PNG a few rows of it plus the output; an oversized JPEG or interlaced PNG its decoded
-//! pixels (at most [`MAX_DECODE_ALLOC`]) plus the output.
+//! PNG a few rows of it plus the output; an oversized JPEG its pixels at the DCT scale (at
+//! most 4× the output's per side, so a 16384² JPEG fitted to 2048² decodes at 2048², not
+//! 16384²) plus the output; an interlaced PNG its decoded pixels (at most
+//! [`MAX_DECODE_ALLOC`]) plus the output.
 
 use super::buffers::{read_error, view_of};
 use super::downscale::{AreaDownscaler, fitted_size};
@@ -97,6 +102,11 @@ impl Ctx<'_> {
                     Some(done) => done,
                     None => downscale_whole(&bytes, alloc, (fit_w, fit_h), &ptr)?,
                 },
+                image::ImageFormat::Jpeg => match jpeg_scaled(&bytes, alloc, (fit_w, fit_h), &ptr)?
+                {
+                    Some(done) => done,
+                    None => downscale_whole(&bytes, alloc, (fit_w, fit_h), &ptr)?,
+                },
                 _ => downscale_whole(&bytes, alloc, (fit_w, fit_h), &ptr)?,
             };
             self.warnings.push(
@@ -178,6 +188,56 @@ fn downscale_whole(bytes: &[u8], alloc: u64, fit: (u32, u32), ptr: &str) -> R<(u
         down.push_row(row, channels);
     }
     Ok(down.finish())
+}
+
+/// Decodes an oversized JPEG at the smallest DCT scale (1/8, 1/4, 1/2, 1) that is at least
+/// `fit` on both sides, so the full-size pixels are never held, then area-downscales the rest
+/// of the way; `None` for a CMYK or 16-bit JPEG (decoded whole instead).
+fn jpeg_scaled(
+    bytes: &[u8],
+    alloc: u64,
+    fit: (u32, u32),
+    ptr: &str,
+) -> R<Option<(u32, u32, Vec<u8>)>> {
+    let jpeg_err = |e: jpeg_decoder::Error| fail(ptr, K::Image(e.to_string()));
+    let (Ok(fw), Ok(fh)) = (u16::try_from(fit.0), u16::try_from(fit.1)) else {
+        return Ok(None);
+    };
+    let mut decoder = jpeg_decoder::Decoder::new(std::io::Cursor::new(bytes));
+    decoder.set_max_decoding_buffer_size(usize::try_from(alloc).unwrap_or(usize::MAX));
+    decoder.read_info().map_err(jpeg_err)?;
+    let Some(info) = decoder.info() else {
+        return Ok(None);
+    };
+    // The decoder picks a scale where either side reaches the request: ask for the
+    // smallest scale where both do.
+    let scaled = |len: u16, s: u32| ((u32::from(len) * s).div_ceil(8)) as u16;
+    let Some((rw, rh)) = [1, 2, 4, 8]
+        .into_iter()
+        .map(|s| (scaled(info.width, s), scaled(info.height, s)))
+        .find(|&(w, h)| w >= fw && h >= fh)
+    else {
+        return Ok(None);
+    };
+    let (w, h) = decoder.scale(rw, rh).map_err(jpeg_err)?;
+    if w < fw || h < fh {
+        return Ok(None);
+    }
+    let channels = match decoder.info().map(|i| i.pixel_format) {
+        Some(jpeg_decoder::PixelFormat::L8) => 1,
+        Some(jpeg_decoder::PixelFormat::RGB24) => 3,
+        _ => return Ok(None),
+    };
+    let pixels = decoder.decode().map_err(jpeg_err)?;
+    let (w, h) = (u32::from(w), u32::from(h));
+    if pixels.len() != w as usize * h as usize * channels {
+        return Err(invalid(ptr, "JPEG decoded to the wrong number of pixels"));
+    }
+    let mut down = AreaDownscaler::new((w, h), fit);
+    for row in pixels.chunks(w as usize * channels) {
+        down.push_row(row, channels);
+    }
+    Ok(Some(down.finish()))
 }
 
 /// Streams a non-interlaced PNG through the downscaler; `None` for an interlaced one (its
