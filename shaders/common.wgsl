@@ -68,6 +68,9 @@ struct Frame {
     // x: tone curve (ToneMapping::shader_code: 0 narkowicz, 1 aces, 2 neutral, 3 agx,
     // 4 none); y: shading view (ShadingView::shader_code, 0 lit); zw: unused
     modes: vec4<u32>,
+    // Image-based lighting: x: intensity (0: none, the hemisphere ambient instead);
+    // yz: cos and sin of the environment's rotation about +Y; w: specular mip count
+    env: vec4<f32>,
 }
 
 // A texture slot of a material: the UV transform rows (KHR_texture_transform) and which
@@ -292,4 +295,25 @@ fn output_data(value: vec3<f32>, frame: Frame) -> vec3<f32> {
         return v;
     }
     return srgb_to_linear(v);
+}
+
+// Equirectangular environment maps, three.js's layout: u = 0.5 looks towards +X, u grows
+// towards +Z; v = 0 is the top row (+Y).
+fn equirect_uv(d: vec3<f32>) -> vec2<f32> {
+    let u = atan2(d.z, d.x) * (0.5 / PI) + 0.5;
+    let v = 0.5 - asin(clamp(d.y, -1.0, 1.0)) / PI;
+    return vec2<f32>(u, v);
+}
+
+// The unit direction at `uv` of an equirectangular map.
+fn equirect_dir(uv: vec2<f32>) -> vec3<f32> {
+    let phi = (uv.x - 0.5) * 2.0 * PI;
+    let lat = (0.5 - uv.y) * PI;
+    return vec3<f32>(cos(lat) * cos(phi), sin(lat), cos(lat) * sin(phi));
+}
+
+// A world direction turned into the environment map's frame: the map is turned by the
+// angle whose cosine and sine are `cs` about +Y, so the direction turns back by it.
+fn env_dir(d: vec3<f32>, cs: vec2<f32>) -> vec3<f32> {
+    return vec3<f32>(cs.x * d.x - cs.y * d.z, d.y, cs.y * d.x + cs.x * d.z);
 }

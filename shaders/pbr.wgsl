@@ -2,7 +2,8 @@
 // visibility, Schlick Fresnel) of skinned world-space vertices, lit by a shadowed key
 // light and a fill light (the studio rig) or the file's KHR_lights_punctual lights (Lights,
 // group 0 binding 3: light_at in common.wgsl), and a hemisphere ambient, exposed and tone
-// mapped (Frame::modes.x);
+// mapped (Frame::modes.x); with an environment (Frame::env), its split-sum image-based
+// light replaces the hemisphere ambient;
 // KHR_materials_unlit materials show their base colour, exposed and tone mapped. Or one
 // debug view (Frame::modes.y, ShadingView::shader_code) instead of the lighting; the skin
 // views read the per-vertex skin data (weight of the shown joint, influence count, error
@@ -13,6 +14,12 @@
 @group(0) @binding(2) var shadow_sampler: sampler_comparison;
 // The file's punctual lights (--lights scene); count 0 otherwise.
 @group(0) @binding(3) var<uniform> lights: Lights;
+// Image-based lighting (--environment; used when frame.env.x > 0): diffuse irradiance,
+// GGX-prefiltered specular levels and the split-sum BRDF table (ibl.wgsl).
+@group(0) @binding(4) var env_irradiance: texture_2d<f32>;
+@group(0) @binding(5) var env_specular: texture_2d<f32>;
+@group(0) @binding(6) var env_brdf: texture_2d<f32>;
+@group(0) @binding(7) var env_sampler: sampler;
 
 @group(1) @binding(0) var<uniform> material: Material;
 @group(1) @binding(1) var base_color_texture: texture_2d<f32>;
@@ -282,10 +289,38 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
         color += brdf(n, v, arriving.xyz, diffuse, f0, a) * light.color.rgb * arriving.w;
     }
 
-    let hemi = mix(frame.ground_color.rgb, frame.sky_color.rgb, n.y * 0.5 + 0.5);
     let n_v = max(dot(n, v), 0.0);
-    let spec_ambient = f0 + (max(vec3<f32>(1.0 - roughness), f0) - f0) * pow(1.0 - n_v, 5.0);
-    color += hemi * (diffuse + spec_ambient * (1.0 - 0.7 * roughness)) * occlusion;
+    if (frame.env.x > 0.0) {
+        let cs = frame.env.yz;
+        let irradiance = textureSampleLevel(env_irradiance, env_sampler,
+                                            equirect_uv(env_dir(n, cs)), 0.0).rgb;
+        let r = reflect(-v, n);
+        let lod = roughness * (frame.env.w - 1.0);
+        let prefiltered = textureSampleLevel(env_specular, env_sampler,
+                                             equirect_uv(env_dir(r, cs)), lod).rgb;
+        // Clamped to the table's texel centres: the sampler wraps u.
+        let lut_uv = clamp(vec2<f32>(n_v, roughness), vec2<f32>(0.5 / 64.0), vec2<f32>(1.0 - 0.5 / 64.0));
+        let ab = textureSampleLevel(env_brdf, env_sampler, lut_uv, 0.0).rg;
+        // Split sum with multiple-scattering compensation (Fdez-Agüera 2019, as three.js's
+        // MeshStandardMaterial): the energy single-scattering GGX loses at high roughness
+        // comes back as multiply scattered light, so a white metal under uniform light
+        // reflects it all at any roughness. The diffuse is not reduced by the specular's
+        // share: measured against three.js r187 (docs/threejs-comparison.md), reducing it
+        // made every case 0.01-0.04 FLIP further off.
+        let fss_ess = f0 * ab.x + ab.y;
+        let ems = 1.0 - (ab.x + ab.y);
+        let f_avg = f0 + (vec3<f32>(1.0) - f0) * (1.0 / 21.0);
+        let fms_ems = ems * fss_ess * f_avg / (vec3<f32>(1.0) - ems * f_avg);
+        let total = fss_ess + fms_ems;
+        let kd = diffuse;
+        let cosine_irradiance = irradiance / PI;
+        color += (prefiltered * fss_ess + (fms_ems + kd) * cosine_irradiance)
+            * occlusion * frame.env.x;
+    } else {
+        let hemi = mix(frame.ground_color.rgb, frame.sky_color.rgb, n.y * 0.5 + 0.5);
+        let spec_ambient = f0 + (max(vec3<f32>(1.0 - roughness), f0) - f0) * pow(1.0 - n_v, 5.0);
+        color += hemi * (diffuse + spec_ambient * (1.0 - 0.7 * roughness)) * occlusion;
+    }
 
     color += emissive;
 

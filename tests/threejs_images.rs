@@ -8,16 +8,18 @@
 //! puppetry render MODEL -o OUT.png --size 256x256 --eye X,Y,Z --look-at X,Y,Z --up X,Y,Z
 //!     --fov 30 --floor off --background transparent [--clip I --time T]
 //!     basic:    --shading base-color
-//!     standard: --tone-mapping aces --exposure 1      (puppetry's own lights: no IBL yet)
+//!     standard: --tone-mapping aces --exposure 1
+//!               --environment ../shared/environments/chinese_garden_1k.hdr --lights none
 //! ```
 //!
 //! and measures, with `puppetry_regress::compare` (the suites' FLIP), the mean FLIP over the
 //! foreground (pixels either image covers: alpha > 0) and the silhouette IoU of the two alpha
 //! masks. Each case's mean FLIP must stay within its bound in [`BOUNDS`] and its IoU at or
 //! above [`MIN_IOU`]. The `basic` bounds hold puppetry's base-colour view to three.js's
-//! MeshBasicMaterial, never looser than the issue's 0.03; the `standard`
-//! bounds are **regression bounds on today's gap** (puppetry has no image-based lighting yet),
-//! not the issue's target of 0.10 — `docs/threejs-comparison.md` has the table.
+//! MeshBasicMaterial, never looser than the issue's 0.03; the `standard` bounds (image-based
+//! lighting from the same HDR as three.js's PMREM) are **regression bounds** at the measured
+//! value + 0.02, three of them within the issue's target of 0.10 — `docs/threejs-comparison.md`
+//! has the table.
 //!
 //! Each case's contact sheet (puppetry | three.js | FLIP heat map, over grey) is written to
 //! `$CARGO_TARGET_TMPDIR/threejs_images/`. Run with `-- --nocapture` for the table.
@@ -33,29 +35,28 @@ use std::process::Command;
 /// Per case: (name, largest accepted mean FLIP over the foreground). Measured on lavapipe
 /// (Mesa llvmpipe, AMD EPYC Zen 3, AVX2): docs/threejs-comparison.md has the table. `basic`:
 /// the measured value + 0.005, capped at [`BASIC_TARGET`]. `standard`: the measured value +
-/// 0.02 — a regression bound on today's gap (no image-based lighting in puppetry yet), NOT
-/// the issue's target of 0.10.
+/// 0.02 (with `--environment`), a regression bound; the issue's target is 0.10.
 const BOUNDS: &[(&str, f32)] = &[
     ("CesiumMan__basic", 0.025),
-    ("CesiumMan__standard", 0.51),
+    ("CesiumMan__standard", 0.12),
     ("Fox__basic", 0.017),
-    ("Fox__standard", 0.67),
+    ("Fox__standard", 0.14),
     ("DamagedHelmet__basic", 0.03),
-    ("DamagedHelmet__standard", 0.43),
+    ("DamagedHelmet__standard", 0.16),
     ("TextureTransformTest__basic", 0.010),
-    ("TextureTransformTest__standard", 0.30),
+    ("TextureTransformTest__standard", 0.095),
     ("RecursiveSkeletons__basic", 0.016),
-    ("RecursiveSkeletons__standard", 0.78),
+    ("RecursiveSkeletons__standard", 0.26),
     ("BrainStem__basic", 0.025),
-    ("BrainStem__standard", 0.56),
+    ("BrainStem__standard", 0.135),
     ("RobotExpressive__basic", 0.023),
-    ("RobotExpressive__standard", 0.63),
+    ("RobotExpressive__standard", 0.17),
     ("MorphStressTest__basic", 0.013),
-    ("MorphStressTest__standard", 0.48),
+    ("MorphStressTest__standard", 0.095),
     ("greenman__basic", 0.03),
-    ("greenman__standard", 0.60),
+    ("greenman__standard", 0.13),
     ("NegativeScaleTest__basic", 0.012),
-    ("NegativeScaleTest__standard", 0.35),
+    ("NegativeScaleTest__standard", 0.13),
 ];
 
 /// The issue's target for `--shading base-color` against three.js `basic`: mean FLIP ≤ 0.03.
@@ -142,11 +143,17 @@ fn arguments(case: &Value, out: &Path) -> Result<Vec<String>, String> {
         Some("standard") => {
             let tone = case["tone_mapping"].as_str().ok_or("no tone_mapping")?;
             let exposure = case["exposure"].as_f64().ok_or("no exposure")?;
+            let environment = case["environment"].as_str().ok_or("no environment")?;
+            let lights = case["lights"].as_str().ok_or("no lights")?;
             args.extend([
                 "--tone-mapping".into(),
                 tone.into(),
                 "--exposure".into(),
                 exposure.to_string(),
+                "--environment".into(),
+                format!("../shared/{environment}"),
+                "--lights".into(),
+                lights.into(),
             ]);
         }
         other => return Err(format!("unknown variant {other:?}")),

@@ -106,6 +106,9 @@ pub struct GpuFrame {
     pub flags: [u32; 4],
     /// Tone curve and shading view codes (see common.wgsl).
     pub modes: [u32; 4],
+    /// Image-based lighting: intensity (0: none), cos and sin of the rotation, specular
+    /// mip count (see common.wgsl).
+    pub env: [f32; 4],
 }
 
 /// `Light`: one punctual light in world space (see `crate::lights`). 64 bytes.

@@ -26,6 +26,7 @@
 mod bounds;
 pub mod camera;
 pub mod device;
+pub mod environment;
 pub mod gpu_types;
 mod legend;
 mod lights;
@@ -44,6 +45,7 @@ mod texture;
 pub use bounds::pose_bounds;
 pub use camera::{Aabb, Camera, CameraPreset, Projection};
 pub use device::{AdapterChoice, AdapterInfo, DeviceError, Gpu};
+pub use environment::{EnvironmentError, EquirectImage};
 pub use legend::stamp_label;
 pub use lights::{LightRig, MAX_LIGHTS};
 pub use model::{GpuModel, Pose, PoseError, UploadError, generate_tangents};

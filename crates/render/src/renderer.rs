@@ -143,6 +143,11 @@ pub struct FrameSettings<'a> {
     pub weight_joint: Option<puppetry_rig::JointIndex>,
     /// The rig overlay.
     pub overlay: Overlay<'a>,
+    /// Multiplier of the environment's light ([`Renderer::set_environment`]; ignored
+    /// without one).
+    pub environment_intensity: f32,
+    /// The environment's turn about +Y, radians.
+    pub environment_rotation: f32,
 }
 
 impl<'a> FrameSettings<'a> {
@@ -162,6 +167,8 @@ impl<'a> FrameSettings<'a> {
             shading: ShadingView::default(),
             weight_joint: None,
             overlay: Overlay::default(),
+            environment_intensity: 1.0,
+            environment_rotation: 0.0,
         }
     }
 }
@@ -207,6 +214,8 @@ pub struct Renderer {
     overlay: OverlayPass,
     /// Depth (and MSAA colour) of the last target size.
     attachments: Option<Attachments>,
+    /// The image-based lighting maps, when an environment is set.
+    environment: Option<crate::environment::IblMaps>,
 }
 
 /// The pipeline cache stored in `file`, or an empty one when the file is missing or was
@@ -286,6 +295,7 @@ impl Renderer {
             frame,
             shadow,
             attachments: None,
+            environment: None,
             info: gpu.info.clone(),
             options: options.clone(),
             device,
@@ -293,6 +303,23 @@ impl Renderer {
             cache: cache_obj,
             cache_file,
         })
+    }
+
+    /// Lights every following frame with `image` (image-based lighting, filtered once on
+    /// the GPU here), or, with `None`, with the hemisphere ambient again.
+    pub fn set_environment(&mut self, image: Option<&crate::EquirectImage>) {
+        let maps = image.map(|i| crate::environment::IblMaps::new(&self.device, &self.queue, i));
+        let empty;
+        let bound = match &maps {
+            Some(m) => m,
+            None => {
+                empty = crate::environment::empty_maps(&self.device);
+                &empty
+            }
+        };
+        self.frame
+            .bind_environment(&self.device, &self.shadow, bound);
+        self.environment = maps;
     }
 
     /// Writes the pipeline cache to its file (atomically, via a temporary file), when
@@ -402,7 +429,21 @@ impl Renderer {
         if settings.shading.is_skin_view() {
             model.write_diagnostics(queue, settings.weight_joint);
         }
-        let constants = frame::constants(settings, self.options.format, width, height);
+        let mut constants = frame::constants(settings, self.options.format, width, height);
+        if self.environment.is_some() {
+            let intensity = settings.environment_intensity;
+            let r = settings.environment_rotation;
+            constants.env = [
+                if intensity.is_finite() {
+                    intensity.max(0.0)
+                } else {
+                    0.0
+                },
+                r.cos(),
+                r.sin(),
+                crate::environment::SPECULAR_LEVELS as f32,
+            ];
+        }
         self.frame.write(queue, &constants);
         let lights = crate::lights::gpu_lights(settings.lights, &model.lights, pose.joint_world);
         self.frame.write_lights(queue, &lights);

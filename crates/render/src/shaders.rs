@@ -41,6 +41,10 @@ pub const PASSES: &[PassSource] = &[
         source: include_str!("../../../shaders/overlay.wgsl"),
     },
     PassSource {
+        name: "ibl",
+        source: include_str!("../../../shaders/ibl.wgsl"),
+    },
+    PassSource {
         name: "mesh_lines",
         source: include_str!("../../../shaders/mesh_lines.wgsl"),
     },

@@ -63,6 +63,8 @@ pub fn frame_settings<'a>(
     settings.floor = render.floor.0;
     settings.exposure = render.exposure.0;
     settings.lights = render.lights.0;
+    settings.environment_intensity = render.environment_intensity;
+    settings.environment_rotation = render.environment_rotation.to_radians();
     settings.tone_mapping = render.tone_mapping.0;
     settings.shading = render.shading.view;
     settings.overlay = Overlay {
@@ -107,22 +109,6 @@ pub fn bound_times(extra: &[f32], scripted: bool, clip_duration: Option<f32>) ->
     times
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn bound_times_sample_the_clip_the_script_or_the_still_pose() {
-        let clip = bound_times(&[0.5], false, Some(1.5));
-        assert_eq!(clip.len(), 17);
-        assert_eq!((clip[0], clip[1], clip[16]), (0.5, 0.0, 1.5));
-        let script = bound_times(&[2.0], true, Some(1.5));
-        assert_eq!((script.len(), script[16]), (17, 2.0));
-        assert_eq!(bound_times(&[0.25], true, None)[16], 1.0);
-        assert_eq!(bound_times(&[0.25], false, None), [0.25, 0.0]);
-    }
-}
-
 /// Hands a frame's `KHR_animation_pointer` values to the uploaded model: its materials
 /// ([`Model::frame_materials`]) and punctual lights ([`Model::frame_lights`]); the file's
 /// own where the frame animates none.
@@ -137,4 +123,20 @@ pub fn set_frame_properties(
     gpu_model.set_materials(&model.frame_materials(frame))?;
     gpu_model.set_lights(&model.frame_lights(frame));
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bound_times_sample_the_clip_the_script_or_the_still_pose() {
+        let clip = bound_times(&[0.5], false, Some(1.5));
+        assert_eq!(clip.len(), 17);
+        assert_eq!((clip[0], clip[1], clip[16]), (0.5, 0.0, 1.5));
+        let script = bound_times(&[2.0], true, Some(1.5));
+        assert_eq!((script.len(), script[16]), (17, 2.0));
+        assert_eq!(bound_times(&[0.25], true, None)[16], 1.0);
+        assert_eq!(bound_times(&[0.25], false, None), [0.25, 0.0]);
+    }
 }

@@ -46,6 +46,9 @@ pub enum RenderSessionError {
     /// Bad settings.
     #[error("{0}")]
     Settings(String),
+    /// The environment (`--environment FILE.hdr`) could not be read.
+    #[error(transparent)]
+    Environment(#[from] puppetry_render::EnvironmentError),
 }
 
 impl RenderSessionError {
@@ -54,7 +57,7 @@ impl RenderSessionError {
     pub fn is_bad_input(&self) -> bool {
         matches!(
             self,
-            Self::Model(_) | Self::Settings(_) | Self::Upload { .. }
+            Self::Model(_) | Self::Settings(_) | Self::Upload { .. } | Self::Environment(_)
         )
     }
 }
@@ -245,11 +248,16 @@ impl RenderSession {
         model.apply_variant(render.variant.as_deref())?;
         let weight_joint = model.shading_joint(&render.shading)?;
         let mut animator = Animator::new(model, pose)?;
+        // Read before the device starts: a bad file is an input error, reported first.
+        let environment = render.environment.image()?;
         let gpu = Gpu::new(&render.adapter.0)?;
         // No on-disk pipeline cache: lavapipe gains nothing measurable from it (first PNG
         // in ~0.4 s without), and concurrent test processes sharing one cache file are a
         // risk not worth taking.
-        let renderer = Renderer::new(&gpu, &crate::picture::renderer_options(render))?;
+        let mut renderer = Renderer::new(&gpu, &crate::picture::renderer_options(render))?;
+        if environment.is_some() {
+            renderer.set_environment(environment.as_ref());
+        }
         let mut gpu_model = renderer.upload(&animator.model.asset).map_err(|source| {
             RenderSessionError::Upload {
                 file: animator.model.asset.source.display().to_string(),

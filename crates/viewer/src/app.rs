@@ -31,6 +31,11 @@ const EGUI_VIEW_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 pub fn run(options: ViewerOptions) -> Result<(), ViewerError> {
     // Everything that can fail on bad input is checked before a window opens.
     options.validate().map_err(ViewerError::Options)?;
+    let environment = options
+        .render
+        .environment
+        .image()
+        .map_err(|e| ViewerError::Options(e.to_string()))?;
     let viewer = Viewer::new(&options)?;
     let replay = match &options.replay {
         Some(p) => replay::load(p)?,
@@ -40,6 +45,7 @@ pub fn run(options: ViewerOptions) -> Result<(), ViewerError> {
     event_loop.set_control_flow(ControlFlow::Poll);
     let mut app = App {
         options,
+        environment,
         viewer: Some(viewer),
         replay,
         running: None,
@@ -53,6 +59,8 @@ pub fn run(options: ViewerOptions) -> Result<(), ViewerError> {
 
 struct App {
     options: ViewerOptions,
+    /// `--environment`'s image, read before the window opens.
+    environment: Option<puppetry_render::EquirectImage>,
     viewer: Option<Viewer>,
     replay: Vec<ReplayEvent>,
     running: Option<Running>,
@@ -183,11 +191,14 @@ impl App {
             color_space: wgpu::SurfaceColorSpace::Auto,
         };
         surface.configure(&gpu.device, &config);
-        let renderer = Renderer::new(
+        let mut renderer = Renderer::new(
             &gpu,
             &puppetry_session::renderer_options(&self.options.render),
         )
         .map_err(|e| ViewerError::Gpu(e.to_string()))?;
+        if self.environment.is_some() {
+            renderer.set_environment(self.environment.as_ref());
+        }
         let model = renderer.upload(&viewer.scene.model.asset)?;
         let egui_ctx = egui::Context::default();
         install_fonts(&egui_ctx);

@@ -6,7 +6,8 @@
 //! ```text
 //!  FrameSettings + target size ─▶ constants() ─▶ GpuFrame ─▶ write() ─▶ uniform
 //!  LightRig + placed lights + pose ─▶ lights::gpu_lights ─▶ GpuLights ─▶ write_lights()
-//!  group 0 = { uniform, shadow map (depth), comparison sampler, lights uniform }
+//!  group 0 = { uniform, shadow map (depth), comparison sampler, lights uniform,
+//!              environment irradiance, specular, BRDF table, their sampler }
 //! ```
 
 use super::floor::grid_cell;
@@ -25,6 +26,7 @@ pub(crate) struct FrameBindings {
     pub bind_group: wgpu::BindGroup,
     buffer: wgpu::Buffer,
     lights: wgpu::Buffer,
+    env_sampler: wgpu::Sampler,
 }
 
 /// The constants uniform, made before the passes that bind it (the shadow pass binds it
@@ -39,9 +41,11 @@ pub(crate) fn constants_buffer(device: &wgpu::Device) -> wgpu::Buffer {
 }
 
 impl FrameBindings {
-    /// Group 0 over `buffer` (from [`constants_buffer`]) and `shadow`'s map.
+    /// Group 0 over `buffer` (from [`constants_buffer`]) and `shadow`'s map, with empty
+    /// environment maps.
     pub fn new(device: &wgpu::Device, buffer: wgpu::Buffer, shadow: &ShadowPass) -> Self {
         let vf = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
+        let float = wgpu::TextureSampleType::Float { filterable: true };
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("frame bind group layout"),
             entries: &[
@@ -49,6 +53,10 @@ impl FrameBindings {
                 texture_entry(1, wgpu::TextureSampleType::Depth),
                 sampler_entry(2, wgpu::SamplerBindingType::Comparison),
                 uniform_entry(3, wgpu::ShaderStages::FRAGMENT),
+                texture_entry(4, float),
+                texture_entry(5, float),
+                texture_entry(6, float),
+                sampler_entry(7, wgpu::SamplerBindingType::Filtering),
             ],
         });
         let lights = device.create_buffer(&wgpu::BufferDescriptor {
@@ -57,18 +65,48 @@ impl FrameBindings {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        let env_sampler = crate::environment::sampler(device);
+        let empty = crate::environment::empty_maps(device);
+        let bind_group = Self::group(
+            device,
+            &layout,
+            &buffer,
+            &lights,
+            shadow,
+            &empty,
+            &env_sampler,
+        );
+        Self {
+            layout,
+            bind_group,
+            buffer,
+            lights,
+            env_sampler,
+        }
+    }
+
+    fn group(
+        device: &wgpu::Device,
+        layout: &wgpu::BindGroupLayout,
+        buffer: &wgpu::Buffer,
+        lights: &wgpu::Buffer,
+        shadow: &ShadowPass,
+        env: &crate::environment::IblMaps,
+        env_sampler: &wgpu::Sampler,
+    ) -> wgpu::BindGroup {
+        let view = |binding, v| wgpu::BindGroupEntry {
+            binding,
+            resource: wgpu::BindingResource::TextureView(v),
+        };
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("frame bind group"),
-            layout: &layout,
+            layout,
             entries: &[
                 wgpu::BindGroupEntry {
                     binding: 0,
                     resource: buffer.as_entire_binding(),
                 },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&shadow.map),
-                },
+                view(1, &shadow.map),
                 wgpu::BindGroupEntry {
                     binding: 2,
                     resource: wgpu::BindingResource::Sampler(&shadow.sampler),
@@ -77,14 +115,33 @@ impl FrameBindings {
                     binding: 3,
                     resource: lights.as_entire_binding(),
                 },
+                view(4, &env.irradiance),
+                view(5, &env.specular),
+                view(6, &env.lut),
+                wgpu::BindGroupEntry {
+                    binding: 7,
+                    resource: wgpu::BindingResource::Sampler(env_sampler),
+                },
             ],
-        });
-        Self {
-            layout,
-            bind_group,
-            buffer,
-            lights,
-        }
+        })
+    }
+
+    /// Binds `env`'s maps from the next frame on.
+    pub fn bind_environment(
+        &mut self,
+        device: &wgpu::Device,
+        shadow: &ShadowPass,
+        env: &crate::environment::IblMaps,
+    ) {
+        self.bind_group = Self::group(
+            device,
+            &self.layout,
+            &self.buffer,
+            &self.lights,
+            shadow,
+            env,
+            &self.env_sampler,
+        );
     }
 
     /// Uploads one frame's punctual lights.
@@ -186,5 +243,7 @@ pub(crate) fn constants(
             0,
             0,
         ],
+        // Filled by the renderer, which knows whether an environment is loaded.
+        env: [0.0; 4],
     }
 }

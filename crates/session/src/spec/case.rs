@@ -146,6 +146,9 @@ impl puppetry_regress::CaseOptions for CaseSpec {
         if let Some(s) = self.pose.script.as_mut() {
             out.push(("script", s));
         }
+        if let super::EnvironmentArg::File(p) = &mut self.render.environment {
+            out.push(("environment", p));
+        }
         let r = &mut self.pose.retarget;
         if let Some(s) = r.retarget_from.as_mut() {
             out.push(("retarget_from", s));

@@ -23,9 +23,9 @@ pub use case::{CaseSpec, field_names};
 pub use pose::{ChainRef, ClipRef, IkSpec, IkSpecError, MAX_IK_ITERATIONS, ModelSpec, PoseSpec};
 pub use render::{MAX_VARIANT_NAME_LEN, RenderSpec};
 pub use retarget::{RetargetSpec, RootMotionArg};
-pub use value::LightsArg;
 pub use value::{
     Adapter, BackgroundArg, Exposure, Grid, MAX_EXPOSURE, MAX_IMAGE_SIDE, MAX_SHADING_JOINT_LEN,
     Msaa, OnOff, Overlays, Preset, ShadingArg, Size, Skinning, SolverName, ToneMappingArg, Vec3Arg,
     from_text, numbers_or_text, parse_floats,
 };
+pub use value::{EnvironmentArg, LightsArg};

@@ -4,8 +4,8 @@
 
 use super::value::LightsArg;
 use super::value::{
-    Adapter, BackgroundArg, Exposure, Msaa, OnOff, Overlays, Preset, ShadingArg, Size,
-    ToneMappingArg, Vec3Arg,
+    Adapter, BackgroundArg, EnvironmentArg, Exposure, Msaa, OnOff, Overlays, Preset, ShadingArg,
+    Size, ToneMappingArg, Vec3Arg,
 };
 use glam::Vec3;
 use puppetry_render::{Aabb, Background, Camera, CameraPreset, OverlayLayers, Projection};
@@ -68,6 +68,27 @@ pub struct RenderSpec {
     /// KHR_lights_punctual lights, spec units: candela, lux), none (ambient only).
     #[arg(long, default_value_t = RenderSpec::default().lights, value_name = "RIG")]
     pub lights: LightsArg,
+    /// Image-based lighting: none (the hemisphere ambient), studio (a built-in lit room)
+    /// or an equirectangular Radiance .hdr file: diffuse irradiance and GGX-prefiltered
+    /// specular (split-sum), filtered once on the GPU.
+    #[arg(long, default_value_t = RenderSpec::default().environment, value_name = "none|studio|FILE.hdr")]
+    pub environment: EnvironmentArg,
+    /// Multiplier of the environment's light, in [0, 1000].
+    #[arg(
+        long,
+        default_value_t = RenderSpec::default().environment_intensity,
+        value_name = "I",
+        allow_hyphen_values = true
+    )]
+    pub environment_intensity: f32,
+    /// Turn of the environment about +Y, degrees (three.js's environmentRotation.y).
+    #[arg(
+        long,
+        default_value_t = RenderSpec::default().environment_rotation,
+        value_name = "DEG",
+        allow_hyphen_values = true
+    )]
+    pub environment_rotation: f32,
     /// Material variant (KHR_materials_variants) by name, as `info` lists them (default:
     /// the file's own materials).
     #[arg(long, value_name = "NAME", value_parser = parse_variant)]
@@ -183,6 +204,9 @@ impl Default for RenderSpec {
             tone_mapping: ToneMappingArg::default(),
             exposure: Exposure::default(),
             lights: LightsArg::default(),
+            environment: EnvironmentArg::default(),
+            environment_intensity: 1.0,
+            environment_rotation: 0.0,
             variant: None,
             shading: ShadingArg::default(),
             adapter: Adapter(puppetry_render::AdapterChoice::Auto),
@@ -209,6 +233,18 @@ impl RenderSpec {
             && up.0.length_squared() < 1e-12
         {
             return Err("up must not be the zero vector".into());
+        }
+        if !(0.0..=1000.0).contains(&self.environment_intensity) {
+            return Err(format!(
+                "bad environment_intensity {}: expected a multiplier in [0, 1000]",
+                self.environment_intensity
+            ));
+        }
+        if !(self.environment_rotation.is_finite() && self.environment_rotation.abs() <= 3600.0) {
+            return Err(format!(
+                "bad environment_rotation {}: expected degrees in [-3600, 3600]",
+                self.environment_rotation
+            ));
         }
         Ok(())
     }

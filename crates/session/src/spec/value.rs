@@ -702,3 +702,62 @@ impl<'de> Deserialize<'de> for Skinning {
         from_text(d)
     }
 }
+
+/// `--environment`: `none` (the hemisphere ambient), `studio` (the built-in room) or a
+/// Radiance `.hdr` equirectangular file.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub enum EnvironmentArg {
+    /// No image-based lighting.
+    #[default]
+    None,
+    /// The built-in procedural studio ([`puppetry_render::EquirectImage::studio`]).
+    Studio,
+    /// A `.hdr` file.
+    File(std::path::PathBuf),
+}
+
+impl EnvironmentArg {
+    /// The image to light with: built, or read from the file (`None` for `none`).
+    ///
+    /// # Errors
+    /// An unreadable or unusable file, naming it.
+    pub fn image(
+        &self,
+    ) -> Result<Option<puppetry_render::EquirectImage>, puppetry_render::EnvironmentError> {
+        Ok(match self {
+            Self::None => None,
+            Self::Studio => Some(puppetry_render::EquirectImage::studio()),
+            Self::File(p) => Some(puppetry_render::EquirectImage::load_hdr(p)?),
+        })
+    }
+}
+
+impl FromStr for EnvironmentArg {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.trim() {
+            "" => Err("bad environment \"\": give none, studio or a .hdr file".into()),
+            "none" => Ok(Self::None),
+            "studio" => Ok(Self::Studio),
+            path => Ok(Self::File(path.into())),
+        }
+    }
+}
+
+impl fmt::Display for EnvironmentArg {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::None => f.write_str("none"),
+            Self::Studio => f.write_str("studio"),
+            Self::File(p) => write!(f, "{}", p.display()),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for EnvironmentArg {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        String::deserialize(d)?
+            .parse()
+            .map_err(serde::de::Error::custom)
+    }
+}
