@@ -71,6 +71,8 @@ struct Frame {
     // Image-based lighting: x: intensity (0: none, the hemisphere ambient instead);
     // yz: cos and sin of the environment's rotation about +Y; w: specular mip count
     env: vec4<f32>,
+    // world from clip (the inverse of view_proj; the sky pass's view rays)
+    inv_view_proj: mat4x4<f32>,
 }
 
 // A texture slot of a material: the UV transform rows (KHR_texture_transform) and which

@@ -2,7 +2,7 @@
 //! binary, against closed forms on a quad the test writes: the white furnace — a white
 //! metal of any roughness under a uniform environment of radiance L reflects exactly L (the
 //! split sum with multiple-scattering compensation conserves energy) — intensity scaling,
-//! and bad input. Needs a GPU adapter (lavapipe in CI) and FAILS without one.
+//! `--background environment`, and bad input. Needs a GPU adapter (lavapipe in CI) and FAILS without one.
 
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -195,6 +195,25 @@ fn studio_and_rotation_change_the_picture_and_bad_input_exits_2() {
     );
     assert!(a[0] < 0.02, "the mirror reflects the dark half: {a:?}");
     assert!((b[0] - 0.5).abs() < 0.02, "turned, the bright half: {b:?}");
+    // `--background environment`: the map behind the model, as the camera sees it. A corner
+    // ray looks mostly along -Z (u ≈ 0.25): the bright half; turned by 180°, the dark one.
+    let corner = |extra: &[&str]| {
+        let png = dir.join("bg.png");
+        let mut args = vec!["--environment", env, "--background", "environment"];
+        args.extend_from_slice(extra);
+        centre(&model, &args, &png);
+        let img = image::open(&png).expect("png").to_rgba8();
+        let p = img.get_pixel(1, 1);
+        (p[0], p[3])
+    };
+    let (lit, alpha) = corner(&[]);
+    // 0.5 linear is 188 in sRGB.
+    assert!(
+        lit.abs_diff(188) <= 2 && alpha == 255,
+        "bright half behind: {lit}, {alpha}"
+    );
+    let (dark, _) = corner(&["--environment-rotation", "180"]);
+    assert!(dark <= 2, "turned: the dark half behind: {dark}");
     let studio = centre(&model, &["--environment", "studio"], &dir.join("s.png"));
     let none = centre(&model, &[], &dir.join("n.png"));
     assert!(
@@ -246,6 +265,10 @@ fn studio_and_rotation_change_the_picture_and_bad_input_exits_2() {
             o,
         ]),
         "environment_intensity",
+    );
+    bad_input(
+        &puppetry(&["render", m, "--background", "environment", "-o", o]),
+        "background environment needs an environment",
     );
     // A suite case: `environment` relative to the suite file.
     let suite = dir.join("suite.toml");

@@ -211,6 +211,8 @@ impl EquirectImage {
 /// The split-sum maps of one environment on the GPU.
 #[derive(Debug)]
 pub(crate) struct IblMaps {
+    /// The source map with its mips (the sky pass's background).
+    pub source: wgpu::TextureView,
     pub irradiance: wgpu::TextureView,
     pub specular: wgpu::TextureView,
     pub lut: wgpu::TextureView,
@@ -269,6 +271,7 @@ pub(crate) fn empty_maps(device: &wgpu::Device) -> IblMaps {
             .create_view(&wgpu::TextureViewDescriptor::default())
     };
     IblMaps {
+        source: view("no environment"),
         irradiance: view("no irradiance"),
         specular: view("no specular"),
         lut: view("no brdf table"),
@@ -505,6 +508,7 @@ impl IblMaps {
         );
         queue.submit([encoder.finish()]);
         Self {
+            source: src_all,
             irradiance: irradiance.create_view(&wgpu::TextureViewDescriptor::default()),
             specular: specular.create_view(&wgpu::TextureViewDescriptor::default()),
             lut: lut.create_view(&wgpu::TextureViewDescriptor::default()),

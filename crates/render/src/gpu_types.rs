@@ -109,6 +109,8 @@ pub struct GpuFrame {
     /// Image-based lighting: intensity (0: none), cos and sin of the rotation, specular
     /// mip count (see common.wgsl).
     pub env: [f32; 4],
+    /// World from clip, column-major: the inverse of `view_proj` (the sky pass).
+    pub inv_view_proj: [[f32; 4]; 4],
 }
 
 /// `Light`: one punctual light in world space (see `crate::lights`). 64 bytes.
@@ -173,7 +175,7 @@ mod tests {
         assert_eq!(size_of::<GpuInfluence>(), 8);
         assert_eq!(size_of::<GpuSkinParams>(), 96);
         assert_eq!(size_of::<GpuJointDq>(), 80);
-        assert_eq!(size_of::<GpuFrame>(), 2 * 64 + 13 * 16);
+        assert_eq!(size_of::<GpuFrame>(), 3 * 64 + 14 * 16);
         assert_eq!(size_of::<GpuMaterial>(), 4 * 16 + 5 * 32);
         assert_eq!(size_of::<GpuLight>(), 64);
         assert_eq!(size_of::<GpuLights>(), 16 + 16 * 64);

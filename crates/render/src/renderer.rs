@@ -78,6 +78,9 @@ pub enum Background {
     Color([f32; 4]),
     /// Alpha 0 wherever nothing is drawn.
     Transparent,
+    /// The environment map (`Renderer::set_environment`) behind the model, exposed and
+    /// tone mapped like it; black without one.
+    Environment,
 }
 
 impl Default for Background {
@@ -88,7 +91,7 @@ impl Default for Background {
 
 /// A background that could not be parsed.
 #[derive(Debug, Error, PartialEq, Eq)]
-#[error("bad background {0:?}: use R,G,B[,A] with 0-1 sRGB values, or `transparent`")]
+#[error("bad background {0:?}: use R,G,B[,A] with 0-1 sRGB values, `transparent` or `environment`")]
 pub struct BackgroundParseError(pub String);
 
 impl std::str::FromStr for Background {
@@ -99,6 +102,9 @@ impl std::str::FromStr for Background {
         let err = || BackgroundParseError(s.to_string());
         if s.trim().eq_ignore_ascii_case("transparent") {
             return Ok(Self::Transparent);
+        }
+        if s.trim().eq_ignore_ascii_case("environment") {
+            return Ok(Self::Environment);
         }
         let v: Vec<f32> = s
             .split(',')
@@ -210,6 +216,7 @@ pub struct Renderer {
     shadow: ShadowPass,
     pbr: PbrPass,
     floor: FloorPass,
+    sky: crate::pass::floor::SkyPass,
     lines: LinesPass,
     overlay: OverlayPass,
     /// Depth (and MSAA colour) of the last target size.
@@ -259,6 +266,7 @@ fn clear_color(background: Background) -> wgpu::Color {
             a: f64::from(c[3]),
         },
         Background::Transparent => wgpu::Color::TRANSPARENT,
+        Background::Environment => wgpu::Color::BLACK,
     }
 }
 
@@ -290,6 +298,7 @@ impl Renderer {
             mipmaps: MipmapGenerator::new(&device, cache),
             pbr: PbrPass::new(&device, &queue, cache, &frame.layout, format, samples),
             floor: FloorPass::new(&device, cache, &frame.layout, format, samples),
+            sky: crate::pass::floor::SkyPass::new(&device, cache, &frame.layout, format, samples),
             lines: LinesPass::new(&device, adapter_flags, &frame.layout, format, samples),
             overlay: OverlayPass::new(&device, cache, &frame.layout, format, samples),
             frame,
@@ -505,6 +514,9 @@ impl Renderer {
             multiview_mask: None,
         });
         pass.set_bind_group(0, &self.frame.bind_group, &[]);
+        if settings.background == Background::Environment && self.environment.is_some() {
+            self.sky.record(&mut pass);
+        }
         self.pbr.record_opaque(&mut pass, model);
         if settings.floor {
             self.floor.record(&mut pass);

@@ -41,6 +41,10 @@ pub const PASSES: &[PassSource] = &[
         source: include_str!("../../../shaders/overlay.wgsl"),
     },
     PassSource {
+        name: "sky",
+        source: include_str!("../../../shaders/sky.wgsl"),
+    },
+    PassSource {
         name: "ibl",
         source: include_str!("../../../shaders/ibl.wgsl"),
     },

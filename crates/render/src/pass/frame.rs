@@ -7,7 +7,7 @@
 //!  FrameSettings + target size ─▶ constants() ─▶ GpuFrame ─▶ write() ─▶ uniform
 //!  LightRig + placed lights + pose ─▶ lights::gpu_lights ─▶ GpuLights ─▶ write_lights()
 //!  group 0 = { uniform, shadow map (depth), comparison sampler, lights uniform,
-//!              environment irradiance, specular, BRDF table, their sampler }
+//!              environment irradiance, specular, BRDF table, their sampler, source }
 //! ```
 
 use super::floor::grid_cell;
@@ -57,6 +57,7 @@ impl FrameBindings {
                 texture_entry(5, float),
                 texture_entry(6, float),
                 sampler_entry(7, wgpu::SamplerBindingType::Filtering),
+                texture_entry(8, float),
             ],
         });
         let lights = device.create_buffer(&wgpu::BufferDescriptor {
@@ -122,6 +123,7 @@ impl FrameBindings {
                     binding: 7,
                     resource: wgpu::BindingResource::Sampler(env_sampler),
                 },
+                view(8, &env.source),
             ],
         })
     }
@@ -245,5 +247,6 @@ pub(crate) fn constants(
         ],
         // Filled by the renderer, which knows whether an environment is loaded.
         env: [0.0; 4],
+        inv_view_proj: view_proj.inverse().to_cols_array_2d(),
     }
 }

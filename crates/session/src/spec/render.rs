@@ -42,7 +42,8 @@ pub struct RenderSpec {
     /// Overlay layers: skeleton,joints,axes,names,targets,bounds,wireframe,normals, all or none.
     #[arg(long, default_value_t = RenderSpec::default().overlay)]
     pub overlay: Overlays,
-    /// Background R,G,B[,A] (0–1, sRGB), #rrggbb[aa] or `transparent`.
+    /// Background R,G,B[,A] (0–1, sRGB), #rrggbb[aa], `transparent`, or `environment` (the
+    /// --environment map, exposed and tone mapped with the model).
     #[arg(long, default_value_t = RenderSpec::default().background)]
     pub background: BackgroundArg,
     /// Floor (grid and contact shadow): on or off.
@@ -233,6 +234,14 @@ impl RenderSpec {
             && up.0.length_squared() < 1e-12
         {
             return Err("up must not be the zero vector".into());
+        }
+        if self.background.0 == puppetry_render::Background::Environment
+            && self.environment == EnvironmentArg::None
+        {
+            return Err(
+                "background environment needs an environment: give environment studio or a .hdr file"
+                    .into(),
+            );
         }
         if !(0.0..=1000.0).contains(&self.environment_intensity) {
             return Err(format!(

@@ -395,12 +395,15 @@ impl FromStr for BackgroundArg {
         use puppetry_render::Background;
         let bad = || {
             format!(
-                "bad background {v:?}: expected \"transparent\", \"R,G,B[,A]\" with 0-1 values, or \"#rrggbb[aa]\""
+                "bad background {v:?}: expected \"transparent\", \"environment\", \"R,G,B[,A]\" with 0-1 values, or \"#rrggbb[aa]\""
             )
         };
         let t = v.trim();
         if t.eq_ignore_ascii_case("transparent") {
             return Ok(Self(Background::Transparent));
+        }
+        if t.eq_ignore_ascii_case("environment") {
+            return Ok(Self(Background::Environment));
         }
         let c: Vec<f32> = if let Some(hex) = t.strip_prefix('#') {
             if !(hex.len() == 6 || hex.len() == 8) || !hex.is_ascii() {
@@ -434,6 +437,7 @@ impl fmt::Display for BackgroundArg {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self.0 {
             puppetry_render::Background::Transparent => f.write_str("transparent"),
+            puppetry_render::Background::Environment => f.write_str("environment"),
             puppetry_render::Background::Color(c) => {
                 write!(f, "{},{},{},{}", c[0], c[1], c[2], c[3])
             }

@@ -238,6 +238,18 @@ fn picture(ui: &mut egui::Ui, skeleton: &puppetry_rig::Skeleton, shown: &mut Sho
     {
         settings.exposure = e;
     }
+    // `--environment-intensity` and `--environment-rotation`, with `--environment`'s map.
+    if settings.environment != puppetry_session::spec::EnvironmentArg::None {
+        ui.label(format!("environment: {}", settings.environment));
+        ui.add(
+            egui::Slider::new(&mut settings.environment_intensity, 0.0..=8.0)
+                .text("environment intensity"),
+        );
+        ui.add(
+            egui::Slider::new(&mut settings.environment_rotation, -180.0..=180.0)
+                .text("environment rotation (°)"),
+        );
+    }
     egui::ComboBox::from_label("Shading")
         .selected_text(settings.shading.view.name())
         .show_ui(ui, |ui| {
