@@ -1,4 +1,5 @@
-//! `--environment none|studio|FILE.hdr` (image-based lighting, issue 14) through the built
+//! `--environment studio|none|FILE.hdr` (image-based lighting, issue 14; studio is the
+//! default) through the built
 //! binary, against closed forms on a quad the test writes: the white furnace — a white
 //! metal of any roughness under a uniform environment of radiance L reflects exactly L (the
 //! split sum with multiple-scattering compensation conserves energy) — intensity scaling,
@@ -215,7 +216,7 @@ fn studio_and_rotation_change_the_picture_and_bad_input_exits_2() {
     let (dark, _) = corner(&["--environment-rotation", "180"]);
     assert!(dark <= 2, "turned: the dark half behind: {dark}");
     let studio = centre(&model, &["--environment", "studio"], &dir.join("s.png"));
-    let none = centre(&model, &[], &dir.join("n.png"));
+    let none = centre(&model, &["--environment", "none"], &dir.join("n.png"));
     assert!(
         studio.iter().zip(&none).any(|(x, y)| (x - y).abs() > 0.02),
         "the studio lights the mirror differently from the hemisphere: {studio:?} vs {none:?}"
@@ -267,7 +268,16 @@ fn studio_and_rotation_change_the_picture_and_bad_input_exits_2() {
         "environment_intensity",
     );
     bad_input(
-        &puppetry(&["render", m, "--background", "environment", "-o", o]),
+        &puppetry(&[
+            "render",
+            m,
+            "--environment",
+            "none",
+            "--background",
+            "environment",
+            "-o",
+            o,
+        ]),
         "background environment needs an environment",
     );
     // A suite case: `environment` relative to the suite file.

@@ -137,7 +137,17 @@ fn scene_lights_follow_their_animated_node() {
     // floor's bright side moves from left to right.
     let flags = |t: &'static str| {
         [
-            "--clip", "sweep", "--time", t, "--lights", "scene", "--camera", "front",
+            "--clip",
+            "sweep",
+            "--time",
+            t,
+            "--lights",
+            "scene",
+            "--camera",
+            "front",
+            // The bulb alone: the studio environment would light both sides.
+            "--environment",
+            "none",
         ]
     };
     let (start, _) = render("sweep0", STAGE, &flags("0"));

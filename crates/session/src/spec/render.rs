@@ -69,7 +69,7 @@ pub struct RenderSpec {
     /// KHR_lights_punctual lights, spec units: candela, lux), none (ambient only).
     #[arg(long, default_value_t = RenderSpec::default().lights, value_name = "RIG")]
     pub lights: LightsArg,
-    /// Image-based lighting: none (the hemisphere ambient), studio (a built-in lit room)
+    /// Image-based lighting: studio (a built-in lit room), none (the hemisphere ambient)
     /// or an equirectangular Radiance .hdr file: diffuse irradiance and GGX-prefiltered
     /// specular (split-sum), filtered once on the GPU.
     #[arg(long, default_value_t = RenderSpec::default().environment, value_name = "none|studio|FILE.hdr")]
@@ -205,7 +205,7 @@ impl Default for RenderSpec {
             tone_mapping: ToneMappingArg::default(),
             exposure: Exposure::default(),
             lights: LightsArg::default(),
-            environment: EnvironmentArg::default(),
+            environment: EnvironmentArg::Studio,
             environment_intensity: 1.0,
             environment_rotation: 0.0,
             variant: None,
@@ -239,7 +239,7 @@ impl RenderSpec {
             && self.environment == EnvironmentArg::None
         {
             return Err(
-                "background environment needs an environment: give environment studio or a .hdr file"
+                "background environment needs an environment: give environment studio (the default) or a .hdr file, not none"
                     .into(),
             );
         }

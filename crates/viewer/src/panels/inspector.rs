@@ -239,16 +239,12 @@ fn picture(ui: &mut egui::Ui, skeleton: &puppetry_rig::Skeleton, shown: &mut Sho
         settings.exposure = e;
     }
     // `--environment-intensity` and `--environment-rotation`, with `--environment`'s map.
+    // Short labels: the panel keeps its width (window_layout).
     if settings.environment != puppetry_session::spec::EnvironmentArg::None {
-        ui.label(format!("environment: {}", settings.environment));
-        ui.add(
-            egui::Slider::new(&mut settings.environment_intensity, 0.0..=8.0)
-                .text("environment intensity"),
-        );
-        ui.add(
-            egui::Slider::new(&mut settings.environment_rotation, -180.0..=180.0)
-                .text("environment rotation (°)"),
-        );
+        ui.add(egui::Slider::new(&mut settings.environment_intensity, 0.0..=8.0).text("env ×"))
+            .on_hover_text(format!("environment {}: intensity", settings.environment));
+        ui.add(egui::Slider::new(&mut settings.environment_rotation, -180.0..=180.0).text("env °"))
+            .on_hover_text("environment rotation about +Y, degrees");
     }
     egui::ComboBox::from_label("Shading")
         .selected_text(settings.shading.view.name())
