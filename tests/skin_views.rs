@@ -593,3 +593,34 @@ fn bad_compare_requests_exit_2_with_the_rule() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("writes one PNG"));
     std::fs::remove_dir_all(d).ok();
 }
+
+/// A rigid (unskinned) mesh moves with its node alone: `weights=NODE` shows it at weight 1
+/// (and another node's view at 0), `influences` one influence. BoxAnimated: node 3 draws the
+/// outer box, node 2 the inner one (hidden inside it).
+#[test]
+fn rigid_meshes_weigh_1_on_their_own_node() {
+    let model = root().join("../shared/models/BoxAnimated/BoxAnimated.glb");
+    let d = temp("rigid");
+    let centre = |shading: &str| {
+        let img = render(&d, &model, shading);
+        img.get_pixel(W / 2, H / 2 + 8).0
+    };
+    assert_near(
+        centre("weights=3"),
+        bytes(weight_color(1.0)),
+        2,
+        "its own node",
+    );
+    assert_near(
+        centre("weights=2"),
+        bytes(weight_color(0.0)),
+        2,
+        "another node",
+    );
+    assert_near(
+        centre("influences"),
+        bytes(influence_color(1)),
+        2,
+        "one influence",
+    );
+}

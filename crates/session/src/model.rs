@@ -387,8 +387,15 @@ impl Model {
                 .and_then(|n| self.asset.joint_of_node.get(n).copied().flatten())
         });
         let in_skin = |j: JointIndex| self.asset.skins.iter().any(|s| s.joints.contains(&j));
+        // A node drawing a rigid (unskinned) mesh moves it alone: weight 1 there.
+        let rigid = |j: JointIndex| {
+            self.asset
+                .instances
+                .iter()
+                .any(|i| i.joint == j && i.skin.is_none())
+        };
         if let Some(j) = found
-            && in_skin(j)
+            && (in_skin(j) || rigid(j))
         {
             return Ok(Some(j));
         }
@@ -425,7 +432,7 @@ impl Model {
                 list.push_str(&format!(" … and {} more", names.len() - SHOWN));
             }
             let what = if found.is_some() {
-                "that node is in no skin (its weights are 0 everywhere); "
+                "that node is in no skin and draws no rigid mesh (its weights are 0 everywhere); "
             } else {
                 ""
             };

@@ -22,7 +22,8 @@ pub(crate) type VertexDiagnostic = [f32; 4];
 /// clipped to 0..=1), the count of non-zero weights, and 1.0 where the weights are bad
 /// (sum off 1 by more than [`WEIGHT_SUM_TOLERANCE`], a negative or non-finite weight, a
 /// non-zero weight on a joint past the skin) else 0.0. A primitive without influences
-/// (`k == 0`) gets all zeros.
+/// (`k == 0`) gets nothing here: [`GpuModel::write_diagnostics`] gives a rigid mesh weight 1
+/// on its own node, one influence.
 pub(crate) fn vertex_diagnostics(
     influences: &[GpuInfluence],
     k: usize,
@@ -88,13 +89,22 @@ impl GpuModel {
                         .map(|(slot, _)| slot),
                 );
             }
-            vertex_diagnostics(
-                &p.influences,
-                p.influences_per_vertex as usize,
-                joint_count,
-                &shown,
-                &mut data,
-            );
+            if p.influences_per_vertex == 0 {
+                // A rigid mesh moves with its node alone: weight 1 where that node is the
+                // one shown, one influence, never bad.
+                let node = self.instances[p.instance].joint;
+                let w = f32::from(u8::from(joint.is_some_and(|j| j.get() == node)));
+                data.clear();
+                data.resize(p.vertex_count as usize, [w, 1.0, 0.0, 0.0]);
+            } else {
+                vertex_diagnostics(
+                    &p.influences,
+                    p.influences_per_vertex as usize,
+                    joint_count,
+                    &shown,
+                    &mut data,
+                );
+            }
             if !data.is_empty() {
                 queue.write_buffer(&p.diagnostic, 0, bytemuck::cast_slice(&data));
             }

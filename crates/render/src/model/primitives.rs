@@ -259,7 +259,8 @@ impl GpuPrimitive {
     pub fn max_influences(&self) -> u32 {
         let k = self.influences_per_vertex as usize;
         if k == 0 {
-            return 0;
+            // A rigid mesh: its node moves every vertex (the skin views show one influence).
+            return u32::from(self.vertex_count > 0);
         }
         self.influences
             .chunks_exact(k)
