@@ -158,6 +158,23 @@ fn white_furnace_metals_reflect_the_uniform_environment_at_every_roughness() {
         );
         assert!((c2[0] - 0.8).abs() < 0.015, "intensity 1.6: {c2:?}");
     }
+    // The same furnace from an OpenEXR file.
+    let exr = dir.join("half.exr");
+    image::DynamicImage::ImageRgb32F(image::Rgb32FImage::from_pixel(
+        64,
+        32,
+        image::Rgb([0.5, 0.5, 0.5]),
+    ))
+    .save(&exr)
+    .expect("write exr");
+    let model = dir.join("metal-exr.gltf");
+    quad(&model, [1.0, 1.0, 1.0, 1.0], 1.0, 0.5);
+    let c = centre(
+        &model,
+        &["--environment", exr.to_str().expect("utf-8")],
+        &dir.join("e.png"),
+    );
+    assert!(c.iter().all(|v| (v - 0.5).abs() < 0.01), "from .exr: {c:?}");
     // A white diffuse surface: Lambert gives L (E = π L, times albedo / π), plus the small
     // specular of a dielectric (F0 0.04) on top.
     let model = dir.join("plaster.gltf");
@@ -241,6 +258,21 @@ fn studio_and_rotation_change_the_picture_and_bad_input_exits_2() {
         ]),
         "not an equirectangular (2:1) environment",
     );
+    let png_as_hdr = dir.join("ldr.hdr");
+    image::RgbImage::from_pixel(64, 32, image::Rgb([128, 128, 128]))
+        .save_with_format(&png_as_hdr, image::ImageFormat::Png)
+        .expect("write png");
+    bad_input(
+        &puppetry(&[
+            "render",
+            m,
+            "--environment",
+            png_as_hdr.to_str().expect("utf-8"),
+            "-o",
+            o,
+        ]),
+        "not a Radiance .hdr or OpenEXR image",
+    );
     let junk = dir.join("junk.hdr");
     std::fs::write(&junk, b"not an image").expect("write");
     bad_input(
@@ -252,7 +284,7 @@ fn studio_and_rotation_change_the_picture_and_bad_input_exits_2() {
             "-o",
             o,
         ]),
-        "not a usable Radiance .hdr environment",
+        "not a usable .hdr or .exr environment",
     );
     bad_input(
         &puppetry(&[

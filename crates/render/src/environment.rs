@@ -3,7 +3,7 @@
 //! (`shaders/ibl.wgsl`) into the split-sum maps the PBR pass reads.
 //!
 //! ```text
-//!  .hdr (image crate, limits) | studio() | uniform() ─▶ EquirectImage (linear RGB, ≤ 1024×512)
+//!  .hdr / .exr (image crate, limits) | studio() | uniform() ─▶ EquirectImage (linear RGB, ≤ 1024×512)
 //!    ─▶ source texture + mip chain (downsample)
 //!    ─▶ irradiance   32×16: E(n) = ∫ L max(0, n·ω) dω over the level ~64×32
 //!    ─▶ specular    256×128, 6 levels: GGX prefiltered, roughness = level / 5
@@ -44,8 +44,8 @@ pub enum EnvironmentError {
         /// Why.
         source: puppetry_io::ReadError,
     },
-    /// The file is not a Radiance HDR image, or is damaged.
-    #[error("{}: not a usable Radiance .hdr environment: {message}", path.display())]
+    /// The file is not a Radiance HDR or OpenEXR image, or is damaged.
+    #[error("{}: not a usable .hdr or .exr environment: {message}", path.display())]
     Decode {
         /// The file.
         path: PathBuf,
@@ -126,13 +126,15 @@ impl EquirectImage {
         Self { width, height, rgb }
     }
 
-    /// Reads a Radiance `.hdr` equirectangular image (at most [`MAX_ENVIRONMENT_FILE`]
-    /// bytes, [`MAX_ENVIRONMENT_SIDE`] pixels a side, about 2:1); non-finite or negative
-    /// values are clamped to 0, values above the half-float range to it.
+    /// Reads an equirectangular Radiance `.hdr` or OpenEXR `.exr` image (the format from
+    /// its bytes; at most [`MAX_ENVIRONMENT_FILE`] bytes and [`MAX_ENVIRONMENT_SIDE`] pixels
+    /// a side, about 2:1); non-finite or negative values are read as 0, values above the
+    /// half-float range as its top.
     ///
     /// # Errors
-    /// An unreadable, damaged, oversized or wrongly shaped file, naming it.
-    pub fn load_hdr(path: &Path) -> Result<Self, EnvironmentError> {
+    /// An unreadable, damaged, oversized or wrongly shaped file, or another format, naming
+    /// the file.
+    pub fn load(path: &Path) -> Result<Self, EnvironmentError> {
         let bytes = puppetry_io::read_limited(path, MAX_ENVIRONMENT_FILE).map_err(|source| {
             EnvironmentError::Read {
                 path: path.to_owned(),
@@ -143,32 +145,48 @@ impl EquirectImage {
             path: path.to_owned(),
             message,
         };
-        let decoder = image::codecs::hdr::HdrDecoder::new(std::io::Cursor::new(&bytes))
-            .map_err(|e| decode(e.to_string()))?;
-        let meta = image::ImageDecoder::dimensions(&decoder);
-        let (width, height) = meta;
         let size = |message: String| EnvironmentError::Size {
             path: path.to_owned(),
             message,
         };
-        if width > MAX_ENVIRONMENT_SIDE || height > MAX_ENVIRONMENT_SIDE {
-            return Err(size(format!(
-                "{width}×{height} pixels is over the limit of {MAX_ENVIRONMENT_SIDE} a side"
-            )));
+        let mut reader = image::ImageReader::new(std::io::Cursor::new(&bytes))
+            .with_guessed_format()
+            .map_err(|e| decode(e.to_string()))?;
+        match reader.format() {
+            Some(image::ImageFormat::Hdr | image::ImageFormat::OpenExr) => {}
+            other => {
+                return Err(decode(format!(
+                    "the file is {}, not a Radiance .hdr or OpenEXR image",
+                    other.map_or("of no known image format".to_owned(), |f| format!("{f:?}"))
+                )));
+            }
         }
+        let mut limits = image::Limits::default();
+        limits.max_image_width = Some(MAX_ENVIRONMENT_SIDE);
+        limits.max_image_height = Some(MAX_ENVIRONMENT_SIDE);
+        // 16384 × 8192 RGBA f32, the largest image the side limit lets through as 2:1.
+        limits.max_alloc = Some(2 << 30);
+        reader.limits(limits.clone());
+        let (width, height) = reader
+            .into_dimensions()
+            .map_err(|e| size(format!("cannot read its size: {e}")))?;
         if width < 8 || height < 4 || width.abs_diff(2 * height) > width / 16 {
             return Err(size(format!(
                 "{width}×{height} pixels is not an equirectangular (2:1) environment"
             )));
         }
-        let mut buf = vec![0u8; image::ImageDecoder::total_bytes(&decoder) as usize];
-        image::ImageDecoder::read_image(decoder, &mut buf).map_err(|e| decode(e.to_string()))?;
-        let floats: &[f32] = bytemuck::try_cast_slice(&buf)
-            .map_err(|e| decode(format!("unexpected pixel layout: {e}")))?;
-        let rgb = floats
-            .chunks_exact(3)
+        let mut reader = image::ImageReader::new(std::io::Cursor::new(&bytes))
+            .with_guessed_format()
+            .map_err(|e| decode(e.to_string()))?;
+        reader.limits(limits);
+        let image = reader
+            .decode()
+            .map_err(|e| decode(e.to_string()))?
+            .into_rgb32f();
+        let rgb = image
+            .pixels()
             .map(|p| {
-                [p[0], p[1], p[2]].map(|c| {
+                p.0.map(|c| {
                     if c.is_finite() {
                         c.clamp(0.0, MAX_RADIANCE)
                     } else {

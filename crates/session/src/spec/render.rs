@@ -70,9 +70,9 @@ pub struct RenderSpec {
     #[arg(long, default_value_t = RenderSpec::default().lights, value_name = "RIG")]
     pub lights: LightsArg,
     /// Image-based lighting: studio (a built-in lit room), none (the hemisphere ambient)
-    /// or an equirectangular Radiance .hdr file: diffuse irradiance and GGX-prefiltered
+    /// or an equirectangular Radiance .hdr or OpenEXR .exr file: diffuse irradiance and GGX-prefiltered
     /// specular (split-sum), filtered once on the GPU.
-    #[arg(long, default_value_t = RenderSpec::default().environment, value_name = "none|studio|FILE.hdr")]
+    #[arg(long, default_value_t = RenderSpec::default().environment, value_name = "studio|none|FILE.hdr|FILE.exr")]
     pub environment: EnvironmentArg,
     /// Multiplier of the environment's light, in [0, 1000].
     #[arg(

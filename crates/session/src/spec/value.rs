@@ -707,8 +707,8 @@ impl<'de> Deserialize<'de> for Skinning {
     }
 }
 
-/// `--environment`: `none` (the hemisphere ambient), `studio` (the built-in room) or a
-/// Radiance `.hdr` equirectangular file.
+/// `--environment`: `studio` (the built-in room), `none` (the hemisphere ambient) or an
+/// equirectangular Radiance `.hdr` or OpenEXR `.exr` file.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub enum EnvironmentArg {
     /// No image-based lighting.
@@ -716,7 +716,7 @@ pub enum EnvironmentArg {
     None,
     /// The built-in procedural studio ([`puppetry_render::EquirectImage::studio`]).
     Studio,
-    /// A `.hdr` file.
+    /// A `.hdr` or `.exr` file.
     File(std::path::PathBuf),
 }
 
@@ -731,7 +731,7 @@ impl EnvironmentArg {
         Ok(match self {
             Self::None => None,
             Self::Studio => Some(puppetry_render::EquirectImage::studio()),
-            Self::File(p) => Some(puppetry_render::EquirectImage::load_hdr(p)?),
+            Self::File(p) => Some(puppetry_render::EquirectImage::load(p)?),
         })
     }
 }
@@ -740,7 +740,7 @@ impl FromStr for EnvironmentArg {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
         match s.trim() {
-            "" => Err("bad environment \"\": give none, studio or a .hdr file".into()),
+            "" => Err("bad environment \"\": give studio, none or a .hdr/.exr file".into()),
             "none" => Ok(Self::None),
             "studio" => Ok(Self::Studio),
             path => Ok(Self::File(path.into())),
