@@ -93,24 +93,7 @@ fn check_pose(model: &Path, clip: &str, time: &str, name: &str) -> Value {
         std::fs::write(&golden, serde_json::to_vec_pretty(&got).expect("json"))
             .expect("write golden");
     }
-    let want: Value = serde_json::from_slice(&std::fs::read(&golden).unwrap_or_else(|e| {
-        panic!(
-            "{}: {e} (PUPPETRY_UPDATE_GOLDENS=1 writes it)",
-            golden.display()
-        )
-    }))
-    .expect("golden json");
-    let (a, b) = (numbers(&got), numbers(&want));
-    assert_eq!(a.len(), b.len(), "{name}: a different pose document shape");
-    let worst = a
-        .iter()
-        .zip(&b)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max);
-    assert!(
-        worst < 1e-5,
-        "{name}: pose differs from its golden by {worst}"
-    );
+    same_pose(&got, name);
     got
 }
 
@@ -425,8 +408,13 @@ fn bad_input_exits_2_naming_the_problem() {
 /// Compares a `pose --json` document's numbers with golden `name` (1e-5).
 fn same_pose(got: &Value, name: &str) {
     let golden = root().join(format!("tests/retarget/{name}.pose.json"));
-    let want: Value =
-        serde_json::from_slice(&std::fs::read(&golden).expect("golden")).expect("golden json");
+    let want: Value = serde_json::from_slice(&std::fs::read(&golden).unwrap_or_else(|e| {
+        panic!(
+            "{}: {e} (PUPPETRY_UPDATE_GOLDENS=1 writes it)",
+            golden.display()
+        )
+    }))
+    .expect("golden json");
     let (a, b) = (numbers(got), numbers(&want));
     assert_eq!(a.len(), b.len(), "{name}: a different pose document shape");
     let worst = a
@@ -434,7 +422,10 @@ fn same_pose(got: &Value, name: &str) {
         .zip(&b)
         .map(|(x, y)| (x - y).abs())
         .fold(0.0, f64::max);
-    assert!(worst < 1e-5, "{name}: pose differs by {worst}");
+    assert!(
+        worst < 1e-5,
+        "{name}: pose differs from its golden by {worst}"
+    );
 }
 
 /// `--retarget-from` on `pose`, `render` and a suite case plays the same clip that
