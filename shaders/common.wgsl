@@ -82,7 +82,8 @@ struct TextureSlot {
     row1: vec4<f32>,
 }
 
-// glTF metallic-roughness material constants.
+// glTF metallic-roughness material constants, with the KHR_materials_* layers; Rust twin
+// GpuMaterial (crates/render/src/model/materials.rs fills it).
 struct Material {
     base_color: vec4<f32>,
     // xyz: emissive (linear, strength applied); w: unused
@@ -92,11 +93,39 @@ struct Material {
     // x: alpha mode (0 opaque, 1 mask, 2 blend), y: alpha cutoff, z: double-sided,
     // w: 1 for KHR_materials_unlit
     alpha: vec4<f32>,
+    // x: dielectric F0 from the IOR ((ior - 1) / (ior + 1))², y: IOR; zw unused
+    ior: vec4<f32>,
+    // rgb: specular colour factor, w: specular factor (KHR_materials_specular)
+    specular: vec4<f32>,
+    // x: clearcoat factor, y: clearcoat roughness, z: clearcoat normal scale; w unused
+    clearcoat: vec4<f32>,
+    // rgb: sheen colour, w: sheen roughness
+    sheen: vec4<f32>,
+    // x: transmission factor, y: volume thickness, z: attenuation distance (0: none)
+    transmission: vec4<f32>,
+    // rgb: attenuation colour (KHR_materials_volume); w unused
+    attenuation: vec4<f32>,
+    // x: iridescence factor, y: film IOR, z, w: film thickness minimum, maximum (nm)
+    iridescence: vec4<f32>,
+    // x: anisotropy strength, y, z: cos and sin of its rotation; w unused
+    anisotropy: vec4<f32>,
     base_color_tex: TextureSlot,
     metallic_roughness_tex: TextureSlot,
     normal_tex: TextureSlot,
     occlusion_tex: TextureSlot,
     emissive_tex: TextureSlot,
+    specular_tex: TextureSlot,
+    specular_color_tex: TextureSlot,
+    clearcoat_tex: TextureSlot,
+    clearcoat_roughness_tex: TextureSlot,
+    clearcoat_normal_tex: TextureSlot,
+    sheen_color_tex: TextureSlot,
+    sheen_roughness_tex: TextureSlot,
+    transmission_tex: TextureSlot,
+    thickness_tex: TextureSlot,
+    iridescence_tex: TextureSlot,
+    iridescence_thickness_tex: TextureSlot,
+    anisotropy_tex: TextureSlot,
 }
 
 // One punctual light (KHR_lights_punctual) in world space; Rust twin GpuLight.

@@ -418,6 +418,151 @@ pub struct Material {
     pub double_sided: bool,
     /// `KHR_materials_unlit`: drawn as its base colour, without lighting.
     pub unlit: bool,
+    /// `KHR_materials_ior`: index of refraction of the dielectric (1.5 without it).
+    pub ior: f32,
+    /// `KHR_materials_specular`.
+    pub specular: Specular,
+    /// `KHR_materials_clearcoat` (factor 0 without it).
+    pub clearcoat: Clearcoat,
+    /// `KHR_materials_sheen` (black without it).
+    pub sheen: Sheen,
+    /// `KHR_materials_transmission` (factor 0 without it).
+    pub transmission: Transmission,
+    /// `KHR_materials_volume` (thickness 0, thin-walled, without it).
+    pub volume: Volume,
+    /// `KHR_materials_iridescence` (factor 0 without it).
+    pub iridescence: Iridescence,
+    /// `KHR_materials_anisotropy` (strength 0 without it).
+    pub anisotropy: Anisotropy,
+}
+
+/// `KHR_materials_specular`: the strength and colour of the dielectric's reflection.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Specular {
+    /// `specularFactor` (× the texture's A).
+    pub factor: f32,
+    /// `specularTexture` (A, linear).
+    pub texture: Option<TextureRef>,
+    /// `specularColorFactor`, linear RGB (× the colour texture's RGB).
+    pub color: Vec3,
+    /// `specularColorTexture` (RGB, sRGB).
+    pub color_texture: Option<TextureRef>,
+}
+
+impl Default for Specular {
+    fn default() -> Self {
+        Self {
+            factor: 1.0,
+            texture: None,
+            color: Vec3::ONE,
+            color_texture: None,
+        }
+    }
+}
+
+/// `KHR_materials_clearcoat`: a clear dielectric layer (IOR 1.5) over the material.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Clearcoat {
+    /// `clearcoatFactor` (× the texture's R).
+    pub factor: f32,
+    /// `clearcoatTexture` (R, linear).
+    pub texture: Option<TextureRef>,
+    /// `clearcoatRoughnessFactor` (× the roughness texture's G).
+    pub roughness: f32,
+    /// `clearcoatRoughnessTexture` (G, linear).
+    pub roughness_texture: Option<TextureRef>,
+    /// `clearcoatNormalTexture` (its `scale` in [`TextureRef::scale`]); without it the
+    /// layer has the geometry's normal, not the base normal map's.
+    pub normal_texture: Option<TextureRef>,
+}
+
+/// `KHR_materials_sheen`: a cloth-like retro-reflective layer (Charlie distribution).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Sheen {
+    /// `sheenColorFactor`, linear RGB (× the colour texture's RGB).
+    pub color: Vec3,
+    /// `sheenColorTexture` (RGB, sRGB).
+    pub color_texture: Option<TextureRef>,
+    /// `sheenRoughnessFactor` (× the roughness texture's A).
+    pub roughness: f32,
+    /// `sheenRoughnessTexture` (A, linear).
+    pub roughness_texture: Option<TextureRef>,
+}
+
+/// `KHR_materials_transmission`: the share of light passing through the surface.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Transmission {
+    /// `transmissionFactor` (× the texture's R).
+    pub factor: f32,
+    /// `transmissionTexture` (R, linear).
+    pub texture: Option<TextureRef>,
+}
+
+/// `KHR_materials_volume`: the medium behind a transmissive surface.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Volume {
+    /// `thicknessFactor` in the mesh's units (× the texture's G); 0 is thin-walled.
+    pub thickness: f32,
+    /// `thicknessTexture` (G, linear).
+    pub thickness_texture: Option<TextureRef>,
+    /// `attenuationDistance`: the distance after which light has the attenuation colour
+    /// (`f32::INFINITY`: no attenuation).
+    pub attenuation_distance: f32,
+    /// `attenuationColor`, linear RGB.
+    pub attenuation_color: Vec3,
+}
+
+impl Default for Volume {
+    fn default() -> Self {
+        Self {
+            thickness: 0.0,
+            thickness_texture: None,
+            attenuation_distance: f32::INFINITY,
+            attenuation_color: Vec3::ONE,
+        }
+    }
+}
+
+/// `KHR_materials_iridescence`: a thin film over the surface (Belcour–Barla 2017).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Iridescence {
+    /// `iridescenceFactor` (× the texture's R).
+    pub factor: f32,
+    /// `iridescenceTexture` (R, linear).
+    pub texture: Option<TextureRef>,
+    /// `iridescenceIor`: the film's index of refraction.
+    pub ior: f32,
+    /// `iridescenceThicknessMinimum`, nanometres.
+    pub thickness_min: f32,
+    /// `iridescenceThicknessMaximum`, nanometres (the thickness without a texture).
+    pub thickness_max: f32,
+    /// `iridescenceThicknessTexture` (G: min..max, linear).
+    pub thickness_texture: Option<TextureRef>,
+}
+
+impl Default for Iridescence {
+    fn default() -> Self {
+        Self {
+            factor: 0.0,
+            texture: None,
+            ior: 1.3,
+            thickness_min: 100.0,
+            thickness_max: 400.0,
+            thickness_texture: None,
+        }
+    }
+}
+
+/// `KHR_materials_anisotropy`: the specular highlight stretched along a direction in the
+/// tangent plane.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Anisotropy {
+    /// `anisotropyStrength` 0..=1 (× the texture's B).
+    pub strength: f32,
+    /// `anisotropyRotation`, radians counter-clockwise from the tangent.
+    pub rotation: f32,
+    /// `anisotropyTexture` (RG: direction in the tangent frame, B: strength; linear).
+    pub texture: Option<TextureRef>,
 }
 
 impl Default for Material {
@@ -436,6 +581,14 @@ impl Default for Material {
             alpha_mode: AlphaMode::Opaque,
             double_sided: false,
             unlit: false,
+            ior: 1.5,
+            specular: Specular::default(),
+            clearcoat: Clearcoat::default(),
+            sheen: Sheen::default(),
+            transmission: Transmission::default(),
+            volume: Volume::default(),
+            iridescence: Iridescence::default(),
+            anisotropy: Anisotropy::default(),
         }
     }
 }

@@ -85,7 +85,8 @@ pub enum ImportErrorKind {
     },
     /// A required extension is not supported.
     #[error(
-        "required extension {name} is not supported (supported: KHR_mesh_quantization, KHR_texture_transform, KHR_materials_emissive_strength, KHR_materials_unlit, EXT_meshopt_compression, KHR_meshopt_compression)"
+        "required extension {name} is not supported (supported: {})",
+        crate::SUPPORTED_EXTENSIONS.join(", ")
     )]
     UnsupportedExtension {
         /// The extension name.

@@ -817,6 +817,7 @@ fn material(
             texture_ref(t, textures, None, exts)?,
         );
     }
+    let mut ext = Map::new();
     // glTF caps emissiveFactor at 1: the excess goes into KHR_materials_emissive_strength.
     let strength = e.iter().copied().fold(0.0f32, f32::max);
     if strength > 1.0 {
@@ -824,9 +825,9 @@ fn material(
             "emissiveFactor".into(),
             json!((m.emissive / strength).to_array()),
         );
-        o.insert(
-            "extensions".into(),
-            json!({ "KHR_materials_emissive_strength": { "emissiveStrength": strength } }),
+        ext.insert(
+            "KHR_materials_emissive_strength".into(),
+            json!({ "emissiveStrength": strength }),
         );
         exts.push("KHR_materials_emissive_strength");
     } else if strength > 0.0 {
@@ -847,14 +848,176 @@ fn material(
         o.insert("doubleSided".into(), json!(true));
     }
     if m.unlit {
-        if let Some(Value::Object(e)) = o.get_mut("extensions") {
-            e.insert("KHR_materials_unlit".into(), json!({}));
-        } else {
-            o.insert("extensions".into(), json!({ "KHR_materials_unlit": {} }));
-        }
+        ext.insert("KHR_materials_unlit".into(), json!({}));
         exts.push("KHR_materials_unlit");
     }
+    material_layers(i, m, textures, &mut ext, exts)?;
+    if !ext.is_empty() {
+        o.insert("extensions".into(), Value::Object(ext));
+    }
     Ok(Value::Object(o))
+}
+
+/// The layer extensions (`KHR_materials_ior` … `_anisotropy`) that differ from their
+/// defaults, into `ext`.
+fn material_layers(
+    i: usize,
+    m: &Material,
+    textures: usize,
+    ext: &mut Map<String, Value>,
+    exts: &mut Vec<&'static str>,
+) -> Result<(), ExportError> {
+    let d = Material::default();
+    let v = &m.volume;
+    let ir = &m.iridescence;
+    let mut values = vec![
+        m.ior,
+        m.specular.factor,
+        m.clearcoat.factor,
+        m.clearcoat.roughness,
+        m.sheen.roughness,
+        m.transmission.factor,
+        v.thickness,
+        ir.factor,
+        ir.ior,
+        ir.thickness_min,
+        ir.thickness_max,
+        m.anisotropy.strength,
+        m.anisotropy.rotation,
+    ];
+    values.extend(m.specular.color.to_array());
+    values.extend(m.sheen.color.to_array());
+    values.extend(v.attenuation_color.to_array());
+    finite_or(|| format!("material {i} layer factors"), &values)?;
+    let mut put = |name: &'static str, props: Vec<(&str, Value)>, exts: &mut Vec<&'static str>| {
+        let obj: Map<String, Value> = props.into_iter().map(|(k, v)| (k.to_owned(), v)).collect();
+        ext.insert(name.to_owned(), Value::Object(obj));
+        exts.push(name);
+    };
+    let tex = |t: &Option<TextureRef>,
+               scale: Option<(&'static str, f32)>,
+               exts: &mut Vec<&'static str>| {
+        t.as_ref()
+            .map(|t| texture_ref(t, textures, scale, exts))
+            .transpose()
+    };
+    // (name, value) pairs, textures only where present.
+    let with = |mut props: Vec<(&'static str, Value)>, texs: Vec<(&'static str, Option<Value>)>| {
+        props.extend(texs.into_iter().filter_map(|(k, v)| v.map(|v| (k, v))));
+        props
+    };
+    if m.ior != d.ior {
+        put("KHR_materials_ior", vec![("ior", json!(m.ior))], exts);
+    }
+    if m.specular != d.specular {
+        let s = &m.specular;
+        let texs = vec![
+            ("specularTexture", tex(&s.texture, None, exts)?),
+            ("specularColorTexture", tex(&s.color_texture, None, exts)?),
+        ];
+        let props = with(
+            vec![
+                ("specularFactor", json!(s.factor)),
+                ("specularColorFactor", json!(s.color.to_array())),
+            ],
+            texs,
+        );
+        put("KHR_materials_specular", props, exts);
+    }
+    if m.clearcoat != d.clearcoat {
+        let c = &m.clearcoat;
+        let texs = vec![
+            ("clearcoatTexture", tex(&c.texture, None, exts)?),
+            (
+                "clearcoatRoughnessTexture",
+                tex(&c.roughness_texture, None, exts)?,
+            ),
+            (
+                "clearcoatNormalTexture",
+                tex(
+                    &c.normal_texture,
+                    c.normal_texture.map(|t| ("scale", t.scale)),
+                    exts,
+                )?,
+            ),
+        ];
+        let props = with(
+            vec![
+                ("clearcoatFactor", json!(c.factor)),
+                ("clearcoatRoughnessFactor", json!(c.roughness)),
+            ],
+            texs,
+        );
+        put("KHR_materials_clearcoat", props, exts);
+    }
+    if m.sheen != d.sheen {
+        let s = &m.sheen;
+        let texs = vec![
+            ("sheenColorTexture", tex(&s.color_texture, None, exts)?),
+            (
+                "sheenRoughnessTexture",
+                tex(&s.roughness_texture, None, exts)?,
+            ),
+        ];
+        let props = with(
+            vec![
+                ("sheenColorFactor", json!(s.color.to_array())),
+                ("sheenRoughnessFactor", json!(s.roughness)),
+            ],
+            texs,
+        );
+        put("KHR_materials_sheen", props, exts);
+    }
+    if m.transmission != d.transmission {
+        let t = &m.transmission;
+        let texs = vec![("transmissionTexture", tex(&t.texture, None, exts)?)];
+        let props = with(vec![("transmissionFactor", json!(t.factor))], texs);
+        put("KHR_materials_transmission", props, exts);
+    }
+    if m.volume != d.volume {
+        let texs = vec![("thicknessTexture", tex(&v.thickness_texture, None, exts)?)];
+        let mut props = vec![
+            ("thicknessFactor", json!(v.thickness)),
+            ("attenuationColor", json!(v.attenuation_color.to_array())),
+        ];
+        // Infinity (no attenuation) is the default and has no JSON number.
+        if v.attenuation_distance.is_finite() {
+            props.push(("attenuationDistance", json!(v.attenuation_distance)));
+        }
+        put("KHR_materials_volume", with(props, texs), exts);
+    }
+    if m.iridescence != d.iridescence {
+        let texs = vec![
+            ("iridescenceTexture", tex(&ir.texture, None, exts)?),
+            (
+                "iridescenceThicknessTexture",
+                tex(&ir.thickness_texture, None, exts)?,
+            ),
+        ];
+        let props = with(
+            vec![
+                ("iridescenceFactor", json!(ir.factor)),
+                ("iridescenceIor", json!(ir.ior)),
+                ("iridescenceThicknessMinimum", json!(ir.thickness_min)),
+                ("iridescenceThicknessMaximum", json!(ir.thickness_max)),
+            ],
+            texs,
+        );
+        put("KHR_materials_iridescence", props, exts);
+    }
+    if m.anisotropy != d.anisotropy {
+        let a = &m.anisotropy;
+        let texs = vec![("anisotropyTexture", tex(&a.texture, None, exts)?)];
+        let props = with(
+            vec![
+                ("anisotropyStrength", json!(a.strength)),
+                ("anisotropyRotation", json!(a.rotation)),
+            ],
+            texs,
+        );
+        put("KHR_materials_anisotropy", props, exts);
+    }
+    Ok(())
 }
 
 fn animation(bin: &mut Bin, c: usize, clip: &Clip, joints: usize) -> Result<Value, ExportError> {

@@ -119,7 +119,24 @@ pub enum DeviceError {
         /// wgpu's reason.
         source: wgpu::RequestDeviceError,
     },
+    /// The adapter allows fewer textures per shader stage than the PBR pass binds.
+    #[error(
+        "adapter {adapter} allows {have} sampled textures per shader stage; puppetry's PBR pass \
+         binds {need} (the material's 17 and the frame's 4)"
+    )]
+    TooFewTextures {
+        /// The adapter's name.
+        adapter: String,
+        /// Its `max_sampled_textures_per_shader_stage`.
+        have: u32,
+        /// [`PBR_SAMPLED_TEXTURES`].
+        need: u32,
+    },
 }
+
+/// Sampled textures the PBR pass's fragment stage binds: the frame's shadow map and three
+/// environment maps, and the material's [`crate::gpu_types::MATERIAL_TEXTURES`].
+pub const PBR_SAMPLED_TEXTURES: u32 = 4 + crate::gpu_types::MATERIAL_TEXTURES as u32;
 
 /// A wgpu device and queue on the chosen adapter. Cheap to share by reference; every other
 /// GPU object in this crate is created from it.
@@ -219,6 +236,14 @@ impl Gpu {
             });
         };
         let info = AdapterInfo::from_wgpu(&adapter.get_info());
+        let have = adapter.limits().max_sampled_textures_per_shader_stage;
+        if have < PBR_SAMPLED_TEXTURES {
+            return Err(DeviceError::TooFewTextures {
+                adapter: info.name.clone(),
+                have,
+                need: PBR_SAMPLED_TEXTURES,
+            });
+        }
         let features = adapter.features() & wgpu::Features::PIPELINE_CACHE;
         let (device, queue) = adapter
             .request_device(&wgpu::DeviceDescriptor {

@@ -161,9 +161,31 @@ pub struct GpuMaterial {
     pub params: [f32; 4],
     /// Alpha mode, cutoff, double-sided, unlit (`KHR_materials_unlit`).
     pub alpha: [f32; 4],
-    /// Texture slots: base colour, metallic-roughness, normal, occlusion, emissive.
-    pub slots: [GpuTextureSlot; 5],
+    /// Dielectric F0 from the IOR, the IOR.
+    pub ior: [f32; 4],
+    /// Specular colour (rgb) and factor (w).
+    pub specular: [f32; 4],
+    /// Clearcoat factor, roughness, normal scale.
+    pub clearcoat: [f32; 4],
+    /// Sheen colour (rgb) and roughness (w).
+    pub sheen: [f32; 4],
+    /// Transmission factor, volume thickness, attenuation distance (0: none).
+    pub transmission: [f32; 4],
+    /// Attenuation colour (rgb).
+    pub attenuation: [f32; 4],
+    /// Iridescence factor, film IOR, thickness minimum and maximum (nm).
+    pub iridescence: [f32; 4],
+    /// Anisotropy strength, cos and sin of its rotation.
+    pub anisotropy: [f32; 4],
+    /// Texture slots, in [`MATERIAL_TEXTURES`] order.
+    pub slots: [GpuTextureSlot; MATERIAL_TEXTURES],
 }
+
+/// Textures a material binds (group 1 bindings 1..=17 of the PBR pass): base colour,
+/// metallic-roughness, normal, occlusion, emissive, then the layers' specular, specular
+/// colour, clearcoat, clearcoat roughness, clearcoat normal, sheen colour, sheen roughness,
+/// transmission, thickness, iridescence, iridescence thickness, anisotropy.
+pub const MATERIAL_TEXTURES: usize = 17;
 
 #[cfg(test)]
 mod tests {
@@ -176,7 +198,7 @@ mod tests {
         assert_eq!(size_of::<GpuSkinParams>(), 96);
         assert_eq!(size_of::<GpuJointDq>(), 80);
         assert_eq!(size_of::<GpuFrame>(), 3 * 64 + 14 * 16);
-        assert_eq!(size_of::<GpuMaterial>(), 4 * 16 + 5 * 32);
+        assert_eq!(size_of::<GpuMaterial>(), 12 * 16 + 17 * 32);
         assert_eq!(size_of::<GpuLight>(), 64);
         assert_eq!(size_of::<GpuLights>(), 16 + 16 * 64);
     }

@@ -1,9 +1,12 @@
 //! Materials, textures and samplers (metallic-roughness, `KHR_texture_transform`,
-//! `KHR_materials_emissive_strength`, `KHR_materials_unlit`).
+//! `KHR_materials_emissive_strength`, `KHR_materials_unlit`, and the layers of
+//! `KHR_materials_ior`, `_specular`, `_clearcoat`, `_sheen`, `_transmission`, `_volume`,
+//! `_iridescence` and `_anisotropy`).
 
 use super::{R, check_index, finite, invalid};
 use crate::asset::{
-    AlphaMode, Filter, Material, Sampler, Texture, TextureRef, TextureTransform, Wrap,
+    AlphaMode, Anisotropy, Clearcoat, Filter, Iridescence, Material, Sampler, Sheen, Specular,
+    Texture, TextureRef, TextureTransform, Transmission, Volume, Wrap,
 };
 use crate::json;
 use crate::warning::{WarningCode as W, Warnings};
@@ -286,5 +289,283 @@ pub(super) fn material(
         alpha_mode,
         double_sided: m.double_sided,
         unlit: m.extensions.as_ref().is_some_and(|e| e.unlit.is_some()),
+        ..layers(&ptr, m.extensions.as_ref(), textures, warnings)?
     })
+}
+
+/// A factor that must be finite: as given, with a warning when outside `0..=1`.
+fn factor(warnings: &mut Warnings, ptr: &str, name: &str, v: Option<f32>, default: f32) -> R<f32> {
+    let Some(v) = v else { return Ok(default) };
+    finite(&format!("{ptr}/{name}"), name, &[v])?;
+    unit_range(warnings, format!("{ptr}/{name}"), name, &[v]);
+    Ok(v)
+}
+
+/// A linear RGB factor that must be finite, warned about outside `0..=1`.
+fn color(
+    warnings: &mut Warnings,
+    ptr: &str,
+    name: &str,
+    v: Option<[f32; 3]>,
+    default: Vec3,
+) -> R<Vec3> {
+    let Some(v) = v else { return Ok(default) };
+    finite(&format!("{ptr}/{name}"), name, &v)?;
+    unit_range(warnings, format!("{ptr}/{name}"), name, &v);
+    Ok(Vec3::from_array(v))
+}
+
+/// A finite value `≥ min`; below it, a warning and `min`.
+fn at_least(
+    warnings: &mut Warnings,
+    ptr: &str,
+    name: &str,
+    v: Option<f32>,
+    default: f32,
+    min: f32,
+) -> R<f32> {
+    let Some(v) = v else { return Ok(default) };
+    finite(&format!("{ptr}/{name}"), name, &[v])?;
+    if v < min {
+        warnings.push(
+            W::FactorOutOfRange,
+            format!("{ptr}/{name}"),
+            format!("{name} {v} is below {min}; {min} is used"),
+        );
+        return Ok(min);
+    }
+    Ok(v)
+}
+
+/// The material's layer extensions (the other fields of the result are defaults).
+fn layers(
+    ptr: &str,
+    ext: Option<&json::MaterialExtensions>,
+    textures: usize,
+    warnings: &mut Warnings,
+) -> R<Material> {
+    let mut out = Material::default();
+    let Some(ext) = ext else { return Ok(out) };
+    let tex = |p: String, info: Option<&json::TextureInfo>, kind: u8| {
+        texture_ref(p, info, textures, kind)
+    };
+    if let Some(e) = &ext.ior {
+        let p = format!("{ptr}/extensions/KHR_materials_ior");
+        out.ior = at_least(warnings, &p, "ior", e.ior, 1.5, 1.0)?;
+    }
+    if let Some(e) = &ext.specular {
+        let p = format!("{ptr}/extensions/KHR_materials_specular");
+        let color_factor = e.specular_color_factor;
+        out.specular = Specular {
+            factor: factor(warnings, &p, "specularFactor", e.specular_factor, 1.0)?,
+            texture: tex(
+                format!("{p}/specularTexture"),
+                e.specular_texture.as_ref(),
+                0,
+            )?,
+            // Colour factors above 1 are allowed by the extension (F0 is clamped to 1).
+            color: match color_factor {
+                None => Vec3::ONE,
+                Some(c) => {
+                    finite(
+                        &format!("{p}/specularColorFactor"),
+                        "specularColorFactor",
+                        &c,
+                    )?;
+                    Vec3::from_array(c).max(Vec3::ZERO)
+                }
+            },
+            color_texture: tex(
+                format!("{p}/specularColorTexture"),
+                e.specular_color_texture.as_ref(),
+                0,
+            )?,
+        };
+    }
+    if let Some(e) = &ext.clearcoat {
+        let p = format!("{ptr}/extensions/KHR_materials_clearcoat");
+        out.clearcoat = Clearcoat {
+            factor: factor(warnings, &p, "clearcoatFactor", e.clearcoat_factor, 0.0)?,
+            texture: tex(
+                format!("{p}/clearcoatTexture"),
+                e.clearcoat_texture.as_ref(),
+                0,
+            )?,
+            roughness: factor(
+                warnings,
+                &p,
+                "clearcoatRoughnessFactor",
+                e.clearcoat_roughness_factor,
+                0.0,
+            )?,
+            roughness_texture: tex(
+                format!("{p}/clearcoatRoughnessTexture"),
+                e.clearcoat_roughness_texture.as_ref(),
+                0,
+            )?,
+            normal_texture: tex(
+                format!("{p}/clearcoatNormalTexture"),
+                e.clearcoat_normal_texture.as_ref(),
+                1,
+            )?,
+        };
+    }
+    if let Some(e) = &ext.sheen {
+        let p = format!("{ptr}/extensions/KHR_materials_sheen");
+        out.sheen = Sheen {
+            color: color(
+                warnings,
+                &p,
+                "sheenColorFactor",
+                e.sheen_color_factor,
+                Vec3::ZERO,
+            )?,
+            color_texture: tex(
+                format!("{p}/sheenColorTexture"),
+                e.sheen_color_texture.as_ref(),
+                0,
+            )?,
+            roughness: factor(
+                warnings,
+                &p,
+                "sheenRoughnessFactor",
+                e.sheen_roughness_factor,
+                0.0,
+            )?,
+            roughness_texture: tex(
+                format!("{p}/sheenRoughnessTexture"),
+                e.sheen_roughness_texture.as_ref(),
+                0,
+            )?,
+        };
+    }
+    if let Some(e) = &ext.transmission {
+        let p = format!("{ptr}/extensions/KHR_materials_transmission");
+        out.transmission = Transmission {
+            factor: factor(
+                warnings,
+                &p,
+                "transmissionFactor",
+                e.transmission_factor,
+                0.0,
+            )?,
+            texture: tex(
+                format!("{p}/transmissionTexture"),
+                e.transmission_texture.as_ref(),
+                0,
+            )?,
+        };
+    }
+    if let Some(e) = &ext.volume {
+        let p = format!("{ptr}/extensions/KHR_materials_volume");
+        let mut distance = f32::INFINITY;
+        if let Some(d) = e.attenuation_distance {
+            // JSON has no infinity: a huge number is as good as none.
+            if d.is_nan() {
+                finite(
+                    &format!("{p}/attenuationDistance"),
+                    "attenuationDistance",
+                    &[d],
+                )?;
+            }
+            if d > 0.0 {
+                distance = d;
+            } else {
+                warnings.push(
+                    W::FactorOutOfRange,
+                    format!("{p}/attenuationDistance"),
+                    format!("attenuationDistance {d} is not positive; no attenuation is used"),
+                );
+            }
+        }
+        out.volume = Volume {
+            thickness: at_least(
+                warnings,
+                &p,
+                "thicknessFactor",
+                e.thickness_factor,
+                0.0,
+                0.0,
+            )?,
+            thickness_texture: tex(
+                format!("{p}/thicknessTexture"),
+                e.thickness_texture.as_ref(),
+                0,
+            )?,
+            attenuation_distance: distance,
+            attenuation_color: color(
+                warnings,
+                &p,
+                "attenuationColor",
+                e.attenuation_color,
+                Vec3::ONE,
+            )?,
+        };
+    }
+    if let Some(e) = &ext.iridescence {
+        let p = format!("{ptr}/extensions/KHR_materials_iridescence");
+        let d = Iridescence::default();
+        out.iridescence = Iridescence {
+            factor: factor(warnings, &p, "iridescenceFactor", e.iridescence_factor, 0.0)?,
+            texture: tex(
+                format!("{p}/iridescenceTexture"),
+                e.iridescence_texture.as_ref(),
+                0,
+            )?,
+            ior: at_least(
+                warnings,
+                &p,
+                "iridescenceIor",
+                e.iridescence_ior,
+                d.ior,
+                1.0,
+            )?,
+            thickness_min: at_least(
+                warnings,
+                &p,
+                "iridescenceThicknessMinimum",
+                e.iridescence_thickness_minimum,
+                d.thickness_min,
+                0.0,
+            )?,
+            thickness_max: at_least(
+                warnings,
+                &p,
+                "iridescenceThicknessMaximum",
+                e.iridescence_thickness_maximum,
+                d.thickness_max,
+                0.0,
+            )?,
+            thickness_texture: tex(
+                format!("{p}/iridescenceThicknessTexture"),
+                e.iridescence_thickness_texture.as_ref(),
+                0,
+            )?,
+        };
+    }
+    if let Some(e) = &ext.anisotropy {
+        let p = format!("{ptr}/extensions/KHR_materials_anisotropy");
+        let rotation = e.anisotropy_rotation.unwrap_or(0.0);
+        finite(
+            &format!("{p}/anisotropyRotation"),
+            "anisotropyRotation",
+            &[rotation],
+        )?;
+        out.anisotropy = Anisotropy {
+            strength: factor(
+                warnings,
+                &p,
+                "anisotropyStrength",
+                e.anisotropy_strength,
+                0.0,
+            )?,
+            rotation,
+            texture: tex(
+                format!("{p}/anisotropyTexture"),
+                e.anisotropy_texture.as_ref(),
+                0,
+            )?,
+        };
+    }
+    Ok(out)
 }

@@ -45,7 +45,7 @@ pub use lights::{MAX_LIGHTS, MAX_SCENE_LIGHTS, MAX_VARIANTS};
 use std::path::{Path, PathBuf};
 
 /// Extensions whose presence in `extensionsRequired` is accepted.
-pub const SUPPORTED_EXTENSIONS: [&str; 9] = [
+pub const SUPPORTED_EXTENSIONS: [&str; 17] = [
     "KHR_mesh_quantization",
     "KHR_animation_pointer",
     "KHR_lights_punctual",
@@ -53,6 +53,14 @@ pub const SUPPORTED_EXTENSIONS: [&str; 9] = [
     "KHR_texture_transform",
     "KHR_materials_emissive_strength",
     "KHR_materials_unlit",
+    "KHR_materials_ior",
+    "KHR_materials_specular",
+    "KHR_materials_clearcoat",
+    "KHR_materials_sheen",
+    "KHR_materials_transmission",
+    "KHR_materials_volume",
+    "KHR_materials_iridescence",
+    "KHR_materials_anisotropy",
     "EXT_meshopt_compression",
     "KHR_meshopt_compression",
 ];

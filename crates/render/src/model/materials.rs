@@ -11,9 +11,10 @@
 //! ```
 
 use super::{GpuModel, PoseError, UploadContext};
-use crate::gpu_types::{GpuMaterial, GpuTextureSlot};
+use crate::gpu_types::{GpuMaterial, GpuTextureSlot, MATERIAL_TEXTURES};
 use crate::texture;
-use puppetry_gltf::{AlphaMode, Asset, Material};
+use glam::Vec3;
+use puppetry_gltf::{AlphaMode, Asset, Material, TextureRef};
 use wgpu::util::DeviceExt;
 
 /// Material state on the GPU.
@@ -119,15 +120,92 @@ pub(crate) fn material_constants(m: &Material) -> GpuMaterial {
             if m.double_sided { 1.0 } else { 0.0 },
             if m.unlit { 1.0 } else { 0.0 },
         ],
-        slots: [
-            slot(m.base_color_texture.as_ref()),
-            slot(m.metallic_roughness_texture.as_ref()),
-            slot(m.normal_texture.as_ref()),
-            slot(m.occlusion_texture.as_ref()),
-            slot(m.emissive_texture.as_ref()),
+        ior: [ior_f0(m.ior), m.ior.max(1.0), 0.0, 0.0],
+        specular: m
+            .specular
+            .color
+            .max(Vec3::ZERO)
+            .extend(m.specular.factor.clamp(0.0, 1.0))
+            .to_array(),
+        clearcoat: [
+            m.clearcoat.factor.clamp(0.0, 1.0),
+            m.clearcoat.roughness.clamp(0.0, 1.0),
+            m.clearcoat.normal_texture.map_or(1.0, |t| t.scale),
+            0.0,
         ],
+        sheen: m
+            .sheen
+            .color
+            .clamp(Vec3::ZERO, Vec3::ONE)
+            .extend(m.sheen.roughness.clamp(0.0, 1.0))
+            .to_array(),
+        transmission: [
+            m.transmission.factor.clamp(0.0, 1.0),
+            m.volume.thickness.max(0.0),
+            if m.volume.attenuation_distance.is_finite() && m.volume.attenuation_distance > 0.0 {
+                m.volume.attenuation_distance
+            } else {
+                0.0
+            },
+            0.0,
+        ],
+        attenuation: m
+            .volume
+            .attenuation_color
+            .clamp(Vec3::ZERO, Vec3::ONE)
+            .extend(0.0)
+            .to_array(),
+        iridescence: [
+            m.iridescence.factor.clamp(0.0, 1.0),
+            m.iridescence.ior.max(1.0),
+            m.iridescence.thickness_min.max(0.0),
+            m.iridescence.thickness_max.max(0.0),
+        ],
+        anisotropy: [
+            m.anisotropy.strength.clamp(0.0, 1.0),
+            m.anisotropy.rotation.cos(),
+            m.anisotropy.rotation.sin(),
+            0.0,
+        ],
+        slots: texture_refs(m).map(|(r, _)| slot(r.as_ref())),
     }
 }
+
+/// F0 of a dielectric of index `ior` seen from air: ((ior − 1) / (ior + 1))².
+fn ior_f0(ior: f32) -> f32 {
+    let ior = ior.max(1.0);
+    ((ior - 1.0) / (ior + 1.0)).powi(2)
+}
+
+/// A material's textures in slot order ([`MATERIAL_TEXTURES`]), each with whether it is
+/// sRGB-encoded colour.
+fn texture_refs(m: &Material) -> [(Option<TextureRef>, bool); MATERIAL_TEXTURES] {
+    [
+        (m.base_color_texture, true),
+        (m.metallic_roughness_texture, false),
+        (m.normal_texture, false),
+        (m.occlusion_texture, false),
+        (m.emissive_texture, true),
+        (m.specular.texture, false),
+        (m.specular.color_texture, true),
+        (m.clearcoat.texture, false),
+        (m.clearcoat.roughness_texture, false),
+        (m.clearcoat.normal_texture, false),
+        (m.sheen.color_texture, true),
+        (m.sheen.roughness_texture, false),
+        (m.transmission.texture, false),
+        (m.volume.thickness_texture, false),
+        (m.iridescence.texture, false),
+        (m.iridescence.thickness_texture, false),
+        (m.anisotropy.texture, false),
+    ]
+}
+
+/// The slots whose empty binding is a flat normal rather than white.
+const NORMAL_SLOTS: [usize; 2] = [2, 9];
+/// Slots with a sampler of their own (the glTF sampler of their texture); the layer
+/// textures after them share one.
+const OWN_SAMPLERS: usize = 5;
 
 /// One [`GpuMaterialState`] per material of `asset`, then the default material's last.
 pub(super) fn upload_materials(cx: &UploadContext<'_>, asset: &Asset) -> Vec<GpuMaterialState> {
@@ -144,15 +222,11 @@ pub(super) fn upload_materials(cx: &UploadContext<'_>, asset: &Asset) -> Vec<Gpu
             contents: bytemuck::bytes_of(&constants),
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         });
-        let refs = [
-            (m.base_color_texture, true),
-            (m.metallic_roughness_texture, false),
-            (m.normal_texture, false),
-            (m.occlusion_texture, false),
-            (m.emissive_texture, true),
-        ];
-        let mut tex_views = Vec::with_capacity(5);
-        let mut tex_samplers = Vec::with_capacity(5);
+        let refs = texture_refs(m);
+        let mut tex_views = Vec::with_capacity(MATERIAL_TEXTURES);
+        let mut tex_samplers = Vec::with_capacity(OWN_SAMPLERS + 1);
+        // The layer textures share one sampler: the first one's.
+        let mut layer_sampler: Option<puppetry_gltf::Sampler> = None;
         for (i, (r, srgb)) in refs.iter().enumerate() {
             match r {
                 Some(r) => {
@@ -165,26 +239,35 @@ pub(super) fn upload_materials(cx: &UploadContext<'_>, asset: &Asset) -> Vec<Gpu
                         })
                         .clone();
                     tex_views.push(view);
-                    let s = match samplers.iter().find(|(k, _)| *k == tex.sampler) {
-                        Some((_, s)) => s.clone(),
-                        None => {
-                            let s = texture::sampler(device, &tex.sampler);
-                            samplers.push((tex.sampler, s.clone()));
-                            s
+                    if i < OWN_SAMPLERS {
+                        tex_samplers.push(sampler_for(device, &mut samplers, tex.sampler));
+                    } else {
+                        match layer_sampler {
+                            None => layer_sampler = Some(tex.sampler),
+                            Some(first) if first != tex.sampler => log::warn!(
+                                "puppetry-render: material {:?}: its layer textures use different samplers; all are sampled with the first one's ({first:?})",
+                                m.name
+                            ),
+                            Some(_) => {}
                         }
-                    };
-                    tex_samplers.push(s);
+                    }
                 }
                 None => {
-                    tex_views.push(if i == 2 {
+                    tex_views.push(if NORMAL_SLOTS.contains(&i) {
                         cx.flat_normal.clone()
                     } else {
                         cx.white.clone()
                     });
-                    tex_samplers.push(cx.default_sampler.clone());
+                    if i < OWN_SAMPLERS {
+                        tex_samplers.push(cx.default_sampler.clone());
+                    }
                 }
             }
         }
+        tex_samplers.push(match layer_sampler {
+            Some(s) => sampler_for(device, &mut samplers, s),
+            None => cx.default_sampler.clone(),
+        });
         let mut entries = vec![wgpu::BindGroupEntry {
             binding: 0,
             resource: uniform.as_entire_binding(),
@@ -197,7 +280,7 @@ pub(super) fn upload_materials(cx: &UploadContext<'_>, asset: &Asset) -> Vec<Gpu
         }
         for (i, s) in tex_samplers.iter().enumerate() {
             entries.push(wgpu::BindGroupEntry {
-                binding: 6 + i as u32,
+                binding: 1 + MATERIAL_TEXTURES as u32 + i as u32,
                 resource: wgpu::BindingResource::Sampler(s),
             });
         }
@@ -218,5 +301,19 @@ pub(super) fn upload_materials(cx: &UploadContext<'_>, asset: &Asset) -> Vec<Gpu
     out
 }
 
+/// The sampler for `key`, made once per distinct glTF sampler.
+fn sampler_for(
+    device: &wgpu::Device,
+    made: &mut Vec<(puppetry_gltf::Sampler, wgpu::Sampler)>,
+    key: puppetry_gltf::Sampler,
+) -> wgpu::Sampler {
+    if let Some((_, s)) = made.iter().find(|(k, _)| *k == key) {
+        return s.clone();
+    }
+    let s = texture::sampler(device, &key);
+    made.push((key, s.clone()));
+    s
+}
+
 // The size the material uniform must keep (checked in gpu_types too).
-const _: () = assert!(size_of::<GpuMaterial>() == 224);
+const _: () = assert!(size_of::<GpuMaterial>() == 736);

@@ -143,9 +143,13 @@ impl PbrPass {
     ) -> Self {
         let float = wgpu::TextureSampleType::Float { filterable: true };
         let mut material_entries = vec![uniform_entry(0, wgpu::ShaderStages::FRAGMENT)];
-        material_entries.extend((1..=5).map(|b| texture_entry(b, float)));
-        material_entries
-            .extend((6..=10).map(|b| sampler_entry(b, wgpu::SamplerBindingType::Filtering)));
+        let textures = crate::gpu_types::MATERIAL_TEXTURES as u32;
+        material_entries.extend((1..=textures).map(|b| texture_entry(b, float)));
+        // Five samplers of their own (base colour … emissive), one for the layer textures.
+        material_entries.extend(
+            (textures + 1..=textures + 6)
+                .map(|b| sampler_entry(b, wgpu::SamplerBindingType::Filtering)),
+        );
         let material_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("material bind group layout"),
             entries: &material_entries,
