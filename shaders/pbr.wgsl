@@ -237,13 +237,14 @@ fn vis_neubelt(n_v: f32, n_l: f32) -> f32 {
     return clamp(1.0 / (4.0 * (n_l + n_v - n_l * n_v)), 0.0, 1.0);
 }
 
-// Directional albedo of the Charlie sheen for image-based light (three.js's fit), / π.
+// Directional albedo of the Charlie sheen (three.js's fit of it): the share of uniform
+// light the layer reflects at n·v.
 fn sheen_albedo(n_v: f32, r: f32) -> f32 {
     let r2 = r * r;
     let a = select(-8.48 * r2 + 14.3 * r - 9.95, -339.2 * r2 + 161.4 * r - 25.9, r < 0.25);
     let b = select(1.97 * r2 - 3.27 * r + 0.72, 44.0 * r2 - 23.7 * r + 3.26, r < 0.25);
     let dg = exp(a * n_v + b) + select(0.1 * (r - 0.25), 0.0, r < 0.25);
-    return clamp(dg / PI, 0.0, 1.0);
+    return clamp(dg, 0.0, 1.0);
 }
 
 // Thin-film iridescence (Belcour & Barla 2017, "A Practical Extension to Microfacet
@@ -274,7 +275,9 @@ fn iridescence_fresnel(film_ior_in: f32, cos1: f32, thickness: f32, base_f0: vec
     // Phase shift and the compound terms.
     let opd = 2.0 * film_ior * thickness * cos2;
     let phi = vec3<f32>(phi21) + phi23;
-    let r123 = clamp(r12 * r23, vec3<f32>(1e-5), vec3<f32>(0.9999));
+    // (The lower clamp keeps the square root finite; at 1e-5, as the Sample Viewer has it, a
+    // vanished film still added 0.006 to a 0.04 reflectance.)
+    let r123 = clamp(r12 * r23, vec3<f32>(1e-12), vec3<f32>(0.9999));
     let sr123 = sqrt(r123);
     let rs = t121 * t121 * r23 / (vec3<f32>(1.0) - r123);
     var i = vec3<f32>(r12) + rs;
