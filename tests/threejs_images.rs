@@ -57,6 +57,10 @@ const BOUNDS: &[(&str, f32)] = &[
     ("greenman__standard", 0.13),
     ("NegativeScaleTest__basic", 0.012),
     ("NegativeScaleTest__standard", 0.13),
+    ("MaterialLayers__basic", 0.007),
+    // The transmission and volume spheres: three.js shows its transparent clear colour through
+    // them (no background), puppetry the environment; docs/threejs-comparison.md.
+    ("MaterialLayers__standard", 0.334),
 ];
 
 /// The target for `--shading base-color` against three.js `basic`: mean FLIP ≤ 0.03.
@@ -98,7 +102,10 @@ fn vec3(v: &Value, what: &str) -> Result<String, String> {
 /// puppetry's command line for a manifest case, writing `out`.
 fn arguments(case: &Value, out: &Path) -> Result<Vec<String>, String> {
     let model = case["model"].as_str().ok_or("case without \"model\"")?;
-    let path = root().join("../shared/models").join(model);
+    let path = match case["model_root"].as_str() {
+        Some("assets") => root().join("assets").join(model),
+        _ => root().join("../shared/models").join(model),
+    };
     let cam = &case["camera"];
     let size = format!(
         "{}x{}",

@@ -43,6 +43,8 @@ const CASES = [
 	{ name: 'MorphStressTest', model: 'MorphStressTest/MorphStressTest.glb', clip: 1, time: 1.0, direction: [0.3, 0.5, 1] },
 	{ name: 'greenman', model: 'greenman/greenman.glb', clip: 2, time: 0.5, direction: [0.5, 0.25, 1] },
 	{ name: 'NegativeScaleTest', model: 'NegativeScaleTest/NegativeScaleTest.glb', clip: null, direction: [0.3, 0.3, 1] },
+	// the project's own board of KHR_materials_* layers (assets/materials.glb, from gen-assets)
+	{ name: 'MaterialLayers', model: 'materials.glb', root: 'assets', clip: null, direction: [0, 0, 1] },
 ];
 const VARIANTS = ['basic', 'standard'];
 
@@ -52,6 +54,7 @@ const ROOTS = {
 	'/page/': join(HERE, 'page'),
 	'/three/': join(HERE, 'node_modules', 'three'),
 	'/models/': join(SHARED, 'models'),
+	'/assets/': join(WORKSPACE, 'assets'),
 	'/environments/': join(SHARED, 'environments'),
 };
 const TYPES = {
@@ -137,7 +140,7 @@ try {
 				variant,
 				width: SIZE,
 				height: SIZE,
-				model_url: `${base}/models/${c.model}`,
+				model_url: `${base}/${c.root ?? 'models'}/${c.model}`,
 				environment_url: `${base}/environments/${ENVIRONMENT}`,
 				clip: c.clip === null ? null : { index: c.clip },
 				time: c.time ?? null,
@@ -152,6 +155,8 @@ try {
 				name,
 				image: `${name}.png`,
 				model: c.model,
+				// where `model` lies: ../shared/models, or the workspace's assets/
+				model_root: c.root ?? 'models',
 				clip: c.clip === null ? null : { index: c.clip },
 				time: c.time ?? null,
 				variant,

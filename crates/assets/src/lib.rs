@@ -9,7 +9,10 @@
 //!   embedded here as [`DEMO_GLB`] and [`DEMO_RIG`];
 //! - [`lights_stage`]: a floor, a panel and a block under three `KHR_lights_punctual`
 //!   lights, with `KHR_materials_variants` on the panel (`assets/stage.glb`, also written
-//!   by `gen-assets`), for `--lights scene` and `--variant`.
+//!   by `gen-assets`), for `--lights scene` and `--variant`;
+//! - [`material_board`]: nine spheres, one `KHR_materials_*` layer each (clearcoat, sheen,
+//!   specular, ior, iridescence, anisotropy, transmission, volume, and a plain one), as
+//!   `assets/materials.glb` (also written by `gen-assets`).
 //!
 //! ```text
 //!  DhChain ──dh_model──▶ Asset ─┐
@@ -22,11 +25,13 @@
 
 mod demo;
 mod dh_model;
+mod materials;
 pub mod mesh;
 mod stage;
 
 pub use demo::{DEMO_JOINTS, DemoJoint, demo_character, demo_clips, demo_rig_text, demo_skeleton};
 pub use dh_model::{DhModelError, dh_base_transform, dh_model, dh_sweep_clip};
+pub use materials::{layer_materials, material_board};
 pub use stage::{STAGE_PANEL_COLOR, STAGE_VARIANTS, lights_stage};
 
 use glam::Mat4;

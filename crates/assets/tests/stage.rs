@@ -59,3 +59,52 @@ fn stage_reads_back_with_lights_and_variants() {
     }
     assert_eq!(a.clips[0].name, "sweep");
 }
+
+const BOARD: &[u8] = include_bytes!("../../../assets/materials.glb");
+
+#[test]
+fn committed_material_board_equals_a_fresh_generation_and_keeps_its_layers() {
+    let board = puppetry_assets::material_board();
+    let glb = export_glb(&board, &board.clips).expect("export");
+    assert!(
+        glb == BOARD,
+        "assets/materials.glb is stale ({} bytes committed, {} generated): run \
+         `cargo run -p puppetry-assets --bin gen-assets`",
+        BOARD.len(),
+        glb.len()
+    );
+    let a = import_slice(
+        BOARD,
+        None,
+        Path::new("materials.glb"),
+        &ImportOptions::default(),
+    )
+    .expect("import");
+    assert!(a.warnings.is_empty(), "{:?}", a.warnings);
+    let want = puppetry_assets::layer_materials();
+    let names: Vec<&str> = a.materials.iter().map(|m| m.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "plain",
+            "clearcoat",
+            "sheen",
+            "specular",
+            "ior",
+            "iridescence",
+            "anisotropy",
+            "transmission",
+            "volume"
+        ]
+    );
+    for (got, want) in a.materials.iter().zip(&want) {
+        assert_eq!(got.ior, want.ior, "{}", want.name);
+        assert_eq!(got.specular, want.specular, "{}", want.name);
+        assert_eq!(got.clearcoat, want.clearcoat, "{}", want.name);
+        assert_eq!(got.sheen, want.sheen, "{}", want.name);
+        assert_eq!(got.transmission, want.transmission, "{}", want.name);
+        assert_eq!(got.volume, want.volume, "{}", want.name);
+        assert_eq!(got.iridescence, want.iridescence, "{}", want.name);
+        assert_eq!(got.anisotropy, want.anisotropy, "{}", want.name);
+    }
+}

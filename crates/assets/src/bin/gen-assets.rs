@@ -1,5 +1,6 @@
 //! Writes the built-in demo character (`assets/demo.glb`, `assets/demo.rig.toml`) and the
-//! lights-and-variants stage (`assets/stage.glb`).
+//! lights-and-variants stage (`assets/stage.glb`) and the material-layers board
+//! (`assets/materials.glb`).
 //!
 //! Usage: `cargo run -p puppetry-assets --bin gen-assets [OUT_DIR]` (default: the
 //! workspace's `assets/`). The output is deterministic; a test checks that the committed
@@ -29,6 +30,14 @@ fn main() -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
+    let board = puppetry_assets::material_board();
+    let board_glb = match puppetry_gltf::export_glb(&board, &board.clips) {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("gen-assets: cannot export the material board: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
     let rig = puppetry_assets::demo_rig_text();
     if let Err(e) = std::fs::create_dir_all(&dir) {
         eprintln!("gen-assets: cannot create {}: {e}", dir.display());
@@ -38,6 +47,7 @@ fn main() -> ExitCode {
         ("demo.glb", glb.as_slice()),
         ("demo.rig.toml", rig.as_bytes()),
         ("stage.glb", stage_glb.as_slice()),
+        ("materials.glb", board_glb.as_slice()),
     ] {
         let path = dir.join(name);
         if let Err(e) = std::fs::write(&path, bytes) {
