@@ -51,6 +51,12 @@ const CASES: &[(&str, &str)] = &[
         "AnimatedMorphCube/AnimatedMorphCube.glb",
         "AnimatedMorphCube.khr.glb",
     ),
+    ("CesiumMan/CesiumMan.glb", "CesiumMan.draco.glb"),
+    ("Fox/Fox.glb", "Fox.draco.glb"),
+    (
+        "RiggedSimple/RiggedSimple.glb",
+        "RiggedSimple.draco-sequential.glb",
+    ),
 ];
 
 /// Largest pose difference accepted, as a fraction of the posed model's bounding-box
@@ -192,7 +198,7 @@ fn render(model: &str, png: &Path) -> image::RgbaImage {
 #[test]
 fn compressed_models_render_within_mean_flip_0_02_of_the_original() {
     let dir = temp("render");
-    for (orig, comp) in [CASES[0], CASES[1], CASES[2], CASES[5]] {
+    for (orig, comp) in [CASES[0], CASES[1], CASES[2], CASES[5], CASES[6], CASES[7]] {
         let a = render(&original(orig), &dir.join(format!("{comp}.original.png")));
         let b = render(&fixture(comp), &dir.join(format!("{comp}.png")));
         let c = puppetry_regress::compare(&b, &a, puppetry_regress::Thresholds::default())
@@ -285,5 +291,147 @@ fn a_corrupt_stream_exits_2_naming_the_file_and_the_buffer_view() {
             "{err}"
         );
         assert!(!err.contains("panicked"), "{err}");
+    }
+}
+
+/// The GLB's JSON chunk and the offset of its BIN chunk's data.
+fn glb_parts(bytes: &[u8]) -> (Value, usize) {
+    let json_len = u32::from_le_bytes(bytes[12..16].try_into().expect("len")) as usize;
+    let doc: Value = serde_json::from_slice(&bytes[20..20 + json_len]).expect("json");
+    (doc, 20 + json_len + 8)
+}
+
+/// `doc` and `bin` (the BIN chunk's data) as a GLB.
+fn glb(doc: &Value, bin: &[u8]) -> Vec<u8> {
+    let mut json = serde_json::to_vec(doc).expect("json");
+    while json.len() % 4 != 0 {
+        json.push(b' ');
+    }
+    let total = 12 + 8 + json.len() + 8 + bin.len();
+    let mut out = Vec::with_capacity(total);
+    out.extend(b"glTF");
+    out.extend(2u32.to_le_bytes());
+    out.extend((total as u32).to_le_bytes());
+    out.extend((json.len() as u32).to_le_bytes());
+    out.extend(b"JSON");
+    out.extend(&json);
+    out.extend((bin.len() as u32).to_le_bytes());
+    out.extend(b"BIN\0");
+    out.extend(bin);
+    out
+}
+
+#[test]
+fn info_lists_draco_primitives_with_stored_and_decoded_sizes() {
+    let out = puppetry(&["info", &fixture("CesiumMan.draco.glb"), "--json"]);
+    let v: Value = serde_json::from_str(&ok(&out)).expect("json");
+    let d = &v["compression"]["draco"];
+    assert_eq!(d.as_array().map(Vec::len), Some(1), "{d}");
+    let p = &d[0];
+    assert_eq!(p["extension"], "KHR_draco_mesh_compression");
+    assert_eq!(
+        (p["mesh"].as_u64(), p["primitive"].as_u64()),
+        (Some(0), Some(0))
+    );
+    assert_eq!(p["points"], 3572);
+    assert_eq!(p["faces"], 14016 / 3);
+    assert_eq!(
+        p["attributes"],
+        serde_json::json!(["JOINTS_0", "NORMAL", "POSITION", "TEXCOORD_0", "WEIGHTS_0"])
+    );
+    // 3572 × (8 joints + 12 normal + 12 position + 8 uv + 16 weights) + 14016 × 2 indices.
+    assert_eq!(p["decoded_bytes"], 3572 * 56 + 14016 * 2);
+    let stored = p["stored_bytes"].as_u64().expect("stored");
+    assert!(stored > 1000 && stored < 3572 * 56 / 4, "{stored}");
+    let text = ok(&puppetry(&["info", &fixture("CesiumMan.draco.glb")]));
+    assert!(
+        text.contains(&format!(
+            "primitive 0 compressed (KHR_draco_mesh_compression): bufferView 3, {stored} bytes stored, 228064 decoded"
+        )),
+        "{text}"
+    );
+    assert!(
+        text.contains("mesh 0 primitive 0: bufferView 3, 3572 points, 4672 triangles"),
+        "{text}"
+    );
+}
+
+#[test]
+fn a_hostile_draco_primitive_exits_2_naming_the_file_and_what_is_wrong() {
+    let bytes =
+        std::fs::read(root().join(fixture("RiggedSimple.draco-sequential.glb"))).expect("fixture");
+    let (doc, bin_at) = glb_parts(&bytes);
+    let bin = &bytes[bin_at..];
+    let ext = &doc["meshes"][0]["primitives"][0]["extensions"]["KHR_draco_mesh_compression"];
+    let view = ext["bufferView"].as_u64().expect("view") as usize;
+    let offset = doc["bufferViews"][view]["byteOffset"].as_u64().unwrap_or(0) as usize;
+    let length = doc["bufferViews"][view]["byteLength"]
+        .as_u64()
+        .expect("len") as usize;
+    let position = doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"]
+        .as_u64()
+        .expect("position") as usize;
+    let dir = temp("hostile-draco");
+    let cases: Vec<(&str, Vec<u8>, String)> = vec![
+        {
+            // The stream's body overwritten: it does not decode.
+            let mut b = bin.to_vec();
+            for x in &mut b[offset + 8..offset + length] {
+                *x = 0xA5;
+            }
+            (
+                "garbage",
+                glb(&doc, &b),
+                format!("Draco stream in bufferView {view}"),
+            )
+        },
+        {
+            // The stream cut to its first 12 bytes.
+            let mut d = doc.clone();
+            d["bufferViews"][view]["byteLength"] = serde_json::json!(12);
+            (
+                "truncated",
+                glb(&d, bin),
+                format!("Draco stream in bufferView {view}"),
+            )
+        },
+        {
+            // POSITION claims fewer points than the stream holds: refused before decoding more.
+            let mut d = doc.clone();
+            d["accessors"][position]["count"] = serde_json::json!(5);
+            ("few points", glb(&d, bin), "Draco stream".to_owned())
+        },
+        {
+            // An attribute id the stream does not have.
+            let mut d = doc.clone();
+            d["meshes"][0]["primitives"][0]["extensions"]["KHR_draco_mesh_compression"]["attributes"]
+                ["POSITION"] = serde_json::json!(77);
+            (
+                "unknown id",
+                glb(&d, bin),
+                "has no attribute with unique id 77 (for POSITION)".to_owned(),
+            )
+        },
+        {
+            // A POSITION accessor of the wrong type.
+            let mut d = doc.clone();
+            d["accessors"][position]["type"] = serde_json::json!("VEC2");
+            ("wrong type", glb(&d, bin), "POSITION".to_owned())
+        },
+    ];
+    for (what, file, needle) in cases {
+        let path = dir.join(format!("{}.glb", what.replace(' ', "-")));
+        std::fs::write(&path, &file).expect("write");
+        for cmd in ["info", "pose"] {
+            let out = puppetry(&[cmd, path.to_str().expect("utf-8")]);
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(2), "{what}, {cmd}: {err}");
+            assert!(
+                err.contains(path.file_name().and_then(|n| n.to_str()).expect("name")),
+                "{what}: {err}"
+            );
+            assert!(err.contains(&needle), "{what}: {needle:?} not in {err}");
+            assert!(!err.contains("panicked"), "{what}: {err}");
+        }
     }
 }

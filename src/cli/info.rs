@@ -313,7 +313,17 @@ fn compression_json(a: &puppetry_session::gltf::Asset) -> Value {
         })
         .collect();
     let (stored, decoded) = compressed_totals(a.compressed_views.iter());
-    json!({"views": views, "stored_bytes": stored, "decoded_bytes": decoded})
+    let draco: Vec<Value> = a
+        .draco_primitives
+        .iter()
+        .map(|d| {
+            json!({"mesh": d.mesh, "primitive": d.primitive, "view": d.view,
+            "extension": "KHR_draco_mesh_compression", "points": d.points, "faces": d.faces,
+            "attributes": d.attributes, "stored_bytes": d.stored_bytes,
+            "decoded_bytes": d.decoded_bytes})
+        })
+        .collect();
+    json!({"views": views, "stored_bytes": stored, "decoded_bytes": decoded, "draco": draco})
 }
 
 fn compressed_totals<'a>(
@@ -408,6 +418,15 @@ fn print_text(model: &Model) {
                 views.len()
             );
         }
+        for d in a.draco_primitives.iter().filter(|d| d.mesh == i) {
+            outln!(
+                "    primitive {} compressed (KHR_draco_mesh_compression): bufferView {}, {} bytes stored, {} decoded",
+                d.primitive,
+                d.view,
+                d.stored_bytes,
+                d.decoded_bytes
+            );
+        }
     }
     outln!("\nclips ({}):", a.clips.len());
     for (i, c) in a.clips.iter().enumerate() {
@@ -482,6 +501,28 @@ fn print_text(model: &Model) {
                 } else {
                     c.used_by.join(", ")
                 }
+            );
+        }
+    }
+    if !a.draco_primitives.is_empty() {
+        let stored: u64 = a.draco_primitives.iter().map(|d| d.stored_bytes).sum();
+        let decoded: u64 = a.draco_primitives.iter().map(|d| d.decoded_bytes).sum();
+        outln!(
+            "\nDraco primitives ({}, KHR_draco_mesh_compression): {stored} bytes stored, {decoded} decoded ({:.2}x)",
+            a.draco_primitives.len(),
+            decoded as f64 / stored.max(1) as f64
+        );
+        for d in &a.draco_primitives {
+            outln!(
+                "  mesh {} primitive {}: bufferView {}, {} points, {} triangles, {} -> {} bytes: {}",
+                d.mesh,
+                d.primitive,
+                d.view,
+                d.points,
+                d.faces,
+                d.stored_bytes,
+                d.decoded_bytes,
+                d.attributes.join(", ")
             );
         }
     }

@@ -1,7 +1,8 @@
 // Compresses shared sample models with gltfpack (the npm package: meshoptimizer's own
-// WebAssembly build) into tests/fixtures/compressed/, for puppetry's meshopt tests.
-// Run from this folder after `npm ci`: `node compress.mjs`. Deterministic: the same
-// gltfpack and inputs give the same bytes.
+// WebAssembly build) and glTF-Transform (its CLI's `draco` command: Google's draco3dgltf
+// encoder, WebAssembly) into tests/fixtures/compressed/, for puppetry's meshopt and Draco
+// tests. Run from this folder after `npm ci`: `node compress.mjs`. Deterministic: the same
+// tools and inputs give the same bytes.
 import { execFileSync } from "node:child_process";
 import { mkdirSync, readFileSync } from "node:fs";
 import { dirname, join, resolve } from "node:path";
@@ -11,6 +12,7 @@ const here = dirname(fileURLToPath(import.meta.url));
 const models = resolve(here, "../../../shared/models");
 const out = resolve(here, "../../tests/fixtures/compressed");
 const gltfpack = join(here, "node_modules/gltfpack/cli.js");
+const gltfTransform = join(here, "node_modules/@gltf-transform/cli/bin/cli.js");
 
 // -af 0: keep the clips' own keys (gltfpack resamples at 30 Hz by default);
 // -kn: keep named nodes, so joints keep their names for the pose comparison.
@@ -34,4 +36,19 @@ for (const [name, input, options] of cases) {
   const args = [gltfpack, "-i", join(models, input), "-o", join(out, name), ...common, ...options];
   execFileSync(process.execPath, args, { stdio: "inherit" });
   console.log(`gltfpack ${version} ${options.join(" ")} ${input} -> ${name}`);
+}
+
+// KHR_draco_mesh_compression with glTF-Transform's defaults (14-bit positions, 10-bit normals,
+// 12-bit texture coordinates, 8-bit colours, 8-bit generic attributes: joints and weights),
+// edgebreaker (default) or sequential connectivity.
+const dracoCases = [
+  ["CesiumMan.draco.glb", "CesiumMan/CesiumMan.glb", []],
+  ["Fox.draco.glb", "Fox/Fox.glb", []],
+  ["RiggedSimple.draco-sequential.glb", "RiggedSimple/RiggedSimple.glb", ["--method", "sequential"]],
+];
+const gtVersion = JSON.parse(readFileSync(join(here, "node_modules/@gltf-transform/cli/package.json"))).version;
+for (const [name, input, options] of dracoCases) {
+  const args = [gltfTransform, "draco", join(models, input), join(out, name), ...options];
+  execFileSync(process.execPath, args, { stdio: "inherit" });
+  console.log(`gltf-transform ${gtVersion} draco ${options.join(" ")} ${input} -> ${name}`);
 }

@@ -62,6 +62,8 @@ pub struct Asset {
     /// The file's `EXT_meshopt_compression` / `KHR_meshopt_compression` buffer views (all
     /// decoded at import), with their stored and decoded sizes; empty for other files.
     pub compressed_views: Vec<crate::meshopt::CompressedView>,
+    /// The file's `KHR_draco_mesh_compression` primitives, in file order.
+    pub draco_primitives: Vec<crate::import::DracoPrimitive>,
     /// What the importer tolerated or changed, in the order found (see
     /// [`crate::WarningCode`]); empty for a clean file and for hand-built assets.
     pub warnings: Vec<ImportWarning>,

@@ -155,6 +155,17 @@ pub struct Primitive {
 pub struct PrimitiveExtensions {
     #[serde(rename = "KHR_materials_variants")]
     pub materials_variants: Option<PrimitiveVariants>,
+    #[serde(rename = "KHR_draco_mesh_compression")]
+    pub draco: Option<DracoPrimitive>,
+}
+
+/// `KHR_draco_mesh_compression` on a primitive: the compressed stream's buffer view and
+/// each glTF attribute's Draco unique id.
+#[derive(Debug, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct DracoPrimitive {
+    pub buffer_view: usize,
+    pub attributes: BTreeMap<String, u32>,
 }
 
 #[derive(Debug, Deserialize, Default)]

@@ -198,9 +198,13 @@ impl<'a> Ctx<'a> {
         let total = meta.count * meta.comps;
         let out_bytes = (total as u64).saturating_mul(std::mem::size_of::<T>() as u64);
         let mut out: Vec<T>;
-        match acc.buffer_view {
-            Some(bv) => {
-                let budget_ptr = format!("{ptr}/count");
+        let draco = if acc.buffer_view.is_none() {
+            self.decoded.get(&index)
+        } else {
+            None
+        };
+        let view = match (acc.buffer_view, draco) {
+            (Some(bv), _) => {
                 let (data, stride) = view_of(doc, &self.buffers, bv, &format!("{ptr}/bufferView"))?;
                 let stride = stride.unwrap_or(elem);
                 if stride < elem {
@@ -211,7 +215,15 @@ impl<'a> Ctx<'a> {
                         ),
                     ));
                 }
-                let offset = acc.byte_offset;
+                Some((data, stride, acc.byte_offset, format!("bufferView {bv}")))
+            }
+            // Decoded from the primitive's KHR_draco_mesh_compression stream: packed.
+            (None, Some(bytes)) => Some((&bytes[..], elem, 0, "the Draco stream".to_owned())),
+            (None, None) => None,
+        };
+        match view {
+            Some((data, stride, offset, source)) => {
+                let budget_ptr = format!("{ptr}/count");
                 let needed = (meta.count as u64 - 1)
                     .checked_mul(stride as u64)
                     .and_then(|x| x.checked_add(elem as u64))
@@ -220,7 +232,7 @@ impl<'a> Ctx<'a> {
                     return Err(bounds(
                         ptr,
                         format!(
-                            "byteOffset {offset} + count {} × stride {stride} needs {} bytes but bufferView {bv} has {}",
+                            "byteOffset {offset} + count {} × stride {stride} needs {} bytes but {source} has {}",
                             meta.count,
                             needed.map_or_else(|| "more than 2^64".to_owned(), |n| n.to_string()),
                             data.len()
@@ -236,7 +248,7 @@ impl<'a> Ctx<'a> {
                         for r in 0..rows {
                             let o = base + c * col_stride + r * csize;
                             let b = data.get(o..o + csize).ok_or_else(|| {
-                                bounds(&ptr, format!("element {i} is outside bufferView {bv}"))
+                                bounds(&ptr, format!("element {i} is outside {source}"))
                             })?;
                             out.push(conv(meta.comp, meta.normalized, b));
                         }

@@ -78,6 +78,7 @@ impl<'a> Ctx<'a> {
     }
 
     pub(super) fn primitive(&mut self, mi: usize, k: usize, p: &json::Primitive) -> R<Primitive> {
+        self.draco_primitive(mi, k, p)?;
         let ptr = format!("/meshes/{mi}/primitives/{k}");
         let attr = |name: &str| p.attributes.get(name).copied();
         let aptr = |name: &str| format!("{ptr}/attributes/{name}");

@@ -24,6 +24,7 @@ mod accessors;
 mod animations;
 mod buffers;
 mod downscale;
+mod draco;
 mod images;
 mod lights;
 mod materials;
@@ -41,11 +42,12 @@ use meshes::check_skinned_influences;
 use scene::{SceneGraph, instances, scene_graph};
 use skins::check_rest_pose;
 
+pub use draco::DracoPrimitive;
 pub use lights::{MAX_LIGHTS, MAX_SCENE_LIGHTS, MAX_VARIANTS};
 use std::path::{Path, PathBuf};
 
 /// Extensions whose presence in `extensionsRequired` is accepted.
-pub const SUPPORTED_EXTENSIONS: [&str; 17] = [
+pub const SUPPORTED_EXTENSIONS: [&str; 18] = [
     "KHR_mesh_quantization",
     "KHR_animation_pointer",
     "KHR_lights_punctual",
@@ -63,6 +65,7 @@ pub const SUPPORTED_EXTENSIONS: [&str; 17] = [
     "KHR_materials_anisotropy",
     "EXT_meshopt_compression",
     "KHR_meshopt_compression",
+    "KHR_draco_mesh_compression",
 ];
 
 /// How to import.
@@ -283,6 +286,11 @@ struct Ctx<'a> {
     warnings: Warnings,
     /// Filled with [`ImportOptions::keep_raw`].
     raw: Option<RawData>,
+    /// The current primitive's Draco-decoded accessors (index → bytes in the accessor's
+    /// component type, tightly packed), read by accessors without a bufferView.
+    decoded: std::collections::HashMap<usize, Vec<u8>>,
+    /// Every Draco-compressed primitive read, for [`Asset::draco_primitives`].
+    draco: Vec<draco::DracoPrimitive>,
 }
 
 fn run(
@@ -354,6 +362,8 @@ fn build(
         options,
         warnings: Warnings::new(source_name),
         raw: options.keep_raw.then(RawData::default),
+        decoded: std::collections::HashMap::new(),
+        draco: Vec::new(),
     };
     for (i, ext) in doc.extensions_used.iter().enumerate() {
         if !SUPPORTED_EXTENSIONS.contains(&ext.as_str()) {
@@ -419,6 +429,7 @@ fn build(
         warnings,
         raw,
         buffers,
+        draco,
         ..
     } = ctx;
     let compressed = buffers.compressed;
@@ -468,6 +479,7 @@ fn build(
         extensions_used,
         extensions_required,
         compressed_views: compressed,
+        draco_primitives: draco,
         warnings: warnings.into_vec(),
         raw,
     })

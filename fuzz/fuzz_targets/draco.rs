@@ -1,0 +1,72 @@
+//! KHR_draco_mesh_compression through the importer: the input's first 3 bytes give the
+//! POSITION accessor's count (u16) and whether the primitive has indices (u8, bit 0), the
+//! rest is the Draco stream, placed in a GLB whose one primitive points at it (POSITION as
+//! attribute 0, NORMAL as attribute 1 when bit 1 is set). Import must succeed with exactly
+//! that many finite positions, or fail with an error; never panic, never allocate past the
+//! 1 MiB budget.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+use puppetry_gltf::{ImportOptions, import_slice};
+use std::path::Path;
+
+fuzz_target!(|data: &[u8]| {
+    let Some((head, stream)) = data.split_first_chunk::<3>() else {
+        return;
+    };
+    let count = u16::from_le_bytes([head[0], head[1]]).max(1);
+    let indexed = head[2] & 1 == 1;
+    let normals = head[2] & 2 == 2;
+    let mut attributes = serde_json::json!({"POSITION": 0});
+    let mut draco_attributes = serde_json::json!({"POSITION": 0});
+    let mut accessors = vec![serde_json::json!({"componentType": 5126, "count": count, "type": "VEC3"})];
+    if normals {
+        attributes["NORMAL"] = serde_json::json!(accessors.len());
+        draco_attributes["NORMAL"] = serde_json::json!(1);
+        accessors.push(serde_json::json!({"componentType": 5126, "count": count, "type": "VEC3"}));
+    }
+    let mut primitive = serde_json::json!({"attributes": attributes,
+        "extensions": {"KHR_draco_mesh_compression": {"bufferView": 0, "attributes": draco_attributes}}});
+    if indexed {
+        primitive["indices"] = serde_json::json!(accessors.len());
+        accessors.push(serde_json::json!({"componentType": 5125, "count": u32::from(count) * 3, "type": "SCALAR"}));
+    }
+    let doc = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "extensionsUsed": ["KHR_draco_mesh_compression"],
+        "extensionsRequired": ["KHR_draco_mesh_compression"],
+        "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [primitive]}],
+        "buffers": [{"byteLength": stream.len()}],
+        "bufferViews": [{"buffer": 0, "byteLength": stream.len()}],
+        "accessors": accessors
+    });
+    let mut json = serde_json::to_vec(&doc).expect("json");
+    while json.len() % 4 != 0 {
+        json.push(b' ');
+    }
+    let mut bin = stream.to_vec();
+    while bin.len() % 4 != 0 {
+        bin.push(0);
+    }
+    let total = 28 + json.len() + bin.len();
+    let mut glb = Vec::with_capacity(total);
+    glb.extend(b"glTF");
+    glb.extend(2u32.to_le_bytes());
+    glb.extend((total as u32).to_le_bytes());
+    glb.extend((json.len() as u32).to_le_bytes());
+    glb.extend(b"JSON");
+    glb.extend(&json);
+    glb.extend((bin.len() as u32).to_le_bytes());
+    glb.extend(b"BIN\0");
+    glb.extend(&bin);
+    let options = ImportOptions { max_decoded_bytes: 1 << 20, ..ImportOptions::default() };
+    if let Ok(asset) = import_slice(&glb, None, Path::new("fuzz.glb"), &options) {
+        let p = &asset.meshes[0].primitives[0];
+        assert_eq!(p.positions.len(), usize::from(count));
+        assert!(p.positions.iter().all(|v| v.is_finite()));
+        if let Some(indices) = &p.indices {
+            assert!(indices.iter().all(|&i| (i as usize) < p.positions.len()));
+        }
+    }
+});
