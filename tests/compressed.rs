@@ -304,7 +304,7 @@ fn glb_parts(bytes: &[u8]) -> (Value, usize) {
 /// `doc` and `bin` (the BIN chunk's data) as a GLB.
 fn glb(doc: &Value, bin: &[u8]) -> Vec<u8> {
     let mut json = serde_json::to_vec(doc).expect("json");
-    while json.len() % 4 != 0 {
+    while !json.len().is_multiple_of(4) {
         json.push(b' ');
     }
     let total = 12 + 8 + json.len() + 8 + bin.len();

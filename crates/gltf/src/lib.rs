@@ -34,7 +34,7 @@ pub use import::{
     MAX_TRANSFORM_MAGNITUDE, MAX_VARIANTS, SUPPORTED_EXTENSIONS, import, import_slice,
 };
 pub use property::{
-    AnimatedProperty, LightField, MAX_POINTER_LEN, MaterialField, PointerChannel, PointerUse,
-    PropertyAnimation, PropertyTarget, TextureSlot,
+    AnimatedProperty, LayerField, LightField, MAX_POINTER_LEN, MaterialField, PointerChannel,
+    PointerUse, PropertyAnimation, PropertyTarget, TextureSlot,
 };
 pub use warning::{ImportWarning, WarningCode};

@@ -106,6 +106,214 @@ pub enum MaterialField {
     TextureRotation(TextureSlot),
     /// `…Texture/extensions/KHR_texture_transform/scale` (2 floats).
     TextureScale(TextureSlot),
+    /// A factor of a `KHR_materials_*` layer extension
+    /// (`extensions/KHR_materials_clearcoat/clearcoatFactor`, …).
+    Layer(LayerField),
+}
+
+/// An animatable factor of the `KHR_materials_*` layer extensions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum LayerField {
+    /// `KHR_materials_ior/ior`.
+    Ior,
+    /// `KHR_materials_specular/specularFactor`.
+    SpecularFactor,
+    /// `KHR_materials_specular/specularColorFactor` (3 floats).
+    SpecularColor,
+    /// `KHR_materials_clearcoat/clearcoatFactor`.
+    ClearcoatFactor,
+    /// `KHR_materials_clearcoat/clearcoatRoughnessFactor`.
+    ClearcoatRoughness,
+    /// `KHR_materials_sheen/sheenColorFactor` (3 floats).
+    SheenColor,
+    /// `KHR_materials_sheen/sheenRoughnessFactor`.
+    SheenRoughness,
+    /// `KHR_materials_transmission/transmissionFactor`.
+    Transmission,
+    /// `KHR_materials_volume/thicknessFactor`.
+    Thickness,
+    /// `KHR_materials_volume/attenuationDistance`.
+    AttenuationDistance,
+    /// `KHR_materials_volume/attenuationColor` (3 floats).
+    AttenuationColor,
+    /// `KHR_materials_iridescence/iridescenceFactor`.
+    IridescenceFactor,
+    /// `KHR_materials_iridescence/iridescenceIor`.
+    IridescenceIor,
+    /// `KHR_materials_iridescence/iridescenceThicknessMinimum`.
+    IridescenceThicknessMinimum,
+    /// `KHR_materials_iridescence/iridescenceThicknessMaximum`.
+    IridescenceThicknessMaximum,
+    /// `KHR_materials_anisotropy/anisotropyStrength`.
+    AnisotropyStrength,
+    /// `KHR_materials_anisotropy/anisotropyRotation`.
+    AnisotropyRotation,
+}
+
+/// Each layer field with its extension, property name and width.
+const LAYER_FIELDS: [(LayerField, &str, &str, usize); 17] = [
+    (LayerField::Ior, "KHR_materials_ior", "ior", 1),
+    (
+        LayerField::SpecularFactor,
+        "KHR_materials_specular",
+        "specularFactor",
+        1,
+    ),
+    (
+        LayerField::SpecularColor,
+        "KHR_materials_specular",
+        "specularColorFactor",
+        3,
+    ),
+    (
+        LayerField::ClearcoatFactor,
+        "KHR_materials_clearcoat",
+        "clearcoatFactor",
+        1,
+    ),
+    (
+        LayerField::ClearcoatRoughness,
+        "KHR_materials_clearcoat",
+        "clearcoatRoughnessFactor",
+        1,
+    ),
+    (
+        LayerField::SheenColor,
+        "KHR_materials_sheen",
+        "sheenColorFactor",
+        3,
+    ),
+    (
+        LayerField::SheenRoughness,
+        "KHR_materials_sheen",
+        "sheenRoughnessFactor",
+        1,
+    ),
+    (
+        LayerField::Transmission,
+        "KHR_materials_transmission",
+        "transmissionFactor",
+        1,
+    ),
+    (
+        LayerField::Thickness,
+        "KHR_materials_volume",
+        "thicknessFactor",
+        1,
+    ),
+    (
+        LayerField::AttenuationDistance,
+        "KHR_materials_volume",
+        "attenuationDistance",
+        1,
+    ),
+    (
+        LayerField::AttenuationColor,
+        "KHR_materials_volume",
+        "attenuationColor",
+        3,
+    ),
+    (
+        LayerField::IridescenceFactor,
+        "KHR_materials_iridescence",
+        "iridescenceFactor",
+        1,
+    ),
+    (
+        LayerField::IridescenceIor,
+        "KHR_materials_iridescence",
+        "iridescenceIor",
+        1,
+    ),
+    (
+        LayerField::IridescenceThicknessMinimum,
+        "KHR_materials_iridescence",
+        "iridescenceThicknessMinimum",
+        1,
+    ),
+    (
+        LayerField::IridescenceThicknessMaximum,
+        "KHR_materials_iridescence",
+        "iridescenceThicknessMaximum",
+        1,
+    ),
+    (
+        LayerField::AnisotropyStrength,
+        "KHR_materials_anisotropy",
+        "anisotropyStrength",
+        1,
+    ),
+    (
+        LayerField::AnisotropyRotation,
+        "KHR_materials_anisotropy",
+        "anisotropyRotation",
+        1,
+    ),
+];
+
+impl LayerField {
+    /// The field `extensions/EXTENSION/PROPERTY` names, if it is one.
+    #[must_use]
+    pub fn from_pointer(extension: &str, property: &str) -> Option<Self> {
+        LAYER_FIELDS
+            .iter()
+            .find(|(_, e, p, _)| *e == extension && *p == property)
+            .map(|(f, ..)| *f)
+    }
+
+    fn entry(self) -> (LayerField, &'static str, &'static str, usize) {
+        LAYER_FIELDS
+            .iter()
+            .copied()
+            .find(|(f, ..)| *f == self)
+            .unwrap_or((self, "", "", 1))
+    }
+
+    /// The extension (`KHR_materials_clearcoat`).
+    #[must_use]
+    pub fn extension(self) -> &'static str {
+        self.entry().1
+    }
+
+    /// The property (`clearcoatFactor`).
+    #[must_use]
+    pub fn property(self) -> &'static str {
+        self.entry().2
+    }
+
+    /// Floats per value.
+    #[must_use]
+    pub fn width(self) -> usize {
+        self.entry().3
+    }
+
+    /// Writes `v` (at least [`Self::width`] floats) into `m`, kept within the extension's
+    /// range (factors 0..=1, IOR ≥ 1, thickness and distances ≥ 0 — a distance ≤ 0 is none).
+    pub fn apply(self, v: &[f32], m: &mut Material) {
+        let unit = |x: f32| x.clamp(0.0, 1.0);
+        let rgb = |v: &[f32]| Vec3::new(unit(v[0]), unit(v[1]), unit(v[2]));
+        match self {
+            Self::Ior => m.ior = v[0].max(1.0),
+            Self::SpecularFactor => m.specular.factor = unit(v[0]),
+            Self::SpecularColor => m.specular.color = Vec3::new(v[0], v[1], v[2]).max(Vec3::ZERO),
+            Self::ClearcoatFactor => m.clearcoat.factor = unit(v[0]),
+            Self::ClearcoatRoughness => m.clearcoat.roughness = unit(v[0]),
+            Self::SheenColor => m.sheen.color = rgb(v),
+            Self::SheenRoughness => m.sheen.roughness = unit(v[0]),
+            Self::Transmission => m.transmission.factor = unit(v[0]),
+            Self::Thickness => m.volume.thickness = v[0].max(0.0),
+            Self::AttenuationDistance => {
+                m.volume.attenuation_distance = if v[0] > 0.0 { v[0] } else { f32::INFINITY };
+            }
+            Self::AttenuationColor => m.volume.attenuation_color = rgb(v),
+            Self::IridescenceFactor => m.iridescence.factor = unit(v[0]),
+            Self::IridescenceIor => m.iridescence.ior = v[0].max(1.0),
+            Self::IridescenceThicknessMinimum => m.iridescence.thickness_min = v[0].max(0.0),
+            Self::IridescenceThicknessMaximum => m.iridescence.thickness_max = v[0].max(0.0),
+            Self::AnisotropyStrength => m.anisotropy.strength = unit(v[0]),
+            Self::AnisotropyRotation => m.anisotropy.rotation = v[0],
+        }
+    }
 }
 
 impl MaterialField {
@@ -129,16 +337,18 @@ impl MaterialField {
             Self::TextureOffset(s) => format!("{} offset", texture(s)),
             Self::TextureRotation(s) => format!("{} rotation", texture(s)),
             Self::TextureScale(s) => format!("{} scale", texture(s)),
+            Self::Layer(f) => format!("{}/{}", f.extension(), f.property()),
         }
     }
 
     /// Floats per value: the accessor type is `SCALAR`, `VEC2`, `VEC3` or `VEC4` to match.
     #[must_use]
-    pub const fn width(self) -> usize {
+    pub fn width(self) -> usize {
         match self {
             Self::BaseColor => 4,
             Self::EmissiveFactor => 3,
             Self::TextureOffset(_) | Self::TextureScale(_) => 2,
+            Self::Layer(f) => f.width(),
             _ => 1,
         }
     }
@@ -204,7 +414,7 @@ pub enum PropertyTarget {
 impl PropertyTarget {
     /// Floats per value.
     #[must_use]
-    pub const fn width(self) -> usize {
+    pub fn width(self) -> usize {
         match self {
             Self::Material { field, .. } => field.width(),
             Self::Light { field, .. } => field.width(),
@@ -382,6 +592,7 @@ impl PropertyAnimation {
                         t.transform.scale = Vec2::new(v[0], v[1]);
                     }
                 }
+                MaterialField::Layer(f) => f.apply(v, m),
             }
         }
         for &(material, factor, strength) in &self.emissive_parts {

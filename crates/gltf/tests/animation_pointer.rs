@@ -265,7 +265,7 @@ fn unsupported_pointers_are_listed_and_warned_about() {
                 one,
             ),
             (
-                "/materials/0/extensions/KHR_materials_ior/ior",
+                "/materials/0/extensions/KHR_materials_dispersion/dispersion",
                 "LINEAR",
                 one,
                 "SCALAR",
@@ -537,4 +537,97 @@ fn light_pointers_animate_colour_intensity_range_and_cone() {
     );
     let e = load(&bad).expect_err("light 2 does not exist");
     assert!(e.contains("light"), "{e}");
+}
+
+#[test]
+fn layer_pointers_animate_the_khr_materials_factors() {
+    use puppetry_gltf::LayerField;
+    let mut d = textured();
+    d.json["materials"][0]["extensions"]["KHR_materials_clearcoat"] =
+        json!({"clearcoatFactor": 0.0});
+    d.json["materials"][0]["extensions"]["KHR_materials_sheen"] = json!({});
+    let base = "/materials/0/extensions";
+    let clearcoat = format!("{base}/KHR_materials_clearcoat/clearcoatFactor");
+    let sheen = format!("{base}/KHR_materials_sheen/sheenColorFactor");
+    let ior = format!("{base}/KHR_materials_ior/ior");
+    let distance = format!("{base}/KHR_materials_volume/attenuationDistance");
+    let rotation = format!("{base}/KHR_materials_anisotropy/anisotropyRotation");
+    animate(
+        &mut d,
+        "layers",
+        &[
+            (&clearcoat, "LINEAR", &[0.0, 1.0], "SCALAR", &[0.0, 1.0]),
+            (
+                &sheen,
+                "LINEAR",
+                &[0.0, 1.0],
+                "VEC3",
+                &[0.0, 0.0, 0.0, 1.0, 0.5, 0.25],
+            ),
+            (&ior, "LINEAR", &[0.0, 1.0], "SCALAR", &[1.5, 2.5]),
+            (&distance, "STEP", &[0.0, 1.0], "SCALAR", &[2.0, 0.0]),
+            (&rotation, "LINEAR", &[0.0, 1.0], "SCALAR", &[0.0, 1.0]),
+        ],
+    );
+    let a = load(&d).expect("imports");
+    let pa = &a.property_animation;
+    let fields: Vec<MaterialField> = pa
+        .properties
+        .iter()
+        .map(|p| match p.target {
+            PropertyTarget::Material { field, .. } => field,
+            PropertyTarget::Light { .. } => panic!("a light"),
+        })
+        .collect();
+    assert_eq!(
+        fields,
+        [
+            MaterialField::Layer(LayerField::ClearcoatFactor),
+            MaterialField::Layer(LayerField::SheenColor),
+            MaterialField::Layer(LayerField::Ior),
+            MaterialField::Layer(LayerField::AttenuationDistance),
+            MaterialField::Layer(LayerField::AnisotropyRotation),
+        ]
+    );
+    assert_eq!(
+        MaterialField::Layer(LayerField::SheenColor).name(),
+        "KHR_materials_sheen/sheenColorFactor"
+    );
+    assert!(a.warnings.is_empty(), "{:?}", a.warnings);
+    let mut mats = a.materials.clone();
+    let values: Vec<Vec<f32>> = (0..5).map(|p| sample(&a, 1, p, 0.5)).collect();
+    pa.apply(&values, &mut mats);
+    let m = &mats[0];
+    assert_eq!(m.clearcoat.factor, 0.5);
+    assert_eq!(m.sheen.color, Vec3::new(0.5, 0.25, 0.125));
+    assert_eq!(m.ior, 2.0);
+    assert_eq!(m.volume.attenuation_distance, 2.0);
+    assert_eq!(m.anisotropy.rotation, 0.5);
+    // At the end: a distance of 0 is no attenuation; values stay within the extension.
+    let values: Vec<Vec<f32>> = (0..5).map(|p| sample(&a, 1, p, 1.0)).collect();
+    pa.apply(&values, &mut mats);
+    assert!(mats[0].volume.attenuation_distance.is_infinite());
+    assert_eq!(mats[0].clearcoat.factor, 1.0);
+    // An unknown property of a layer extension is skipped with a warning, not dropped.
+    let mut d = textured();
+    animate(
+        &mut d,
+        "bad",
+        &[(
+            "/materials/0/extensions/KHR_materials_clearcoat/clearcoatGlow",
+            "LINEAR",
+            &[0.0, 1.0],
+            "SCALAR",
+            &[0.0, 1.0],
+        )],
+    );
+    let a = load(&d).expect("imports");
+    assert!(a.property_animation.properties.is_empty());
+    assert!(
+        a.warnings
+            .iter()
+            .any(|w| w.message.contains("clearcoatGlow")),
+        "{:?}",
+        a.warnings
+    );
 }

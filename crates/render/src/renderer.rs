@@ -91,25 +91,42 @@ impl Default for Background {
 
 /// A background that could not be parsed.
 #[derive(Debug, Error, PartialEq, Eq)]
-#[error("bad background {0:?}: use R,G,B[,A] with 0-1 sRGB values, `transparent` or `environment`")]
+#[error(
+    "bad background {0:?}: expected \"transparent\", \"environment\", \"R,G,B[,A]\" with 0-1 values, or \"#rrggbb[aa]\""
+)]
 pub struct BackgroundParseError(pub String);
 
 impl std::str::FromStr for Background {
     type Err = BackgroundParseError;
 
-    /// `transparent`, or `R,G,B` / `R,G,B,A` with 0–1 sRGB values (alpha defaults to 1).
+    /// `transparent`, `environment`, `R,G,B` / `R,G,B,A` with 0–1 sRGB values, or
+    /// `#rrggbb` / `#rrggbbaa` (alpha defaults to 1). The one parser of a background: the
+    /// session's `BackgroundArg` (command line, suites, viewer) delegates here.
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         let err = || BackgroundParseError(s.to_string());
-        if s.trim().eq_ignore_ascii_case("transparent") {
+        let t = s.trim();
+        if t.eq_ignore_ascii_case("transparent") {
             return Ok(Self::Transparent);
         }
-        if s.trim().eq_ignore_ascii_case("environment") {
+        if t.eq_ignore_ascii_case("environment") {
             return Ok(Self::Environment);
         }
-        let v: Vec<f32> = s
-            .split(',')
-            .map(|p| p.trim().parse::<f32>().map_err(|_| err()))
-            .collect::<Result<_, _>>()?;
+        let v: Vec<f32> = if let Some(hex) = t.strip_prefix('#') {
+            if !(hex.len() == 6 || hex.len() == 8) || !hex.is_ascii() {
+                return Err(err());
+            }
+            (0..hex.len() / 2)
+                .map(|i| {
+                    u8::from_str_radix(&hex[2 * i..2 * i + 2], 16)
+                        .map(|b| f32::from(b) / 255.0)
+                        .map_err(|_| err())
+                })
+                .collect::<Result<_, _>>()?
+        } else {
+            t.split(',')
+                .map(|p| p.trim().parse::<f32>().map_err(|_| err()))
+                .collect::<Result<_, _>>()?
+        };
         if !(3..=4).contains(&v.len()) || v.iter().any(|c| !(0.0..=1.0).contains(c)) {
             return Err(err());
         }
@@ -657,6 +674,11 @@ mod tests {
         );
         assert!("1,2,3".parse::<Background>().is_err());
         assert!("red".parse::<Background>().is_err());
+        assert_eq!(
+            "#ff000080".parse::<Background>(),
+            Ok(Background::Color([1.0, 0.0, 0.0, 128.0 / 255.0]))
+        );
+        assert!("#ff00".parse::<Background>().is_err());
     }
 
     #[test]

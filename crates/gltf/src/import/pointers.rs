@@ -13,7 +13,9 @@
 use super::{R, check_index, invalid};
 use crate::asset::{Light, LightKind, Material};
 use crate::json;
-use crate::property::{LightField, MAX_POINTER_LEN, MaterialField, PropertyTarget, TextureSlot};
+use crate::property::{
+    LayerField, LightField, MAX_POINTER_LEN, MaterialField, PropertyTarget, TextureSlot,
+};
 
 /// What a pointer names.
 #[derive(Debug, PartialEq)]
@@ -181,6 +183,12 @@ fn material_field(material: usize, m: &Material, rest: &[&str]) -> R<Target> {
         ["alphaCutoff"] => F::AlphaCutoff,
         ["normalTexture", "scale"] => F::NormalScale,
         ["occlusionTexture", "strength"] => F::OcclusionStrength,
+        ["extensions", extension, property] => {
+            match LayerField::from_pointer(extension, property) {
+                Some(f) => F::Layer(f),
+                None => return texture_field(material, m, rest),
+            }
+        }
         _ => return texture_field(material, m, rest),
     };
     let needs = match field {

@@ -391,45 +391,11 @@ pub struct BackgroundArg(pub puppetry_render::Background);
 
 impl FromStr for BackgroundArg {
     type Err = String;
+    /// [`puppetry_render::Background`]'s parser (the one owner of the syntax).
     fn from_str(v: &str) -> Result<Self, String> {
-        use puppetry_render::Background;
-        let bad = || {
-            format!(
-                "bad background {v:?}: expected \"transparent\", \"environment\", \"R,G,B[,A]\" with 0-1 values, or \"#rrggbb[aa]\""
-            )
-        };
-        let t = v.trim();
-        if t.eq_ignore_ascii_case("transparent") {
-            return Ok(Self(Background::Transparent));
-        }
-        if t.eq_ignore_ascii_case("environment") {
-            return Ok(Self(Background::Environment));
-        }
-        let c: Vec<f32> = if let Some(hex) = t.strip_prefix('#') {
-            if !(hex.len() == 6 || hex.len() == 8) || !hex.is_ascii() {
-                return Err(bad());
-            }
-            (0..hex.len() / 2)
-                .map(|i| {
-                    u8::from_str_radix(&hex[2 * i..2 * i + 2], 16)
-                        .map(|b| f32::from(b) / 255.0)
-                        .map_err(|_| bad())
-                })
-                .collect::<Result<_, _>>()?
-        } else {
-            t.split(',')
-                .map(|p| p.trim().parse::<f32>().map_err(|_| bad()))
-                .collect::<Result<_, _>>()?
-        };
-        if !(3..=4).contains(&c.len()) || c.iter().any(|x| !(0.0..=1.0).contains(x)) {
-            return Err(bad());
-        }
-        Ok(Self(Background::Color([
-            c[0],
-            c[1],
-            c[2],
-            c.get(3).copied().unwrap_or(1.0),
-        ])))
+        v.parse()
+            .map(Self)
+            .map_err(|e: puppetry_render::BackgroundParseError| e.to_string())
     }
 }
 
