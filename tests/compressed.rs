@@ -57,6 +57,8 @@ const CASES: &[(&str, &str)] = &[
         "RiggedSimple/RiggedSimple.glb",
         "RiggedSimple.draco-sequential.glb",
     ),
+    ("CesiumMan/CesiumMan.glb", "CesiumMan.etc1s.glb"),
+    ("Fox/Fox.glb", "Fox.uastc.glb"),
 ];
 
 /// Largest pose difference accepted, as a fraction of the posed model's bounding-box
@@ -198,7 +200,9 @@ fn render(model: &str, png: &Path) -> image::RgbaImage {
 #[test]
 fn compressed_models_render_within_mean_flip_0_02_of_the_original() {
     let dir = temp("render");
-    for (orig, comp) in [CASES[0], CASES[1], CASES[2], CASES[5], CASES[6], CASES[7]] {
+    for (orig, comp) in [
+        CASES[0], CASES[1], CASES[2], CASES[5], CASES[6], CASES[7], CASES[9], CASES[10],
+    ] {
         let a = render(&original(orig), &dir.join(format!("{comp}.original.png")));
         let b = render(&fixture(comp), &dir.join(format!("{comp}.png")));
         let c = puppetry_regress::compare(&b, &a, puppetry_regress::Thresholds::default())
@@ -434,4 +438,42 @@ fn a_hostile_draco_primitive_exits_2_naming_the_file_and_what_is_wrong() {
             assert!(!err.contains("panicked"), "{what}: {err}");
         }
     }
+}
+
+#[test]
+fn info_lists_ktx2_images_with_codec_levels_and_sizes() {
+    let out = puppetry(&["info", &fixture("CesiumMan.etc1s.glb"), "--json"]);
+    let v: Value = serde_json::from_str(&ok(&out)).expect("json");
+    let im = &v["images"][0];
+    assert_eq!(im["stored_format"], "KTX2 ETC1S (BasisLZ)");
+    assert_eq!(
+        (im["stored_width"].as_u64(), im["stored_levels"].as_u64()),
+        (Some(1024), Some(11))
+    );
+    assert_eq!(
+        (im["width"].as_u64(), im["decoded_bytes"].as_u64()),
+        (Some(1024), Some(1024 * 1024 * 4))
+    );
+    let stored = im["stored_bytes"].as_u64().expect("stored");
+    assert!(
+        stored < 1024 * 1024 / 4,
+        "ETC1S is under 2 bits a pixel: {stored}"
+    );
+    assert!(
+        v["extensions_required"]
+            .as_array()
+            .expect("list")
+            .iter()
+            .any(|e| e == "KHR_texture_basisu"),
+        "{v}"
+    );
+    let text = ok(&puppetry(&["info", &fixture("Fox.uastc.glb")]));
+    assert!(
+        text.contains("KTX2 UASTC (Zstandard) 1024×1024, 11 mip levels,"),
+        "{text}"
+    );
+    assert!(text.contains("-> 1024×1024 RGBA8, 4194304 bytes"), "{text}");
+    // The uncompressed original says PNG.
+    let text = ok(&puppetry(&["info", &original("Fox/Fox.glb")]));
+    assert!(text.contains("PNG 1024×1024"), "{text}");
 }

@@ -217,6 +217,7 @@ fn describe(model: &Model) -> Value {
         "meshes": meshes,
         "clips": clips,
         "materials": materials,
+        "images": images_json(a),
         "lights": lights,
         "variants": a.variants,
         "extensions_used": a.extensions_used,
@@ -224,6 +225,21 @@ fn describe(model: &Model) -> Value {
         "compression": compression_json(a),
         "animation_pointers": pointers_json(a),
     })
+}
+
+/// Each image: its size as decoded (RGBA8) and as the file stores it (format, bytes,
+/// size, mip levels).
+fn images_json(a: &puppetry_session::gltf::Asset) -> Value {
+    a.images
+        .iter()
+        .enumerate()
+        .map(|(i, im)| {
+            json!({"index": i, "name": im.name, "width": im.width, "height": im.height,
+            "decoded_bytes": im.rgba8.len(), "stored_format": im.stored.format,
+            "stored_bytes": im.stored.bytes, "stored_width": im.stored.width,
+            "stored_height": im.stored.height, "stored_levels": im.stored.levels})
+        })
+        .collect()
 }
 
 /// Every KHR_animation_pointer channel and what import made of it.
@@ -442,6 +458,28 @@ fn print_text(model: &Model) {
     outln!("\nmaterials ({}):", a.materials.len());
     for (i, m) in a.materials.iter().enumerate() {
         outln!("  {i} {:?}", m.name);
+    }
+    if !a.images.is_empty() {
+        outln!("\nimages ({}):", a.images.len());
+        for (i, im) in a.images.iter().enumerate() {
+            let s = &im.stored;
+            let levels = if s.levels > 1 {
+                format!(", {} mip levels", s.levels)
+            } else {
+                String::new()
+            };
+            outln!(
+                "  {i} {:?}: {} {}×{}{levels}, {} bytes stored -> {}×{} RGBA8, {} bytes",
+                im.name,
+                s.format,
+                s.width,
+                s.height,
+                s.bytes,
+                im.width,
+                im.height,
+                im.rgba8.len()
+            );
+        }
     }
     if !a.lights.is_empty() {
         outln!("\nlights ({}):", a.lights.len());

@@ -662,4 +662,23 @@ pub struct Image {
     pub height: u32,
     /// `width * height * 4` bytes.
     pub rgba8: Vec<u8>,
+    /// How the file stored it (`PNG`, `JPEG`, `KTX2 ETC1S (BasisLZ)`, `KTX2 UASTC
+    /// (Zstandard)`), its size there and its stored width and height (before any
+    /// downscaling); empty for images made in code.
+    pub stored: StoredImage,
+}
+
+/// How an imported image was stored in the file.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct StoredImage {
+    /// Format and, for KTX2, the Basis codec and supercompression.
+    pub format: String,
+    /// Bytes in the file.
+    pub bytes: u64,
+    /// Width in the file.
+    pub width: u32,
+    /// Height in the file.
+    pub height: u32,
+    /// Mip levels in the file (1 for PNG and JPEG).
+    pub levels: u32,
 }

@@ -483,6 +483,19 @@ pub struct TextureTransform {
 pub struct Texture {
     pub sampler: Option<usize>,
     pub source: Option<usize>,
+    pub extensions: Option<TextureExtensions>,
+}
+
+#[derive(Debug, Deserialize, Default)]
+pub struct TextureExtensions {
+    #[serde(rename = "KHR_texture_basisu")]
+    pub basisu: Option<TextureBasisu>,
+}
+
+/// `KHR_texture_basisu`: the texture's KTX2 image.
+#[derive(Debug, Deserialize)]
+pub struct TextureBasisu {
+    pub source: usize,
 }
 
 #[derive(Debug, Deserialize)]

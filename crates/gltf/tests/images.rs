@@ -185,3 +185,120 @@ fn an_oversized_jpeg_decodes_at_a_dct_scale_within_a_small_budget() {
     }
     downscale_warning(&a, "2048×2048", "downscaled to 256×256");
 }
+
+/// The Fox compressed to KTX2 UASTC + Zstandard by basisu 1.16.4 (tests/fixtures/compressed).
+const FOX_UASTC: &[u8] = include_bytes!("../../../tests/fixtures/compressed/Fox.uastc.glb");
+/// CesiumMan's texture as KTX2 ETC1S (BasisLZ), 1024² with 11 mip levels.
+const CESIUM_ETC1S: &[u8] =
+    include_bytes!("../../../tests/fixtures/compressed/CesiumMan.etc1s.glb");
+
+#[test]
+fn ktx2_images_transcode_to_rgba8_and_large_ones_start_from_a_smaller_mip() {
+    for (name, file, format) in [
+        ("Fox.uastc.glb", FOX_UASTC, "KTX2 UASTC (Zstandard)"),
+        ("CesiumMan.etc1s.glb", CESIUM_ETC1S, "KTX2 ETC1S (BasisLZ)"),
+    ] {
+        let a = import_slice(file, None, Path::new(name), &ImportOptions::default()).expect(name);
+        assert!(a.warnings.is_empty(), "{name}: {:?}", a.warnings);
+        let im = &a.images[0];
+        assert_eq!(
+            (im.width, im.height, im.rgba8.len()),
+            (1024, 1024, 1024 * 1024 * 4)
+        );
+        assert_eq!(im.stored.format, format);
+        assert_eq!((im.stored.width, im.stored.levels), (1024, 11));
+        // Not a flat image: the transcoder produced the texture's content.
+        let first = &im.rgba8[..4];
+        assert!(im.rgba8.chunks(4).any(|p| p != first), "{name}: one colour");
+        // Fitted to 256: mip level 2 is transcoded, not the 1024² base.
+        let small = import_slice(file, None, Path::new(name), &with_max(256)).expect(name);
+        assert_eq!((small.images[0].width, small.images[0].height), (256, 256));
+        downscale_warning(
+            &small,
+            "1024×1024",
+            "downscaled to 256×256 (from mip level 2)",
+        );
+        // 300 is between levels 1 (512) and 2 (256): level 1, area-downscaled to 300.
+        let odd = import_slice(file, None, Path::new(name), &with_max(300)).expect(name);
+        assert_eq!(odd.images[0].width, 300);
+        downscale_warning(&odd, "1024×1024", "(from mip level 1)");
+        // The budget is charged for the level transcoded: 256² × 4 fits 1 MiB, 1024² does not.
+        let tight = ImportOptions {
+            max_texture_dimension: 256,
+            max_decoded_bytes: 1 << 21,
+            ..ImportOptions::default()
+        };
+        import_slice(file, None, Path::new(name), &tight).expect("fits at level 2");
+        let tight_full = ImportOptions {
+            max_decoded_bytes: 1 << 21,
+            ..ImportOptions::default()
+        };
+        let err = import_slice(file, None, Path::new(name), &tight_full).expect_err("too big");
+        assert!(err.to_string().contains("/images/0"), "{err}");
+    }
+}
+
+#[test]
+fn broken_ktx2_images_are_errors_naming_the_image() {
+    // The fixture's JSON and BIN, with the image's bytes changed in place.
+    let json_len = u32::from_le_bytes(FOX_UASTC[12..16].try_into().expect("len")) as usize;
+    let doc: serde_json::Value =
+        serde_json::from_slice(&FOX_UASTC[20..20 + json_len]).expect("json");
+    let bin_at = 20 + json_len + 8;
+    let view = doc["images"][0]["bufferView"].as_u64().expect("view") as usize;
+    let start = bin_at + doc["bufferViews"][view]["byteOffset"].as_u64().unwrap_or(0) as usize;
+    let patched = |at: usize, bytes: &[u8]| {
+        let mut f = FOX_UASTC.to_vec();
+        f[start + at..start + at + bytes.len()].copy_from_slice(bytes);
+        f
+    };
+    // Level 0's data: the first entry of the level index, at byte 80 of the KTX2 file.
+    let level0 =
+        u64::from_le_bytes(FOX_UASTC[start + 80..start + 88].try_into().expect("u64")) as usize;
+    // The data format descriptor: its offset at byte 48; total size, block header, then
+    // colour model, primaries, transfer, flags and the four texel block dimensions.
+    let dfd =
+        u32::from_le_bytes(FOX_UASTC[start + 48..start + 52].try_into().expect("u32")) as usize;
+    let cases: [(&str, Vec<u8>, &str); 6] = [
+        // Fuzz crash: level 0's uncompressedByteLength (byte 96) of 2^60 made basisu
+        // allocate it before inflating the Zstandard frame, and abort.
+        (
+            "uncompressed length",
+            patched(96, &(1u64 << 60).to_le_bytes()),
+            "bytes uncompressed, but its 256×256 blocks",
+        ),
+        // Fuzz crash (fuzz/fuzz_targets/ktx2.rs): a texel block dimension byte of 255 made
+        // ktx2 0.5.0's DFD parser overflow (`dim + 1`) and panic.
+        (
+            "dfd 255",
+            patched(dfd + 4 + 8 + 4, &[255]),
+            "texel block dimension",
+        ),
+        // Width (offset 20 of the KTX2 header) of 70000.
+        ("huge", patched(20, &70000u32.to_le_bytes()), "KTX2"),
+        // A broken identifier: neither KTX2 nor PNG/JPEG, though the mimeType says KTX2.
+        (
+            "identifier",
+            patched(0, b"XXXX"),
+            "mimeType is image/ktx2 but the bytes are not a KTX2 file",
+        ),
+        // The level index pointing past the file.
+        ("level index", patched(80, &u64::MAX.to_le_bytes()), "KTX2"),
+        // Level 0's Zstandard frame overwritten.
+        (
+            "payload",
+            patched(level0, &[0xFF; 64]),
+            "level 0 does not transcode",
+        ),
+    ];
+    for (what, file, needle) in cases {
+        let err = import_slice(&file, None, Path::new("fox.glb"), &ImportOptions::default())
+            .expect_err(what)
+            .to_string();
+        assert!(
+            err.contains("fox.glb") && err.contains("/images/0"),
+            "{what}: {err}"
+        );
+        assert!(err.contains(needle), "{what}: {needle:?} not in {err}");
+    }
+}

@@ -450,6 +450,7 @@ fn export_rejects_inconsistent_assets() {
         width: 2,
         height: 2,
         rgba8: vec![0; 15],
+        ..Default::default()
     });
     assert!(matches!(
         export_glb(&a, &[]),

@@ -9,7 +9,16 @@
 //!                                       downscale, ≥ the fitted size) ─▶ AreaDownscaler ─▶ RGBA8
 //!     too large, interlaced PNG, CMYK or 16-bit JPEG ─▶ image crate decode (Limits)
 //!                                       ─▶ AreaDownscaler ─▶ RGBA8
+//!  KTX2 (KHR_texture_basisu) ─▶ basisu transcoder: the first mip level that fits (the
+//!                                       smallest when none does) ─▶ RGBA32 ─▶ AreaDownscaler
+//!                                       when still too large ─▶ RGBA8
 //! ```
+//!
+//! KTX2 images carry ETC1S (BasisLZ) or UASTC (optionally Zstandard) data; they are
+//! transcoded on the CPU to RGBA8 by the pure-Rust `basisu` crate (a port of Binomial's
+//! reference transcoder), so every adapter, lavapipe included, gets plain RGBA8 and the
+//! renderer makes its own mipmaps; the file's mip chain is used only to skip levels larger
+//! than the maximum texture dimension.
 //!
 //! Peak memory of decoding: an image that fits holds its decoded pixels once; an oversized
 //! PNG a few rows of it plus the output; an oversized JPEG its pixels at the DCT scale (at
@@ -22,7 +31,7 @@ use super::downscale::{AreaDownscaler, fitted_size};
 use super::{Ctx, R, fail, invalid};
 #[cfg(doc)]
 use crate::ImportOptions;
-use crate::asset::Image;
+use crate::asset::{Image, StoredImage};
 use crate::error::ImportErrorKind as K;
 use crate::uri;
 use crate::warning::WarningCode as W;
@@ -85,6 +94,16 @@ impl Ctx<'_> {
             (None, None) => return Err(invalid(ptr, "image has neither uri nor bufferView")),
         };
         let max = self.options.max_texture_dimension.max(1);
+        let stored_bytes = bytes.len() as u64;
+        if bytes.starts_with(&KTX2_IDENTIFIER) {
+            return ktx2(&bytes, name, max, &ptr, self.budget, &mut self.warnings);
+        }
+        if im.mime_type.as_deref() == Some("image/ktx2") {
+            return Err(fail(
+                &ptr,
+                K::Image("mimeType is image/ktx2 but the bytes are not a KTX2 file".into()),
+            ));
+        }
         let alloc = self.budget.remaining().clamp(1 << 20, MAX_DECODE_ALLOC);
         let (format, width, height) = header(&bytes, &ptr)?;
         let (fit_w, fit_h) = fitted_size(width, height, max);
@@ -124,9 +143,201 @@ impl Ctx<'_> {
             width: rgba.width(),
             height: rgba.height(),
             rgba8: rgba.into_raw(),
+            stored: StoredImage {
+                format: if format == image::ImageFormat::Png {
+                    "PNG"
+                } else {
+                    "JPEG"
+                }
+                .into(),
+                bytes: stored_bytes,
+                width,
+                height,
+                levels: 1,
+            },
         })
     }
 }
+
+/// A KTX2 image (KHR_texture_basisu): transcoded to RGBA8 from the first mip level that
+/// fits `max` (downscaled further when none does), within the budget.
+fn ktx2(
+    bytes: &[u8],
+    name: String,
+    max: u32,
+    ptr: &str,
+    budget: &mut super::Budget,
+    warnings: &mut crate::warning::Warnings,
+) -> R<Image> {
+    use basisu::{DecodeFlags, SourceFormat, Supercompression, TargetFormat, Transcoder};
+    let bad = |what: String| fail(ptr, K::Image(format!("KTX2: {what}")));
+    // The container's structure first (every range checked), so the transcoder only sees a
+    // header and level index that lie within the file.
+    if let Some(at) = dfd_texel_dimension_255(bytes) {
+        return Err(bad(format!(
+            "the data format descriptor's texel block dimension at byte {at} is 256 (its byte is 255), larger than any block"
+        )));
+    }
+    let reader =
+        ktx2::Reader::new(bytes).map_err(|e| bad(format!("not a valid KTX2 container ({e})")))?;
+    let depth = reader.header().pixel_depth;
+    if depth > 1 {
+        return Err(bad(format!(
+            "a 3D texture ({depth} deep) is not a glTF texture"
+        )));
+    }
+    let t = Transcoder::new(bytes)
+        .map_err(|e| bad(format!("not a usable Basis Universal texture ({e:?})")))?;
+    if t.is_video() {
+        return Err(bad("an ETC1S video is not a texture".into()));
+    }
+    if t.layer_count() > 1 || t.face_count() > 1 {
+        return Err(bad(format!(
+            "{} layers and {} faces: a glTF texture is one 2D image",
+            t.layer_count(),
+            t.face_count()
+        )));
+    }
+    let (width, height) = t.base_dimensions();
+    if width == 0 || height == 0 || width > MAX_IMAGE_SIDE || height > MAX_IMAGE_SIDE {
+        return Err(bad(format!(
+            "{width}×{height} pixels is not within 1..={MAX_IMAGE_SIDE} on a side"
+        )));
+    }
+    if !t.supports(TargetFormat::Rgba32) {
+        return Err(bad(format!(
+            "{:?} data does not transcode to 8-bit RGBA (an HDR texture?)",
+            t.source_format()
+        )));
+    }
+    let codec = match t.source_format() {
+        SourceFormat::Etc1s => "ETC1S",
+        SourceFormat::UastcLdr => "UASTC",
+        _ => "ASTC",
+    };
+    let scheme = match t.supercompression() {
+        Supercompression::None => "none",
+        Supercompression::BasisLz => "BasisLZ",
+        Supercompression::Zstandard => "Zstandard",
+        _ => "other",
+    };
+    let fit = fitted_size(width, height, max);
+    let levels = t.level_count().max(1);
+    let dims = |level: u32| ((width >> level).max(1), (height >> level).max(1));
+    // The smallest level still at least the fitted size (then area-downscaled to it).
+    let level = (0..levels)
+        .take_while(|&l| {
+            let (w, h) = dims(l);
+            w >= fit.0 && h >= fit.1
+        })
+        .last()
+        .unwrap_or(0);
+    let (lw, lh) = dims(level);
+    // What the level inflates to must be what its blocks need: basisu allocates a
+    // Zstandard level's `uncompressedByteLength` before inflating it (a fuzzed file asked
+    // for exabytes).
+    let info = t
+        .image_level_info(level)
+        .map_err(|e| bad(format!("level {level}: {e:?}")))?;
+    let blocks_bytes = u64::from(info.num_blocks_x) * u64::from(info.num_blocks_y) * 16;
+    let stored = reader
+        .levels()
+        .nth(level as usize)
+        .ok_or_else(|| bad(format!("level {level} is not in the level index")))?;
+    if stored.uncompressed_byte_length > blocks_bytes {
+        return Err(bad(format!(
+            "level {level} claims {} bytes uncompressed, but its {}×{} blocks are {blocks_bytes}",
+            stored.uncompressed_byte_length, info.num_blocks_x, info.num_blocks_y
+        )));
+    }
+    budget.take(u64::from(lw) * u64::from(lh) * 4, ptr)?;
+    let rgba = t
+        .transcode(level, TargetFormat::Rgba32, DecodeFlags::NONE)
+        .map_err(|e| bad(format!("level {level} does not transcode ({e:?})")))?;
+    if rgba.len() as u64 != u64::from(lw) * u64::from(lh) * 4 {
+        return Err(bad(format!(
+            "level {level} transcoded to {} bytes, not {lw}×{lh}×4",
+            rgba.len()
+        )));
+    }
+    let (w, h, rgba8) = if (lw, lh) == fit {
+        (lw, lh, rgba)
+    } else {
+        let mut down = AreaDownscaler::new((lw, lh), fit);
+        for row in rgba.chunks(lw as usize * 4) {
+            down.push_row(row, 4);
+        }
+        down.finish()
+    };
+    if (w, h) != (width, height) {
+        warnings.push(
+                W::ImageDownscaled,
+                ptr,
+                format!(
+                    "image is {width}×{height}, larger than the maximum texture dimension {max}; downscaled to {w}×{h} (from mip level {level})"
+                ),
+            );
+    }
+    Ok(Image {
+        name,
+        width: w,
+        height: h,
+        rgba8,
+        stored: StoredImage {
+            format: format!("KTX2 {codec} ({scheme})"),
+            bytes: bytes.len() as u64,
+            width,
+            height,
+            levels,
+        },
+    })
+}
+
+/// The offset of a texel block dimension byte of 255 in a basic block of the KTX2 file's
+/// data format descriptor, if there is one. `ktx2` 0.5.0 adds 1 to that byte without a
+/// check and panics (`Basic::parse`, found by fuzz/fuzz_targets/ktx2.rs), so such a file is
+/// refused before it is parsed. Blocks are walked as the DFD lays them out (total size,
+/// then blocks of `descriptorBlockSize` bytes); anything that does not fit is left to
+/// `ktx2::Reader` to refuse.
+fn dfd_texel_dimension_255(bytes: &[u8]) -> Option<usize> {
+    let u32_at = |at: usize| -> Option<u32> {
+        Some(u32::from_le_bytes(
+            bytes.get(at..at.checked_add(4)?)?.try_into().ok()?,
+        ))
+    };
+    let start = usize::try_from(u32_at(48)?).ok()?;
+    let length = usize::try_from(u32_at(52)?).ok()?;
+    let end = start.checked_add(length)?.min(bytes.len());
+    // The DFD's own total size, then its blocks.
+    let mut block = start.checked_add(4)?;
+    while block.checked_add(8)? <= end {
+        let word = u32_at(block)?;
+        let size = usize::from(u16::from_le_bytes(
+            bytes.get(block + 6..block + 8)?.try_into().ok()?,
+        ));
+        let (vendor, kind) = (word & 0x1_FFFF, word >> 17);
+        if vendor == 0 && kind == 0 {
+            let dims = block.checked_add(12)?;
+            if let Some(i) = bytes
+                .get(dims..dims.checked_add(4)?)?
+                .iter()
+                .position(|&b| b == 255)
+            {
+                return Some(dims + i);
+            }
+        }
+        if size < 8 {
+            return None;
+        }
+        block = block.checked_add(size)?;
+    }
+    None
+}
+
+/// The first 12 bytes of every KTX2 file.
+const KTX2_IDENTIFIER: [u8; 12] = [
+    0xAB, b'K', b'T', b'X', b' ', b'2', b'0', 0xBB, b'\r', b'\n', 0x1A, b'\n',
+];
 
 /// Format (PNG or JPEG, else an error) and size, from the header only.
 fn header(bytes: &[u8], ptr: &str) -> R<(image::ImageFormat, u32, u32)> {

@@ -14,12 +14,20 @@ use glam::{Vec2, Vec3, Vec4};
 
 pub(super) fn texture(doc: &json::Root, i: usize, t: &json::Texture, images: usize) -> R<Texture> {
     let ptr = format!("/textures/{i}");
-    let image = match t.source {
-        Some(s) => check_index(format!("{ptr}/source"), "image", s, images)?,
-        None => {
+    // KHR_texture_basisu's KTX2 image is preferred to the fallback `source`.
+    let basisu = t.extensions.as_ref().and_then(|e| e.basisu.as_ref());
+    let image = match (basisu, t.source) {
+        (Some(b), _) => check_index(
+            format!("{ptr}/extensions/KHR_texture_basisu/source"),
+            "image",
+            b.source,
+            images,
+        )?,
+        (None, Some(s)) => check_index(format!("{ptr}/source"), "image", s, images)?,
+        (None, None) => {
             return Err(invalid(
                 ptr,
-                "texture has no source (images given only by an extension are not supported)",
+                "texture has no source (images given only by an extension other than KHR_texture_basisu are not supported)",
             ));
         }
     };

@@ -47,7 +47,7 @@ pub use lights::{MAX_LIGHTS, MAX_SCENE_LIGHTS, MAX_VARIANTS};
 use std::path::{Path, PathBuf};
 
 /// Extensions whose presence in `extensionsRequired` is accepted.
-pub const SUPPORTED_EXTENSIONS: [&str; 18] = [
+pub const SUPPORTED_EXTENSIONS: [&str; 19] = [
     "KHR_mesh_quantization",
     "KHR_animation_pointer",
     "KHR_lights_punctual",
@@ -66,6 +66,7 @@ pub const SUPPORTED_EXTENSIONS: [&str; 18] = [
     "EXT_meshopt_compression",
     "KHR_meshopt_compression",
     "KHR_draco_mesh_compression",
+    "KHR_texture_basisu",
 ];
 
 /// How to import.
