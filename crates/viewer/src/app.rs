@@ -127,7 +127,7 @@ fn view_texture(
 
 impl App {
     fn start(&mut self, event_loop: &ActiveEventLoop) -> Result<(), ViewerError> {
-        let Some(viewer) = self.viewer.take() else {
+        let Some(mut viewer) = self.viewer.take() else {
             return Ok(());
         };
         let size = self.options.render.size;
@@ -199,6 +199,7 @@ impl App {
         if self.environment.is_some() {
             renderer.set_environment(self.environment.as_ref());
         }
+        viewer.environment_applied(self.options.render.environment.clone());
         let model = renderer.upload(&viewer.scene.model.asset)?;
         let egui_ctx = egui::Context::default();
         install_fonts(&egui_ctx);

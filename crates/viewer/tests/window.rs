@@ -405,6 +405,91 @@ fn bad_model_is_bad_input() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("nonexistent/model.glb"));
 }
 
+/// The picture panel's environment choice (`--environment`'s field of the viewer's
+/// RenderSpec) relights the view: in-process, no window — the viewer state, a renderer on
+/// the adapter and its screenshot path. Studio, then none, each matching what `puppetry
+/// render` makes with that `--environment`; a file that cannot be read is an error message
+/// and the view keeps what it had.
+fn environment_picker_relights_the_view() {
+    use puppetry_session::spec::EnvironmentArg;
+    let model = PathBuf::from(format!("{MODELS}/CesiumMan/CesiumMan.glb"));
+    let size = Size {
+        width: 128,
+        height: 96,
+    };
+    let render = RenderSpec {
+        size,
+        environment: EnvironmentArg::Studio,
+        ..RenderSpec::default()
+    };
+    let options = ViewerOptions {
+        model: Some(model.clone()),
+        pose: PoseSpec {
+            clip: Some("0".parse().unwrap_or_else(|never| match never {})),
+            ..PoseSpec::default()
+        },
+        time: 0.5,
+        paused: true,
+        render: render.clone(),
+        ..ViewerOptions::default()
+    };
+    let mut viewer = puppetry_viewer::state::Viewer::new(&options).expect("viewer");
+    let gpu = puppetry_render::Gpu::new(&puppetry_render::AdapterChoice::Auto)
+        .expect("GPU adapter (install mesa-vulkan-drivers)");
+    let mut renderer =
+        puppetry_render::Renderer::new(&gpu, &puppetry_session::renderer_options(&render))
+            .expect("renderer");
+    let mut gpu_model = renderer.upload(&viewer.scene.model.asset).expect("upload");
+    let reference = |environment: EnvironmentArg| {
+        let model = Model::load(&model, &ModelSpec::default()).expect("load model");
+        let spec = RenderSpec {
+            environment,
+            ..render.clone()
+        };
+        let mut session = RenderSession::new(model, &options.pose, &spec, &[0.5]).expect("session");
+        session.render(0.5).expect("render").0
+    };
+    let mut shot = |viewer: &mut puppetry_viewer::state::Viewer, name: &str| {
+        let path = out_dir().join(name);
+        viewer
+            .screenshot(&mut renderer, &mut gpu_model, &gpu, &path, size)
+            .expect("screenshot");
+        read_rgba(&path)
+    };
+    let studio = shot(&mut viewer, "env-studio.png");
+    let (max, share) = diff(&studio, &reference(EnvironmentArg::Studio));
+    assert!(share < 0.001 && max < 40, "studio: max {max}, {share}");
+    viewer.shown.settings.environment = EnvironmentArg::None;
+    let none = shot(&mut viewer, "env-none.png");
+    let (max, share) = diff(&none, &reference(EnvironmentArg::None));
+    assert!(share < 0.001 && max < 40, "none: max {max}, {share}");
+    let (_, changed) = diff(&studio, &none);
+    assert!(
+        changed > 0.05,
+        "the environment changed {changed} of the pixels"
+    );
+    assert!(
+        viewer
+            .log
+            .last()
+            .is_some_and(|(error, m)| !error && m.contains("environment: none")),
+        "{:?}",
+        viewer.log.last()
+    );
+    viewer.shown.settings.environment = EnvironmentArg::File("nowhere/garden.hdr".into());
+    let kept = shot(&mut viewer, "env-bad.png");
+    assert_eq!(viewer.shown.settings.environment, EnvironmentArg::None);
+    assert!(
+        viewer
+            .log
+            .last()
+            .is_some_and(|(error, m)| *error && m.contains("nowhere/garden.hdr")),
+        "{:?}",
+        viewer.log.last()
+    );
+    assert_eq!(diff(&kept, &none).0, 0, "the view keeps its environment");
+}
+
 fn main() -> std::process::ExitCode {
     let args: Vec<String> = std::env::args().collect();
     if args.get(1).map(String::as_str) == Some("--child") {
@@ -415,7 +500,7 @@ fn main() -> std::process::ExitCode {
         .skip(1)
         .filter(|a| !a.starts_with('-'))
         .collect();
-    let tests: [(&str, fn()); 5] = [
+    let tests: [(&str, fn()); 6] = [
         (
             "screenshot_matches_the_renderer",
             screenshot_matches_the_renderer,
@@ -424,6 +509,10 @@ fn main() -> std::process::ExitCode {
         ("replay_drags_an_ik_target", replay_drags_an_ik_target),
         ("replay_drags_a_script_target", replay_drags_a_script_target),
         ("bad_model_is_bad_input", bad_model_is_bad_input),
+        (
+            "environment_picker_relights_the_view",
+            environment_picker_relights_the_view,
+        ),
     ];
     let mut failed = Vec::new();
     for (name, f) in tests {

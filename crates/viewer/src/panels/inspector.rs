@@ -36,7 +36,12 @@ pub fn show(ui: &mut egui::Ui, v: &mut Viewer, commands: &mut Vec<Command>) {
             egui::CollapsingHeader::new("Picture")
                 .default_open(true)
                 .show(ui, |ui| {
-                    picture(ui, &v.scene.model.asset.skeleton, &mut v.shown)
+                    picture(
+                        ui,
+                        &v.scene.model.asset.skeleton,
+                        &mut v.shown,
+                        &v.panels.environments,
+                    )
                 });
             if !v.scene.model.asset.variants.is_empty() {
                 egui::CollapsingHeader::new("Material variant")
@@ -211,7 +216,12 @@ fn overlay(ui: &mut egui::Ui, scene: &mut Scene, shown: &mut Shown, view: &mut V
 /// Tone curve, exposure and shading view: the `--tone-mapping`, `--exposure` and
 /// `--shading` fields of the shown [`puppetry_session::RenderSpec`]; the weights view shows
 /// the selected joint.
-fn picture(ui: &mut egui::Ui, skeleton: &puppetry_rig::Skeleton, shown: &mut Shown) {
+fn picture(
+    ui: &mut egui::Ui,
+    skeleton: &puppetry_rig::Skeleton,
+    shown: &mut Shown,
+    environments: &[puppetry_session::spec::EnvironmentArg],
+) {
     use puppetry_session::gpu::{ShadingView, ToneMapping};
     let settings = &mut shown.settings;
     egui::ComboBox::from_label("Tone mapping")
@@ -238,6 +248,23 @@ fn picture(ui: &mut egui::Ui, skeleton: &puppetry_rig::Skeleton, shown: &mut Sho
     {
         settings.exposure = e;
     }
+    // `--environment`: studio, none, or the file the viewer was started with; the next
+    // frame filters the new map (Viewer::encode_view).
+    let label = |e: &puppetry_session::spec::EnvironmentArg| {
+        let text = e.to_string();
+        // Short: the panel keeps its width (window_layout).
+        match text.rsplit(['/', '\\']).next() {
+            Some(name) if name.len() < text.len() => name.to_owned(),
+            _ => text,
+        }
+    };
+    egui::ComboBox::from_label("Environment")
+        .selected_text(label(&settings.environment))
+        .show_ui(ui, |ui| {
+            for e in environments {
+                ui.selectable_value(&mut settings.environment, e.clone(), label(e));
+            }
+        });
     // `--environment-intensity` and `--environment-rotation`, with `--environment`'s map.
     // Short labels: the panel keeps its width (window_layout).
     if settings.environment != puppetry_session::spec::EnvironmentArg::None {

@@ -47,6 +47,9 @@ pub struct PanelState {
     pub pick_effector: Option<JointIndex>,
     /// Solver of the chain to add.
     pub new_solver: Solver,
+    /// The environments the picture panel offers: `studio`, `none` and the
+    /// `--environment` file the viewer was started with, if any.
+    pub environments: Vec<puppetry_session::spec::EnvironmentArg>,
     frame_ms: VecDeque<f32>,
 }
 
@@ -59,6 +62,10 @@ impl PanelState {
             pick_root: None,
             pick_effector: None,
             new_solver: solver,
+            environments: vec![
+                puppetry_session::spec::EnvironmentArg::Studio,
+                puppetry_session::spec::EnvironmentArg::None,
+            ],
             frame_ms: VecDeque::new(),
         }
     }

@@ -147,6 +147,9 @@ pub struct Viewer {
     /// The material variant the model's asset holds now (`shown.settings.variant` once
     /// [`Viewer::take_reupload`] has applied it).
     applied_variant: Option<String>,
+    /// The environment the renderer lights with (`shown.settings.environment` once
+    /// [`Viewer::encode_view`] has filtered it); `None` until the renderer has one.
+    applied_environment: Option<puppetry_session::spec::EnvironmentArg>,
     shots: u32,
     screenshots: Vec<PathBuf>,
 }
@@ -211,10 +214,16 @@ impl Viewer {
             actions: Vec::new(),
             reupload: false,
             applied_variant: None,
+            applied_environment: None,
             shots: 0,
             screenshots: Vec::new(),
         };
         v.applied_variant = v.shown.settings.variant.clone();
+        if let puppetry_session::spec::EnvironmentArg::File(_) = &options.render.environment {
+            v.panels
+                .environments
+                .push(options.render.environment.clone());
+        }
         v.shown.set_eval(eval);
         v.update_bounds();
         v.view.camera = v.shown.settings.camera_for(v.shown.bounds);
@@ -353,6 +362,7 @@ impl Viewer {
         if self.view.auto {
             self.view.camera = self.shown.settings.camera_for(self.shown.bounds);
         }
+        self.apply_environment(renderer);
         let shown = &self.shown;
         let morph = puppetry_session::morph_weights(&self.scene.model, &shown.eval.frame);
         let pose = Pose {
@@ -377,6 +387,43 @@ impl Viewer {
         renderer.encode(encoder, model, &pose, &settings, target, width, height)
     }
 
+    /// Records that the renderer lights with `environment` already (the app filters
+    /// `--environment`'s map, read before the window opened, when it makes the renderer).
+    pub fn environment_applied(&mut self, environment: puppetry_session::spec::EnvironmentArg) {
+        self.applied_environment = Some(environment);
+    }
+
+    /// Gives the renderer the environment the picture panel asks for when it is not the one
+    /// it has (the first frame: the one `--environment` named). A file that cannot be read
+    /// any more is an error message, and the choice goes back to what is lit.
+    pub fn apply_environment(&mut self, renderer: &mut Renderer) {
+        let wanted = self.shown.settings.environment.clone();
+        if self.applied_environment.as_ref() == Some(&wanted) {
+            return;
+        }
+        match wanted.image() {
+            Ok(image) => {
+                renderer.set_environment(image.as_ref());
+                if self.applied_environment.is_some() {
+                    self.message(format!("environment: {wanted}"));
+                }
+                self.applied_environment = Some(wanted);
+            }
+            Err(e) => {
+                self.error(format!("environment {wanted}: {e}"));
+                match self.applied_environment.clone() {
+                    Some(back) => self.shown.settings.environment = back,
+                    None => {
+                        renderer.set_environment(None);
+                        self.shown.settings.environment =
+                            puppetry_session::spec::EnvironmentArg::None;
+                        self.applied_environment = Some(self.shown.settings.environment.clone());
+                    }
+                }
+            }
+        }
+    }
+
     /// Renders the 3-D view at `size` with the current pose, camera and settings into a
     /// PNG: the renderer's offscreen target and readback, and the one PNG writer, as
     /// `puppetry render`.
@@ -389,6 +436,7 @@ impl Viewer {
         size: Size,
     ) -> Result<(), crate::ViewerError> {
         let camera = self.camera_for(size);
+        self.apply_environment(renderer);
         let target = OffscreenTarget::new(&gpu.device, size.width, size.height)
             .map_err(RenderError::from)?;
         let shown = &self.shown;
