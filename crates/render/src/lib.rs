@@ -59,6 +59,6 @@ pub use shading::{
     INFLUENCE_COLORS, ShadingView, ToneMapping, WEIGHT_ERROR_COLOR, WEIGHT_OK_COLOR, WEIGHT_STOPS,
     WEIGHT_SUM_TOLERANCE, influence_color, weight_color,
 };
-pub use target::{Attachments, OffscreenTarget, RgbaImage, TargetError};
+pub use target::{Attachments, OFFSCREEN_FORMAT, OffscreenTarget, RgbaImage, TargetError};
 pub use texture::mip_level_count;
 pub use wgpu;
