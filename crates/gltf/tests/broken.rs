@@ -413,10 +413,10 @@ const JSON_CASES: &[(&str, Mutation, &str, &[&str])] = &[
         "unsupported required extension",
         |d| {
             d.json["extensionsRequired"] =
-                json!(["KHR_mesh_quantization", "KHR_draco_mesh_compression"]);
+                json!(["KHR_mesh_quantization", "KHR_materials_dispersion"]);
         },
         "/extensionsRequired/1",
-        &["required extension KHR_draco_mesh_compression is not supported"],
+        &["required extension KHR_materials_dispersion is not supported"],
     ),
     (
         "glTF 1.0",

@@ -49,10 +49,10 @@ fn png_view(d: &mut Doc) -> usize {
 /// GLB and as `.gltf` with a data URI.
 const CASES: &[(Mutation, WarningCode, &str, &[&str])] = &[
     (
-        |d| d.json["extensionsUsed"] = json!(["KHR_materials_sheen"]),
+        |d| d.json["extensionsUsed"] = json!(["KHR_materials_dispersion"]),
         WarningCode::ExtensionNotSupported,
         "/extensionsUsed/0",
-        &["optional extension KHR_materials_sheen is not supported"],
+        &["optional extension KHR_materials_dispersion is not supported"],
     ),
     (
         |d| d.json["meshes"][0]["primitives"][0]["targets"][0]["NORMAL"] = json!(4),

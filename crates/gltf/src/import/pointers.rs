@@ -291,7 +291,7 @@ mod tests {
             "/materials/0/pbrMetallicRoughness/baseColorTexture/extensions/KHR_texture_transform/offset",
             "/materials/0/normalTexture/scale",
             "/cameras/0/perspective/yfov",
-            "/materials/0/extensions/KHR_materials_ior/ior",
+            "/materials/0/extensions/KHR_materials_dispersion/dispersion",
             "/nodes/0/extensions/KHR_node_visibility/visible",
         ] {
             assert!(matches!(p(s), Ok(Target::Skipped(_))), "{s}");
