@@ -326,3 +326,25 @@ fn anisotropy_stretches_a_highlight_along_its_direction() {
         "turned by 90°, along the bitangent: {bx} × {by}"
     );
 }
+
+#[test]
+fn info_lists_the_layers_each_material_uses() {
+    let out = puppetry(&["info", "assets/materials.glb", "--json"]);
+    ok(&out);
+    let v: Value = serde_json::from_slice(&out.stdout).expect("json");
+    let ext = |i: usize| v["materials"][i]["extensions"].clone();
+    assert_eq!(ext(0), json!([]));
+    assert_eq!(ext(1), json!(["KHR_materials_clearcoat"]));
+    assert_eq!(
+        ext(8),
+        json!(["KHR_materials_transmission", "KHR_materials_volume"])
+    );
+    let out = puppetry(&["info", "assets/materials.glb"]);
+    ok(&out);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("  5 \"iridescence\": KHR_materials_iridescence"),
+        "{text}"
+    );
+    assert!(text.contains("  0 \"plain\"\n"), "{text}");
+}

@@ -180,7 +180,8 @@ fn describe(model: &Model) -> Value {
             .collect();
             json!({"index": i, "name": m.name, "base_color": m.base_color.to_array(),
             "metallic": m.metallic, "roughness": m.roughness, "alpha_mode": alpha,
-            "double_sided": m.double_sided, "textures": textures})
+            "double_sided": m.double_sided, "textures": textures,
+            "extensions": m.extensions_in_use()})
         })
         .collect();
     let lights: Vec<Value> = a
@@ -457,7 +458,12 @@ fn print_text(model: &Model) {
     }
     outln!("\nmaterials ({}):", a.materials.len());
     for (i, m) in a.materials.iter().enumerate() {
-        outln!("  {i} {:?}", m.name);
+        let ext = m.extensions_in_use();
+        if ext.is_empty() {
+            outln!("  {i} {:?}", m.name);
+        } else {
+            outln!("  {i} {:?}: {}", m.name, ext.join(", "));
+        }
     }
     if !a.images.is_empty() {
         outln!("\nimages ({}):", a.images.len());

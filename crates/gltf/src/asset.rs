@@ -567,6 +567,44 @@ pub struct Anisotropy {
     pub texture: Option<TextureRef>,
 }
 
+impl Material {
+    /// The `KHR_materials_*` extensions this material uses: unlit, emissive strength (an
+    /// emissive factor above 1) and each layer whose values differ from its extension's
+    /// defaults, in the order the exporter writes them.
+    #[must_use]
+    pub fn extensions_in_use(&self) -> Vec<&'static str> {
+        let d = Self::default();
+        let mut out = Vec::new();
+        if self.unlit {
+            out.push("KHR_materials_unlit");
+        }
+        if self.emissive.max_element() > 1.0 {
+            out.push("KHR_materials_emissive_strength");
+        }
+        for (used, name) in [
+            (self.ior != d.ior, "KHR_materials_ior"),
+            (self.specular != d.specular, "KHR_materials_specular"),
+            (self.clearcoat != d.clearcoat, "KHR_materials_clearcoat"),
+            (self.sheen != d.sheen, "KHR_materials_sheen"),
+            (
+                self.transmission != d.transmission,
+                "KHR_materials_transmission",
+            ),
+            (self.volume != d.volume, "KHR_materials_volume"),
+            (
+                self.iridescence != d.iridescence,
+                "KHR_materials_iridescence",
+            ),
+            (self.anisotropy != d.anisotropy, "KHR_materials_anisotropy"),
+        ] {
+            if used {
+                out.push(name);
+            }
+        }
+        out
+    }
+}
+
 impl Default for Material {
     fn default() -> Self {
         Self {
