@@ -307,22 +307,8 @@ fn glb_parts(bytes: &[u8]) -> (Value, usize) {
 
 /// `doc` and `bin` (the BIN chunk's data) as a GLB.
 fn glb(doc: &Value, bin: &[u8]) -> Vec<u8> {
-    let mut json = serde_json::to_vec(doc).expect("json");
-    while !json.len().is_multiple_of(4) {
-        json.push(b' ');
-    }
-    let total = 12 + 8 + json.len() + 8 + bin.len();
-    let mut out = Vec::with_capacity(total);
-    out.extend(b"glTF");
-    out.extend(2u32.to_le_bytes());
-    out.extend((total as u32).to_le_bytes());
-    out.extend((json.len() as u32).to_le_bytes());
-    out.extend(b"JSON");
-    out.extend(&json);
-    out.extend((bin.len() as u32).to_le_bytes());
-    out.extend(b"BIN\0");
-    out.extend(bin);
-    out
+    puppetry_session::gltf::glb_join(&serde_json::to_vec(doc).expect("json"), Some(bin))
+        .expect("size")
 }
 
 #[test]

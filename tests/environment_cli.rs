@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::{bad_input, centre, puppetry, quad, temp, write_hdr, write_hdr_with};
+use common::{bad_input, centre, puppetry, quad, temp, write_halves_hdr, write_hdr};
 
 #[test]
 fn white_furnace_metals_reflect_the_uniform_environment_at_every_roughness() {
@@ -74,13 +74,7 @@ fn studio_and_rotation_change_the_picture_and_bad_input_exits_2() {
     // Bright (0.5) where u < 0.5 (towards -Z), dark (0) where u > 0.5 (towards +Z): the
     // mirror facing +Z reflects +Z, u = 0.75: dark; turned by 180°, bright.
     let halves = dir.join("halves.hdr");
-    write_hdr_with(&halves, 64, 32, |x, _| {
-        if x < 32 {
-            [128, 128, 128, 128]
-        } else {
-            [0, 0, 0, 0]
-        }
-    });
+    write_halves_hdr(&halves);
     let env = halves.to_str().expect("utf-8");
     let a = centre(&model, &["--environment", env], &dir.join("a.png"));
     let b = centre(

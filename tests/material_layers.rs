@@ -11,8 +11,8 @@
 mod common;
 
 use common::{
-    bin_name, centre, linear, ok, puppetry, quad_doc, quad_with, temp, write_gltf, write_hdr,
-    write_hdr_with,
+    bin_name, centre, linear, ok, puppetry, quad_doc, quad_with, temp, write_gltf,
+    write_halves_hdr, write_hdr,
 };
 use serde_json::{Value, json};
 use std::path::Path;
@@ -99,13 +99,7 @@ fn transmission_shows_the_environment_behind_attenuated_by_the_volume() {
     let dir = temp("transmission");
     // Bright (0.5) where u < 0.5, towards -Z, behind the quad; dark towards the camera.
     let halves = dir.join("halves.hdr");
-    write_hdr_with(&halves, 64, 32, |x, _| {
-        if x < 32 {
-            [128, 128, 128, 128]
-        } else {
-            [0, 0, 0, 0]
-        }
-    });
+    write_halves_hdr(&halves);
     let env = ["--environment", halves.to_str().expect("utf-8")];
     let white = |extensions: Value| {
         json!({"pbrMetallicRoughness": {"baseColorFactor": [1.0, 1.0, 1.0, 1.0],

@@ -43,25 +43,10 @@ fuzz_target!(|data: &[u8]| {
         "bufferViews": [{"buffer": 0, "byteLength": stream.len()}],
         "accessors": accessors
     });
-    let mut json = serde_json::to_vec(&doc).expect("json");
-    while json.len() % 4 != 0 {
-        json.push(b' ');
-    }
-    let mut bin = stream.to_vec();
-    while bin.len() % 4 != 0 {
-        bin.push(0);
-    }
-    let total = 28 + json.len() + bin.len();
-    let mut glb = Vec::with_capacity(total);
-    glb.extend(b"glTF");
-    glb.extend(2u32.to_le_bytes());
-    glb.extend((total as u32).to_le_bytes());
-    glb.extend((json.len() as u32).to_le_bytes());
-    glb.extend(b"JSON");
-    glb.extend(&json);
-    glb.extend((bin.len() as u32).to_le_bytes());
-    glb.extend(b"BIN\0");
-    glb.extend(&bin);
+    let json = serde_json::to_vec(&doc).expect("json");
+    let Ok(glb) = puppetry_gltf::glb_join(&json, Some(data)) else {
+        return;
+    };
     let options = ImportOptions { max_decoded_bytes: 1 << 20, ..ImportOptions::default() };
     if let Ok(asset) = import_slice(&glb, None, Path::new("fuzz.glb"), &options) {
         let p = &asset.meshes[0].primitives[0];

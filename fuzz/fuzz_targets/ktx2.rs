@@ -20,25 +20,10 @@ fuzz_target!(|data: &[u8]| {
         "textures": [{"extensions": {"KHR_texture_basisu": {"source": 0}}}],
         "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}]
     });
-    let mut json = serde_json::to_vec(&doc).expect("json");
-    while json.len() % 4 != 0 {
-        json.push(b' ');
-    }
-    let mut bin = data.to_vec();
-    while bin.len() % 4 != 0 {
-        bin.push(0);
-    }
-    let total = 28 + json.len() + bin.len();
-    let mut glb = Vec::with_capacity(total);
-    glb.extend(b"glTF");
-    glb.extend(2u32.to_le_bytes());
-    glb.extend((total as u32).to_le_bytes());
-    glb.extend((json.len() as u32).to_le_bytes());
-    glb.extend(b"JSON");
-    glb.extend(&json);
-    glb.extend((bin.len() as u32).to_le_bytes());
-    glb.extend(b"BIN\0");
-    glb.extend(&bin);
+    let json = serde_json::to_vec(&doc).expect("json");
+    let Ok(glb) = puppetry_gltf::glb_join(&json, Some(data)) else {
+        return;
+    };
     let options = ImportOptions {
         max_decoded_bytes: 4 << 20,
         max_texture_dimension: 64,

@@ -66,6 +66,18 @@ pub fn write_hdr_with(path: &Path, w: u32, h: u32, rgbe: impl Fn(u32, u32) -> [u
     std::fs::write(path, bytes).expect("write hdr");
 }
 
+/// A 64×32 map of two halves: radiance 0.5 where u < 0.5 (the half towards -Z in three.js's
+/// layout, behind a quad seen from the front), 0 where u ≥ 0.5 (towards +Z).
+pub fn write_halves_hdr(path: &Path) {
+    write_hdr_with(path, 64, 32, |x, _| {
+        if x < 32 {
+            [128, 128, 128, 128]
+        } else {
+            [0, 0, 0, 0]
+        }
+    });
+}
+
 /// The glTF document of a 1 m quad facing +Z (normals +Z, tangents +X, UVs with u along +X
 /// and v down) drawn with `material`, its buffer at `uri`; the caller may add to it.
 /// Returns the document and the buffer's bytes.

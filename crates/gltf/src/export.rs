@@ -498,35 +498,10 @@ pub fn export_glb(asset: &Asset, clips: &[Clip]) -> Result<Vec<u8>, ExportError>
             Value::Array(std::mem::take(&mut bin.accessors)),
         );
     }
-    let mut json_bytes = serde_json::to_vec(&Value::Object(root))
+    let json_bytes = serde_json::to_vec(&Value::Object(root))
         .map_err(|e| ExportError::NotFinite(e.to_string()))?;
-    while !json_bytes.len().is_multiple_of(4) {
-        json_bytes.push(b' ');
-    }
-    let total = 12
-        + 8
-        + json_bytes.len() as u64
-        + if has_bin {
-            8 + bin.data.len() as u64
-        } else {
-            0
-        };
-    if total > u64::from(u32::MAX) {
-        return Err(ExportError::TooLarge { bytes: total });
-    }
-    let mut out = Vec::with_capacity(total as usize);
-    out.extend_from_slice(b"glTF");
-    out.extend_from_slice(&2u32.to_le_bytes());
-    out.extend_from_slice(&(total as u32).to_le_bytes());
-    out.extend_from_slice(&(json_bytes.len() as u32).to_le_bytes());
-    out.extend_from_slice(&0x4E4F_534Au32.to_le_bytes());
-    out.extend_from_slice(&json_bytes);
-    if has_bin {
-        out.extend_from_slice(&(bin.data.len() as u32).to_le_bytes());
-        out.extend_from_slice(&0x004E_4942u32.to_le_bytes());
-        out.extend_from_slice(&bin.data);
-    }
-    Ok(out)
+    crate::glb::join(&json_bytes, has_bin.then_some(&bin.data[..]))
+        .map_err(|bytes| ExportError::TooLarge { bytes })
 }
 
 fn primitive(

@@ -4,6 +4,38 @@ const MAGIC: &[u8; 4] = b"glTF";
 const CHUNK_JSON: u32 = 0x4E4F_534A;
 const CHUNK_BIN: u32 = 0x004E_4942;
 
+/// A GLB file of `json` (padded with spaces) and, if given, a BIN chunk of `bin` (padded
+/// with zeros), each chunk 4-byte aligned as the container requires. The one GLB writer:
+/// the exporter, the tests and the fuzz targets use it.
+///
+/// # Errors
+/// The file would be larger than the container's u32 length allows: the size it would
+/// have.
+pub fn join(json: &[u8], bin: Option<&[u8]>) -> Result<Vec<u8>, u64> {
+    let pad = |n: usize| (4 - n % 4) % 4;
+    let json_len = json.len() + pad(json.len());
+    let bin_len = bin.map(|b| b.len() + pad(b.len()));
+    let total = 12 + 8 + json_len as u64 + bin_len.map_or(0, |n| 8 + n as u64);
+    let Ok(total32) = u32::try_from(total) else {
+        return Err(total);
+    };
+    let mut out = Vec::with_capacity(total as usize);
+    out.extend_from_slice(MAGIC);
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&total32.to_le_bytes());
+    out.extend_from_slice(&(json_len as u32).to_le_bytes());
+    out.extend_from_slice(&CHUNK_JSON.to_le_bytes());
+    out.extend_from_slice(json);
+    out.resize(out.len() + pad(json.len()), b' ');
+    if let (Some(bin), Some(n)) = (bin, bin_len) {
+        out.extend_from_slice(&(n as u32).to_le_bytes());
+        out.extend_from_slice(&CHUNK_BIN.to_le_bytes());
+        out.extend_from_slice(bin);
+        out.resize(out.len() + pad(bin.len()), 0);
+    }
+    Ok(out)
+}
+
 /// True when the bytes start with the GLB magic.
 pub fn is_glb(bytes: &[u8]) -> bool {
     bytes.starts_with(MAGIC)

@@ -19,6 +19,7 @@ mod asset;
 mod error;
 mod export;
 mod glb;
+pub use glb::join as glb_join;
 mod import;
 mod json;
 pub mod meshopt;

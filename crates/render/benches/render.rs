@@ -43,58 +43,41 @@ fn bench(c: &mut Criterion) {
 
     bare_pipeline(c, &gpu, bounds);
     bare_cesiumman(c, &gpu, &asset);
-    let mut group = c.benchmark_group("render_cesiumman");
-    for size in [256u32, 1024] {
-        let target = OffscreenTarget::new(&gpu.device, size, size).unwrap();
-        let camera = Camera::framing(
-            bounds,
-            CameraPreset::ThreeQuarter,
-            Projection::default(),
-            1.0,
-        );
-        let settings = FrameSettings::new(camera, bounds);
-        let mut image = RgbaImage::default();
-        group.throughput(Throughput::Elements(1));
-        group.bench_function(format!("{size}x{size}"), |b| {
-            b.iter(|| {
-                renderer
-                    .render_into(&mut model, &pose, &settings, &target, &mut image)
-                    .unwrap();
-                black_box(&image);
-            });
-        });
-    }
-    group.finish();
-
-    // As `puppetry render` draws it by default: the studio environment (filtered once,
+    // Each frame at 256² and 1024², render + readback: first without an environment, then
+    // as `puppetry render` draws it by default — the studio environment (filtered once,
     // here, not per frame), floor, shadowed key light, ACES.
-    renderer.set_environment(Some(&EquirectImage::studio()));
-    let mut group = c.benchmark_group("render_cesiumman_default");
-    for size in [256u32, 1024] {
-        let target = OffscreenTarget::new(&gpu.device, size, size).unwrap();
-        let camera = Camera::framing(
-            bounds,
-            CameraPreset::ThreeQuarter,
-            Projection::default(),
-            1.0,
-        );
-        let settings = FrameSettings::new(camera, bounds);
-        let mut image = RgbaImage::default();
-        group.throughput(Throughput::Elements(1));
-        group.bench_function(format!("{size}x{size}"), |b| {
-            b.iter(|| {
-                renderer
-                    .render_into(&mut model, &pose, &settings, &target, &mut image)
-                    .unwrap();
-                black_box(&image);
+    for (name, environment) in [
+        ("render_cesiumman", None),
+        ("render_cesiumman_default", Some(EquirectImage::studio())),
+    ] {
+        renderer.set_environment(environment.as_ref());
+        let mut group = c.benchmark_group(name);
+        for size in [256u32, 1024] {
+            let target = OffscreenTarget::new(&gpu.device, size, size).unwrap();
+            let camera = Camera::framing(
+                bounds,
+                CameraPreset::ThreeQuarter,
+                Projection::default(),
+                1.0,
+            );
+            let settings = FrameSettings::new(camera, bounds);
+            let mut image = RgbaImage::default();
+            group.throughput(Throughput::Elements(1));
+            group.bench_function(format!("{size}x{size}"), |b| {
+                b.iter(|| {
+                    renderer
+                        .render_into(&mut model, &pose, &settings, &target, &mut image)
+                        .unwrap();
+                    black_box(&image);
+                });
             });
-        });
+        }
+        group.finish();
     }
-    group.finish();
     renderer.set_environment(None);
 
-    // Where the time goes at 256²: the default frame without the floor, without the
-    // shadow map, without either, and with neither and no lights (image-based light only).
+    // Where the time goes at 256² (no environment): without the floor, without the shadow
+    // map, without either, then unskinned, then an empty frame.
     let mut group = c.benchmark_group("render_cesiumman_parts");
     let target = OffscreenTarget::new(&gpu.device, 256, 256).unwrap();
     let camera = Camera::framing(

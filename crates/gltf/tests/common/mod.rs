@@ -130,26 +130,8 @@ pub fn view_offset(doc: &Doc, v: usize) -> usize {
 
 /// The document as GLB.
 pub fn to_glb(doc: &Doc) -> Vec<u8> {
-    let mut json = serde_json::to_vec(&doc.json).expect("json");
-    while !json.len().is_multiple_of(4) {
-        json.push(b' ');
-    }
-    let mut bin = doc.bin.clone();
-    while !bin.len().is_multiple_of(4) {
-        bin.push(0);
-    }
-    let total = 12 + 8 + json.len() + 8 + bin.len();
-    let mut out = Vec::with_capacity(total);
-    out.extend_from_slice(b"glTF");
-    out.extend_from_slice(&2u32.to_le_bytes());
-    out.extend_from_slice(&(total as u32).to_le_bytes());
-    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"JSON");
-    out.extend_from_slice(&json);
-    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"BIN\0");
-    out.extend_from_slice(&bin);
-    out
+    let json = serde_json::to_vec(&doc.json).expect("json");
+    puppetry_gltf::glb_join(&json, Some(&doc.bin)).expect("GLB size")
 }
 
 /// The document as `.gltf` JSON with buffer 0 in a base64 `data:` URI (unless the JSON
