@@ -30,6 +30,16 @@
 @group(0) @binding(6) var env_brdf: texture_2d<f32>;
 @group(0) @binding(7) var env_sampler: sampler;
 
+// The layers this pipeline runs (crates/render/src/model/materials.rs, LayerFeatures): a
+// material without a layer gets a pipeline without its code, which lavapipe would otherwise
+// run on every pixel (it executes both sides of a branch on a uniform).
+override LAYER_TEXTURES: bool = true;
+override CLEARCOAT: bool = true;
+override SHEEN: bool = true;
+override IRIDESCENCE: bool = true;
+override ANISOTROPY: bool = true;
+override TRANSMISSION: bool = true;
+
 @group(1) @binding(0) var<uniform> material: Material;
 @group(1) @binding(1) var base_color_texture: texture_2d<f32>;
 @group(1) @binding(2) var metallic_roughness_texture: texture_2d<f32>;
@@ -155,7 +165,7 @@ fn has(s: TextureSlot) -> bool {
 // A layer texture's texel, or white (the factor alone) without one. Reads of the uniform
 // material keep the control flow uniform, as implicit-LOD sampling needs.
 fn layer_tex(t: texture_2d<f32>, s: TextureSlot, uv0: vec2<f32>, uv1: vec2<f32>) -> vec4<f32> {
-    if (has(s)) {
+    if (LAYER_TEXTURES && has(s)) {
         return textureSample(t, layer_sampler, slot_uv(s, uv0, uv1));
     }
     return vec4<f32>(1.0);
@@ -318,7 +328,7 @@ fn direct(s: Surface, l: vec3<f32>, radiance: vec3<f32>) -> Lit {
     var f = schlick(s.f0, s.f90, v_h);
     f = mix(f, s.irid_fresnel, s.irid);
     var dv: f32;
-    if (s.aniso > 0.0) {
+    if (ANISOTROPY && s.aniso > 0.0) {
         dv = d_ggx_aniso(s.alpha_t, s.alpha, n_h, dot(s.aniso_t, h), dot(s.aniso_b, h))
             * vis_aniso(s.alpha_t, s.alpha, dot(s.aniso_t, s.v), dot(s.aniso_b, s.v),
                         dot(s.aniso_t, l), dot(s.aniso_b, l), n_v, n_l);
@@ -329,11 +339,11 @@ fn direct(s: Surface, l: vec3<f32>, radiance: vec3<f32>) -> Lit {
     out.diffuse = (vec3<f32>(1.0) - f) * s.diffuse / PI * e;
     out.specular = f * dv * e;
     out.sheen = vec3<f32>(0.0);
-    if (max(s.sheen_color.r, max(s.sheen_color.g, s.sheen_color.b)) > 0.0) {
+    if (SHEEN && max(s.sheen_color.r, max(s.sheen_color.g, s.sheen_color.b)) > 0.0) {
         out.sheen = s.sheen_color * d_charlie(s.sheen_roughness, n_h) * vis_neubelt(n_v, n_l) * e;
     }
     out.clearcoat = vec3<f32>(0.0);
-    if (s.clearcoat > 0.0) {
+    if (CLEARCOAT && s.clearcoat > 0.0) {
         let cn_l = max(dot(s.cc_n, l), 0.0);
         let cn_v = max(dot(s.cc_n, s.v), 1e-4);
         let cn_h = max(dot(s.cc_n, h), 0.0);
@@ -520,7 +530,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     // KHR_materials_iridescence
     s.irid = material.iridescence.x * iridescence_tex.r;
     s.irid_fresnel = s.f0;
-    if (s.irid > 0.0) {
+    if (IRIDESCENCE && s.irid > 0.0) {
         var film = material.iridescence.w;
         if (has(material.iridescence_thickness_tex)) {
             film = mix(material.iridescence.z, material.iridescence.w, iridescence_thickness_tex.g);
@@ -539,7 +549,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     s.aniso = clamp(length(av), 0.0, 1.0);
     s.aniso_t = tt;
     s.aniso_b = bt;
-    if (s.aniso > 0.0) {
+    if (ANISOTROPY && s.aniso > 0.0) {
         let d = av / length(av);
         s.aniso_t = normalize_or_zero(tt * d.x + bt * d.y);
         s.aniso_b = normalize_or_zero(bt * d.x - tt * d.y);
@@ -594,7 +604,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     // Anisotropy bends the normal the environment is reflected about towards the
     // highlight's direction.
     var r_n = n;
-    if (s.aniso > 0.0) {
+    if (ANISOTROPY && s.aniso > 0.0) {
         let bent = normalize_or_zero(cross(cross(s.aniso_b, v), s.aniso_b));
         let k = pow(1.0 - s.aniso * (1.0 - roughness), 4.0);
         r_n = normalize_or_zero(mix(bent, n, k));
@@ -602,7 +612,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
             r_n = n;
         }
     }
-    let sheen_on = max(s.sheen_color.r, max(s.sheen_color.g, s.sheen_color.b)) > 0.0;
+    let sheen_on = SHEEN && max(s.sheen_color.r, max(s.sheen_color.g, s.sheen_color.b)) > 0.0;
     // E / π: the cosine-weighted average radiance around the normal.
     var cosine_irradiance: vec3<f32>;
     if (frame.env.x > 0.0) {
@@ -630,7 +640,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     if (sheen_on) {
         lit.sheen += cosine_irradiance * s.sheen_color * sheen_albedo(n_v, s.sheen_roughness) * occlusion;
     }
-    if (s.clearcoat > 0.0) {
+    if (CLEARCOAT && s.clearcoat > 0.0) {
         let cn_v = max(dot(s.cc_n, v), 0.0);
         let cab = env_brdf_at(cn_v, cc_roughness);
         lit.clearcoat += radiance_from(reflect(-v, s.cc_n), cc_roughness)
@@ -638,7 +648,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     }
     // KHR_materials_transmission (+ _volume): what lies behind replaces the diffuse.
     let transmission = clamp(material.transmission.x * transmission_tex.r, 0.0, 1.0);
-    if (transmission > 0.0) {
+    if (TRANSMISSION && transmission > 0.0) {
         let ior = material.ior.y;
         let thickness = material.transmission.y * thickness_tex.g;
         var through = -v;
@@ -664,7 +674,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
         let m = max(s.sheen_color.r, max(s.sheen_color.g, s.sheen_color.b));
         color = color * (1.0 - 0.157 * m) + lit.sheen;
     }
-    if (s.clearcoat > 0.0) {
+    if (CLEARCOAT && s.clearcoat > 0.0) {
         let fc = schlick(vec3<f32>(0.04), vec3<f32>(1.0), max(dot(s.cc_n, v), 0.0));
         color = color * (vec3<f32>(1.0) - s.clearcoat * fc) + s.clearcoat * lit.clearcoat;
     }

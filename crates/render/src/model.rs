@@ -23,7 +23,7 @@ mod primitives;
 mod validate;
 
 pub use geometry::generate_tangents;
-pub(crate) use materials::GpuMaterialState;
+pub(crate) use materials::{GpuMaterialState, LayerFeatures};
 pub use pose::{Pose, PoseError};
 pub(crate) use primitives::{GpuInstance, GpuPrimitive, StaticAttributes};
 pub use validate::UploadError;

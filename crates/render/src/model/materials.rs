@@ -23,6 +23,8 @@ pub(crate) struct GpuMaterialState {
     pub bind_group: wgpu::BindGroup,
     pub alpha: AlphaMode,
     pub double_sided: bool,
+    /// The layers the PBR pipeline compiles in for this material ([`LayerFeatures`]).
+    pub features: LayerFeatures,
     /// The constants' uniform buffer.
     uniform: wgpu::Buffer,
     /// The constants of the uploaded material.
@@ -201,6 +203,94 @@ fn texture_refs(m: &Material) -> [(Option<TextureRef>, bool); MATERIAL_TEXTURES]
     ]
 }
 
+/// The optional parts of the PBR fragment shader a material needs, as a bit set: the PBR
+/// pass compiles a pipeline per set (override constants in shaders/pbr.wgsl), so a
+/// material without a layer does not run its code (lavapipe executes both sides of a
+/// branch on a uniform: compiling an unused layer out made a frame ~25 % faster).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub(crate) struct LayerFeatures(pub u8);
+
+impl LayerFeatures {
+    /// Any layer texture is bound (`LAYER_TEXTURES`).
+    pub const TEXTURES: u8 = 1;
+    /// `CLEARCOAT`.
+    pub const CLEARCOAT: u8 = 2;
+    /// `SHEEN`.
+    pub const SHEEN: u8 = 4;
+    /// `IRIDESCENCE`.
+    pub const IRIDESCENCE: u8 = 8;
+    /// `ANISOTROPY`.
+    pub const ANISOTROPY: u8 = 16;
+    /// `TRANSMISSION` (with the volume).
+    pub const TRANSMISSION: u8 = 32;
+    /// The override constants' names, by bit.
+    pub const NAMES: [(u8, &'static str); 6] = [
+        (Self::TEXTURES, "LAYER_TEXTURES"),
+        (Self::CLEARCOAT, "CLEARCOAT"),
+        (Self::SHEEN, "SHEEN"),
+        (Self::IRIDESCENCE, "IRIDESCENCE"),
+        (Self::ANISOTROPY, "ANISOTROPY"),
+        (Self::TRANSMISSION, "TRANSMISSION"),
+    ];
+
+    /// What material `index` of `asset` needs: each layer it has (values other than the
+    /// extension's defaults) or that a KHR_animation_pointer clip animates, and layer
+    /// textures when it binds any.
+    fn of(asset: &Asset, index: usize, m: &Material) -> Self {
+        use puppetry_gltf::{LayerField as L, MaterialField, PropertyTarget};
+        let d = Material::default();
+        let mut bits = 0;
+        let animated = |fields: &[L]| {
+            asset.property_animation.properties.iter().any(|p| {
+                matches!(p.target, PropertyTarget::Material { material, field: MaterialField::Layer(f) }
+                    if material == index && fields.contains(&f))
+            })
+        };
+        if texture_refs(m)[5..].iter().any(|(r, _)| r.is_some()) {
+            bits |= Self::TEXTURES;
+        }
+        if m.clearcoat != d.clearcoat || animated(&[L::ClearcoatFactor, L::ClearcoatRoughness]) {
+            bits |= Self::CLEARCOAT;
+        }
+        if m.sheen != d.sheen || animated(&[L::SheenColor, L::SheenRoughness]) {
+            bits |= Self::SHEEN;
+        }
+        if m.iridescence != d.iridescence
+            || animated(&[
+                L::IridescenceFactor,
+                L::IridescenceIor,
+                L::IridescenceThicknessMinimum,
+                L::IridescenceThicknessMaximum,
+            ])
+        {
+            bits |= Self::IRIDESCENCE;
+        }
+        if m.anisotropy != d.anisotropy || animated(&[L::AnisotropyStrength, L::AnisotropyRotation])
+        {
+            bits |= Self::ANISOTROPY;
+        }
+        if m.transmission != d.transmission
+            || animated(&[
+                L::Transmission,
+                L::Thickness,
+                L::AttenuationDistance,
+                L::AttenuationColor,
+            ])
+        {
+            bits |= Self::TRANSMISSION;
+        }
+        Self(bits)
+    }
+
+    /// The override constants for the PBR fragment stage.
+    pub fn constants(self) -> Vec<(&'static str, f64)> {
+        Self::NAMES
+            .iter()
+            .map(|&(bit, name)| (name, if self.0 & bit != 0 { 1.0 } else { 0.0 }))
+            .collect()
+    }
+}
+
 /// The slots whose empty binding is a flat normal rather than white.
 const NORMAL_SLOTS: [usize; 2] = [2, 9];
 /// Slots with a sampler of their own (the glTF sampler of their texture); the layer
@@ -292,6 +382,12 @@ pub(super) fn upload_materials(cx: &UploadContext<'_>, asset: &Asset) -> Vec<Gpu
             }),
             alpha: m.alpha_mode,
             double_sided: m.double_sided,
+            features: asset
+                .materials
+                .get(out.len())
+                .map_or(LayerFeatures::default(), |am| {
+                    LayerFeatures::of(asset, out.len(), am)
+                }),
             uniform,
             base: constants,
             wanted: constants,
@@ -317,3 +413,68 @@ fn sampler_for(
 
 // The size the material uniform must keep (checked in gpu_types too).
 const _: () = assert!(size_of::<GpuMaterial>() == 736);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use puppetry_gltf::{
+        AnimatedProperty, Clearcoat, LayerField, MaterialField, PropertyTarget, TextureRef,
+        TextureTransform, Transmission,
+    };
+
+    #[test]
+    fn a_pipeline_compiles_in_the_layers_a_material_has_or_animates() {
+        let with = |f: fn(&mut Material)| {
+            let mut m = Material::default();
+            f(&mut m);
+            m
+        };
+        let mut asset = Asset {
+            materials: vec![
+                Material::default(),
+                with(|m| {
+                    m.clearcoat = Clearcoat {
+                        factor: 1.0,
+                        ..Clearcoat::default()
+                    };
+                }),
+                with(|m| {
+                    m.transmission = Transmission {
+                        factor: 0.5,
+                        texture: Some(TextureRef {
+                            texture: 0,
+                            tex_coord: 0,
+                            transform: TextureTransform::default(),
+                            scale: 1.0,
+                        }),
+                    };
+                }),
+                // IOR and specular need no code of their own (constants only).
+                with(|m| m.ior = 2.0),
+            ],
+            ..Asset::default()
+        };
+        let of = |a: &Asset, i: usize| LayerFeatures::of(a, i, &a.materials[i]).0;
+        assert_eq!(of(&asset, 0), 0);
+        assert_eq!(of(&asset, 1), LayerFeatures::CLEARCOAT);
+        assert_eq!(
+            of(&asset, 2),
+            LayerFeatures::TRANSMISSION | LayerFeatures::TEXTURES
+        );
+        assert_eq!(of(&asset, 3), 0);
+        // A clip animating material 0's sheen colour: its pipeline needs the sheen code
+        // although the file's value is the default.
+        asset.property_animation.properties.push(AnimatedProperty {
+            pointer: "/materials/0/extensions/KHR_materials_sheen/sheenColorFactor".into(),
+            target: PropertyTarget::Material {
+                material: 0,
+                field: MaterialField::Layer(LayerField::SheenColor),
+            },
+        });
+        assert_eq!(of(&asset, 0), LayerFeatures::SHEEN);
+        assert_eq!(of(&asset, 3), 0, "another material's animation");
+        let constants = LayerFeatures(LayerFeatures::SHEEN).constants();
+        assert!(constants.contains(&("SHEEN", 1.0)) && constants.contains(&("CLEARCOAT", 0.0)));
+        assert_eq!(constants.len(), LayerFeatures::NAMES.len());
+    }
+}

@@ -67,6 +67,8 @@ struct PbrKey {
     clockwise: bool,
     /// Alpha blended, no depth writes.
     blend: bool,
+    /// The layers compiled in (override constants).
+    features: crate::model::LayerFeatures,
 }
 
 impl PbrKey {
@@ -77,6 +79,7 @@ impl PbrKey {
             cull: !m.double_sided,
             clockwise: model.instances[p.instance].mirrored,
             blend: m.alpha == AlphaMode::Blend,
+            features: m.features,
         }
     }
 }
@@ -184,6 +187,7 @@ impl PbrPass {
                 cull: true,
                 clockwise: false,
                 blend: false,
+                features: crate::model::LayerFeatures::default(),
             },
         );
         pass
@@ -193,6 +197,7 @@ impl PbrPass {
         if self.pipelines.contains_key(&key) {
             return;
         }
+        let constants = key.features.constants();
         let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("pbr pipeline"),
             layout: Some(&self.layout),
@@ -227,7 +232,10 @@ impl PbrPass {
             fragment: Some(wgpu::FragmentState {
                 module: &self.module,
                 entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &constants,
+                    ..Default::default()
+                },
                 targets: &[Some(wgpu::ColorTargetState {
                     format: self.format,
                     blend: key.blend.then_some(BLEND),
