@@ -34,6 +34,12 @@
 // material without a layer gets a pipeline without its code, which lavapipe would otherwise
 // run on every pixel (it executes both sides of a branch on a uniform).
 override LAYER_TEXTURES: bool = true;
+// The core textures the material binds (each fetched only then).
+override BASE_TEXTURE: bool = true;
+override MR_TEXTURE: bool = true;
+override NORMAL_TEXTURE: bool = true;
+override OCCLUSION_TEXTURE: bool = true;
+override EMISSIVE_TEXTURE: bool = true;
 override CLEARCOAT: bool = true;
 override SHEEN: bool = true;
 override IRIDESCENCE: bool = true;
@@ -380,15 +386,30 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     let n_uv = slot_uv(material.normal_tex, in.uv0, in.uv1);
     let duv_dx = dpdx(n_uv);
     let duv_dy = dpdy(n_uv);
-    let base_tex = textureSample(base_color_texture, base_color_sampler,
+    var base_tex = vec4<f32>(1.0);
+    if (BASE_TEXTURE) {
+        base_tex = textureSample(base_color_texture, base_color_sampler,
                                  slot_uv(material.base_color_tex, in.uv0, in.uv1));
-    let mr_tex = textureSample(metallic_roughness_texture, metallic_roughness_sampler,
+    }
+    var mr_tex = vec4<f32>(1.0);
+    if (MR_TEXTURE) {
+        mr_tex = textureSample(metallic_roughness_texture, metallic_roughness_sampler,
                                slot_uv(material.metallic_roughness_tex, in.uv0, in.uv1));
-    let normal_tex = textureSample(normal_texture, normal_sampler, n_uv);
-    let occlusion_tex = textureSample(occlusion_texture, occlusion_sampler,
+    }
+    var normal_tex = vec4<f32>(0.5, 0.5, 1.0, 1.0);
+    if (NORMAL_TEXTURE) {
+        normal_tex = textureSample(normal_texture, normal_sampler, n_uv);
+    }
+    var occlusion_tex = vec4<f32>(1.0);
+    if (OCCLUSION_TEXTURE) {
+        occlusion_tex = textureSample(occlusion_texture, occlusion_sampler,
                                       slot_uv(material.occlusion_tex, in.uv0, in.uv1));
-    let emissive_tex = textureSample(emissive_texture, emissive_sampler,
+    }
+    var emissive_tex = vec4<f32>(1.0);
+    if (EMISSIVE_TEXTURE) {
+        emissive_tex = textureSample(emissive_texture, emissive_sampler,
                                      slot_uv(material.emissive_tex, in.uv0, in.uv1));
+    }
     let specular_tex = layer_tex(specular_texture, material.specular_tex, in.uv0, in.uv1);
     let specular_color_tex = layer_tex(specular_color_texture, material.specular_color_tex, in.uv0, in.uv1);
     let clearcoat_tex = layer_tex(clearcoat_texture, material.clearcoat_tex, in.uv0, in.uv1);

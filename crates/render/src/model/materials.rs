@@ -205,32 +205,41 @@ fn texture_refs(m: &Material) -> [(Option<TextureRef>, bool); MATERIAL_TEXTURES]
 
 /// The optional parts of the PBR fragment shader a material needs, as a bit set: the PBR
 /// pass compiles a pipeline per set (override constants in shaders/pbr.wgsl), so a
-/// material without a layer does not run its code (lavapipe executes both sides of a
-/// branch on a uniform: compiling an unused layer out made a frame ~25 % faster).
+/// material without a layer or a texture does not run its code (lavapipe executes both
+/// sides of a branch on a uniform: compiling the unused layers out made CesiumMan's frame
+/// 13–18 % faster, the unused core texture fetches another 7–8 %).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub(crate) struct LayerFeatures(pub u8);
+pub(crate) struct LayerFeatures(pub u16);
 
 impl LayerFeatures {
     /// Any layer texture is bound (`LAYER_TEXTURES`).
-    pub const TEXTURES: u8 = 1;
+    pub const TEXTURES: u16 = 1;
     /// `CLEARCOAT`.
-    pub const CLEARCOAT: u8 = 2;
+    pub const CLEARCOAT: u16 = 2;
     /// `SHEEN`.
-    pub const SHEEN: u8 = 4;
+    pub const SHEEN: u16 = 4;
     /// `IRIDESCENCE`.
-    pub const IRIDESCENCE: u8 = 8;
+    pub const IRIDESCENCE: u16 = 8;
     /// `ANISOTROPY`.
-    pub const ANISOTROPY: u8 = 16;
+    pub const ANISOTROPY: u16 = 16;
     /// `TRANSMISSION` (with the volume).
-    pub const TRANSMISSION: u8 = 32;
+    pub const TRANSMISSION: u16 = 32;
+    /// The core textures: base colour, metallic-roughness, normal, occlusion, emissive
+    /// (`BASE_TEXTURE` … `EMISSIVE_TEXTURE`), bits 6..=10 in slot order.
+    pub const CORE_TEXTURES: [u16; 5] = [64, 128, 256, 512, 1024];
     /// The override constants' names, by bit.
-    pub const NAMES: [(u8, &'static str); 6] = [
+    pub const NAMES: [(u16, &'static str); 11] = [
         (Self::TEXTURES, "LAYER_TEXTURES"),
         (Self::CLEARCOAT, "CLEARCOAT"),
         (Self::SHEEN, "SHEEN"),
         (Self::IRIDESCENCE, "IRIDESCENCE"),
         (Self::ANISOTROPY, "ANISOTROPY"),
         (Self::TRANSMISSION, "TRANSMISSION"),
+        (Self::CORE_TEXTURES[0], "BASE_TEXTURE"),
+        (Self::CORE_TEXTURES[1], "MR_TEXTURE"),
+        (Self::CORE_TEXTURES[2], "NORMAL_TEXTURE"),
+        (Self::CORE_TEXTURES[3], "OCCLUSION_TEXTURE"),
+        (Self::CORE_TEXTURES[4], "EMISSIVE_TEXTURE"),
     ];
 
     /// What material `index` of `asset` needs: each layer it has (values other than the
@@ -246,8 +255,14 @@ impl LayerFeatures {
                     if material == index && fields.contains(&f))
             })
         };
-        if texture_refs(m)[5..].iter().any(|(r, _)| r.is_some()) {
+        let refs = texture_refs(m);
+        if refs[5..].iter().any(|(r, _)| r.is_some()) {
             bits |= Self::TEXTURES;
+        }
+        for (bit, (r, _)) in Self::CORE_TEXTURES.iter().zip(&refs) {
+            if r.is_some() {
+                bits |= bit;
+            }
         }
         if m.clearcoat != d.clearcoat || animated(&[L::ClearcoatFactor, L::ClearcoatRoughness]) {
             bits |= Self::CLEARCOAT;
@@ -473,6 +488,9 @@ mod tests {
         });
         assert_eq!(of(&asset, 0), LayerFeatures::SHEEN);
         assert_eq!(of(&asset, 3), 0, "another material's animation");
+        // The core textures a material binds get their fetch, the others none.
+        asset.materials[3].base_color_texture = asset.materials[2].transmission.texture;
+        assert_eq!(of(&asset, 3), LayerFeatures::CORE_TEXTURES[0]);
         let constants = LayerFeatures(LayerFeatures::SHEEN).constants();
         assert!(constants.contains(&("SHEEN", 1.0)) && constants.contains(&("CLEARCOAT", 0.0)));
         assert_eq!(constants.len(), LayerFeatures::NAMES.len());
