@@ -112,77 +112,50 @@ fn studio_and_rotation_change_the_picture_and_bad_input_exits_2() {
     let png = dir.join("x.png");
     let m = model.to_str().expect("utf-8");
     let o = png.to_str().expect("utf-8");
-    bad_input(
-        &puppetry(&["render", m, "--environment", "no-such.hdr", "-o", o]),
-        "no-such.hdr",
-    );
     let square = dir.join("square.hdr");
     write_hdr(&square, 32, 32, [128, 128, 128, 128]);
-    bad_input(
-        &puppetry(&[
-            "render",
-            m,
-            "--environment",
-            square.to_str().expect("utf-8"),
-            "-o",
-            o,
-        ]),
-        "not an equirectangular (2:1) environment",
-    );
     let png_as_hdr = dir.join("ldr.hdr");
     image::RgbImage::from_pixel(64, 32, image::Rgb([128, 128, 128]))
         .save_with_format(&png_as_hdr, image::ImageFormat::Png)
         .expect("write png");
-    bad_input(
-        &puppetry(&[
-            "render",
-            m,
-            "--environment",
-            png_as_hdr.to_str().expect("utf-8"),
-            "-o",
-            o,
-        ]),
-        "not a Radiance .hdr or OpenEXR image",
-    );
     let junk = dir.join("junk.hdr");
     std::fs::write(&junk, b"not an image").expect("write");
-    bad_input(
-        &puppetry(&[
-            "render",
-            m,
-            "--environment",
-            junk.to_str().expect("utf-8"),
-            "-o",
-            o,
-        ]),
-        "not a usable .hdr or .exr environment",
-    );
-    bad_input(
-        &puppetry(&[
-            "render",
-            m,
-            "--environment",
-            "studio",
-            "--environment-intensity",
-            "-1",
-            "-o",
-            o,
-        ]),
-        "environment_intensity",
-    );
-    bad_input(
-        &puppetry(&[
-            "render",
-            m,
-            "--environment",
-            "none",
-            "--background",
-            "environment",
-            "-o",
-            o,
-        ]),
-        "background environment needs an environment",
-    );
+    let path = |p: &std::path::Path| p.to_str().expect("utf-8").to_owned();
+    let cases: [(Vec<String>, &str); 6] = [
+        (
+            vec!["--environment".into(), "no-such.hdr".into()],
+            "no-such.hdr",
+        ),
+        (
+            vec!["--environment".into(), path(&square)],
+            "not an equirectangular (2:1) environment",
+        ),
+        (
+            vec!["--environment".into(), path(&png_as_hdr)],
+            "not a Radiance .hdr or OpenEXR image",
+        ),
+        (
+            vec!["--environment".into(), path(&junk)],
+            "not a usable .hdr or .exr environment",
+        ),
+        (
+            ["--environment", "studio", "--environment-intensity", "-1"]
+                .map(String::from)
+                .to_vec(),
+            "environment_intensity",
+        ),
+        (
+            ["--environment", "none", "--background", "environment"]
+                .map(String::from)
+                .to_vec(),
+            "background environment needs an environment",
+        ),
+    ];
+    for (flags, needle) in &cases {
+        let mut args = vec!["render", m, "-o", o];
+        args.extend(flags.iter().map(String::as_str));
+        bad_input(&puppetry(&args), needle);
+    }
     // A suite case: `environment` relative to the suite file.
     let suite = dir.join("suite.toml");
     std::fs::write(

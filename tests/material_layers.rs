@@ -11,7 +11,7 @@
 mod common;
 
 use common::{
-    bin_name, centre, linear, ok, puppetry, quad_doc, quad_with, temp, write_gltf,
+    bin_name, centre, linear, ok, puppetry, quad_doc, quad_with, render_front, temp, write_gltf,
     write_halves_hdr, write_hdr,
 };
 use serde_json::{Value, json};
@@ -280,24 +280,17 @@ fn anisotropy_stretches_a_highlight_along_its_direction() {
         doc["scenes"] = json!([{"nodes": [0, 1]}]);
         write_gltf(&model, &doc, &bin);
         let png = dir.join(format!("{name}.png"));
-        ok(&puppetry(&[
-            "render",
-            model.to_str().expect("utf-8"),
-            "--size",
+        render_front(
+            &model,
             "96x96",
-            "--camera",
-            "front",
-            "--lights",
-            "scene",
-            "--environment",
-            black_env.to_str().expect("utf-8"),
-            "--tone-mapping",
-            "none",
-            "--floor",
-            "off",
-            "-o",
-            png.to_str().expect("utf-8"),
-        ]));
+            &[
+                "--lights",
+                "scene",
+                "--environment",
+                black_env.to_str().expect("utf-8"),
+            ],
+            &png,
+        );
         highlight_spread(&png)
     };
     let (ix, iy) = spread("isotropic", json!({}));

@@ -154,18 +154,16 @@ pub fn linear(v: u8) -> f32 {
     }
 }
 
-/// Renders `model` 32×32 from the front with no direct lights, no tone curve and no
-/// floor, plus `extra`, into `png`; returns the centre pixel in linear RGB.
-pub fn centre(model: &Path, extra: &[&str], png: &Path) -> [f32; 3] {
+/// Renders `model` at `size` from the front with no tone curve and no floor, plus
+/// `extra` (which picks the lights), into `png`.
+pub fn render_front(model: &Path, size: &str, extra: &[&str], png: &Path) {
     let mut args = vec![
         "render",
         model.to_str().expect("utf-8"),
         "--size",
-        "32x32",
+        size,
         "--camera",
         "front",
-        "--lights",
-        "none",
         "--tone-mapping",
         "none",
         "--floor",
@@ -175,6 +173,14 @@ pub fn centre(model: &Path, extra: &[&str], png: &Path) -> [f32; 3] {
     ];
     args.extend_from_slice(extra);
     ok(&puppetry(&args));
+}
+
+/// Renders `model` 32×32 from the front with no direct lights, no tone curve and no
+/// floor, plus `extra`, into `png`; returns the centre pixel in linear RGB.
+pub fn centre(model: &Path, extra: &[&str], png: &Path) -> [f32; 3] {
+    let mut args = vec!["--lights", "none"];
+    args.extend_from_slice(extra);
+    render_front(model, "32x32", &args, png);
     let img = image::open(png).expect("png").to_rgba8();
     let p = img.get_pixel(16, 16);
     [0, 1, 2].map(|c| linear(p[c]))

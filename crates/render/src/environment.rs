@@ -11,6 +11,7 @@
 //!  PBR: diffuse · E(n)/π + prefiltered(r, roughness) · (F0·A + B), × intensity, rotated
 //! ```
 
+use crate::pass::{sampler_entry, texture_entry, uniform_entry};
 use crate::shaders;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
@@ -372,20 +373,12 @@ impl IblMaps {
             label: Some("environment filtering layout"),
             entries: &[
                 wgpu::BindGroupLayoutEntry {
-                    binding: 0,
                     visibility: compute,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
+                    ..texture_entry(0, wgpu::TextureSampleType::Float { filterable: true })
                 },
                 wgpu::BindGroupLayoutEntry {
-                    binding: 1,
                     visibility: compute,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
+                    ..sampler_entry(1, wgpu::SamplerBindingType::Filtering)
                 },
                 wgpu::BindGroupLayoutEntry {
                     binding: 2,
@@ -397,16 +390,7 @@ impl IblMaps {
                     },
                     count: None,
                 },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 3,
-                    visibility: compute,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
+                uniform_entry(3, compute),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
