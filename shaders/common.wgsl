@@ -273,7 +273,14 @@ fn tonemap_agx(c: vec3<f32>) -> vec3<f32> {
     return saturate(rec2020_to_srgb * v);
 }
 
-// The tone curve `curve` (Frame::modes.x) after `exposure`.
+// The frame's tone curve (Frame::modes.x, ToneMapping::shader_code) and whether the shader
+// sRGB-encodes its output (Frame::flags.x), as override constants of the pipelines that
+// draw lit colour (crates/render/src/pass/frame.rs, FrameFeatures): lavapipe runs every
+// case of a switch on a uniform, so each pixel paid for all five curves.
+override TONE_CURVE: u32 = 0u;
+override ENCODE_SRGB: bool = false;
+
+// The tone curve `curve` after `exposure`.
 fn tone_map(c: vec3<f32>, exposure: f32, curve: u32) -> vec3<f32> {
     let x = c * exposure;
     switch curve {
@@ -306,13 +313,13 @@ fn shadow_factor(map: texture_depth_2d, cmp: sampler_comparison, light_view_proj
 // Final colour for the target: exposed and tone mapped, and sRGB-encoded here when the
 // target format does not do it.
 fn output_color(linear: vec3<f32>, frame: Frame) -> vec3<f32> {
-    return output_unmapped(tone_map(linear, frame.floor.w, frame.modes.x), frame);
+    return output_unmapped(tone_map(linear, frame.floor.w, TONE_CURVE), frame);
 }
 
 // A linear colour for the target without exposure or tone curve, clipped to 0..=1.
 fn output_unmapped(linear: vec3<f32>, frame: Frame) -> vec3<f32> {
     let c = saturate(linear);
-    if (frame.flags.x == 1u) {
+    if (ENCODE_SRGB) {
         return linear_to_srgb(c);
     }
     return c;
@@ -322,7 +329,7 @@ fn output_unmapped(linear: vec3<f32>, frame: Frame) -> vec3<f32> {
 // target's encoding.
 fn output_data(value: vec3<f32>, frame: Frame) -> vec3<f32> {
     let v = saturate(value);
-    if (frame.flags.x == 1u) {
+    if (ENCODE_SRGB) {
         return v;
     }
     return srgb_to_linear(v);

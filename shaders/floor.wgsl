@@ -7,6 +7,10 @@
 @group(0) @binding(1) var shadow_map: texture_depth_2d;
 @group(0) @binding(2) var shadow_sampler: sampler_comparison;
 @group(0) @binding(3) var<uniform> lights: Lights;
+// The frame's switches (crates/render/src/pass/frame.rs, FrameFeatures): the key light's
+// shadow map (Frame::flags.y) and the file's punctual lights (Lights::count).
+override KEY_SHADOW: bool = true;
+override SCENE_LIGHTS: bool = true;
 
 struct FloorOut {
     @builtin(position) clip: vec4<f32>,
@@ -41,9 +45,10 @@ fn fs_floor(in: FloorOut) -> @location(0) vec4<f32> {
     let major_dist = abs(fract(major_coord - 0.5) - 0.5) / max(fwidth(major_coord), vec2<f32>(1e-6));
     let major = 1.0 - min(min(major_dist.x, major_dist.y), 1.0);
 
-    let shadow = select(1.0,
-        shadow_factor(shadow_map, shadow_sampler, frame.light_view_proj, in.world, 0.002),
-        frame.flags.y == 1u);
+    var shadow = 1.0;
+    if (KEY_SHADOW) {
+        shadow = shadow_factor(shadow_map, shadow_sampler, frame.light_view_proj, in.world, 0.002);
+    }
     // Contact shadow: an ellipse a little larger than the footprint, darkest at its centre.
     let rel = (in.world.xz - frame.footprint.xy) / max(frame.footprint.zw * 1.3, vec2<f32>(1e-4));
     let contact = 1.0 - 0.45 * (1.0 - smoothstep(0.0, 1.0, length(rel)));
@@ -53,9 +58,11 @@ fn fs_floor(in: FloorOut) -> @location(0) vec4<f32> {
     let key = max(dot(up, frame.key_dir.xyz), 0.0) * frame.key_dir.w * frame.key_color.rgb * shadow;
     let fill = max(dot(up, frame.fill_dir.xyz), 0.0) * frame.fill_dir.w * frame.fill_color.rgb;
     var scene = vec3<f32>(0.0);
-    for (var i = 0u; i < min(lights.count.x, 16u); i++) {
-        let arriving = light_at(lights.lights[i], in.world);
-        scene += max(arriving.y, 0.0) * arriving.w * lights.lights[i].color.rgb;
+    if (SCENE_LIGHTS) {
+        for (var i = 0u; i < min(lights.count.x, 16u); i++) {
+            let arriving = light_at(lights.lights[i], in.world);
+            scene += max(arriving.y, 0.0) * arriving.w * lights.lights[i].color.rgb;
+        }
     }
     let color = albedo / PI * (key + fill + scene) + albedo * frame.sky_color.rgb;
 

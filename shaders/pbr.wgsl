@@ -23,7 +23,7 @@
 @group(0) @binding(2) var shadow_sampler: sampler_comparison;
 // The file's punctual lights (--lights scene); count 0 otherwise.
 @group(0) @binding(3) var<uniform> lights: Lights;
-// Image-based lighting (--environment; used when frame.env.x > 0): diffuse irradiance,
+// Image-based lighting (--environment; used when ENVIRONMENT, frame.env.x > 0): diffuse irradiance,
 // GGX-prefiltered specular levels and the split-sum BRDF table (ibl.wgsl).
 @group(0) @binding(4) var env_irradiance: texture_2d<f32>;
 @group(0) @binding(5) var env_specular: texture_2d<f32>;
@@ -45,6 +45,18 @@ override SHEEN: bool = true;
 override IRIDESCENCE: bool = true;
 override ANISOTROPY: bool = true;
 override TRANSMISSION: bool = true;
+// The material's alpha mode (0 opaque, 1 mask, 2 blend) and KHR_materials_unlit.
+override ALPHA_MODE: u32 = 0u;
+override UNLIT: bool = false;
+// The frame's switches (crates/render/src/pass/frame.rs, FrameFeatures, from the same
+// values as the Frame uniform): the shading view (Frame::modes.y), the key light's shadow
+// map (flags.y), the environment (env.x > 0), the file's punctual lights (Lights::count),
+// a perspective camera (eye.w).
+override SHADING_VIEW: u32 = 0u;
+override KEY_SHADOW: bool = true;
+override ENVIRONMENT: bool = true;
+override SCENE_LIGHTS: bool = true;
+override PERSPECTIVE: bool = true;
 
 @group(1) @binding(0) var<uniform> material: Material;
 @group(1) @binding(1) var base_color_texture: texture_2d<f32>;
@@ -362,7 +374,7 @@ fn direct(s: Surface, l: vec3<f32>, radiance: vec3<f32>) -> Lit {
 // The environment's radiance towards `d` at `roughness` (its prefiltered level), or the
 // hemisphere's without an environment.
 fn radiance_from(d: vec3<f32>, roughness: f32) -> vec3<f32> {
-    if (frame.env.x > 0.0) {
+    if (ENVIRONMENT) {
         let lod = roughness * (frame.env.w - 1.0);
         return textureSampleLevel(env_specular, env_sampler,
                                   equirect_uv(env_dir(d, frame.env.yz)), lod).rgb * frame.env.x;
@@ -424,20 +436,19 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     let anisotropy_tex = layer_tex(anisotropy_texture, material.anisotropy_tex, in.uv0, in.uv1);
 
     var base = material.base_color * in.color;
-    if (has(material.base_color_tex)) {
+    if (BASE_TEXTURE) {
         base *= base_tex;
     }
     var alpha = base.a;
-    let mode = u32(material.alpha.x);
-    if (mode == 1u) {
+    if (ALPHA_MODE == 1u) {
         if (alpha < material.alpha.y) {
             discard;
         }
         alpha = 1.0;
-    } else if (mode == 0u) {
+    } else if (ALPHA_MODE == 0u) {
         alpha = 1.0;
     }
-    let view = frame.modes.y;
+    let view = SHADING_VIEW;
     if (view >= VIEW_WEIGHTS && view <= VIEW_WEIGHT_ERRORS) {
         return vec4<f32>(output_data(skin_view_color(view, in.skin), frame), 1.0);
     }
@@ -450,7 +461,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
 
     var metallic = material.params.x;
     var roughness = material.params.y;
-    if (has(material.metallic_roughness_tex)) {
+    if (MR_TEXTURE) {
         metallic *= mr_tex.b;
         roughness *= mr_tex.g;
     }
@@ -483,7 +494,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     // from screen-space derivatives of the normal texture's coordinates.
     var tt = normalize_or_zero(t - n * dot(n, t));
     var bt = cross(n, tt) * handed;
-    let needs_frame = has(material.normal_tex) || has(material.clearcoat_normal_tex)
+    let needs_frame = NORMAL_TEXTURE || has(material.clearcoat_normal_tex)
         || material.anisotropy.x > 0.0;
     if (dot(tt, tt) == 0.0 && needs_frame) {
         let det = duv_dx.x * duv_dy.y - duv_dy.x * duv_dx.y;
@@ -492,7 +503,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
         bt = cross(n, tt);
     }
     var shade_t = normalize_or_zero(t - n * dot(n, t));
-    if (has(material.normal_tex)) {
+    if (NORMAL_TEXTURE) {
         shade_t = tt;
         var tn = normal_tex.xyz * 2.0 - vec3<f32>(1.0);
         tn = vec3<f32>(tn.xy * material.params.z, tn.z);
@@ -511,26 +522,26 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     }
 
     var occlusion = 1.0;
-    if (has(material.occlusion_tex)) {
+    if (OCCLUSION_TEXTURE) {
         occlusion = 1.0 + material.params.w * (occlusion_tex.r - 1.0);
     }
     if (view == VIEW_OCCLUSION) {
         return vec4<f32>(output_data(vec3<f32>(occlusion), frame), alpha);
     }
     var emissive = material.emissive.rgb;
-    if (has(material.emissive_tex)) {
+    if (EMISSIVE_TEXTURE) {
         emissive *= emissive_tex.rgb;
     }
     if (view == VIEW_EMISSIVE) {
         return vec4<f32>(output_unmapped(emissive, frame), alpha);
     }
-    if (material.alpha.w > 0.5) {
+    if (UNLIT) {
         // KHR_materials_unlit
         return vec4<f32>(output_color(base.rgb, frame), alpha);
     }
 
     var s: Surface;
-    if (frame.eye.w > 0.5) {
+    if (PERSPECTIVE) {
         s.v = normalize(frame.eye.xyz - in.world);
     } else {
         s.v = -frame.view_dir.xyz;
@@ -597,7 +608,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     s.sheen_roughness = clamp(material.sheen.w * sheen_roughness_tex.a, 0.07, 1.0);
 
     var shadow = 1.0;
-    if (frame.flags.y == 1u) {
+    if (KEY_SHADOW) {
         let bias = 0.0015 * (1.0 + 2.0 * (1.0 - max(dot(n, frame.key_dir.xyz), 0.0)));
         shadow = shadow_factor(shadow_map, shadow_sampler, frame.light_view_proj, in.world, bias);
     }
@@ -607,14 +618,16 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     lit.specular += add.specular;
     lit.sheen += add.sheen;
     lit.clearcoat += add.clearcoat;
-    for (var i = 0u; i < min(lights.count.x, 16u); i++) {
-        let light = lights.lights[i];
-        let arriving = light_at(light, in.world);
-        add = direct(s, arriving.xyz, light.color.rgb * arriving.w);
-        lit.diffuse += add.diffuse;
-        lit.specular += add.specular;
-        lit.sheen += add.sheen;
-        lit.clearcoat += add.clearcoat;
+    if (SCENE_LIGHTS) {
+        for (var i = 0u; i < min(lights.count.x, 16u); i++) {
+            let light = lights.lights[i];
+            let arriving = light_at(light, in.world);
+            add = direct(s, arriving.xyz, light.color.rgb * arriving.w);
+            lit.diffuse += add.diffuse;
+            lit.specular += add.specular;
+            lit.sheen += add.sheen;
+            lit.clearcoat += add.clearcoat;
+        }
     }
 
     let n_v = s.n_v;
@@ -636,7 +649,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     let sheen_on = SHEEN && max(s.sheen_color.r, max(s.sheen_color.g, s.sheen_color.b)) > 0.0;
     // E / π: the cosine-weighted average radiance around the normal.
     var cosine_irradiance: vec3<f32>;
-    if (frame.env.x > 0.0) {
+    if (ENVIRONMENT) {
         let irradiance = textureSampleLevel(env_irradiance, env_sampler,
                                             equirect_uv(env_dir(n, frame.env.yz)), 0.0).rgb;
         cosine_irradiance = irradiance / PI * frame.env.x;

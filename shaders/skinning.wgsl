@@ -10,7 +10,11 @@
 // quaternions are blended and normalised, and the linearly blended scale/shear part of the
 // joints is applied first.
 
-@group(0) @binding(0) var<uniform> params: SkinParams;
+// A read-only storage buffer rather than a uniform: lavapipe (Mesa 22.3) inlines uniforms
+// that steer loops and branches into a respecialised shader each time they are bound,
+// which cost more than the whole skinning of CesiumMan's 3,273 vertices (its default
+// frame: 20 % faster with the parameters in storage, alternating A/B runs).
+@group(0) @binding(0) var<storage, read> params: SkinParams;
 @group(0) @binding(1) var<storage, read> base_vertices: array<Vertex>;
 // influences_per_vertex slots per vertex, vertex-major
 @group(0) @binding(2) var<storage, read> influences: array<Influence>;

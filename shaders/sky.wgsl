@@ -6,6 +6,8 @@
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(7) var env_sampler: sampler;
 @group(0) @binding(8) var env_source: texture_2d<f32>;
+// A perspective camera (Frame::eye.w; crates/render/src/pass/frame.rs, FrameFeatures).
+override PERSPECTIVE: bool = true;
 
 struct SkyOut {
     @builtin(position) clip: vec4<f32>,
@@ -24,7 +26,7 @@ fn vs_sky(@builtin(vertex_index) i: u32) -> SkyOut {
 @fragment
 fn fs_sky(in: SkyOut) -> @location(0) vec4<f32> {
     var d: vec3<f32>;
-    if (frame.eye.w > 0.5) {
+    if (PERSPECTIVE) {
         let far = frame.inv_view_proj * vec4<f32>(in.ndc, 1.0, 1.0);
         d = normalize(far.xyz / far.w - frame.eye.xyz);
     } else {

@@ -21,6 +21,7 @@ use crate::device::{AdapterInfo, Gpu};
 use crate::model::{GpuModel, Pose, PoseError, UploadContext, UploadError};
 use crate::overlay::Overlay;
 use crate::pass::floor::FloorPass;
+use crate::pass::frame::FrameFeatures;
 use crate::pass::frame::{self, FrameBindings};
 use crate::pass::lines::LinesPass;
 use crate::pass::overlay::OverlayPass;
@@ -313,9 +314,9 @@ impl Renderer {
         Ok(Self {
             skinning: SkinningPipeline::new(&device, cache),
             mipmaps: MipmapGenerator::new(&device, cache),
-            pbr: PbrPass::new(&device, &queue, cache, &frame.layout, format, samples),
-            floor: FloorPass::new(&device, cache, &frame.layout, format, samples),
-            sky: crate::pass::floor::SkyPass::new(&device, cache, &frame.layout, format, samples),
+            pbr: PbrPass::new(&device, &queue, &frame.layout, format, samples),
+            floor: FloorPass::new(&device, &frame.layout, format, samples),
+            sky: crate::pass::floor::SkyPass::new(&device, &frame.layout, format, samples),
             lines: LinesPass::new(&device, adapter_flags, &frame.layout, format, samples),
             overlay: OverlayPass::new(&device, cache, &frame.layout, format, samples),
             frame,
@@ -483,7 +484,16 @@ impl Renderer {
             view_proj,
             (width, height),
         );
-        self.pbr.prepare(device, cache, model, &settings.camera);
+        let features = FrameFeatures::of(&constants, &lights);
+        self.pbr
+            .prepare(device, cache, model, &settings.camera, features);
+        let sky = settings.background == Background::Environment && self.environment.is_some();
+        if sky {
+            self.sky.prepare(device, cache, features);
+        }
+        if settings.floor {
+            self.floor.prepare(device, cache, features);
+        }
         let layers = settings.overlay.layers;
         let radius = settings.bounds.or_unit().radius();
         self.lines
@@ -531,7 +541,7 @@ impl Renderer {
             multiview_mask: None,
         });
         pass.set_bind_group(0, &self.frame.bind_group, &[]);
-        if settings.background == Background::Environment && self.environment.is_some() {
+        if sky {
             self.sky.record(&mut pass);
         }
         self.pbr.record_opaque(&mut pass, model);

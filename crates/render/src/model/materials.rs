@@ -227,8 +227,14 @@ impl LayerFeatures {
     /// The core textures: base colour, metallic-roughness, normal, occlusion, emissive
     /// (`BASE_TEXTURE` … `EMISSIVE_TEXTURE`), bits 6..=10 in slot order.
     pub const CORE_TEXTURES: [u16; 5] = [64, 128, 256, 512, 1024];
-    /// The override constants' names, by bit.
-    pub const NAMES: [(u16, &'static str); 11] = [
+    /// `ALPHA_MODE` 1: alpha mask (the only pipelines with a `discard`).
+    pub const ALPHA_MASK: u16 = 2048;
+    /// `ALPHA_MODE` 2: alpha blend.
+    pub const ALPHA_BLEND: u16 = 4096;
+    /// `UNLIT`: KHR_materials_unlit.
+    pub const UNLIT: u16 = 8192;
+    /// The boolean override constants' names, by bit.
+    pub const NAMES: [(u16, &'static str); 12] = [
         (Self::TEXTURES, "LAYER_TEXTURES"),
         (Self::CLEARCOAT, "CLEARCOAT"),
         (Self::SHEEN, "SHEEN"),
@@ -240,6 +246,7 @@ impl LayerFeatures {
         (Self::CORE_TEXTURES[2], "NORMAL_TEXTURE"),
         (Self::CORE_TEXTURES[3], "OCCLUSION_TEXTURE"),
         (Self::CORE_TEXTURES[4], "EMISSIVE_TEXTURE"),
+        (Self::UNLIT, "UNLIT"),
     ];
 
     /// What material `index` of `asset` needs: each layer it has (values other than the
@@ -263,6 +270,14 @@ impl LayerFeatures {
             if r.is_some() {
                 bits |= bit;
             }
+        }
+        bits |= match m.alpha_mode {
+            AlphaMode::Opaque => 0,
+            AlphaMode::Mask(_) => Self::ALPHA_MASK,
+            AlphaMode::Blend => Self::ALPHA_BLEND,
+        };
+        if m.unlit {
+            bits |= Self::UNLIT;
         }
         if m.clearcoat != d.clearcoat || animated(&[L::ClearcoatFactor, L::ClearcoatRoughness]) {
             bits |= Self::CLEARCOAT;
@@ -299,9 +314,17 @@ impl LayerFeatures {
 
     /// The override constants for the PBR fragment stage.
     pub fn constants(self) -> Vec<(&'static str, f64)> {
+        let alpha_mode = if self.0 & Self::ALPHA_MASK != 0 {
+            1.0
+        } else if self.0 & Self::ALPHA_BLEND != 0 {
+            2.0
+        } else {
+            0.0
+        };
         Self::NAMES
             .iter()
             .map(|&(bit, name)| (name, if self.0 & bit != 0 { 1.0 } else { 0.0 }))
+            .chain([("ALPHA_MODE", alpha_mode)])
             .collect()
     }
 }
@@ -493,6 +516,20 @@ mod tests {
         assert_eq!(of(&asset, 3), LayerFeatures::CORE_TEXTURES[0]);
         let constants = LayerFeatures(LayerFeatures::SHEEN).constants();
         assert!(constants.contains(&("SHEEN", 1.0)) && constants.contains(&("CLEARCOAT", 0.0)));
-        assert_eq!(constants.len(), LayerFeatures::NAMES.len());
+        assert_eq!(constants.len(), LayerFeatures::NAMES.len() + 1);
+        assert!(constants.contains(&("ALPHA_MODE", 0.0)) && constants.contains(&("UNLIT", 0.0)));
+        // The alpha mode and KHR_materials_unlit are compiled in too.
+        asset.materials[0].alpha_mode = AlphaMode::Mask(0.5);
+        asset.materials[0].unlit = true;
+        let bits = of(&asset, 0);
+        assert_eq!(
+            bits,
+            LayerFeatures::SHEEN | LayerFeatures::ALPHA_MASK | LayerFeatures::UNLIT
+        );
+        let constants = LayerFeatures(bits).constants();
+        assert!(constants.contains(&("ALPHA_MODE", 1.0)) && constants.contains(&("UNLIT", 1.0)));
+        asset.materials[0].alpha_mode = AlphaMode::Blend;
+        let constants = LayerFeatures(of(&asset, 0)).constants();
+        assert!(constants.contains(&("ALPHA_MODE", 2.0)));
     }
 }

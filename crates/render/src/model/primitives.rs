@@ -201,10 +201,11 @@ pub(super) fn upload_primitive(
             | wgpu::BufferUsages::COPY_SRC,
         mapped_at_creation: false,
     });
+    // A read-only storage buffer, not a uniform one: see shaders/skinning.wgsl.
     let params = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("skin params"),
         size: size_of::<GpuSkinParams>() as u64,
-        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
     let bind_group = skinning_bind_group(cx, &params, &inputs, inst.gpu, &skinned);

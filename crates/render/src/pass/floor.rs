@@ -2,133 +2,203 @@
 //! the bounds, blended over the opaque draws. No vertex buffers: `vs_floor` makes its two
 //! triangles from the vertex index and the frame constants' `floor` and `footprint`.
 
+use super::frame::FrameFeatures;
 use super::{BLEND, multisample};
 use crate::shaders;
 use crate::target::DEPTH_FORMAT;
+use std::collections::HashMap;
 
-/// The floor pipeline.
-#[derive(Debug)]
-pub(crate) struct FloorPass {
-    pipeline: wgpu::RenderPipeline,
-}
-
-/// A pipeline of one `shaders/NAME.wgsl` pass drawn without vertex buffers (its vertices
+/// A pass of one `shaders/NAME.wgsl` file drawn without vertex buffers (its vertices
 /// from the vertex index), group 0 `frame_layout`, depth tested but not written: the floor
-/// and the sky.
-#[allow(clippy::too_many_arguments)]
-fn bufferless_pipeline(
-    device: &wgpu::Device,
-    cache: Option<&wgpu::PipelineCache>,
-    frame_layout: &wgpu::BindGroupLayout,
+/// and the sky. One pipeline per set of frame switches ([`FrameFeatures`]: the override
+/// constants `constants` names), built on first use.
+#[derive(Debug)]
+struct BufferlessPass {
+    name: &'static str,
+    entry_points: (&'static str, &'static str),
+    constants: &'static [&'static str],
+    blend: Option<wgpu::BlendState>,
+    layout: wgpu::PipelineLayout,
+    module: wgpu::ShaderModule,
     format: wgpu::TextureFormat,
     sample_count: u32,
-    name: &str,
-    (vs, fs): (&str, &str),
-    blend: Option<wgpu::BlendState>,
-) -> wgpu::RenderPipeline {
-    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-        label: Some(name),
-        bind_group_layouts: &[Some(frame_layout)],
-        immediate_size: 0,
-    });
-    let module = shaders::module(device, name);
-    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some(name),
-        layout: Some(&layout),
-        vertex: wgpu::VertexState {
-            module: &module,
-            entry_point: Some(vs),
-            compilation_options: Default::default(),
-            buffers: &[],
-        },
-        primitive: wgpu::PrimitiveState::default(),
-        depth_stencil: Some(wgpu::DepthStencilState {
-            format: DEPTH_FORMAT,
-            depth_write_enabled: Some(false),
-            depth_compare: Some(wgpu::CompareFunction::LessEqual),
-            stencil: Default::default(),
-            bias: Default::default(),
-        }),
-        multisample: multisample(sample_count),
-        fragment: Some(wgpu::FragmentState {
-            module: &module,
-            entry_point: Some(fs),
-            compilation_options: Default::default(),
-            targets: &[Some(wgpu::ColorTargetState {
-                format,
-                blend,
-                write_mask: wgpu::ColorWrites::ALL,
-            })],
-        }),
-        multiview_mask: None,
-        cache,
-    })
+    pipelines: HashMap<FrameFeatures, wgpu::RenderPipeline>,
+    frame: FrameFeatures,
 }
 
+impl BufferlessPass {
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        device: &wgpu::Device,
+        frame_layout: &wgpu::BindGroupLayout,
+        format: wgpu::TextureFormat,
+        sample_count: u32,
+        name: &'static str,
+        entry_points: (&'static str, &'static str),
+        constants: &'static [&'static str],
+        blend: Option<wgpu::BlendState>,
+    ) -> Self {
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some(name),
+            bind_group_layouts: &[Some(frame_layout)],
+            immediate_size: 0,
+        });
+        Self {
+            name,
+            entry_points,
+            constants,
+            blend,
+            layout,
+            module: shaders::module(device, name),
+            format,
+            sample_count,
+            pipelines: HashMap::new(),
+            frame: FrameFeatures::default(),
+        }
+    }
+
+    /// Builds the pipeline for this frame's switches unless it exists.
+    fn prepare(
+        &mut self,
+        device: &wgpu::Device,
+        cache: Option<&wgpu::PipelineCache>,
+        frame: FrameFeatures,
+    ) {
+        self.frame = frame;
+        if self.pipelines.contains_key(&frame) {
+            return;
+        }
+        let constants = frame.constants(self.constants);
+        let (vs, fs) = self.entry_points;
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some(self.name),
+            layout: Some(&self.layout),
+            vertex: wgpu::VertexState {
+                module: &self.module,
+                entry_point: Some(vs),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(false),
+                depth_compare: Some(wgpu::CompareFunction::LessEqual),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: multisample(self.sample_count),
+            fragment: Some(wgpu::FragmentState {
+                module: &self.module,
+                entry_point: Some(fs),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &constants,
+                    ..Default::default()
+                },
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: self.format,
+                    blend: self.blend,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache,
+        });
+        self.pipelines.insert(frame, pipeline);
+    }
+
+    /// Draws `vertices` with the pipeline [`Self::prepare`] built; group 0 must already be
+    /// bound.
+    fn record(&self, pass: &mut wgpu::RenderPass<'_>, vertices: u32) {
+        if let Some(pipeline) = self.pipelines.get(&self.frame) {
+            pass.set_pipeline(pipeline);
+            pass.draw(0..vertices, 0..1);
+        }
+    }
+}
+
+/// The floor pass.
+#[derive(Debug)]
+pub(crate) struct FloorPass(BufferlessPass);
+
 impl FloorPass {
-    /// The pipeline for `format` targets with `sample_count` samples; group 0 is
+    /// The pass for `format` targets with `sample_count` samples; group 0 is
     /// `frame_layout`.
     pub fn new(
         device: &wgpu::Device,
-        cache: Option<&wgpu::PipelineCache>,
         frame_layout: &wgpu::BindGroupLayout,
         format: wgpu::TextureFormat,
         sample_count: u32,
     ) -> Self {
-        let pipeline = bufferless_pipeline(
+        Self(BufferlessPass::new(
             device,
-            cache,
             frame_layout,
             format,
             sample_count,
             "floor",
             ("vs_floor", "fs_floor"),
+            FrameFeatures::FLOOR,
             Some(BLEND),
-        );
-        Self { pipeline }
+        ))
     }
 
-    /// Draws the floor; group 0 must already be bound.
+    /// Builds the pipeline for this frame's switches.
+    pub fn prepare(
+        &mut self,
+        device: &wgpu::Device,
+        cache: Option<&wgpu::PipelineCache>,
+        frame: FrameFeatures,
+    ) {
+        self.0.prepare(device, cache, frame);
+    }
+
+    /// Draws the floor; group 0 must already be bound, and [`Self::prepare`] must have
+    /// seen this frame.
     pub fn record(&self, pass: &mut wgpu::RenderPass<'_>) {
-        pass.set_pipeline(&self.pipeline);
-        pass.draw(0..6, 0..1);
+        self.0.record(pass, 6);
     }
 }
 
 /// The sky (`shaders/sky.wgsl`, `--background environment`): the environment map behind
 /// everything, drawn first at the far plane, no depth writes.
 #[derive(Debug)]
-pub(crate) struct SkyPass {
-    pipeline: wgpu::RenderPipeline,
-}
+pub(crate) struct SkyPass(BufferlessPass);
 
 impl SkyPass {
-    /// The pipeline for `format` targets with `sample_count` samples; group 0 is
+    /// The pass for `format` targets with `sample_count` samples; group 0 is
     /// `frame_layout`.
     pub fn new(
         device: &wgpu::Device,
-        cache: Option<&wgpu::PipelineCache>,
         frame_layout: &wgpu::BindGroupLayout,
         format: wgpu::TextureFormat,
         sample_count: u32,
     ) -> Self {
-        let pipeline = bufferless_pipeline(
+        Self(BufferlessPass::new(
             device,
-            cache,
             frame_layout,
             format,
             sample_count,
             "sky",
             ("vs_sky", "fs_sky"),
+            FrameFeatures::SKY,
             None,
-        );
-        Self { pipeline }
+        ))
     }
 
-    /// Draws the sky; group 0 must already be bound.
+    /// Builds the pipeline for this frame's switches.
+    pub fn prepare(
+        &mut self,
+        device: &wgpu::Device,
+        cache: Option<&wgpu::PipelineCache>,
+        frame: FrameFeatures,
+    ) {
+        self.0.prepare(device, cache, frame);
+    }
+
+    /// Draws the sky; group 0 must already be bound, and [`Self::prepare`] must have seen
+    /// this frame.
     pub fn record(&self, pass: &mut wgpu::RenderPass<'_>) {
-        pass.set_pipeline(&self.pipeline);
-        pass.draw(0..3, 0..1);
+        self.0.record(pass, 3);
     }
 }
 

@@ -250,3 +250,76 @@ pub(crate) fn constants(
         inv_view_proj: view_proj.inverse().to_cols_array_2d(),
     }
 }
+
+/// The frame's switches that the lit passes compile in rather than branch on: WGSL override
+/// constants of `shaders/pbr.wgsl`, `floor.wgsl`, `sky.wgsl` and the output functions of
+/// `common.wgsl`, taken from the same [`GpuFrame`] and [`GpuLights`] the uniforms hold so
+/// the two cannot disagree. lavapipe executes both sides of a branch on a uniform (and
+/// every case of a switch), and respecialises a shader whose branches read a uniform
+/// each time it is bound; a pipeline per set of switches (one set per run, in practice)
+/// avoids both. Measured on CesiumMan's default frame: see `docs/ARCHITECTURE.md`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub(crate) struct FrameFeatures {
+    /// `TONE_CURVE`: `Frame::modes.x`.
+    tone_curve: u32,
+    /// `SHADING_VIEW`: `Frame::modes.y`.
+    view: u32,
+    /// `ENCODE_SRGB`: `Frame::flags.x`.
+    encode_srgb: bool,
+    /// `KEY_SHADOW`: `Frame::flags.y`.
+    key_shadow: bool,
+    /// `ENVIRONMENT`: `Frame::env.x > 0`.
+    environment: bool,
+    /// `SCENE_LIGHTS`: `Lights::count.x > 0`.
+    scene_lights: bool,
+    /// `PERSPECTIVE`: `Frame::eye.w`.
+    perspective: bool,
+}
+
+impl FrameFeatures {
+    /// The override constants the PBR fragment stage reads.
+    pub const PBR: &'static [&'static str] = &[
+        "TONE_CURVE",
+        "ENCODE_SRGB",
+        "SHADING_VIEW",
+        "KEY_SHADOW",
+        "ENVIRONMENT",
+        "SCENE_LIGHTS",
+        "PERSPECTIVE",
+    ];
+    /// The floor's.
+    pub const FLOOR: &'static [&'static str] =
+        &["TONE_CURVE", "ENCODE_SRGB", "KEY_SHADOW", "SCENE_LIGHTS"];
+    /// The sky's.
+    pub const SKY: &'static [&'static str] = &["TONE_CURVE", "ENCODE_SRGB", "PERSPECTIVE"];
+
+    /// The switches of a frame drawn with these uniforms.
+    pub fn of(frame: &GpuFrame, lights: &GpuLights) -> Self {
+        Self {
+            tone_curve: frame.modes[0],
+            view: frame.modes[1],
+            encode_srgb: frame.flags[0] == 1,
+            key_shadow: frame.flags[1] == 1,
+            environment: frame.env[0] > 0.0,
+            scene_lights: lights.count[0] > 0,
+            perspective: frame.eye[3] > 0.5,
+        }
+    }
+
+    /// The values of the override constants `names` (some of [`Self::PBR`]).
+    pub fn constants(self, names: &[&str]) -> Vec<(&'static str, f64)> {
+        let flag = |b: bool| if b { 1.0 } else { 0.0 };
+        [
+            ("TONE_CURVE", f64::from(self.tone_curve)),
+            ("ENCODE_SRGB", flag(self.encode_srgb)),
+            ("SHADING_VIEW", f64::from(self.view)),
+            ("KEY_SHADOW", flag(self.key_shadow)),
+            ("ENVIRONMENT", flag(self.environment)),
+            ("SCENE_LIGHTS", flag(self.scene_lights)),
+            ("PERSPECTIVE", flag(self.perspective)),
+        ]
+        .into_iter()
+        .filter(|(name, _)| names.contains(name))
+        .collect()
+    }
+}

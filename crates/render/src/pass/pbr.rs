@@ -1,6 +1,7 @@
 //! The PBR draws (`shaders/pbr.wgsl`): metallic-roughness shading of the skinned
 //! primitives with the frame's lights and shadow map. One pipeline per variant a model
-//! needs (culling, winding, blending), built on first use; the material bind group layout
+//! needs (culling, winding, blending, the material's layers and the frame's switches as
+//! override constants), built on first use; the material bind group layout
 //! and the default textures every upload binds in place of missing ones.
 //!
 //! ```text
@@ -11,6 +12,7 @@
 //!  record_opaque (opaque + mask) ─▶ [floor] ─▶ record_blended (back to front)
 //! ```
 
+use super::frame::FrameFeatures;
 use super::{BLEND, multisample, sampler_entry, texture_entry, uniform_entry};
 use crate::camera::Camera;
 use crate::model::{GpuModel, StaticAttributes};
@@ -69,10 +71,12 @@ struct PbrKey {
     blend: bool,
     /// The layers compiled in (override constants).
     features: crate::model::LayerFeatures,
+    /// The frame's switches compiled in (override constants).
+    frame: FrameFeatures,
 }
 
 impl PbrKey {
-    fn of(model: &GpuModel, prim: usize) -> Self {
+    fn of(model: &GpuModel, prim: usize, frame: FrameFeatures) -> Self {
         let p = &model.primitives[prim];
         let m = &model.materials[p.material];
         Self {
@@ -80,6 +84,7 @@ impl PbrKey {
             clockwise: model.instances[p.instance].mirrored,
             blend: m.alpha == AlphaMode::Blend,
             features: m.features,
+            frame,
         }
     }
 }
@@ -101,6 +106,8 @@ pub(crate) struct PbrPass {
     format: wgpu::TextureFormat,
     sample_count: u32,
     pipelines: HashMap<PbrKey, wgpu::RenderPipeline>,
+    /// The frame switches of the frame being drawn (set by [`Self::prepare`]).
+    frame: FrameFeatures,
     /// Blended primitives as (distance along the view direction, primitive), farthest first.
     blend_order: Vec<(f32, usize)>,
 }
@@ -134,12 +141,11 @@ fn pixel(
 }
 
 impl PbrPass {
-    /// Layouts and defaults for `format` targets with `sample_count` samples, and the
-    /// common pipeline (single-sided opaque) up front; group 0 is `frame_layout`.
+    /// Layouts and defaults for `format` targets with `sample_count` samples; group 0 is
+    /// `frame_layout`. Pipelines are built by [`Self::prepare`], for the frame's switches.
     pub fn new(
         device: &wgpu::Device,
         queue: &wgpu::Queue,
-        cache: Option<&wgpu::PipelineCache>,
         frame_layout: &wgpu::BindGroupLayout,
         format: wgpu::TextureFormat,
         sample_count: u32,
@@ -168,7 +174,7 @@ impl PbrPass {
             label: Some("default sampler"),
             ..Default::default()
         });
-        let mut pass = Self {
+        Self {
             material_layout,
             white,
             flat_normal,
@@ -179,25 +185,16 @@ impl PbrPass {
             sample_count,
             pipelines: HashMap::new(),
             blend_order: Vec::new(),
-        };
-        pass.ensure(
-            device,
-            cache,
-            PbrKey {
-                cull: true,
-                clockwise: false,
-                blend: false,
-                features: crate::model::LayerFeatures::default(),
-            },
-        );
-        pass
+            frame: FrameFeatures::default(),
+        }
     }
 
     fn ensure(&mut self, device: &wgpu::Device, cache: Option<&wgpu::PipelineCache>, key: PbrKey) {
         if self.pipelines.contains_key(&key) {
             return;
         }
-        let constants = key.features.constants();
+        let mut constants = key.features.constants();
+        constants.extend(key.frame.constants(FrameFeatures::PBR));
         let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("pbr pipeline"),
             layout: Some(&self.layout),
@@ -249,17 +246,19 @@ impl PbrPass {
     }
 
     /// Builds the pipelines every primitive of `model` needs (with the instance winding
-    /// of this frame's pose) and sorts its blended primitives farthest first from
-    /// `camera`, ties in primitive order.
+    /// of this frame's pose and its switches `frame`) and sorts its blended primitives
+    /// farthest first from `camera`, ties in primitive order.
     pub fn prepare(
         &mut self,
         device: &wgpu::Device,
         cache: Option<&wgpu::PipelineCache>,
         model: &GpuModel,
         camera: &Camera,
+        frame: FrameFeatures,
     ) {
+        self.frame = frame;
         for i in 0..model.primitives.len() {
-            self.ensure(device, cache, PbrKey::of(model, i));
+            self.ensure(device, cache, PbrKey::of(model, i, frame));
         }
         let fwd = (camera.target - camera.eye).normalize_or_zero();
         self.blend_order.clear();
@@ -275,7 +274,7 @@ impl PbrPass {
 
     fn draw(&self, pass: &mut wgpu::RenderPass<'_>, model: &GpuModel, i: usize) {
         let p = &model.primitives[i];
-        pass.set_pipeline(&self.pipelines[&PbrKey::of(model, i)]);
+        pass.set_pipeline(&self.pipelines[&PbrKey::of(model, i, self.frame)]);
         pass.set_bind_group(1, &model.materials[p.material].bind_group, &[]);
         pass.set_vertex_buffer(0, p.skinned.slice(..));
         pass.set_vertex_buffer(1, p.attributes.slice(..));
