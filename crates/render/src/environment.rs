@@ -228,7 +228,7 @@ impl EquirectImage {
 }
 
 /// The split-sum maps of one environment on the GPU.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub(crate) struct IblMaps {
     /// The source map with its mips (the sky pass's background).
     pub source: wgpu::TextureView,

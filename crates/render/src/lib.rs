@@ -53,7 +53,7 @@ pub use overlay::{IkChainOverlay, Overlay, OverlayLayers};
 pub use png_io::{PngError, PngImage, decode_png, encode_png, read_png, write_png};
 pub use renderer::{
     Background, BackgroundParseError, FrameSettings, RenderError, Renderer, RendererOptions,
-    default_pipeline_cache_dir,
+    auto_shadow_map_size, default_pipeline_cache_dir,
 };
 pub use shading::{
     INFLUENCE_COLORS, ShadingView, ToneMapping, WEIGHT_ERROR_COLOR, WEIGHT_OK_COLOR, WEIGHT_STOPS,

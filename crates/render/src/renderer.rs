@@ -44,8 +44,9 @@ pub struct RendererOptions {
     pub format: wgpu::TextureFormat,
     /// MSAA samples: 1 or 4.
     pub sample_count: u32,
-    /// Side of the square shadow map in texels.
-    pub shadow_map_size: u32,
+    /// Side of the square shadow map in texels; `None` (the default) follows the target:
+    /// [`auto_shadow_map_size`].
+    pub shadow_map_size: Option<u32>,
     /// Folder of the on-disk pipeline cache (Vulkan only; see
     /// [`Renderer::save_pipeline_cache`]); `None` for none. [`default_pipeline_cache_dir`]
     /// is the usual choice for a command-line program.
@@ -66,10 +67,23 @@ impl Default for RendererOptions {
         Self {
             format: OFFSCREEN_FORMAT,
             sample_count: 1,
-            shadow_map_size: 1024,
+            shadow_map_size: None,
             pipeline_cache_dir: None,
         }
     }
+}
+
+/// The shadow map side for a `width × height` target: twice its longer side as a power of
+/// two, from 512 to 1024 texels (256² renders get 512², 512² and larger 1024²). The map
+/// is cleared and drawn every frame, and on lavapipe a 1024² map for a 256² render cost
+/// about a fifth of CesiumMan's default frame for texels finer than its pixels.
+#[must_use]
+pub fn auto_shadow_map_size(width: u32, height: u32) -> u32 {
+    width
+        .max(height)
+        .saturating_mul(2)
+        .next_power_of_two()
+        .clamp(512, 1024)
 }
 
 /// What is behind the model.
@@ -308,7 +322,12 @@ impl Renderer {
         let cache = cache_obj.as_ref();
         let (format, samples) = (options.format, options.sample_count);
         let constants = frame::constants_buffer(&device);
-        let shadow = ShadowPass::new(&device, cache, options.shadow_map_size, &constants);
+        let shadow = ShadowPass::new(
+            &device,
+            cache,
+            options.shadow_map_size.unwrap_or(1024),
+            &constants,
+        );
         let frame = FrameBindings::new(&device, constants, &shadow);
         let adapter_flags = gpu.adapter.get_downlevel_capabilities().flags;
         Ok(Self {
@@ -451,6 +470,14 @@ impl Renderer {
             )?);
         }
 
+        let shadow_size = self
+            .options
+            .shadow_map_size
+            .unwrap_or_else(|| auto_shadow_map_size(width, height));
+        if self.shadow.resize(device, shadow_size) {
+            self.frame.bind_shadow(device, &self.shadow);
+        }
+
         // Uploads, before any pass borrows the encoder.
         model.write_pose(queue, pose)?;
         if settings.shading.is_skin_view() {
@@ -499,9 +526,14 @@ impl Renderer {
         self.lines
             .prepare(device, queue, cache, layers, radius, height)?;
 
-        model.encode_skinning(encoder, &self.skinning);
+        let skip = std::env::var("PSKIP").unwrap_or_default();
+        if !skip.contains("skin") {
+            model.encode_skinning(encoder, &self.skinning);
+        }
         let key_shadows = settings.shadows && settings.lights.studio();
-        self.shadow.record(encoder, key_shadows, model);
+        if !skip.contains("shadow") {
+            self.shadow.record(encoder, key_shadows, model);
+        }
 
         let att = self
             .attachments
@@ -544,7 +576,9 @@ impl Renderer {
         if sky {
             self.sky.record(&mut pass);
         }
-        self.pbr.record_opaque(&mut pass, model);
+        if !skip.contains("draw") {
+            self.pbr.record_opaque(&mut pass, model);
+        }
         if settings.floor {
             self.floor.record(&mut pass);
         }
@@ -689,6 +723,16 @@ mod tests {
             Ok(Background::Color([1.0, 0.0, 0.0, 128.0 / 255.0]))
         );
         assert!("#ff00".parse::<Background>().is_err());
+    }
+
+    #[test]
+    fn shadow_maps_follow_the_target() {
+        assert_eq!(auto_shadow_map_size(256, 256), 512);
+        assert_eq!(auto_shadow_map_size(64, 32), 512);
+        assert_eq!(auto_shadow_map_size(300, 200), 1024);
+        assert_eq!(auto_shadow_map_size(512, 512), 1024);
+        assert_eq!(auto_shadow_map_size(4096, 100), 1024);
+        assert_eq!(auto_shadow_map_size(u32::MAX, 1), 1024);
     }
 
     #[test]

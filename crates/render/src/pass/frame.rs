@@ -27,6 +27,8 @@ pub(crate) struct FrameBindings {
     buffer: wgpu::Buffer,
     lights: wgpu::Buffer,
     env_sampler: wgpu::Sampler,
+    /// The environment maps bound (empty ones without an environment).
+    env: crate::environment::IblMaps,
 }
 
 /// The constants uniform, made before the passes that bind it (the shadow pass binds it
@@ -83,6 +85,7 @@ impl FrameBindings {
             buffer,
             lights,
             env_sampler,
+            env: empty,
         }
     }
 
@@ -135,13 +138,19 @@ impl FrameBindings {
         shadow: &ShadowPass,
         env: &crate::environment::IblMaps,
     ) {
+        self.env = env.clone();
+        self.bind_shadow(device, shadow);
+    }
+
+    /// Binds `shadow`'s map (after [`ShadowPass::resize`]) from the next frame on.
+    pub fn bind_shadow(&mut self, device: &wgpu::Device, shadow: &ShadowPass) {
         self.bind_group = Self::group(
             device,
             &self.layout,
             &self.buffer,
             &self.lights,
             shadow,
-            env,
+            &self.env,
             &self.env_sampler,
         );
     }

@@ -17,6 +17,7 @@ use crate::target::DEPTH_FORMAT;
 pub(crate) struct ShadowPass {
     /// The depth map (group 0, binding 1 of the main pass).
     pub map: wgpu::TextureView,
+    size: u32,
     /// Its comparison sampler (group 0, binding 2).
     pub sampler: wgpu::Sampler,
     bind_group: wgpu::BindGroup,
@@ -72,23 +73,7 @@ impl ShadowPass {
             multiview_mask: None,
             cache,
         });
-        let map = device
-            .create_texture(&wgpu::TextureDescriptor {
-                label: Some("shadow map"),
-                size: wgpu::Extent3d {
-                    width: size.max(1),
-                    height: size.max(1),
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: DEPTH_FORMAT,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                    | wgpu::TextureUsages::TEXTURE_BINDING,
-                view_formats: &[],
-            })
-            .create_view(&Default::default());
+        let map = map_view(device, size);
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("shadow comparison sampler"),
             mag_filter: wgpu::FilterMode::Linear,
@@ -106,10 +91,23 @@ impl ShadowPass {
         });
         Self {
             map,
+            size: size.max(1),
             sampler,
             bind_group,
             pipeline,
         }
+    }
+
+    /// Replaces the map by a `size × size` one (at least 1) unless it has that size;
+    /// whether it did (group 0 must then bind the new map: `FrameBindings::bind_shadow`).
+    pub fn resize(&mut self, device: &wgpu::Device, size: u32) -> bool {
+        let size = size.max(1);
+        if size == self.size {
+            return false;
+        }
+        self.map = map_view(device, size);
+        self.size = size;
+        true
     }
 
     /// Clears the map and, when `enabled`, draws every primitive of `model` into it.
@@ -139,4 +137,24 @@ impl ShadowPass {
             }
         }
     }
+}
+
+/// A `size × size` depth map (at least 1) the shadow pass renders and group 0 samples.
+fn map_view(device: &wgpu::Device, size: u32) -> wgpu::TextureView {
+    device
+        .create_texture(&wgpu::TextureDescriptor {
+            label: Some("shadow map"),
+            size: wgpu::Extent3d {
+                width: size.max(1),
+                height: size.max(1),
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: DEPTH_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        })
+        .create_view(&Default::default())
 }

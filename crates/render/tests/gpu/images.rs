@@ -276,6 +276,71 @@ pub fn same_render_twice_is_byte_identical(gpu: &Gpu) {
     assert_eq!(pa, pb);
 }
 
+/// The shadow map follows the target (`auto_shadow_map_size`): one renderer drawing a
+/// small, a wide and the small frame again gives what fresh renderers give, so the map it
+/// replaces is rebound; a fixed size is honoured, and shadows at 512² and 1024² differ
+/// only in their edges.
+pub fn shadow_map_follows_the_target(gpu: &Gpu) {
+    let asset = crate::common::load("CesiumMan/CesiumMan.glb");
+    let (world, weights) = crate::common::clip_pose(&asset, 0, 0.7);
+    let bounds = pose_bounds(&asset, &world, &weights);
+    let pose = Pose {
+        joint_world: &world,
+        morph_weights: &weights,
+    };
+    let frame = |renderer: &mut Renderer, (w, h): (u32, u32)| {
+        let mut model = renderer.upload(&asset).unwrap();
+        let camera = Camera::framing(
+            bounds,
+            CameraPreset::ThreeQuarter,
+            Projection::default(),
+            w as f32 / h as f32,
+        );
+        let target = OffscreenTarget::new(&gpu.device, w, h).unwrap();
+        renderer
+            .render(
+                &mut model,
+                &pose,
+                &FrameSettings::new(camera, bounds),
+                &target,
+            )
+            .unwrap()
+    };
+    let fresh =
+        |options: &RendererOptions, size| frame(&mut Renderer::new(gpu, options).unwrap(), size);
+    let (small, wide) = ((SIZE, SIZE), (400, 100));
+    assert_eq!(puppetry_render::auto_shadow_map_size(SIZE, SIZE), 512);
+    assert_eq!(puppetry_render::auto_shadow_map_size(400, 100), 1024);
+    let auto = RendererOptions::default();
+    let mut one = Renderer::new(gpu, &auto).unwrap();
+    let first = frame(&mut one, small);
+    let second = frame(&mut one, wide);
+    let third = frame(&mut one, small);
+    assert!(first == third, "the small frame changed after a wide one");
+    assert!(
+        second == fresh(&auto, wide),
+        "the wide frame differs from a fresh renderer's"
+    );
+    let fixed = fresh(
+        &RendererOptions {
+            shadow_map_size: Some(1024),
+            ..RendererOptions::default()
+        },
+        small,
+    );
+    let differing = first
+        .rgba8
+        .chunks_exact(4)
+        .zip(fixed.rgba8.chunks_exact(4))
+        .filter(|(a, b)| a != b)
+        .count();
+    let total = (SIZE * SIZE) as usize;
+    assert!(
+        differing > 0 && differing * 20 < total,
+        "512² and 1024² shadow maps: {differing} of {total} pixels differ"
+    );
+}
+
 // ---- built-in scenes with known pixels ----------------------------------------------
 
 fn quad(

@@ -60,6 +60,10 @@ const CASES: &[Case] = &[
         images::same_render_twice_is_byte_identical,
     ),
     (
+        "images::shadow_map_follows_the_target",
+        images::shadow_map_follows_the_target,
+    ),
+    (
         "images::alpha_modes_and_double_sided",
         images::alpha_modes_and_double_sided,
     ),
