@@ -292,20 +292,36 @@ fn tone_map(c: vec3<f32>, exposure: f32, curve: u32) -> vec3<f32> {
     }
 }
 
-// Fraction of key light reaching a world-space point: 3x3 PCF over the shadow map.
-// Points outside the light's frustum are lit.
+// Fraction of key light reaching a world-space point: 3x3 PCF over the shadow map — the
+// mean of nine bilinear comparisons one texel apart, which weighs the 4x4 texels around
+// the point by (1 - f, 1, 1, f) along each axis (f its position between texel centres).
+// Read as four 2x2 gathers of comparisons and weighed here: the same value as the nine
+// filtered taps (up to rounding) from 16 texel reads instead of 36, which on lavapipe
+// made the floor and the lit model a quarter cheaper at 1024². Points outside the
+// light's frustum are lit.
 fn shadow_factor(map: texture_depth_2d, cmp: sampler_comparison, light_view_proj: mat4x4<f32>,
                  world: vec3<f32>, bias: f32) -> f32 {
     let clip = light_view_proj * vec4<f32>(world, 1.0);
     let ndc = clip.xyz / clip.w;
     let uv = vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5);
-    let texel = 1.0 / vec2<f32>(textureDimensions(map));
-    var lit = 0.0;
-    for (var y = -1; y <= 1; y++) {
-        for (var x = -1; x <= 1; x++) {
-            lit += textureSampleCompareLevel(map, cmp, uv + vec2<f32>(f32(x), f32(y)) * texel, ndc.z - bias);
-        }
-    }
+    let size = vec2<f32>(textureDimensions(map));
+    let p = uv * size - 0.5;
+    let base = floor(p);
+    let f = p - base;
+    let depth = ndc.z - bias;
+    // Each gather at a texel corner compares the 2x2 texels around it: x (min u, max v),
+    // y (max u, max v), z (max u, min v), w (min u, min v). Corners `base` and `base + 2`
+    // cover columns and rows base - 1 ..= base + 2.
+    let a = textureGatherCompare(map, cmp, base / size, depth);
+    let b = textureGatherCompare(map, cmp, (base + vec2<f32>(2.0, 0.0)) / size, depth);
+    let c = textureGatherCompare(map, cmp, (base + vec2<f32>(0.0, 2.0)) / size, depth);
+    let d = textureGatherCompare(map, cmp, (base + vec2<f32>(2.0)) / size, depth);
+    let g = 1.0 - f;
+    let top = a.w * g.x + a.z + b.w + b.z * f.x;
+    let upper = a.x * g.x + a.y + b.x + b.y * f.x;
+    let lower = c.w * g.x + c.z + d.w + d.z * f.x;
+    let bottom = c.x * g.x + c.y + d.x + d.y * f.x;
+    let lit = top * g.y + upper + lower + bottom * f.y;
     let inside = all(uv >= vec2<f32>(0.0)) && all(uv <= vec2<f32>(1.0)) && ndc.z <= 1.0;
     return select(1.0, lit / 9.0, inside);
 }
