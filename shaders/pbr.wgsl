@@ -653,7 +653,15 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
         let irradiance = textureSampleLevel(env_irradiance, env_sampler,
                                             equirect_uv(env_dir(n, frame.env.yz)), 0.0).rgb;
         cosine_irradiance = irradiance / PI * frame.env.x;
-        let prefiltered = radiance_from(reflect(-v, r_n), roughness);
+        // The prefiltered lobe's dominant direction: the mirror direction bent towards the
+        // normal by α = roughness² (Filament's getSpecularDominantDirection; three.js r187
+        // bends by roughness⁴). A rough lobe's energy comes from nearer the normal than the
+        // mirror direction, most of all at grazing angles, where the mirror direction
+        // dips below the horizon. Against three.js (docs/threejs-comparison.md) it took
+        // RecursiveSkeletons' rough white metal from 0.236 to 0.116 mean FLIP and every
+        // other case but the Fox closer; roughness⁴ was closer on the Fox only.
+        let dominant = normalize(mix(reflect(-v, r_n), r_n, roughness * roughness));
+        let prefiltered = radiance_from(dominant, roughness);
         // Split sum with multiple-scattering compensation (Fdez-Agüera 2019, as three.js's
         // MeshStandardMaterial): the energy single-scattering GGX loses at high roughness
         // comes back as multiply scattered light, so a white metal under uniform light

@@ -38,29 +38,29 @@ use std::process::Command;
 /// 0.02 (with `--environment`), a regression bound; the target is 0.10.
 const BOUNDS: &[(&str, f32)] = &[
     ("CesiumMan__basic", 0.025),
-    ("CesiumMan__standard", 0.12),
+    ("CesiumMan__standard", 0.109),
     ("Fox__basic", 0.017),
-    ("Fox__standard", 0.14),
+    ("Fox__standard", 0.144),
     ("DamagedHelmet__basic", 0.03),
-    ("DamagedHelmet__standard", 0.16),
+    ("DamagedHelmet__standard", 0.145),
     ("TextureTransformTest__basic", 0.010),
     ("TextureTransformTest__standard", 0.095),
     ("RecursiveSkeletons__basic", 0.016),
-    ("RecursiveSkeletons__standard", 0.26),
+    ("RecursiveSkeletons__standard", 0.136),
     ("BrainStem__basic", 0.025),
-    ("BrainStem__standard", 0.135),
+    ("BrainStem__standard", 0.114),
     ("RobotExpressive__basic", 0.023),
-    ("RobotExpressive__standard", 0.17),
+    ("RobotExpressive__standard", 0.127),
     ("MorphStressTest__basic", 0.013),
-    ("MorphStressTest__standard", 0.095),
+    ("MorphStressTest__standard", 0.089),
     ("greenman__basic", 0.03),
-    ("greenman__standard", 0.13),
+    ("greenman__standard", 0.12),
     ("NegativeScaleTest__basic", 0.012),
-    ("NegativeScaleTest__standard", 0.13),
+    ("NegativeScaleTest__standard", 0.098),
     ("MaterialLayers__basic", 0.007),
     // The transmission and volume spheres: three.js shows its transparent clear colour through
     // them (no background), puppetry the environment; docs/threejs-comparison.md.
-    ("MaterialLayers__standard", 0.334),
+    ("MaterialLayers__standard", 0.324),
 ];
 
 /// The target for `--shading base-color` against three.js `basic`: mean FLIP ≤ 0.03.

@@ -82,7 +82,8 @@ pub fn auto_shadow_map_size(width: u32, height: u32) -> u32 {
     width
         .max(height)
         .saturating_mul(2)
-        .next_power_of_two()
+        .checked_next_power_of_two()
+        .unwrap_or(u32::MAX)
         .clamp(512, 1024)
 }
 
