@@ -375,9 +375,20 @@ fn direct(s: Surface, l: vec3<f32>, radiance: vec3<f32>) -> Lit {
 // hemisphere's without an environment.
 fn radiance_from(d: vec3<f32>, roughness: f32) -> vec3<f32> {
     if (ENVIRONMENT) {
-        let lod = roughness * (frame.env.w - 1.0);
-        return textureSampleLevel(env_specular, env_sampler,
-                                  equirect_uv(env_dir(d, frame.env.yz)), lod).rgb * frame.env.x;
+        // Levels 0 … env.w − 1 hold roughness 0, 0.2, …, 0.8; roughness 1 is the irradiance
+        // map over π: for V = N the GGX lobe at α = 1 is the cosine lobe (its half-vectors
+        // are cosine-distributed, so the light directions are uniform over the sphere and
+        // weighted by n·l), and the irradiance map holds it at 32×16 where a sixth level
+        // would have been 8×4 texels (too coarse: rough metals were 12 % off three.js).
+        let uv = equirect_uv(env_dir(d, frame.env.yz));
+        let top = frame.env.w - 1.0;
+        let lod = roughness * frame.env.w;
+        var c = textureSampleLevel(env_specular, env_sampler, uv, min(lod, top)).rgb;
+        let t = clamp(lod - top, 0.0, 1.0);
+        if (t > 0.0) {
+            c = mix(c, textureSampleLevel(env_irradiance, env_sampler, uv, 0.0).rgb / PI, t);
+        }
+        return c * frame.env.x;
     }
     return mix(frame.ground_color.rgb, frame.sky_color.rgb, d.y * 0.5 + 0.5);
 }

@@ -6,7 +6,8 @@
 //!  .hdr / .exr (image crate, limits) | studio() | uniform() ─▶ EquirectImage (linear RGB, ≤ 1024×512)
 //!    ─▶ source texture + mip chain (downsample)
 //!    ─▶ irradiance   32×16: E(n) = ∫ L max(0, n·ω) dω over the level ~64×32
-//!    ─▶ specular    256×128, 6 levels: GGX prefiltered, roughness = level / 5
+//!    ─▶ specular    256×128, 5 levels: GGX prefiltered, roughness = level / 5 (0 … 0.8;
+//!                   roughness 1 reads the irradiance over π, the same lobe for V = N)
 //!    ─▶ BRDF table   64×64: F0 scale and bias over (n·v, roughness)
 //!  PBR: diffuse · E(n)/π + prefiltered(r, roughness) · (F0·A + B), × intensity, rotated
 //! ```
@@ -26,8 +27,9 @@ const SOURCE_WIDTH: u32 = 1024;
 const MAX_RADIANCE: f32 = 65000.0;
 const IRRADIANCE_SIZE: (u32, u32) = (32, 16);
 const SPECULAR_SIZE: (u32, u32) = (256, 128);
-/// Specular levels: roughness 0, 0.2, …, 1.
-pub const SPECULAR_LEVELS: u32 = 6;
+/// Prefiltered specular levels: roughness 0, 0.2, …, 0.8 (roughness 1: the irradiance map
+/// over π, see `radiance_from` in shaders/pbr.wgsl).
+pub const SPECULAR_LEVELS: u32 = 5;
 const LUT_SIZE: u32 = 64;
 const PREFILTER_SAMPLES: u32 = 256;
 const LUT_SAMPLES: u32 = 512;
@@ -485,7 +487,7 @@ impl IblMaps {
         let sharp_level = (w as f32 / SPECULAR_SIZE.0 as f32).log2().max(0.0);
         for level in 0..SPECULAR_LEVELS {
             let size = (SPECULAR_SIZE.0 >> level, SPECULAR_SIZE.1 >> level);
-            let roughness = level as f32 / (SPECULAR_LEVELS - 1) as f32;
+            let roughness = level as f32 / SPECULAR_LEVELS as f32;
             run(
                 &mut encoder,
                 &prefilter,
