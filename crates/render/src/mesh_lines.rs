@@ -10,7 +10,6 @@
 
 use crate::gpu_types::GpuVertex;
 use crate::shaders;
-use crate::target::DEPTH_FORMAT;
 use bytemuck::{Pod, Zeroable};
 
 /// `LineParams` in mesh_lines.wgsl.
@@ -152,13 +151,7 @@ impl MeshLines {
                         buffers: &[],
                     },
                     primitive: wgpu::PrimitiveState::default(),
-                    depth_stencil: Some(wgpu::DepthStencilState {
-                        format: DEPTH_FORMAT,
-                        depth_write_enabled: Some(false),
-                        depth_compare: Some(wgpu::CompareFunction::LessEqual),
-                        stencil: Default::default(),
-                        bias: Default::default(),
-                    }),
+                    depth_stencil: Some(crate::pass::depth_tested()),
                     multisample: *multisample,
                     fragment: Some(wgpu::FragmentState {
                         module: &module,

@@ -20,7 +20,7 @@ use crate::camera::{Aabb, Camera};
 use crate::device::{AdapterInfo, Gpu};
 use crate::model::{GpuModel, Pose, PoseError, UploadContext, UploadError};
 use crate::overlay::Overlay;
-use crate::pass::floor::FloorPass;
+use crate::pass::floor::BufferlessPass;
 use crate::pass::frame::FrameFeatures;
 use crate::pass::frame::{self, FrameBindings};
 use crate::pass::lines::LinesPass;
@@ -248,8 +248,8 @@ pub struct Renderer {
     frame: FrameBindings,
     shadow: ShadowPass,
     pbr: PbrPass,
-    floor: FloorPass,
-    sky: crate::pass::floor::SkyPass,
+    floor: BufferlessPass,
+    sky: BufferlessPass,
     lines: LinesPass,
     overlay: OverlayPass,
     /// Depth (and MSAA colour) of the last target size.
@@ -335,8 +335,8 @@ impl Renderer {
             skinning: SkinningPipeline::new(&device, cache),
             mipmaps: MipmapGenerator::new(&device, cache),
             pbr: PbrPass::new(&device, &queue, &frame.layout, format, samples),
-            floor: FloorPass::new(&device, &frame.layout, format, samples),
-            sky: crate::pass::floor::SkyPass::new(&device, &frame.layout, format, samples),
+            floor: BufferlessPass::floor(&device, &frame.layout, format, samples),
+            sky: BufferlessPass::sky(&device, &frame.layout, format, samples),
             lines: LinesPass::new(&device, adapter_flags, &frame.layout, format, samples),
             overlay: OverlayPass::new(&device, cache, &frame.layout, format, samples),
             frame,

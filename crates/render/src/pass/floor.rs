@@ -1,11 +1,11 @@
-//! The floor (`shaders/floor.wgsl`): a grid disc with a contact shadow at the bottom of
-//! the bounds, blended over the opaque draws. No vertex buffers: `vs_floor` makes its two
-//! triangles from the vertex index and the frame constants' `floor` and `footprint`.
+//! The passes drawn without vertex buffers ([`BufferlessPass`]): the floor
+//! (`shaders/floor.wgsl`, a grid disc with a contact shadow at the bottom of the bounds,
+//! blended over the opaque draws; `vs_floor` makes its two triangles from the vertex index
+//! and the frame constants' `floor` and `footprint`) and the sky (`shaders/sky.wgsl`).
 
 use super::frame::FrameFeatures;
-use super::{BLEND, multisample};
+use super::{BLEND, depth_tested, multisample};
 use crate::shaders;
-use crate::target::DEPTH_FORMAT;
 use std::collections::HashMap;
 
 /// A pass of one `shaders/NAME.wgsl` file drawn without vertex buffers (its vertices
@@ -13,9 +13,10 @@ use std::collections::HashMap;
 /// and the sky. One pipeline per set of frame switches ([`FrameFeatures`]: the override
 /// constants `constants` names), built on first use.
 #[derive(Debug)]
-struct BufferlessPass {
+pub(crate) struct BufferlessPass {
     name: &'static str,
     entry_points: (&'static str, &'static str),
+    vertices: u32,
     constants: &'static [&'static str],
     blend: Option<wgpu::BlendState>,
     layout: wgpu::PipelineLayout,
@@ -27,14 +28,12 @@ struct BufferlessPass {
 }
 
 impl BufferlessPass {
-    #[allow(clippy::too_many_arguments)]
+    /// `(name, vertex entry, fragment entry, vertex count)` of `shaders/NAME.wgsl`.
     fn new(
         device: &wgpu::Device,
         frame_layout: &wgpu::BindGroupLayout,
-        format: wgpu::TextureFormat,
-        sample_count: u32,
-        name: &'static str,
-        entry_points: (&'static str, &'static str),
+        (format, sample_count): (wgpu::TextureFormat, u32),
+        (name, vs, fs, vertices): (&'static str, &'static str, &'static str, u32),
         constants: &'static [&'static str],
         blend: Option<wgpu::BlendState>,
     ) -> Self {
@@ -45,7 +44,8 @@ impl BufferlessPass {
         });
         Self {
             name,
-            entry_points,
+            entry_points: (vs, fs),
+            vertices,
             constants,
             blend,
             layout,
@@ -58,7 +58,7 @@ impl BufferlessPass {
     }
 
     /// Builds the pipeline for this frame's switches unless it exists.
-    fn prepare(
+    pub fn prepare(
         &mut self,
         device: &wgpu::Device,
         cache: Option<&wgpu::PipelineCache>,
@@ -80,13 +80,7 @@ impl BufferlessPass {
                 buffers: &[],
             },
             primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(false),
-                depth_compare: Some(wgpu::CompareFunction::LessEqual),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
+            depth_stencil: Some(depth_tested()),
             multisample: multisample(self.sample_count),
             fragment: Some(wgpu::FragmentState {
                 module: &self.module,
@@ -107,98 +101,52 @@ impl BufferlessPass {
         self.pipelines.insert(frame, pipeline);
     }
 
-    /// Draws `vertices` with the pipeline [`Self::prepare`] built; group 0 must already be
-    /// bound.
-    fn record(&self, pass: &mut wgpu::RenderPass<'_>, vertices: u32) {
+    /// Draws with the pipeline [`Self::prepare`] built for this frame; group 0 must
+    /// already be bound.
+    pub fn record(&self, pass: &mut wgpu::RenderPass<'_>) {
         if let Some(pipeline) = self.pipelines.get(&self.frame) {
             pass.set_pipeline(pipeline);
-            pass.draw(0..vertices, 0..1);
+            pass.draw(0..self.vertices, 0..1);
         }
     }
 }
 
-/// The floor pass.
-#[derive(Debug)]
-pub(crate) struct FloorPass(BufferlessPass);
-
-impl FloorPass {
-    /// The pass for `format` targets with `sample_count` samples; group 0 is
-    /// `frame_layout`.
-    pub fn new(
+impl BufferlessPass {
+    /// The floor (`shaders/floor.wgsl`): a grid disc with a contact shadow at the bottom
+    /// of the bounds, blended over the opaque draws, for `format` targets with
+    /// `sample_count` samples; group 0 is `frame_layout`.
+    pub fn floor(
         device: &wgpu::Device,
         frame_layout: &wgpu::BindGroupLayout,
         format: wgpu::TextureFormat,
         sample_count: u32,
     ) -> Self {
-        Self(BufferlessPass::new(
+        Self::new(
             device,
             frame_layout,
-            format,
-            sample_count,
-            "floor",
-            ("vs_floor", "fs_floor"),
+            (format, sample_count),
+            ("floor", "vs_floor", "fs_floor", 6),
             FrameFeatures::FLOOR,
             Some(BLEND),
-        ))
+        )
     }
 
-    /// Builds the pipeline for this frame's switches.
-    pub fn prepare(
-        &mut self,
-        device: &wgpu::Device,
-        cache: Option<&wgpu::PipelineCache>,
-        frame: FrameFeatures,
-    ) {
-        self.0.prepare(device, cache, frame);
-    }
-
-    /// Draws the floor; group 0 must already be bound, and [`Self::prepare`] must have
-    /// seen this frame.
-    pub fn record(&self, pass: &mut wgpu::RenderPass<'_>) {
-        self.0.record(pass, 6);
-    }
-}
-
-/// The sky (`shaders/sky.wgsl`, `--background environment`): the environment map behind
-/// everything, drawn first at the far plane, no depth writes.
-#[derive(Debug)]
-pub(crate) struct SkyPass(BufferlessPass);
-
-impl SkyPass {
-    /// The pass for `format` targets with `sample_count` samples; group 0 is
-    /// `frame_layout`.
-    pub fn new(
+    /// The sky (`shaders/sky.wgsl`, `--background environment`): the environment map
+    /// behind everything, drawn first at the far plane.
+    pub fn sky(
         device: &wgpu::Device,
         frame_layout: &wgpu::BindGroupLayout,
         format: wgpu::TextureFormat,
         sample_count: u32,
     ) -> Self {
-        Self(BufferlessPass::new(
+        Self::new(
             device,
             frame_layout,
-            format,
-            sample_count,
-            "sky",
-            ("vs_sky", "fs_sky"),
+            (format, sample_count),
+            ("sky", "vs_sky", "fs_sky", 3),
             FrameFeatures::SKY,
             None,
-        ))
-    }
-
-    /// Builds the pipeline for this frame's switches.
-    pub fn prepare(
-        &mut self,
-        device: &wgpu::Device,
-        cache: Option<&wgpu::PipelineCache>,
-        frame: FrameFeatures,
-    ) {
-        self.0.prepare(device, cache, frame);
-    }
-
-    /// Draws the sky; group 0 must already be bound, and [`Self::prepare`] must have seen
-    /// this frame.
-    pub fn record(&self, pass: &mut wgpu::RenderPass<'_>) {
-        self.0.record(pass, 3);
+        )
     }
 }
 

@@ -47,6 +47,18 @@ pub(crate) fn multisample(count: u32) -> wgpu::MultisampleState {
     }
 }
 
+/// Depth tested (less or equal), not written: the passes drawn over the opaque geometry
+/// (floor, sky, mesh lines).
+pub(crate) fn depth_tested() -> wgpu::DepthStencilState {
+    wgpu::DepthStencilState {
+        format: crate::target::DEPTH_FORMAT,
+        depth_write_enabled: Some(false),
+        depth_compare: Some(wgpu::CompareFunction::LessEqual),
+        stencil: Default::default(),
+        bias: Default::default(),
+    }
+}
+
 /// A uniform buffer binding.
 pub(crate) fn uniform_entry(
     binding: u32,
