@@ -8,7 +8,7 @@
 // KHR_materials_* layers follow three.js r187's MeshPhysicalMaterial (the reference the
 // tests measure against): ior and specular set the dielectric's F0/F90; clearcoat is a
 // GGX layer (F0 0.04) on the geometry's or its own normal; sheen a Charlie layer with
-// three.js's energy scaling; iridescence a thin film (Belcour-Barla 2017) mixed into the
+// three.js r187's albedo fit and energy compensation; iridescence a thin film (Belcour-Barla 2017) mixed into the
 // Fresnel term; anisotropy the anisotropic GGX for lights and a bent normal for the
 // environment; transmission replaces the diffuse by what lies behind: the environment (or
 // the hemisphere) seen through the surface, refracted once and attenuated by the volume
@@ -265,14 +265,15 @@ fn vis_neubelt(n_v: f32, n_l: f32) -> f32 {
     return clamp(1.0 / (4.0 * (n_l + n_v - n_l * n_v)), 0.0, 1.0);
 }
 
-// Directional albedo of the Charlie sheen (three.js's fit of it): the share of uniform
-// light the layer reflects at n·v.
+// Directional albedo of the Charlie sheen at n·v (three.js r187's IBLSheenBRDF: a curve
+// fit of the Estevez-Kulla sheen integrated over the hemisphere): the share of uniform
+// light the layer reflects, and takes from the layers below it.
 fn sheen_albedo(n_v: f32, r: f32) -> f32 {
     let r2 = r * r;
-    let a = select(-8.48 * r2 + 14.3 * r - 9.95, -339.2 * r2 + 161.4 * r - 25.9, r < 0.25);
-    let b = select(1.97 * r2 - 3.27 * r + 0.72, 44.0 * r2 - 23.7 * r + 3.26, r < 0.25);
-    let dg = exp(a * n_v + b) + select(0.1 * (r - 0.25), 0.0, r < 0.25);
-    return clamp(dg, 0.0, 1.0);
+    let r_inv = 1.0 / (r + 0.1);
+    let a = -1.9362 + 1.0678 * r + 0.4573 * r2 - 0.8469 * r_inv;
+    let b = -0.6014 + 0.5538 * r - 0.4670 * r2 - 0.1255 * r_inv;
+    return clamp(exp(a * n_v + b), 0.0, 1.0);
 }
 
 // Thin-film iridescence (Belcour & Barla 2017, "A Practical Extension to Microfacet
@@ -357,8 +358,15 @@ fn direct(s: Surface, l: vec3<f32>, radiance: vec3<f32>) -> Lit {
     out.diffuse = (vec3<f32>(1.0) - f) * s.diffuse / PI * e;
     out.specular = f * dv * e;
     out.sheen = vec3<f32>(0.0);
-    if (SHEEN && max(s.sheen_color.r, max(s.sheen_color.g, s.sheen_color.b)) > 0.0) {
+    let sheen_max = max(s.sheen_color.r, max(s.sheen_color.g, s.sheen_color.b));
+    if (SHEEN && sheen_max > 0.0) {
         out.sheen = s.sheen_color * d_charlie(s.sheen_roughness, n_h) * vis_neubelt(n_v, n_l) * e;
+        // What the sheen reflects the layers below do not get (the larger of its albedo
+        // towards the viewer and towards the light, as three.js r187).
+        let albedo = max(sheen_albedo(n_v, s.sheen_roughness), sheen_albedo(n_l, s.sheen_roughness));
+        let comp = 1.0 - sheen_max * albedo;
+        out.diffuse *= comp;
+        out.specular *= comp;
     }
     out.clearcoat = vec3<f32>(0.0);
     if (CLEARCOAT && s.clearcoat > 0.0) {
@@ -657,7 +665,13 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
             r_n = n;
         }
     }
-    let sheen_on = SHEEN && max(s.sheen_color.r, max(s.sheen_color.g, s.sheen_color.b)) > 0.0;
+    let sheen_max = max(s.sheen_color.r, max(s.sheen_color.g, s.sheen_color.b));
+    let sheen_on = SHEEN && sheen_max > 0.0;
+    // The environment light the sheen reflects, taken from the layers below.
+    var sheen_comp = 1.0;
+    if (sheen_on) {
+        sheen_comp = 1.0 - sheen_max * sheen_albedo(n_v, s.sheen_roughness);
+    }
     // E / π: the cosine-weighted average radiance around the normal.
     var cosine_irradiance: vec3<f32>;
     if (ENVIRONMENT) {
@@ -682,13 +696,13 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
         let ems = 1.0 - (ab.x + ab.y);
         let f_avg = f0_ibl + (vec3<f32>(1.0) - f0_ibl) * (1.0 / 21.0);
         let fms_ems = ems * fss_ess * f_avg / (vec3<f32>(1.0) - ems * f_avg);
-        lit.specular += (prefiltered * fss_ess + fms_ems * cosine_irradiance) * occlusion;
-        lit.diffuse += s.diffuse * cosine_irradiance * occlusion;
+        lit.specular += (prefiltered * fss_ess + fms_ems * cosine_irradiance) * occlusion * sheen_comp;
+        lit.diffuse += s.diffuse * cosine_irradiance * occlusion * sheen_comp;
     } else {
         cosine_irradiance = mix(frame.ground_color.rgb, frame.sky_color.rgb, n.y * 0.5 + 0.5);
         let spec_ambient = s.f0 + (max(vec3<f32>(1.0 - roughness), s.f0) - s.f0) * pow(1.0 - n_v, 5.0);
-        lit.diffuse += cosine_irradiance * s.diffuse * occlusion;
-        lit.specular += cosine_irradiance * spec_ambient * (1.0 - 0.7 * roughness) * occlusion;
+        lit.diffuse += cosine_irradiance * s.diffuse * occlusion * sheen_comp;
+        lit.specular += cosine_irradiance * spec_ambient * (1.0 - 0.7 * roughness) * occlusion * sheen_comp;
     }
     if (sheen_on) {
         lit.sheen += cosine_irradiance * s.sheen_color * sheen_albedo(n_v, s.sheen_roughness) * occlusion;
@@ -724,8 +738,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
 
     var color = lit.diffuse + lit.specular + emissive;
     if (sheen_on) {
-        let m = max(s.sheen_color.r, max(s.sheen_color.g, s.sheen_color.b));
-        color = color * (1.0 - 0.157 * m) + lit.sheen;
+        color += lit.sheen;
     }
     if (CLEARCOAT && s.clearcoat > 0.0) {
         let fc = schlick(vec3<f32>(0.04), vec3<f32>(1.0), max(dot(s.cc_n, v), 0.0));

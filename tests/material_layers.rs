@@ -42,11 +42,12 @@ fn ior_specular_clearcoat_and_sheen_reflect_their_closed_forms() {
     let f0 = |ior: f32| ((ior - 1.0) / (ior + 1.0)).powi(2);
     let sheen_albedo = {
         // three.js r187's fit of the Charlie sheen's directional albedo at n·v = 1,
-        // roughness 0.5 (IBLSheenBRDF): exp(a + b) + 0.1 (r - 0.25).
+        // roughness 0.5 (IBLSheenBRDF in lights_physical_pars_fragment): exp(a + b).
         let r: f32 = 0.5;
-        let a = -8.48 * r * r + 14.3 * r - 9.95;
-        let b = 1.97 * r * r - 3.27 * r + 0.72;
-        (a + b).exp() + 0.1 * (r - 0.25)
+        let r_inv = 1.0 / (r + 0.1);
+        let a = -1.9362 + 1.0678 * r + 0.4573 * r * r - 0.8469 * r_inv;
+        let b = -0.6014 + 0.5538 * r - 0.4670 * r * r - 0.1255 * r_inv;
+        (a + b).exp()
     };
     let cases: [(&str, Value, [f32; 3]); 7] = [
         ("plain", json!({}), [l * f0(1.5); 3]),
@@ -77,11 +78,12 @@ fn ior_specular_clearcoat_and_sheen_reflect_their_closed_forms() {
             [l * 0.04 * (1.0 - 0.04) + l * 0.04; 3],
         ),
         (
-            // The base dimmed by 1 - 0.157 max(sheen colour), plus L times the albedo.
+            // The base less what the sheen reflects (1 - max(sheen colour) · albedo), plus
+            // L times the albedo.
             "sheen",
             json!({"KHR_materials_sheen": {"sheenColorFactor": [1.0, 1.0, 1.0],
                 "sheenRoughnessFactor": 0.5}}),
-            [l * 0.04 * (1.0 - 0.157) + l * sheen_albedo; 3],
+            [l * 0.04 * (1.0 - sheen_albedo) + l * sheen_albedo; 3],
         ),
     ];
     for (i, (what, ext, want)) in cases.into_iter().enumerate() {
