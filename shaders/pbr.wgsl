@@ -696,7 +696,13 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
         let ems = 1.0 - (ab.x + ab.y);
         let f_avg = f0_ibl + (vec3<f32>(1.0) - f0_ibl) * (1.0 / 21.0);
         let fms_ems = ems * fss_ess * f_avg / (vec3<f32>(1.0) - ems * f_avg);
-        lit.specular += (prefiltered * fss_ess + fms_ems * cosine_irradiance) * occlusion * sheen_comp;
+        // Occlusion darkens the environment's specular less than its diffuse where the
+        // surface is smooth and seen head-on (Lagarde & de Rousiers 2014, "Moving
+        // Frostbite to PBR"; three.js r187's computeSpecularOcclusion).
+        let geo_n_v = clamp(dot(geo_n, v), 0.0, 1.0);
+        let spec_occlusion = clamp(pow(geo_n_v + occlusion, exp2(-16.0 * roughness - 1.0))
+                                   - 1.0 + occlusion, 0.0, 1.0);
+        lit.specular += (prefiltered * fss_ess + fms_ems * cosine_irradiance) * spec_occlusion * sheen_comp;
         lit.diffuse += s.diffuse * cosine_irradiance * occlusion * sheen_comp;
     } else {
         cosine_irradiance = mix(frame.ground_color.rgb, frame.sky_color.rgb, n.y * 0.5 + 0.5);
