@@ -42,7 +42,7 @@ const BOUNDS: &[(&str, f32)] = &[
     ("Fox__basic", 0.017),
     ("Fox__standard", 0.144),
     ("DamagedHelmet__basic", 0.03),
-    ("DamagedHelmet__standard", 0.145),
+    ("DamagedHelmet__standard", 0.142),
     ("TextureTransformTest__basic", 0.010),
     ("TextureTransformTest__standard", 0.096),
     ("RecursiveSkeletons__basic", 0.016),
