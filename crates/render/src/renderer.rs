@@ -44,8 +44,8 @@ pub struct RendererOptions {
     pub format: wgpu::TextureFormat,
     /// MSAA samples: 1 or 4.
     pub sample_count: u32,
-    /// Side of the square shadow map in texels; `None` (the default) follows the target:
-    /// [`auto_shadow_map_size`].
+    /// Side of the square shadow map in texels (at most the device's largest 2D texture);
+    /// `None` (the default) follows the target: [`auto_shadow_map_size`].
     pub shadow_map_size: Option<u32>,
     /// Folder of the on-disk pipeline cache (Vulkan only; see
     /// [`Renderer::save_pipeline_cache`]); `None` for none. [`default_pipeline_cache_dir`]

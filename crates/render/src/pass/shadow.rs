@@ -25,8 +25,8 @@ pub(crate) struct ShadowPass {
 }
 
 impl ShadowPass {
-    /// A `size × size` map (at least 1) and the pipeline, reading the light matrix from
-    /// `frame_constants`.
+    /// A `size × size` map (`size` within 1 and the device's largest 2D texture) and the
+    /// pipeline, reading the light matrix from `frame_constants`.
     pub fn new(
         device: &wgpu::Device,
         cache: Option<&wgpu::PipelineCache>,
@@ -73,6 +73,7 @@ impl ShadowPass {
             multiview_mask: None,
             cache,
         });
+        let size = side(device, size);
         let map = map_view(device, size);
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("shadow comparison sampler"),
@@ -91,17 +92,18 @@ impl ShadowPass {
         });
         Self {
             map,
-            size: size.max(1),
+            size,
             sampler,
             bind_group,
             pipeline,
         }
     }
 
-    /// Replaces the map by a `size × size` one (at least 1) unless it has that size;
-    /// whether it did (group 0 must then bind the new map: `FrameBindings::bind_shadow`).
+    /// Replaces the map by a `size × size` one (clamped as in [`Self::new`]) unless it has
+    /// that size; whether it did (group 0 must then bind the new map:
+    /// `FrameBindings::bind_shadow`).
     pub fn resize(&mut self, device: &wgpu::Device, size: u32) -> bool {
-        let size = size.max(1);
+        let size = side(device, size);
         if size == self.size {
             return false;
         }
@@ -137,6 +139,12 @@ impl ShadowPass {
             }
         }
     }
+}
+
+/// `size` within 1 and the device's largest 2D texture (a fixed
+/// `RendererOptions::shadow_map_size` comes from the caller).
+fn side(device: &wgpu::Device, size: u32) -> u32 {
+    size.clamp(1, device.limits().max_texture_dimension_2d.max(1))
 }
 
 /// A `size × size` depth map (at least 1) the shadow pass renders and group 0 samples.
