@@ -401,6 +401,18 @@ fn radiance_from(d: vec3<f32>, roughness: f32) -> vec3<f32> {
     return mix(frame.ground_color.rgb, frame.sky_color.rgb, d.y * 0.5 + 0.5);
 }
 
+// The direction a GGX lobe of `roughness` about `n` reflects the most light from towards `v`:
+// the mirror direction bent towards the normal by α = roughness² (Filament's
+// getSpecularDominantDirection; three.js r187 bends by roughness⁴). A rough lobe's energy
+// comes from nearer the normal than the mirror direction, most of all at grazing angles,
+// where the mirror direction dips below the horizon. Against three.js
+// (docs/threejs-comparison.md) it took RecursiveSkeletons' rough white metal from 0.236 to
+// 0.116 mean FLIP and every other case but the Fox closer; roughness⁴ was closer on the Fox
+// only.
+fn dominant_direction(v: vec3<f32>, n: vec3<f32>, roughness: f32) -> vec3<f32> {
+    return normalize(mix(reflect(-v, n), n, roughness * roughness));
+}
+
 // The split-sum table (scale, bias) at n·v and roughness.
 fn env_brdf_at(n_v: f32, roughness: f32) -> vec2<f32> {
     // Clamped to the table's texel centres: the sampler wraps u.
@@ -678,15 +690,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
         let irradiance = textureSampleLevel(env_irradiance, env_sampler,
                                             equirect_uv(env_dir(n, frame.env.yz)), 0.0).rgb;
         cosine_irradiance = irradiance / PI * frame.env.x;
-        // The prefiltered lobe's dominant direction: the mirror direction bent towards the
-        // normal by α = roughness² (Filament's getSpecularDominantDirection; three.js r187
-        // bends by roughness⁴). A rough lobe's energy comes from nearer the normal than the
-        // mirror direction, most of all at grazing angles, where the mirror direction
-        // dips below the horizon. Against three.js (docs/threejs-comparison.md) it took
-        // RecursiveSkeletons' rough white metal from 0.236 to 0.116 mean FLIP and every
-        // other case but the Fox closer; roughness⁴ was closer on the Fox only.
-        let dominant = normalize(mix(reflect(-v, r_n), r_n, roughness * roughness));
-        let prefiltered = radiance_from(dominant, roughness);
+        let prefiltered = radiance_from(dominant_direction(v, r_n, roughness), roughness);
         // Split sum with multiple-scattering compensation (Fdez-Agüera 2019, as three.js's
         // MeshStandardMaterial): the energy single-scattering GGX loses at high roughness
         // comes back as multiply scattered light, so a white metal under uniform light
@@ -716,7 +720,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     if (CLEARCOAT && s.clearcoat > 0.0) {
         let cn_v = max(dot(s.cc_n, v), 0.0);
         let cab = env_brdf_at(cn_v, cc_roughness);
-        lit.clearcoat += radiance_from(reflect(-v, s.cc_n), cc_roughness)
+        lit.clearcoat += radiance_from(dominant_direction(v, s.cc_n, cc_roughness), cc_roughness)
             * (0.04 * cab.x + cab.y) * occlusion;
     }
     // KHR_materials_transmission (+ _volume): what lies behind replaces the diffuse.
