@@ -38,9 +38,9 @@ use std::process::Command;
 /// 0.02 (with `--environment`), a regression bound; the target is 0.10.
 const BOUNDS: &[(&str, f32)] = &[
     ("CesiumMan__basic", 0.025),
-    ("CesiumMan__standard", 0.105),
+    ("CesiumMan__standard", 0.101),
     ("Fox__basic", 0.017),
-    ("Fox__standard", 0.144),
+    ("Fox__standard", 0.14),
     ("DamagedHelmet__basic", 0.03),
     ("DamagedHelmet__standard", 0.142),
     ("TextureTransformTest__basic", 0.010),
@@ -48,15 +48,15 @@ const BOUNDS: &[(&str, f32)] = &[
     ("RecursiveSkeletons__basic", 0.016),
     ("RecursiveSkeletons__standard", 0.096),
     ("BrainStem__basic", 0.025),
-    ("BrainStem__standard", 0.11),
+    ("BrainStem__standard", 0.108),
     ("RobotExpressive__basic", 0.023),
-    ("RobotExpressive__standard", 0.122),
+    ("RobotExpressive__standard", 0.12),
     ("MorphStressTest__basic", 0.013),
-    ("MorphStressTest__standard", 0.089),
+    ("MorphStressTest__standard", 0.087),
     ("greenman__basic", 0.03),
-    ("greenman__standard", 0.12),
+    ("greenman__standard", 0.117),
     ("NegativeScaleTest__basic", 0.012),
-    ("NegativeScaleTest__standard", 0.097),
+    ("NegativeScaleTest__standard", 0.087),
     ("MaterialLayers__basic", 0.007),
     // The transmission and volume spheres: three.js shows its transparent clear colour through
     // them (no background), puppetry the environment; docs/threejs-comparison.md.

@@ -23,8 +23,10 @@ pub const MAX_ENVIRONMENT_FILE: u64 = 256 << 20;
 pub const MAX_ENVIRONMENT_SIDE: u32 = 16384;
 /// Width of the source map the GPU filters (larger images are box-averaged down to it).
 const SOURCE_WIDTH: u32 = 1024;
-/// Largest radiance kept (half-float range).
-const MAX_RADIANCE: f32 = 65000.0;
+/// Largest radiance kept: the half-float maximum, as three.js's HDRLoader clamps (the
+/// garden HDR's sun reaches 78 848; clamping it at 65 000, as before, left CesiumMan's and
+/// RobotExpressive's environment light 0.003–0.011 FLIP further from three.js's).
+const MAX_RADIANCE: f32 = 65504.0;
 const IRRADIANCE_SIZE: (u32, u32) = (32, 16);
 const SPECULAR_SIZE: (u32, u32) = (256, 128);
 /// Prefiltered specular levels: roughness 0, 0.2, …, 0.8 (roughness 1: the irradiance map
