@@ -214,6 +214,9 @@ struct Surface {
     cc_alpha: f32,
     sheen_color: vec3<f32>,
     sheen_roughness: f32,
+    // The sheen's directional albedo towards the viewer (sheen_albedo at n·v), once per
+    // pixel: every light and the environment use it.
+    sheen_albedo_v: f32,
 }
 
 // What one light or the environment adds to each layer.
@@ -363,7 +366,7 @@ fn direct(s: Surface, l: vec3<f32>, radiance: vec3<f32>) -> Lit {
         out.sheen = s.sheen_color * d_charlie(s.sheen_roughness, n_h) * vis_neubelt(n_v, n_l) * e;
         // What the sheen reflects the layers below do not get (the larger of its albedo
         // towards the viewer and towards the light, as three.js r187).
-        let albedo = max(sheen_albedo(n_v, s.sheen_roughness), sheen_albedo(n_l, s.sheen_roughness));
+        let albedo = max(s.sheen_albedo_v, sheen_albedo(n_l, s.sheen_roughness));
         let comp = 1.0 - sheen_max * albedo;
         out.diffuse *= comp;
         out.specular *= comp;
@@ -637,6 +640,10 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     // KHR_materials_sheen
     s.sheen_color = max(material.sheen.rgb * sheen_color_tex.rgb, vec3<f32>(0.0));
     s.sheen_roughness = clamp(material.sheen.w * sheen_roughness_tex.a, 0.07, 1.0);
+    s.sheen_albedo_v = 0.0;
+    if (SHEEN) {
+        s.sheen_albedo_v = sheen_albedo(s.n_v, s.sheen_roughness);
+    }
 
     var shadow = 1.0;
     if (KEY_SHADOW) {
@@ -682,7 +689,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     // The environment light the sheen reflects, taken from the layers below.
     var sheen_comp = 1.0;
     if (sheen_on) {
-        sheen_comp = 1.0 - sheen_max * sheen_albedo(n_v, s.sheen_roughness);
+        sheen_comp = 1.0 - sheen_max * s.sheen_albedo_v;
     }
     // E / π: the cosine-weighted average radiance around the normal.
     var cosine_irradiance: vec3<f32>;
@@ -715,7 +722,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
         lit.specular += cosine_irradiance * spec_ambient * (1.0 - 0.7 * roughness) * occlusion * sheen_comp;
     }
     if (sheen_on) {
-        lit.sheen += cosine_irradiance * s.sheen_color * sheen_albedo(n_v, s.sheen_roughness) * occlusion;
+        lit.sheen += cosine_irradiance * s.sheen_color * s.sheen_albedo_v * occlusion;
     }
     if (CLEARCOAT && s.clearcoat > 0.0) {
         let cn_v = max(dot(s.cc_n, v), 0.0);

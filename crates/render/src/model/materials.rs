@@ -312,6 +312,12 @@ impl LayerFeatures {
         Self(bits)
     }
 
+    /// Alpha blended (`ALPHA_MODE` 2): drawn after the opaque primitives, without depth
+    /// writes.
+    pub fn blended(self) -> bool {
+        self.0 & Self::ALPHA_BLEND != 0
+    }
+
     /// The override constants for the PBR fragment stage.
     pub fn constants(self) -> Vec<(&'static str, f64)> {
         let alpha_mode = if self.0 & Self::ALPHA_MASK != 0 {
@@ -528,8 +534,10 @@ mod tests {
         );
         let constants = LayerFeatures(bits).constants();
         assert!(constants.contains(&("ALPHA_MODE", 1.0)) && constants.contains(&("UNLIT", 1.0)));
+        assert!(!LayerFeatures(bits).blended());
         asset.materials[0].alpha_mode = AlphaMode::Blend;
         let constants = LayerFeatures(of(&asset, 0)).constants();
         assert!(constants.contains(&("ALPHA_MODE", 2.0)));
+        assert!(LayerFeatures(of(&asset, 0)).blended());
     }
 }

@@ -266,7 +266,7 @@ pub(crate) fn constants(
 /// the two cannot disagree. lavapipe executes both sides of a branch on a uniform (and
 /// every case of a switch), and respecialises a shader whose branches read a uniform
 /// each time it is bound; a pipeline per set of switches (one set per run, in practice)
-/// avoids both. Measured on CesiumMan's default frame: see `docs/ARCHITECTURE.md`.
+/// avoids both. Measured on CesiumMan's default frame: README, "Performance".
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub(crate) struct FrameFeatures {
     /// `TONE_CURVE`: `Frame::modes.x`.

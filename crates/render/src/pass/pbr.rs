@@ -15,7 +15,7 @@
 use super::frame::FrameFeatures;
 use super::{BLEND, multisample, sampler_entry, texture_entry, uniform_entry};
 use crate::camera::Camera;
-use crate::model::{GpuModel, StaticAttributes};
+use crate::model::{GpuModel, LayerFeatures, StaticAttributes};
 use crate::shaders;
 use crate::target::DEPTH_FORMAT;
 use puppetry_gltf::AlphaMode;
@@ -67,10 +67,9 @@ struct PbrKey {
     cull: bool,
     /// Clockwise front faces (a mirroring instance matrix).
     clockwise: bool,
-    /// Alpha blended, no depth writes.
-    blend: bool,
-    /// The layers compiled in (override constants).
-    features: crate::model::LayerFeatures,
+    /// The layers compiled in (override constants); also whether the material is alpha
+    /// blended (no depth writes, [`LayerFeatures::blended`]).
+    features: LayerFeatures,
     /// The frame's switches compiled in (override constants).
     frame: FrameFeatures,
 }
@@ -82,7 +81,6 @@ impl PbrKey {
         Self {
             cull: !m.double_sided,
             clockwise: model.instances[p.instance].mirrored,
-            blend: m.alpha == AlphaMode::Blend,
             features: m.features,
             frame,
         }
@@ -220,7 +218,7 @@ impl PbrPass {
             },
             depth_stencil: Some(wgpu::DepthStencilState {
                 format: DEPTH_FORMAT,
-                depth_write_enabled: Some(!key.blend),
+                depth_write_enabled: Some(!key.features.blended()),
                 depth_compare: Some(wgpu::CompareFunction::Less),
                 stencil: Default::default(),
                 bias: Default::default(),
@@ -235,7 +233,7 @@ impl PbrPass {
                 },
                 targets: &[Some(wgpu::ColorTargetState {
                     format: self.format,
-                    blend: key.blend.then_some(BLEND),
+                    blend: key.features.blended().then_some(BLEND),
                     write_mask: wgpu::ColorWrites::ALL,
                 })],
             }),
