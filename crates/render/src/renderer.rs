@@ -527,14 +527,9 @@ impl Renderer {
         self.lines
             .prepare(device, queue, cache, layers, radius, height)?;
 
-        let skip = std::env::var("PSKIP").unwrap_or_default();
-        if !skip.contains("skin") {
-            model.encode_skinning(encoder, &self.skinning);
-        }
+        model.encode_skinning(encoder, &self.skinning);
         let key_shadows = settings.shadows && settings.lights.studio();
-        if !skip.contains("shadow") {
-            self.shadow.record(encoder, key_shadows, model);
-        }
+        self.shadow.record(encoder, key_shadows, model);
 
         let att = self
             .attachments
@@ -577,9 +572,7 @@ impl Renderer {
         if sky {
             self.sky.record(&mut pass);
         }
-        if !skip.contains("draw") {
-            self.pbr.record_opaque(&mut pass, model);
-        }
+        self.pbr.record_opaque(&mut pass, model);
         if settings.floor {
             self.floor.record(&mut pass);
         }
