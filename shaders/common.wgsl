@@ -279,6 +279,10 @@ fn tonemap_agx(c: vec3<f32>) -> vec3<f32> {
 // case of a switch on a uniform, so each pixel paid for all five curves.
 override TONE_CURVE: u32 = 0u;
 override ENCODE_SRGB: bool = false;
+// The pass draws the scene behind transmissive surfaces (crates/render/src/pass/behind.rs)
+// into a half-float target: linear radiance as is, without exposure, tone curve, clipping
+// or encoding (three.js r187 renders its transmission target with NoToneMapping).
+override HDR_OUTPUT: bool = false;
 
 // The tone curve `curve` after `exposure`.
 fn tone_map(c: vec3<f32>, exposure: f32, curve: u32) -> vec3<f32> {
@@ -329,11 +333,17 @@ fn shadow_factor(map: texture_depth_2d, cmp: sampler_comparison, light_view_proj
 // Final colour for the target: exposed and tone mapped, and sRGB-encoded here when the
 // target format does not do it.
 fn output_color(linear: vec3<f32>, frame: Frame) -> vec3<f32> {
+    if (HDR_OUTPUT) {
+        return max(linear, vec3<f32>(0.0));
+    }
     return output_unmapped(tone_map(linear, frame.floor.w, TONE_CURVE), frame);
 }
 
 // A linear colour for the target without exposure or tone curve, clipped to 0..=1.
 fn output_unmapped(linear: vec3<f32>, frame: Frame) -> vec3<f32> {
+    if (HDR_OUTPUT) {
+        return max(linear, vec3<f32>(0.0));
+    }
     let c = saturate(linear);
     if (ENCODE_SRGB) {
         return linear_to_srgb(c);

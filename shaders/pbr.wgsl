@@ -10,10 +10,12 @@
 // GGX layer (F0 0.04) on the geometry's or its own normal; sheen a Charlie layer with
 // three.js r187's albedo fit and energy compensation; iridescence a thin film (Belcour-Barla 2017) mixed into the
 // Fresnel term; anisotropy the anisotropic GGX for lights and a bent normal for the
-// environment; transmission replaces the diffuse by what lies behind: the environment (or
-// the hemisphere) seen through the surface, refracted once and attenuated by the volume
-// (KHR_materials_volume: Beer-Lambert over the thickness), not other objects of the scene
-// (there is no transmission pass). Or one
+// environment; transmission replaces the diffuse by what lies behind: the opaque scene
+// (model, floor, sky or background) drawn before into `behind` (group 0 binding 9,
+// crates/render/src/pass/behind.rs), read where the ray refracted once through the
+// volume's thickness leaves it (thin-walled without a thickness), blurred by the
+// roughness, attenuated by the volume (KHR_materials_volume: Beer-Lambert over the
+// thickness), as three.js r187's transmission pass. Or one
 // debug view (Frame::modes.y, ShadingView::shader_code) instead of the lighting; the skin
 // views read the per-vertex skin data (weight of the shown joint, influence count, error
 // flag) that crates/render/src/model/diagnostics.rs writes from the skinning inputs.
@@ -29,6 +31,10 @@
 @group(0) @binding(5) var env_specular: texture_2d<f32>;
 @group(0) @binding(6) var env_brdf: texture_2d<f32>;
 @group(0) @binding(7) var env_sampler: sampler;
+// The opaque scene behind transmissive surfaces (premultiplied linear radiance, full mip
+// chain; 1x1 transparent when the model has none) and its clamping sampler.
+@group(0) @binding(9) var behind: texture_2d<f32>;
+@group(0) @binding(10) var behind_sampler: sampler;
 
 // The layers this pipeline runs (crates/render/src/model/materials.rs, LayerFeatures): a
 // material without a layer gets a pipeline without its code, which lavapipe would otherwise
@@ -735,22 +741,28 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     if (TRANSMISSION && transmission > 0.0) {
         let ior = material.ior.y;
         let thickness = material.transmission.y * thickness_tex.g;
-        var through = -v;
+        // Where the ray refracted at this surface leaves the volume (thickness in world
+        // units: the node's scale is not applied), on the target.
+        var exit = in.world;
         if (thickness > 0.0) {
-            through = normalize_or_zero(refract(-v, n, 1.0 / ior));
-            if (dot(through, through) == 0.0) {
-                through = -v;
-            }
+            exit += normalize_or_zero(refract(-v, n, 1.0 / ior)) * thickness;
         }
+        let clip = frame.view_proj * vec4<f32>(exit, 1.0);
+        let ndc = clip.xy / max(abs(clip.w), 1e-6) * sign(clip.w);
+        let uv = vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5);
         let t_roughness = roughness * clamp(ior * 2.0 - 2.0, 0.0, 1.0);
-        var transmittance = vec3<f32>(1.0);
+        let seen = textureSampleLevel(behind, behind_sampler, uv,
+                                      log2(frame.viewport.x) * t_roughness);
+        var transmittance = base.rgb * (1.0 - metallic);
         if (material.transmission.z > 0.0 && thickness > 0.0) {
-            transmittance = pow(max(material.attenuation.rgb, vec3<f32>(1e-6)),
-                                vec3<f32>(thickness / material.transmission.z));
+            transmittance *= pow(max(material.attenuation.rgb, vec3<f32>(1e-6)),
+                                 vec3<f32>(thickness / material.transmission.z));
         }
-        let behind = radiance_from(through, t_roughness) * transmittance * base.rgb;
-        let transmitted = (vec3<f32>(1.0) - fss_ess) * behind * (1.0 - metallic);
+        let transmitted = (vec3<f32>(1.0) - fss_ess) * seen.rgb * transmittance;
         lit.diffuse = mix(lit.diffuse, transmitted, transmission);
+        // The less gets through, the more the surface covers a transparent background.
+        let through = (transmittance.r + transmittance.g + transmittance.b) / 3.0;
+        alpha *= mix(1.0, 1.0 - (1.0 - seen.a) * through, transmission);
     }
 
     var color = lit.diffuse + lit.specular + emissive;

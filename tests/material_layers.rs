@@ -1,8 +1,9 @@
 //! The KHR_materials_* layers (issue 14) through the built binary, on quads the test writes,
 //! against closed forms and an independent reference: under a uniform environment of
 //! radiance L the centre of a quad seen head-on reflects F0 · L, so IOR, specular and
-//! clearcoat give known numbers; transmission shows the half of a two-tone environment that
-//! lies behind the quad, tinted by the volume's Beer-Lambert attenuation; iridescence
+//! clearcoat give known numbers; transmission shows the half of a two-tone sky that lies
+//! behind the quad, tinted by the volume's Beer-Lambert attenuation, and an opaque quad
+//! behind it; iridescence
 //! matches thin-film interference (the Airy sum integrated over the CIE 1931 observer,
 //! computed here independently of the shader's Fourier-space model); anisotropy stretches a
 //! point light's highlight along its direction. Needs a GPU adapter (lavapipe in CI) and
@@ -97,12 +98,18 @@ fn ior_specular_clearcoat_and_sheen_reflect_their_closed_forms() {
 }
 
 #[test]
-fn transmission_shows_the_environment_behind_attenuated_by_the_volume() {
+fn transmission_shows_the_sky_behind_attenuated_by_the_volume() {
     let dir = temp("transmission");
     // Bright (0.5) where u < 0.5, towards -Z, behind the quad; dark towards the camera.
+    // Shown as the background, so that the scene behind the quad is that sky.
     let halves = dir.join("halves.hdr");
     write_halves_hdr(&halves);
-    let env = ["--environment", halves.to_str().expect("utf-8")];
+    let env = [
+        "--environment",
+        halves.to_str().expect("utf-8"),
+        "--background",
+        "environment",
+    ];
     let white = |extensions: Value| {
         json!({"pbrMetallicRoughness": {"baseColorFactor": [1.0, 1.0, 1.0, 1.0],
             "metallicFactor": 0.0, "roughnessFactor": 0.0}, "extensions": extensions})
@@ -166,6 +173,131 @@ fn transmission_shows_the_environment_behind_attenuated_by_the_volume() {
     let right = linear(img.get_pixel(20, 16)[0]);
     assert!(left < 0.01, "opaque half: {left}");
     assert!((right - through).abs() < 0.01, "transmitting half: {right}");
+}
+
+/// Two quads facing +Z: `front` (1 m, at z = 0) before an opaque red one twice its size
+/// half a metre behind it.
+fn glass_before_red(path: &Path, front: Value) {
+    let (mut doc, bin) = quad_doc(&bin_name(path), front);
+    doc["scenes"] = json!([{"nodes": [0, 1]}]);
+    doc["nodes"] = json!([{"mesh": 0},
+        {"mesh": 1, "translation": [0.0, 0.0, -0.5], "scale": [2.0, 2.0, 1.0]}]);
+    let primitive = doc["meshes"][0]["primitives"][0].clone();
+    let mut red = primitive;
+    red["material"] = json!(1);
+    doc["meshes"] = json!([doc["meshes"][0].clone(), {"primitives": [red]}]);
+    doc["materials"] = json!([doc["materials"][0].clone(),
+        {"pbrMetallicRoughness": {"baseColorFactor": [1.0, 0.0, 0.0, 1.0],
+            "metallicFactor": 0.0, "roughnessFactor": 1.0}}]);
+    write_gltf(path, &doc, &bin);
+}
+
+#[test]
+fn transmission_shows_the_objects_behind() {
+    let dir = temp("transmission_objects");
+    let grey = dir.join("grey.hdr");
+    write_hdr(&grey, 8, 4, [128, 128, 128, 128]); // uniform radiance 0.5
+    let env = ["--environment", grey.to_str().expect("utf-8")];
+    let glass = |extensions: Value| {
+        json!({"pbrMetallicRoughness": {"baseColorFactor": [1.0, 1.0, 1.0, 1.0],
+            "metallicFactor": 0.0, "roughnessFactor": 0.0}, "extensions": extensions})
+    };
+    // The red quad seen directly (a corner the glass does not cover) and through the glass
+    // (the centre): the same red, less the glass's reflectance (F0 0.04 at normal incidence),
+    // plus the grey environment that reflectance mirrors.
+    let render = |name: &str, front: Value| -> image::RgbaImage {
+        let model = dir.join(format!("{name}.gltf"));
+        glass_before_red(&model, front);
+        let png = dir.join(format!("{name}.png"));
+        centre(&model, &env, &png);
+        image::open(&png).expect("png").to_rgba8()
+    };
+    let lin = |p: &image::Rgba<u8>| [0, 1, 2].map(|c| linear(p[c]));
+    let img = render(
+        "clear",
+        glass(json!({"KHR_materials_transmission": {"transmissionFactor": 1.0}})),
+    );
+    let direct = lin(img.get_pixel(6, 16));
+    assert!(
+        direct[0] > 0.3 && direct[1] < 0.05,
+        "the red quad seen directly: {direct:?}"
+    );
+    let through = lin(img.get_pixel(16, 16));
+    near(
+        through,
+        [
+            direct[0] * 0.96 + 0.02,
+            direct[1] * 0.96 + 0.02,
+            direct[2] * 0.96 + 0.02,
+        ],
+        0.02,
+        "red through clear glass",
+    );
+    // An opaque quad in its place hides the red: white under the grey environment.
+    let img = render("opaque", glass(json!({})));
+    let hidden = lin(img.get_pixel(16, 16));
+    assert!(
+        hidden[1] > 0.3 && (hidden[0] - hidden[1]).abs() < 0.05,
+        "an opaque white quad in front: {hidden:?}"
+    );
+    // A volume whose attenuation keeps red (Beer-Lambert: 0.5^(1 / 0.5) = 0.25 in green
+    // and blue, which there is none of behind): the red comes through unchanged.
+    let img = render(
+        "volume",
+        glass(
+            json!({"KHR_materials_transmission": {"transmissionFactor": 1.0},
+            "KHR_materials_volume": {"thicknessFactor": 0.1, "attenuationDistance": 0.05,
+                "attenuationColor": [1.0, 0.5, 0.5]}}),
+        ),
+    );
+    near(
+        lin(img.get_pixel(16, 16)),
+        through,
+        0.02,
+        "red through a red-keeping volume",
+    );
+    // One that takes red out: the quad behind goes dark.
+    let img = render(
+        "green volume",
+        glass(
+            json!({"KHR_materials_transmission": {"transmissionFactor": 1.0},
+            "KHR_materials_volume": {"thicknessFactor": 0.1, "attenuationDistance": 0.05,
+                "attenuationColor": [0.2, 1.0, 1.0]}}),
+        ),
+    );
+    let dark = lin(img.get_pixel(16, 16));
+    assert!(
+        dark[0] < through[0] * 0.1 + 0.03,
+        "red through a volume that absorbs it (0.2^2 = 0.04): {dark:?} vs {through:?}"
+    );
+}
+
+#[test]
+fn clear_glass_over_a_transparent_background_is_half_transparent_white() {
+    // As three.js r187 clears its transmission target: white at half coverage.
+    let dir = temp("transmission_transparent");
+    let grey = dir.join("grey.hdr");
+    write_hdr(&grey, 8, 4, [128, 128, 128, 128]);
+    let model = dir.join("glass.gltf");
+    quad_with(
+        &model,
+        json!({"pbrMetallicRoughness": {"baseColorFactor": [1.0, 1.0, 1.0, 1.0],
+            "metallicFactor": 0.0, "roughnessFactor": 0.0},
+            "extensions": {"KHR_materials_transmission": {"transmissionFactor": 1.0}}}),
+    );
+    let png = dir.join("glass.png");
+    let env = grey.to_str().expect("utf-8");
+    centre(
+        &model,
+        &["--environment", env, "--background", "transparent"],
+        &png,
+    );
+    let p = *image::open(&png).expect("png").to_rgba8().get_pixel(16, 16);
+    assert!((120..=136).contains(&p[3]), "alpha {p:?}");
+    // (1 - F0) · 0.5 premultiplied white plus the mirrored grey (0.04 · 0.5) is 0.5 linear,
+    // sRGB 188, over alpha one half: white once unpremultiplied (from the 8-bit sRGB bytes,
+    // as a browser reads three.js's canvas: its fixture has (255, 255, 255, 128) there).
+    assert_eq!(&p.0[..3], &[255, 255, 255], "colour {p:?}");
 }
 
 /// CIE 1931 colour matching functions (x̄, ȳ, z̄) at `nm`: the multi-lobe Gaussian fit of

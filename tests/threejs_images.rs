@@ -58,9 +58,7 @@ const BOUNDS: &[(&str, f32)] = &[
     ("NegativeScaleTest__basic", 0.012),
     ("NegativeScaleTest__standard", 0.087),
     ("MaterialLayers__basic", 0.007),
-    // The transmission and volume spheres: three.js shows its transparent clear colour through
-    // them (no background), puppetry the environment; docs/threejs-comparison.md.
-    ("MaterialLayers__standard", 0.31),
+    ("MaterialLayers__standard", 0.107),
 ];
 
 /// The target for `--shading base-color` against three.js `basic`: mean FLIP ≤ 0.03.

@@ -20,6 +20,7 @@ use crate::camera::{Aabb, Camera};
 use crate::device::{AdapterInfo, Gpu};
 use crate::model::{GpuModel, Pose, PoseError, UploadContext, UploadError};
 use crate::overlay::Overlay;
+use crate::pass::behind::Behind;
 use crate::pass::floor::BufferlessPass;
 use crate::pass::frame::FrameFeatures;
 use crate::pass::frame::{self, FrameBindings};
@@ -245,6 +246,8 @@ pub struct Renderer {
     cache_file: Option<PathBuf>,
     skinning: SkinningPipeline,
     mipmaps: MipmapGenerator,
+    /// The scene behind transmissive surfaces, while the model drawn has one.
+    behind: Option<Behind>,
     frame: FrameBindings,
     shadow: ShadowPass,
     pbr: PbrPass,
@@ -290,7 +293,7 @@ fn srgb_to_linear(c: f32) -> f32 {
 
 /// The main pass's clear colour (linear; the target's sRGB encoding or the shader's
 /// brings it back to the bytes asked for).
-fn clear_color(background: Background) -> wgpu::Color {
+pub(crate) fn clear_color(background: Background) -> wgpu::Color {
     match background {
         Background::Color(c) => wgpu::Color {
             r: f64::from(srgb_to_linear(c[0])),
@@ -334,6 +337,7 @@ impl Renderer {
         Ok(Self {
             skinning: SkinningPipeline::new(&device, cache),
             mipmaps: MipmapGenerator::new(&device, cache),
+            behind: None,
             pbr: PbrPass::new(&device, &queue, &frame.layout, format, samples),
             floor: BufferlessPass::floor(&device, &frame.layout, format, samples),
             sky: BufferlessPass::sky(&device, &frame.layout, format, samples),
@@ -522,6 +526,25 @@ impl Renderer {
         if settings.floor {
             self.floor.prepare(device, cache, features);
         }
+        // The scene behind transmissive surfaces: drawn only for a lit model that has one.
+        if settings.shading == ShadingView::Lit && crate::pass::pbr::has_transmission(model) {
+            if !self.behind.as_ref().is_some_and(|b| b.fits(width, height)) {
+                let behind = Behind::new(device, &self.mipmaps, width, height);
+                self.frame
+                    .bind_behind(device, &self.shadow, Some(&behind.view));
+                self.behind = Some(behind);
+            }
+            let behind = features.behind();
+            self.pbr.prepare_behind(device, cache, model, behind);
+            if sky {
+                self.sky.prepare_behind(device, cache, behind);
+            }
+            if settings.floor {
+                self.floor.prepare_behind(device, cache, behind);
+            }
+        } else if self.behind.take().is_some() {
+            self.frame.bind_behind(device, &self.shadow, None);
+        }
         let layers = settings.overlay.layers;
         let radius = settings.bounds.or_unit().radius();
         self.lines
@@ -530,6 +553,19 @@ impl Renderer {
         model.encode_skinning(encoder, &self.skinning);
         let key_shadows = settings.shadows && settings.lights.studio();
         self.shadow.record(encoder, key_shadows, model);
+        if let Some(behind) = &self.behind {
+            let mut pass = behind.begin(encoder, crate::pass::behind::clear(settings.background));
+            pass.set_bind_group(0, &self.frame.behind_pass_group, &[]);
+            if sky {
+                self.sky.record_behind(&mut pass);
+            }
+            self.pbr.record_behind(&mut pass, model);
+            if settings.floor {
+                self.floor.record_behind(&mut pass);
+            }
+            drop(pass);
+            behind.record_mips(encoder, &self.mipmaps);
+        }
 
         let att = self
             .attachments

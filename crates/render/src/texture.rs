@@ -11,13 +11,15 @@ pub fn mip_level_count(width: u32, height: u32) -> u32 {
     32 - width.max(height).max(1).leading_zeros()
 }
 
-/// Downsampling pipelines, one per colour format used by material textures.
+/// Downsampling pipelines, one per colour format used by material textures, and one for
+/// the half-float scene behind transmissive surfaces.
 #[derive(Debug)]
 pub(crate) struct MipmapGenerator {
     layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,
     srgb: wgpu::RenderPipeline,
     linear: wgpu::RenderPipeline,
+    hdr: wgpu::RenderPipeline,
 }
 
 impl MipmapGenerator {
@@ -70,6 +72,7 @@ impl MipmapGenerator {
                 "mipmap pipeline (sRGB)",
             ),
             linear: make(wgpu::TextureFormat::Rgba8Unorm, "mipmap pipeline (linear)"),
+            hdr: make(crate::pass::behind::FORMAT, "mipmap pipeline (half float)"),
             layout,
             sampler,
         }
@@ -126,17 +129,31 @@ impl MipmapGenerator {
             let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("mipmap generation"),
             });
-            let view_of = |level: u32| {
-                texture.create_view(&wgpu::TextureViewDescriptor {
-                    label: Some("mip level"),
-                    base_mip_level: level,
-                    mip_level_count: Some(1),
-                    ..Default::default()
-                })
-            };
-            for level in 1..levels {
+            self.record(&mut enc, pipeline, &self.levels(device, &texture, levels));
+            queue.submit([enc.finish()]);
+        }
+        texture.create_view(&wgpu::TextureViewDescriptor::default())
+    }
+
+    /// For each level of `texture` below the first (of `levels`): the bind group that
+    /// samples the level above, and the level's view to draw into.
+    pub fn levels(
+        &self,
+        device: &wgpu::Device,
+        texture: &wgpu::Texture,
+        levels: u32,
+    ) -> Vec<(wgpu::BindGroup, wgpu::TextureView)> {
+        let view_of = |level: u32| {
+            texture.create_view(&wgpu::TextureViewDescriptor {
+                label: Some("mip level"),
+                base_mip_level: level,
+                mip_level_count: Some(1),
+                ..Default::default()
+            })
+        };
+        (1..levels)
+            .map(|level| {
                 let src = view_of(level - 1);
-                let dst = view_of(level);
                 let bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
                     label: Some("mipmap bind group"),
                     layout: &self.layout,
@@ -151,29 +168,48 @@ impl MipmapGenerator {
                         },
                     ],
                 });
-                let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                    label: Some("mipmap level"),
-                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                        view: &dst,
-                        depth_slice: None,
-                        resolve_target: None,
-                        ops: wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
-                            store: wgpu::StoreOp::Store,
-                        },
-                    })],
-                    depth_stencil_attachment: None,
-                    timestamp_writes: None,
-                    occlusion_query_set: None,
-                    multiview_mask: None,
-                });
-                pass.set_pipeline(pipeline);
-                pass.set_bind_group(0, &bg, &[]);
-                pass.draw(0..3, 0..1);
-            }
-            queue.submit([enc.finish()]);
+                (bg, view_of(level))
+            })
+            .collect()
+    }
+
+    /// Records the downsampling of every level in `levels` (from [`Self::levels`]) of a
+    /// half-float texture (the scene behind transmissive surfaces).
+    pub fn record_hdr(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        levels: &[(wgpu::BindGroup, wgpu::TextureView)],
+    ) {
+        self.record(encoder, &self.hdr, levels);
+    }
+
+    fn record(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        pipeline: &wgpu::RenderPipeline,
+        levels: &[(wgpu::BindGroup, wgpu::TextureView)],
+    ) {
+        for (bg, dst) in levels {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("mipmap level"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: dst,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, bg, &[]);
+            pass.draw(0..3, 0..1);
         }
-        texture.create_view(&wgpu::TextureViewDescriptor::default())
     }
 }
 

@@ -318,6 +318,12 @@ impl LayerFeatures {
         self.0 & Self::ALPHA_BLEND != 0
     }
 
+    /// Has a transmission layer: drawn over the scene behind (`crate::pass::behind`), and
+    /// not into it.
+    pub fn transmissive(self) -> bool {
+        self.0 & Self::TRANSMISSION != 0
+    }
+
     /// The override constants for the PBR fragment stage.
     pub fn constants(self) -> Vec<(&'static str, f64)> {
         let alpha_mode = if self.0 & Self::ALPHA_MASK != 0 {

@@ -25,6 +25,7 @@ pub(crate) struct BufferlessPass {
     sample_count: u32,
     pipelines: HashMap<FrameFeatures, wgpu::RenderPipeline>,
     frame: FrameFeatures,
+    behind: FrameFeatures,
 }
 
 impl BufferlessPass {
@@ -54,10 +55,12 @@ impl BufferlessPass {
             sample_count,
             pipelines: HashMap::new(),
             frame: FrameFeatures::default(),
+            behind: FrameFeatures::default(),
         }
     }
 
-    /// Builds the pipeline for this frame's switches unless it exists.
+    /// Builds the pipeline for this frame's switches unless it exists; [`Self::record`]
+    /// draws with it.
     pub fn prepare(
         &mut self,
         device: &wgpu::Device,
@@ -65,11 +68,39 @@ impl BufferlessPass {
         frame: FrameFeatures,
     ) {
         self.frame = frame;
+        self.ensure(device, cache, frame);
+    }
+
+    /// Builds the pipeline for the switches of the scene behind transmissive surfaces
+    /// ([`FrameFeatures::behind`]) unless it exists; [`Self::record_behind`] draws with
+    /// it.
+    pub fn prepare_behind(
+        &mut self,
+        device: &wgpu::Device,
+        cache: Option<&wgpu::PipelineCache>,
+        frame: FrameFeatures,
+    ) {
+        self.behind = frame;
+        self.ensure(device, cache, frame);
+    }
+
+    fn ensure(
+        &mut self,
+        device: &wgpu::Device,
+        cache: Option<&wgpu::PipelineCache>,
+        frame: FrameFeatures,
+    ) {
         if self.pipelines.contains_key(&frame) {
             return;
         }
         let constants = frame.constants(self.constants);
         let (vs, fs) = self.entry_points;
+        // The scene behind transmissive surfaces has a half-float target of its own.
+        let (format, samples) = if frame.hdr() {
+            (super::behind::FORMAT, 1)
+        } else {
+            (self.format, self.sample_count)
+        };
         let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some(self.name),
             layout: Some(&self.layout),
@@ -81,7 +112,7 @@ impl BufferlessPass {
             },
             primitive: wgpu::PrimitiveState::default(),
             depth_stencil: Some(depth_tested()),
-            multisample: multisample(self.sample_count),
+            multisample: multisample(samples),
             fragment: Some(wgpu::FragmentState {
                 module: &self.module,
                 entry_point: Some(fs),
@@ -90,7 +121,7 @@ impl BufferlessPass {
                     ..Default::default()
                 },
                 targets: &[Some(wgpu::ColorTargetState {
-                    format: self.format,
+                    format,
                     blend: self.blend,
                     write_mask: wgpu::ColorWrites::ALL,
                 })],
@@ -104,7 +135,17 @@ impl BufferlessPass {
     /// Draws with the pipeline [`Self::prepare`] built for this frame; group 0 must
     /// already be bound.
     pub fn record(&self, pass: &mut wgpu::RenderPass<'_>) {
-        if let Some(pipeline) = self.pipelines.get(&self.frame) {
+        self.record_with(pass, self.frame);
+    }
+
+    /// Draws into the scene behind transmissive surfaces with the pipeline
+    /// [`Self::prepare_behind`] built; group 0 must already be bound.
+    pub fn record_behind(&self, pass: &mut wgpu::RenderPass<'_>) {
+        self.record_with(pass, self.behind);
+    }
+
+    fn record_with(&self, pass: &mut wgpu::RenderPass<'_>, frame: FrameFeatures) {
+        if let Some(pipeline) = self.pipelines.get(&frame) {
             pass.set_pipeline(pipeline);
             pass.draw(0..self.vertices, 0..1);
         }

@@ -7,7 +7,8 @@
 //!  FrameSettings + target size ─▶ constants() ─▶ GpuFrame ─▶ write() ─▶ uniform
 //!  LightRig + placed lights + pose ─▶ lights::gpu_lights ─▶ GpuLights ─▶ write_lights()
 //!  group 0 = { uniform, shadow map (depth), comparison sampler, lights uniform,
-//!              environment irradiance, specular, BRDF table, their sampler, source }
+//!              environment irradiance, specular, BRDF table, their sampler, source,
+//!              the scene behind transmissive surfaces (super::behind), its sampler }
 //! ```
 
 use super::floor::grid_cell;
@@ -24,15 +25,22 @@ pub(crate) struct FrameBindings {
     /// Group 0's layout, shared by the PBR, floor, mesh-line and overlay pipelines.
     pub layout: wgpu::BindGroupLayout,
     pub bind_group: wgpu::BindGroup,
+    /// Group 0 for the pass drawing the scene behind transmissive surfaces
+    /// ([`super::behind`]): its target cannot be sampled while drawn into, so the empty
+    /// texture is bound in its place.
+    pub behind_pass_group: wgpu::BindGroup,
     buffer: wgpu::Buffer,
     lights: wgpu::Buffer,
     env_sampler: wgpu::Sampler,
     /// The environment maps bound (empty ones without an environment).
     env: crate::environment::IblMaps,
+    /// The scene behind transmissive surfaces as bound (`empty_behind` when none).
+    behind: wgpu::TextureView,
+    /// 1×1 transparent.
+    empty_behind: wgpu::TextureView,
+    behind_sampler: wgpu::Sampler,
 }
 
-/// The constants uniform, made before the passes that bind it (the shadow pass binds it
-/// too, and group 0 binds the shadow pass's map).
 pub(crate) fn constants_buffer(device: &wgpu::Device) -> wgpu::Buffer {
     device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("frame constants"),
@@ -44,7 +52,7 @@ pub(crate) fn constants_buffer(device: &wgpu::Device) -> wgpu::Buffer {
 
 impl FrameBindings {
     /// Group 0 over `buffer` (from [`constants_buffer`]) and `shadow`'s map, with empty
-    /// environment maps.
+    /// environment maps and no scene behind.
     pub fn new(device: &wgpu::Device, buffer: wgpu::Buffer, shadow: &ShadowPass) -> Self {
         let vf = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
         let float = wgpu::TextureSampleType::Float { filterable: true };
@@ -60,6 +68,8 @@ impl FrameBindings {
                 texture_entry(6, float),
                 sampler_entry(7, wgpu::SamplerBindingType::Filtering),
                 texture_entry(8, float),
+                texture_entry(9, float),
+                sampler_entry(10, wgpu::SamplerBindingType::Filtering),
             ],
         });
         let lights = device.create_buffer(&wgpu::BufferDescriptor {
@@ -68,39 +78,50 @@ impl FrameBindings {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        let env = crate::environment::empty_maps(device);
+        let empty_behind = super::behind::empty(device);
+        let behind_sampler = super::behind::sampler(device);
         let env_sampler = crate::environment::sampler(device);
-        let empty = crate::environment::empty_maps(device);
-        let bind_group = Self::group(
-            device,
-            &layout,
-            &buffer,
-            &lights,
-            shadow,
-            &empty,
-            &env_sampler,
-        );
+        let group = |behind: &wgpu::TextureView| {
+            Self::group(
+                device,
+                &layout,
+                (&buffer, &lights),
+                shadow,
+                (&env, &env_sampler),
+                (behind, &behind_sampler),
+            )
+        };
+        let (bind_group, behind_pass_group) = (group(&empty_behind), group(&empty_behind));
         Self {
-            layout,
             bind_group,
+            behind_pass_group,
+            layout,
             buffer,
             lights,
             env_sampler,
-            env: empty,
+            env,
+            behind: empty_behind.clone(),
+            empty_behind,
+            behind_sampler,
         }
     }
 
     fn group(
         device: &wgpu::Device,
         layout: &wgpu::BindGroupLayout,
-        buffer: &wgpu::Buffer,
-        lights: &wgpu::Buffer,
+        (buffer, lights): (&wgpu::Buffer, &wgpu::Buffer),
         shadow: &ShadowPass,
-        env: &crate::environment::IblMaps,
-        env_sampler: &wgpu::Sampler,
+        (env, env_sampler): (&crate::environment::IblMaps, &wgpu::Sampler),
+        (behind, behind_sampler): (&wgpu::TextureView, &wgpu::Sampler),
     ) -> wgpu::BindGroup {
         let view = |binding, v| wgpu::BindGroupEntry {
             binding,
             resource: wgpu::BindingResource::TextureView(v),
+        };
+        let sampler = |binding, s| wgpu::BindGroupEntry {
+            binding,
+            resource: wgpu::BindingResource::Sampler(s),
         };
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("frame bind group"),
@@ -111,10 +132,7 @@ impl FrameBindings {
                     resource: buffer.as_entire_binding(),
                 },
                 view(1, &shadow.map),
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::Sampler(&shadow.sampler),
-                },
+                sampler(2, &shadow.sampler),
                 wgpu::BindGroupEntry {
                     binding: 3,
                     resource: lights.as_entire_binding(),
@@ -122,11 +140,10 @@ impl FrameBindings {
                 view(4, &env.irradiance),
                 view(5, &env.specular),
                 view(6, &env.lut),
-                wgpu::BindGroupEntry {
-                    binding: 7,
-                    resource: wgpu::BindingResource::Sampler(env_sampler),
-                },
+                sampler(7, env_sampler),
                 view(8, &env.source),
+                view(9, behind),
+                sampler(10, behind_sampler),
             ],
         })
     }
@@ -142,17 +159,32 @@ impl FrameBindings {
         self.bind_shadow(device, shadow);
     }
 
+    /// Binds the scene behind transmissive surfaces (`None`: the empty texture) from the
+    /// next frame on.
+    pub fn bind_behind(
+        &mut self,
+        device: &wgpu::Device,
+        shadow: &ShadowPass,
+        behind: Option<&wgpu::TextureView>,
+    ) {
+        self.behind = behind.unwrap_or(&self.empty_behind).clone();
+        self.bind_shadow(device, shadow);
+    }
+
     /// Binds `shadow`'s map (after [`ShadowPass::resize`]) from the next frame on.
     pub fn bind_shadow(&mut self, device: &wgpu::Device, shadow: &ShadowPass) {
-        self.bind_group = Self::group(
-            device,
-            &self.layout,
-            &self.buffer,
-            &self.lights,
-            shadow,
-            &self.env,
-            &self.env_sampler,
-        );
+        let group = |behind: &wgpu::TextureView| {
+            Self::group(
+                device,
+                &self.layout,
+                (&self.buffer, &self.lights),
+                shadow,
+                (&self.env, &self.env_sampler),
+                (behind, &self.behind_sampler),
+            )
+        };
+        self.bind_group = group(&self.behind);
+        self.behind_pass_group = group(&self.empty_behind);
     }
 
     /// Uploads one frame's punctual lights.
@@ -283,6 +315,9 @@ pub(crate) struct FrameFeatures {
     scene_lights: bool,
     /// `PERSPECTIVE`: `Frame::eye.w`.
     perspective: bool,
+    /// `HDR_OUTPUT`: the pass draws the scene behind transmissive surfaces
+    /// ([`super::behind`]) into its half-float target.
+    hdr: bool,
 }
 
 impl FrameFeatures {
@@ -295,12 +330,19 @@ impl FrameFeatures {
         "ENVIRONMENT",
         "SCENE_LIGHTS",
         "PERSPECTIVE",
+        "HDR_OUTPUT",
     ];
     /// The floor's.
-    pub const FLOOR: &'static [&'static str] =
-        &["TONE_CURVE", "ENCODE_SRGB", "KEY_SHADOW", "SCENE_LIGHTS"];
+    pub const FLOOR: &'static [&'static str] = &[
+        "TONE_CURVE",
+        "ENCODE_SRGB",
+        "KEY_SHADOW",
+        "SCENE_LIGHTS",
+        "HDR_OUTPUT",
+    ];
     /// The sky's.
-    pub const SKY: &'static [&'static str] = &["TONE_CURVE", "ENCODE_SRGB", "PERSPECTIVE"];
+    pub const SKY: &'static [&'static str] =
+        &["TONE_CURVE", "ENCODE_SRGB", "PERSPECTIVE", "HDR_OUTPUT"];
 
     /// The switches of a frame drawn with these uniforms.
     pub fn of(frame: &GpuFrame, lights: &GpuLights) -> Self {
@@ -312,7 +354,24 @@ impl FrameFeatures {
             environment: frame.env[0] > 0.0,
             scene_lights: lights.count[0] > 0,
             perspective: frame.eye[3] > 0.5,
+            hdr: false,
         }
+    }
+
+    /// The same frame drawn into the half-float target of the scene behind transmissive
+    /// surfaces: linear radiance, no tone curve, no encoding.
+    pub fn behind(self) -> Self {
+        Self {
+            hdr: true,
+            tone_curve: 0,
+            encode_srgb: false,
+            ..self
+        }
+    }
+
+    /// Whether these are the switches of the pass behind transmissive surfaces.
+    pub fn hdr(self) -> bool {
+        self.hdr
     }
 
     /// The values of the override constants `names` (some of [`Self::PBR`]).
@@ -326,6 +385,7 @@ impl FrameFeatures {
             ("ENVIRONMENT", flag(self.environment)),
             ("SCENE_LIGHTS", flag(self.scene_lights)),
             ("PERSPECTIVE", flag(self.perspective)),
+            ("HDR_OUTPUT", flag(self.hdr)),
         ]
         .into_iter()
         .filter(|(name, _)| names.contains(name))

@@ -6,6 +6,8 @@
 //! ```text
 //!  frame     constants uniform + group 0 (constants, shadow map, comparison sampler)
 //!  shadow    key-light depth map            (own render pass)
+//!  behind    [sky], opaque without transmission, [floor] into a half-float target, its
+//!            mips (own render passes; only for a model with a transmissive material)
 //!  pbr       opaque + mask draws ─┐
 //!  floor     grid + contact shadow├─ one main render pass, in this order
 //!  pbr       blended, back to front
@@ -17,6 +19,7 @@
 //! which holds the per-primitive bind groups); the mesh-line pipelines are
 //! `crate::mesh_lines`, and [`lines`] is their per-frame part.
 
+pub(crate) mod behind;
 pub(crate) mod floor;
 pub(crate) mod frame;
 pub(crate) mod lines;

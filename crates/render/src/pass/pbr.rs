@@ -9,6 +9,7 @@
 //!  slot 1: static attributes (uv0, uv1, colour)           group 1: material
 //!  slot 2: skin view data (weight, influence count, error flag)
 //!  prepare: pipelines for every variant, blended draws sorted farthest first
+//!  [record_behind: opaque + mask without transmission, into the scene behind]
 //!  record_opaque (opaque + mask) ─▶ [floor] ─▶ record_blended (back to front)
 //! ```
 
@@ -106,6 +107,8 @@ pub(crate) struct PbrPass {
     pipelines: HashMap<PbrKey, wgpu::RenderPipeline>,
     /// The frame switches of the frame being drawn (set by [`Self::prepare`]).
     frame: FrameFeatures,
+    /// Those of its scene behind transmissive surfaces (set by [`Self::prepare_behind`]).
+    behind: FrameFeatures,
     /// Blended primitives as (distance along the view direction, primitive), farthest first.
     blend_order: Vec<(f32, usize)>,
 }
@@ -184,6 +187,7 @@ impl PbrPass {
             pipelines: HashMap::new(),
             blend_order: Vec::new(),
             frame: FrameFeatures::default(),
+            behind: FrameFeatures::default(),
         }
     }
 
@@ -193,6 +197,12 @@ impl PbrPass {
         }
         let mut constants = key.features.constants();
         constants.extend(key.frame.constants(FrameFeatures::PBR));
+        // The scene behind transmissive surfaces has a half-float target of its own.
+        let (format, samples) = if key.frame.hdr() {
+            (super::behind::FORMAT, 1)
+        } else {
+            (self.format, self.sample_count)
+        };
         let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("pbr pipeline"),
             layout: Some(&self.layout),
@@ -223,7 +233,7 @@ impl PbrPass {
                 stencil: Default::default(),
                 bias: Default::default(),
             }),
-            multisample: multisample(self.sample_count),
+            multisample: multisample(samples),
             fragment: Some(wgpu::FragmentState {
                 module: &self.module,
                 entry_point: Some("fs_main"),
@@ -232,7 +242,7 @@ impl PbrPass {
                     ..Default::default()
                 },
                 targets: &[Some(wgpu::ColorTargetState {
-                    format: self.format,
+                    format,
                     blend: key.features.blended().then_some(BLEND),
                     write_mask: wgpu::ColorWrites::ALL,
                 })],
@@ -270,9 +280,33 @@ impl PbrPass {
             .sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
     }
 
-    fn draw(&self, pass: &mut wgpu::RenderPass<'_>, model: &GpuModel, i: usize) {
+    /// Builds the pipelines of the primitives drawn into the scene behind transmissive
+    /// surfaces (opaque and masked ones without transmission) for its switches `frame`
+    /// ([`FrameFeatures::behind`]).
+    pub fn prepare_behind(
+        &mut self,
+        device: &wgpu::Device,
+        cache: Option<&wgpu::PipelineCache>,
+        model: &GpuModel,
+        frame: FrameFeatures,
+    ) {
+        self.behind = frame;
+        for i in 0..model.primitives.len() {
+            if in_behind(model, i) {
+                self.ensure(device, cache, PbrKey::of(model, i, frame));
+            }
+        }
+    }
+
+    fn draw(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        model: &GpuModel,
+        i: usize,
+        frame: FrameFeatures,
+    ) {
         let p = &model.primitives[i];
-        pass.set_pipeline(&self.pipelines[&PbrKey::of(model, i, self.frame)]);
+        pass.set_pipeline(&self.pipelines[&PbrKey::of(model, i, frame)]);
         pass.set_bind_group(1, &model.materials[p.material].bind_group, &[]);
         pass.set_vertex_buffer(0, p.skinned.slice(..));
         pass.set_vertex_buffer(1, p.attributes.slice(..));
@@ -286,7 +320,18 @@ impl PbrPass {
     pub fn record_opaque(&self, pass: &mut wgpu::RenderPass<'_>, model: &GpuModel) {
         for (i, p) in model.primitives.iter().enumerate() {
             if model.materials[p.material].alpha != AlphaMode::Blend {
-                self.draw(pass, model, i);
+                self.draw(pass, model, i, self.frame);
+            }
+        }
+    }
+
+    /// Draws the primitives of the scene behind transmissive surfaces in model order;
+    /// group 0 must already be bound, and [`Self::prepare_behind`] must have seen `model`
+    /// this frame.
+    pub fn record_behind(&self, pass: &mut wgpu::RenderPass<'_>, model: &GpuModel) {
+        for i in 0..model.primitives.len() {
+            if in_behind(model, i) {
+                self.draw(pass, model, i, self.behind);
             }
         }
     }
@@ -294,9 +339,24 @@ impl PbrPass {
     /// Draws the blended primitives back to front, in the order [`Self::prepare`] found.
     pub fn record_blended(&self, pass: &mut wgpu::RenderPass<'_>, model: &GpuModel) {
         for &(_, i) in &self.blend_order {
-            self.draw(pass, model, i);
+            self.draw(pass, model, i, self.frame);
         }
     }
+}
+
+/// Whether primitive `i` is drawn into the scene behind transmissive surfaces: opaque or
+/// masked, without transmission.
+fn in_behind(model: &GpuModel, i: usize) -> bool {
+    let m = &model.materials[model.primitives[i].material];
+    m.alpha != AlphaMode::Blend && !m.features.transmissive()
+}
+
+/// Whether any primitive of `model` is transmissive (its frames draw the scene behind).
+pub(crate) fn has_transmission(model: &GpuModel) -> bool {
+    model
+        .primitives
+        .iter()
+        .any(|p| model.materials[p.material].features.transmissive())
 }
 
 #[cfg(test)]
