@@ -95,12 +95,7 @@ impl BufferlessPass {
         }
         let constants = frame.constants(self.constants);
         let (vs, fs) = self.entry_points;
-        // The scene behind transmissive surfaces has a half-float target of its own.
-        let (format, samples) = if frame.hdr() {
-            (super::behind::FORMAT, 1)
-        } else {
-            (self.format, self.sample_count)
-        };
+        let (format, samples) = frame.target(self.format, self.sample_count);
         let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some(self.name),
             layout: Some(&self.layout),

@@ -369,9 +369,15 @@ impl FrameFeatures {
         }
     }
 
-    /// Whether these are the switches of the pass behind transmissive surfaces.
-    pub fn hdr(self) -> bool {
-        self.hdr
+    /// The colour format and sample count a pipeline with these switches draws into: the
+    /// main pass's (`format`, `samples`), or the half-float single-sampled target of the
+    /// scene behind transmissive surfaces.
+    pub fn target(self, format: wgpu::TextureFormat, samples: u32) -> (wgpu::TextureFormat, u32) {
+        if self.hdr {
+            (super::behind::FORMAT, 1)
+        } else {
+            (format, samples)
+        }
     }
 
     /// The values of the override constants `names` (some of [`Self::PBR`]).

@@ -197,12 +197,7 @@ impl PbrPass {
         }
         let mut constants = key.features.constants();
         constants.extend(key.frame.constants(FrameFeatures::PBR));
-        // The scene behind transmissive surfaces has a half-float target of its own.
-        let (format, samples) = if key.frame.hdr() {
-            (super::behind::FORMAT, 1)
-        } else {
-            (self.format, self.sample_count)
-        };
+        let (format, samples) = key.frame.target(self.format, self.sample_count);
         let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("pbr pipeline"),
             layout: Some(&self.layout),
